@@ -1,0 +1,38 @@
+cmake_minimum_required(VERSION 3.22)
+# C as well as CXX: find_package(PCL) needs VTK's MPI::MPI_C (measured on Debian 12).
+project(vfix VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+# -O2, never -march=native: Eigen's alignment assumptions break when our flags differ from PCL's.
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
+
+set(VFIX_SANITIZE "" CACHE STRING "Sanitizer for a dedicated build tree: thread, address or empty")
+if(VFIX_SANITIZE)
+  add_compile_options(-fsanitize=${VFIX_SANITIZE} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${VFIX_SANITIZE})
+endif()
+
+include(cmake/vfix.cmake)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(fcl REQUIRED)
+find_package(octomap REQUIRED)
+find_package(assimp REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+find_package(Threads REQUIRED)
+
+enable_testing()
+
+add_subdirectory(tests/support)
+add_subdirectory(constraints)
+add_subdirectory(tools)
+add_subdirectory(tests)

@@ -1,0 +1,288 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <algorithm>
+#include <random>
+#include <vector>
+
+#include "fcl_reference.hpp"
+#include "synthetic_meshes.hpp"
+#include "vfix/constraints/distance_grid.hpp"
+#include "vfix/constraints/fixture_set.hpp"
+#include "vfix/constraints/mesh_distance_field.hpp"
+#include "vfix/constraints/triangle_mesh.hpp"
+
+namespace vfix::constraints {
+namespace {
+
+using Eigen::Vector3d;
+
+// An M10-like bolt: shank radius 5 mm, 40 mm long, head 17 mm across flats, 6.4 mm high.
+TriangleMesh bolt() { return test::make_hex_bolt(0.005, 0.040, 0.017, 0.0064); }
+
+// The bolt's solid, analytically (the shank's 72 facets are within 5 um of the circle).
+bool inside_bolt(const Vector3d& p) {
+  const double r = std::hypot(p.x(), p.y());
+  if (p.z() > 0.0 && p.z() < 0.040) return r < 0.005;
+  if (p.z() < 0.040 || p.z() > 0.0464) return false;
+  const double th = std::atan2(p.y(), p.x());
+  const double sector = std::fmod(th + 2 * M_PI + M_PI / 6.0, M_PI / 3.0) - M_PI / 6.0;
+  return r * std::cos(sector) < 0.0085;
+}
+
+double brute_force_distance(const TriangleMesh& m, const Vector3d& p) {
+  double best = 1e9;
+  for (const auto& t : m.triangles) {
+    best = std::min(best, (p - closest_point_on_triangle(p, m.vertices_m[t[0]], m.vertices_m[t[1]],
+                                                         m.vertices_m[t[2]])).norm());
+  }
+  return best;
+}
+
+std::string temp_path(const std::string& name) { return test::write_temp_file(name, ""); }
+
+TEST(Meshes, SyntheticBoltIsClosedWithAboutTwoThousandTriangles) {
+  const TriangleMesh m = bolt();
+  EXPECT_EQ(m.triangles.size(), 2016u);
+  EXPECT_EQ(m.open_edge_count(), 0u);
+  EXPECT_NO_THROW(m.validate_closed("bolt"));
+}
+
+TEST(Meshes, LoadsAnObjFileWithAssimp) {
+  const std::string path = temp_path("bolt.obj");
+  test::write_obj(bolt(), path);
+  const TriangleMesh loaded = load_triangle_mesh(path);
+  EXPECT_EQ(loaded.triangles.size(), 2016u);
+  EXPECT_EQ(loaded.open_edge_count(), 0u) << "identical vertices are welded";
+  EXPECT_NEAR(loaded.max_corner().z(), 0.0464, 1e-6);
+  const TriangleMesh mm = load_triangle_mesh(path, 1000.0);
+  EXPECT_NEAR(mm.max_corner().z(), 46.4, 1e-3);
+}
+
+TEST(Meshes, MissingOrCorruptFilesAreClearErrors) {
+  try {
+    load_triangle_mesh("/nonexistent/bolt.stl");
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/bolt.stl"), std::string::npos) << e.what();
+  }
+  const std::string corrupt =
+      test::write_temp_file("corrupt.stl", "solid x\n facet normal 0 0 1\n  outer loop\n   vertex 0 0\n");
+  EXPECT_THROW(load_triangle_mesh(corrupt), std::runtime_error);
+  TriangleMesh open = test::make_box(0.01, 0.01, 0.01);
+  open.triangles.pop_back();
+  try {
+    open.validate_closed("open box");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("not closed"), std::string::npos) << e.what();
+  }
+}
+
+TEST(MeshDistanceField, MatchesFclOutsideTheMesh) {
+  const TriangleMesh m = bolt();
+  const MeshDistanceField field(m, 0.07, 0.012);
+  const DistanceGrid& grid = field.coarse();
+  const test::FclMesh fcl_mesh(m);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<double> distance_error, direction_cos;
+  while (distance_error.size() < 1000) {
+    const Vector3d p = grid.origin_m() + (grid.max_corner_m() - grid.origin_m()).cwiseProduct(
+                                             Vector3d(u(rng), u(rng), u(rng)));
+    const auto ref = fcl_mesh.distance(p);
+    // FCL's distance from a point inside is unsigned: outside points only.
+    if (inside_bolt(p) || ref.distance_m < 0.002 || ref.distance_m > 0.07) continue;
+    GridSample s;
+    ASSERT_TRUE(field.sample(p, &s));
+    distance_error.push_back(std::abs(s.distance_m - ref.distance_m));
+    direction_cos.push_back(s.direction.dot((p - ref.nearest_m).normalized()));
+  }
+  std::sort(distance_error.begin(), distance_error.end());
+  std::sort(direction_cos.begin(), direction_cos.end());
+  // Measured: median 0.07 mm, 95th percentile 0.14 mm, max 0.35 mm (coarse cell ~6 mm); against
+  // lambda = 20 mm that is a force error under 2% of K anywhere.
+  EXPECT_LT(distance_error[500], 1e-4) << "median |field - FCL|";
+  EXPECT_LT(distance_error[950], 2.5e-4) << "95th percentile";
+  EXPECT_LT(distance_error.back(), 6e-4) << "max";
+  // The true direction jumps across medial surfaces (e.g. between shank and head); the grid's is
+  // smooth there, so a few samples differ by up to half that jump, none points the wrong way.
+  EXPECT_GT(direction_cos[500], 0.9999);
+  EXPECT_GT(direction_cos[50], 0.99) << "5th percentile";
+  EXPECT_GT(direction_cos.front(), 0.7);
+}
+
+TEST(MeshDistanceGrid, NodesAreExactDistances) {
+  const TriangleMesh m = bolt();
+  const DistanceGrid grid = build_mesh_distance_grid(m, 0.03);
+  std::mt19937 rng(5);
+  double worst = 0.0;
+  int wrong = 0;
+  for (int n = 0; n < 2000; ++n) {
+    const int i = rng() % grid.dims().x(), j = rng() % grid.dims().y(), k = rng() % grid.dims().z();
+    const Vector3d p = grid.node_position_m(i, j, k);
+    const double err = std::abs(std::abs(grid.node_distance_m(i, j, k)) - brute_force_distance(m, p));
+    worst = std::max(worst, err);
+    if (err > 2e-6) ++wrong;  // float storage: ~1e-8 m
+  }
+  // The sweep hands each node its neighbours' closest triangles and walks the mesh from there; it
+  // finds the true closest triangle almost everywhere, and a near-closest one elsewhere.
+  EXPECT_LT(wrong, 2000 / 20) << "more than 5% of nodes are not exact";
+  EXPECT_LT(worst, 1e-4) << "node error above 0.1 mm";
+}
+
+TEST(MeshDistanceField, IsNegativeInsideAndPointsOut) {
+  const TriangleMesh m = bolt();
+  const MeshDistanceField grid(m, 0.09, 0.012);
+  GridSample s;
+  ASSERT_TRUE(grid.sample({0.001, 0.002, 0.02}, &s));  // in the shank, 4 mm from its side
+  EXPECT_LT(s.distance_m, -0.002) << "true -2.76 mm";
+  ASSERT_TRUE(grid.sample({0.0, 0.0, 0.0445}, &s));    // in the head, 1.9 mm below its top
+  EXPECT_NEAR(s.distance_m, -0.0019, 0.0006);
+  EXPECT_GT(s.direction.z(), 0.9) << "out through the top";
+  ASSERT_TRUE(grid.sample({0.02, 0.0, 0.02}, &s));     // outside, 15 mm from the shank
+  EXPECT_NEAR(s.distance_m, 0.015, 0.0003);
+  // Around the shank's inside, the direction is radial: the fine grid resolves a 10 mm shank.
+  for (double a = 0.0; a < 2 * M_PI; a += 0.3) {
+    const Vector3d radial(std::cos(a), std::sin(a), 0.0);
+    ASSERT_TRUE(grid.sample(Vector3d(0, 0, 0.015) + 0.003 * radial, &s));
+    EXPECT_NEAR(s.distance_m, -0.002, 0.0003) << a;
+    EXPECT_GT(s.direction.dot(radial), 0.95) << a;
+  }
+}
+
+TEST(MeshDistanceField, IsContinuousAcrossTheFineGridsEdge) {
+  const TriangleMesh m = bolt();
+  const MeshDistanceField field(m, 0.09, 0.012);
+  // Walk outwards along x through the fine grid's boundary in small steps.
+  GridSample prev, s;
+  ASSERT_TRUE(field.sample({0.0, 0.001, 0.02}, &prev));
+  double largest = 0.0;
+  for (double x = 0.0; x < 0.06; x += 1e-5) {
+    ASSERT_TRUE(field.sample({x, 0.001, 0.02}, &s));
+    largest = std::max(largest, std::abs(s.distance_m - prev.distance_m));
+    prev = s;
+  }
+  EXPECT_LT(largest, 5e-5) << "a 10 um step changes the distance by at most a few times 10 um";
+}
+
+TEST(MeshDistanceGrid, BoxDistancesAreExactOnFaces) {
+  const TriangleMesh box = test::make_box(0.04, 0.03, 0.02);
+  const DistanceGrid grid = build_mesh_distance_grid(box, 0.02);
+  GridSample s;
+  ASSERT_TRUE(grid.sample({0.0, 0.0, 0.02}, &s));
+  EXPECT_NEAR(s.distance_m, 0.01, 1e-5);
+  ASSERT_TRUE(grid.sample({0.005, 0.001, 0.0}, &s));
+  EXPECT_NEAR(s.distance_m, -0.01, 1e-3) << "box centre region: 10 mm from top and bottom";
+}
+
+Part bolt_part(int id, const std::string& cls, const Eigen::Isometry3d& T_base_part,
+               const std::shared_ptr<const TriangleMesh>& mesh) {
+  Part p;
+  p.track_id = id;
+  p.class_name = cls;
+  p.T_base_part = T_base_part;
+  p.p_base = T_base_part * Vector3d(0, 0, 0.0464);
+  p.mesh = mesh;
+  return p;
+}
+
+TEST(MeshFixture, RepelsAlongTheNearestPointDirectionInTheBaseFrame) {
+  auto mesh = std::make_shared<const TriangleMesh>(bolt());
+  Eigen::Isometry3d T_base_part = Eigen::Isometry3d::Identity();
+  T_base_part.linear() = Eigen::AngleAxisd(0.7, Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  T_base_part.translation() = Vector3d(0.5, -0.1, 0.02);
+  PartSet s;
+  s.parts = {bolt_part(1, "bolt", T_base_part, mesh)};
+  FixtureSetBuilder builder(TaskConfig::defaults());
+  const auto set = builder.build(s);
+  const test::FclMesh fcl_mesh(*mesh);
+  const ExponentialProfile surface = [] {
+    auto p = TaskConfig::defaults().profile;
+    p.core_radius_m = 0.0;
+    return p;
+  }();
+  const double tool = TaskConfig::defaults().tool_radius_m;
+  std::mt19937 rng(2);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::vector<double> magnitude_error, direction_cos;
+  while (magnitude_error.size() < 400) {
+    const Vector3d p_part = Vector3d(0, 0, 0.02) + 0.04 * Vector3d(n(rng), n(rng), n(rng));
+    const auto ref = fcl_mesh.distance(p_part);
+    if (ref.distance_m < tool + 0.001 || ref.distance_m > tool + 0.06) continue;
+    const Vector3d p_base = T_base_part * p_part;
+    // Holding another part: bolts repel, through their mesh.
+    const Vector3d f = set->unsaturated_force(p_base, TaskState::holding(42));
+    const Vector3d expected_dir = T_base_part.linear() * (p_part - ref.nearest_m).normalized();
+    const double expected_mag = surface.magnitude(ref.distance_m - tool);
+    magnitude_error.push_back(std::abs(f.norm() - expected_mag) / surface.gain_N);
+    direction_cos.push_back(expected_mag > 0.05 ? f.normalized().dot(expected_dir) : 1.0);
+  }
+  std::sort(magnitude_error.begin(), magnitude_error.end());
+  std::sort(direction_cos.begin(), direction_cos.end());
+  EXPECT_LT(magnitude_error[200], 0.002) << "median error, share of K";
+  EXPECT_LT(magnitude_error[380], 0.01) << "95th percentile";
+  EXPECT_LT(magnitude_error.back(), 0.05);
+  EXPECT_GT(direction_cos[200], 0.9999);
+  EXPECT_GT(direction_cos[20], 0.99);
+  EXPECT_GT(direction_cos.front(), 0.7);
+}
+
+TEST(MeshFixture, InsideTheMeshTheForcePushesOut) {
+  auto mesh = std::make_shared<const TriangleMesh>(bolt());
+  PartSet s;
+  s.parts = {bolt_part(1, "bolt", Eigen::Isometry3d::Identity(), mesh)};
+  FixtureSetBuilder builder(TaskConfig::defaults());
+  const auto set = builder.build(s);
+  const double K = TaskConfig::defaults().profile.gain_N;
+  // Points inside the shank: force roughly radial, full strength (the sphere penetrates).
+  for (double a = 0.0; a < 2 * M_PI; a += 0.5) {
+    const Vector3d p(0.003 * std::cos(a), 0.003 * std::sin(a), 0.015);
+    const Vector3d f = set->force(p, TaskState::holding(42));
+    EXPECT_NEAR(f.norm(), K, 1e-9) << "inside at angle " << a;
+    EXPECT_GT(f.normalized().dot(Vector3d(std::cos(a), std::sin(a), 0.0)), 0.9);
+  }
+  // On the axis, where every direction is as good, the force still pushes (not zero).
+  EXPECT_NEAR(set->force({0.0, 0.0, 0.02}, TaskState::holding(42)).norm(), K, 1e-9);
+}
+
+TEST(MeshFixture, AttractingPartsWithMeshesStillAttractToTheirPoint) {
+  auto mesh = std::make_shared<const TriangleMesh>(bolt());
+  PartSet s;
+  s.parts = {bolt_part(1, "bolt", Eigen::Isometry3d::Identity(), mesh)};
+  FixtureSetBuilder builder(TaskConfig::defaults());
+  const auto set = builder.build(s);
+  const Vector3d above = s.parts[0].p_base + Vector3d(0, 0, 0.01);
+  EXPECT_LT(set->force(above, TaskState::free()).z(), -0.5) << "free: the bolt top pulls the tool down";
+  EXPECT_GT(set->force(above, TaskState::holding(42)).z(), 0.5) << "holding another: the mesh pushes up";
+}
+
+TEST(MeshFixture, GridsAreBuiltOncePerMesh) {
+  auto mesh = std::make_shared<const TriangleMesh>(bolt());
+  FixtureSetBuilder builder(TaskConfig::defaults());
+  PartSet s;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  s.parts = {bolt_part(1, "bolt", T, mesh)};
+  T.translation().x() = 0.05;
+  s.parts.push_back(bolt_part(2, "bolt", T, mesh));
+  const auto a = builder.build(s);
+  const auto b = builder.build(s);
+  EXPECT_EQ(builder.cached_mesh_fields(), 1u);
+  EXPECT_EQ(a->fixtures()[0].sdf_part, b->fixtures()[1].sdf_part);
+}
+
+TEST(MeshFixture, BadMeshPartsAreRejected) {
+  FixtureSetBuilder builder(TaskConfig::defaults());
+  PartSet s;
+  Part p = bolt_part(1, "bolt", Eigen::Isometry3d::Identity(), std::make_shared<const TriangleMesh>(bolt()));
+  p.T_base_part.reset();
+  s.parts = {p};
+  EXPECT_THROW(builder.build(s), std::invalid_argument);
+  TriangleMesh open = bolt();
+  open.triangles.resize(100);
+  s.parts = {bolt_part(1, "bolt", Eigen::Isometry3d::Identity(), std::make_shared<const TriangleMesh>(open))};
+  EXPECT_THROW(builder.build(s), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace vfix::constraints

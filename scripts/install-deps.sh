@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Installs vfix's build and test dependencies from Debian 12 packages, idempotently:
+# packages already present are skipped, so a second run costs a dpkg query and nothing else.
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config
+  libeigen3-dev           # linear algebra everywhere
+  libfcl-dev libccd-dev   # collision/distance geometry (constraints, tests against FCL)
+  liboctomap-dev          # occupancy octree (constraints)
+  libassimp-dev           # mesh I/O: STL, PLY, OBJ (constraints)
+  libyaml-cpp-dev         # task files
+  libcli11-dev            # the vfix command line
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+
+sudo=()
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null || { echo "install-deps: not root and no sudo; install: ${missing[*]}" >&2; exit 1; }
+  sudo=(sudo)
+fi
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+"${sudo[@]}" apt-get update -qq
+"${sudo[@]}" apt-get install -y --no-install-recommends "${missing[@]}"

@@ -1,0 +1,12 @@
+#pragma once
+// Each subcommand registers its options on the app and runs when selected.
+
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace vfix::tools {
+
+/// Adds `vfix force` to the app; returns the function to run when it is selected.
+std::function<int()> add_force_command(CLI::App& app);
+
+}  // namespace vfix::tools
