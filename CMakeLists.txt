@@ -29,10 +29,15 @@ find_package(CLI11 REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+
+set(VFIX_OPENCV_DATA "/usr/share/doc/opencv-doc/examples/data" CACHE PATH
+    "opencv-doc's example data (Aloe stereo pair, chessboard pairs) used by the accuracy tests")
 
 enable_testing()
 
 add_subdirectory(tests/support)
 add_subdirectory(constraints)
+add_subdirectory(perception)
 add_subdirectory(tools)
 add_subdirectory(tests)

@@ -9,6 +9,8 @@ packages=(
   libfcl-dev libccd-dev   # collision/distance geometry (constraints, tests against FCL)
   liboctomap-dev          # occupancy octree (constraints)
   libassimp-dev           # mesh I/O: STL, PLY, OBJ (constraints)
+  libopencv-dev           # stereo, calibration, images (perception)
+  opencv-doc              # real test images: Middlebury Aloe, chessboard pairs
   libyaml-cpp-dev         # task files
   libcli11-dev            # the vfix command line
   libgtest-dev libgmock-dev libbenchmark-dev

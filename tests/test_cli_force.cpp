@@ -1,11 +1,10 @@
 // `vfix force` end to end: output format, agreement with the library, and its errors.
 #include <gtest/gtest.h>
 
-#include <array>
-#include <cstdio>
 #include <sstream>
 #include <string>
 
+#include "cli_runner.hpp"
 #include "synthetic_meshes.hpp"
 #include "vfix/constraints/fixture_set.hpp"
 #include "vfix/constraints/parts_csv.hpp"
@@ -13,20 +12,10 @@
 
 namespace {
 
-struct RunResult {
-  int status;
-  std::string out;  // stdout and stderr together
-};
+using namespace vfix;
 
-RunResult run(const std::string& args) {
-  const std::string cmd = std::string(VFIX_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (pipe && std::fgets(buf.data(), buf.size(), pipe)) out += buf.data();
-  const int status = pipe ? pclose(pipe) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using test::RunResult;
+RunResult run(const std::string& args) { return test::run_vfix(args); }
 
 std::string write_file(const std::string& name, const std::string& text) { return vfix::test::write_temp_file(name, text); }
 

@@ -8,5 +8,7 @@ namespace vfix::tools {
 
 /// Adds `vfix force` to the app; returns the function to run when it is selected.
 std::function<int()> add_force_command(CLI::App& app);
+std::function<int()> add_eval_stereo_command(CLI::App& app);
+std::function<int()> add_calibrate_command(CLI::App& app);
 
 }  // namespace vfix::tools

@@ -1,16 +1,25 @@
 // vfix: vision-generated virtual fixtures for teleoperation.
 #include <exception>
 #include <iostream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "commands.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"vfix: vision-generated virtual fixtures for teleoperation"};
   app.require_subcommand(1);
-  const auto run_force = vfix::tools::add_force_command(app);
+  const std::vector<std::pair<std::string, std::function<int()>>> commands{
+      {"force", vfix::tools::add_force_command(app)},
+      {"eval-stereo", vfix::tools::add_eval_stereo_command(app)},
+      {"calibrate", vfix::tools::add_calibrate_command(app)},
+  };
   CLI11_PARSE(app, argc, argv);
   try {
-    if (app.got_subcommand("force")) return run_force();
+    for (const auto& [name, run] : commands) {
+      if (app.got_subcommand(name)) return run();
+    }
   } catch (const std::exception& e) {
     std::cerr << "vfix: " << e.what() << '\n';
     return 1;

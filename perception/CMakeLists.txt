@@ -1,0 +1,22 @@
+# vfix::perception: from stereo pairs to parts in the robot base frame (OpenCV; PCL to come).
+add_library(vfix_perception
+  src/chessboard_calibration.cpp
+  src/disparity.cpp
+  src/stereo_calibration.cpp
+  src/stereo_rectifier.cpp)
+add_library(vfix::perception ALIAS vfix_perception)
+target_include_directories(vfix_perception PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(vfix_perception
+  PUBLIC opencv_core Eigen3::Eigen vfix::constraints
+  PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d yaml-cpp)
+target_include_directories(vfix_perception SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+vfix_warnings(vfix_perception)
+
+vfix_test(test_perception
+  SOURCES
+    test/test_stereo_calibration.cpp
+    test/test_disparity.cpp
+    test/test_chessboard_calibration.cpp
+  LIBS vfix::perception vfix_test_support opencv_imgproc opencv_imgcodecs opencv_calib3d)
+# Real images shipped by Debian's opencv-doc (installed by scripts/install-deps.sh).
+target_compile_definitions(test_perception PRIVATE VFIX_OPENCV_DATA="${VFIX_OPENCV_DATA}")
