@@ -4,6 +4,7 @@ add_library(vfix_constraints
   src/distance_grid.cpp
   src/fixture_set.cpp
   src/mesh_distance_field.cpp
+  src/mesh_shapes.cpp
   src/occupancy.cpp
   src/parts_csv.cpp
   src/profile.cpp

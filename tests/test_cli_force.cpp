@@ -5,7 +5,7 @@
 #include <string>
 
 #include "cli_runner.hpp"
-#include "synthetic_meshes.hpp"
+#include "test_files.hpp"
 #include "vfix/constraints/fixture_set.hpp"
 #include "vfix/constraints/parts_csv.hpp"
 #include "vfix/constraints/task_config.hpp"

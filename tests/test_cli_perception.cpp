@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "cli_runner.hpp"
-#include "synthetic_meshes.hpp"
+#include "test_files.hpp"
 #include "vfix/perception/stereo_calibration.hpp"
 
 namespace {

@@ -12,7 +12,8 @@
 #include <random>
 
 #include "fcl_reference.hpp"
-#include "synthetic_meshes.hpp"
+#include "test_files.hpp"
+#include "vfix/constraints/mesh_shapes.hpp"
 #include "vfix/constraints/fixture_set.hpp"
 #include "vfix/constraints/occupancy.hpp"
 
@@ -35,7 +36,7 @@ void with_statistics(B* b) {
 }
 
 TriangleMesh bolt_mesh(int segments = 72, int rings = 11) {
-  return vfix::test::make_hex_bolt(0.005, 0.040, 0.017, 0.0064, segments, rings);
+  return vfix::constraints::make_hex_bolt(0.005, 0.040, 0.017, 0.0064, segments, rings);
 }
 
 TaskConfig task_with_obstacles() {

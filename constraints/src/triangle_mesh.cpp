@@ -5,6 +5,8 @@
 #include <assimp/scene.h>
 
 #include <algorithm>
+#include <array>
+#include <map>
 #include <cmath>
 #include <filesystem>
 #include <stdexcept>
@@ -69,19 +71,23 @@ TriangleMesh load_triangle_mesh(const std::string& path, double scale) {
   if (scene == nullptr) {
     throw std::runtime_error("mesh file " + path + ": cannot read it (" + importer.GetErrorString() + ")");
   }
+  // assimp's JoinIdenticalVertices keeps apart corners that differ in their normal (STL has one
+  // per face), so vertices are welded here by exact position: a closed surface stays closed.
   TriangleMesh mesh;
+  std::map<std::array<float, 3>, int> index_of;
   for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
     const aiMesh* in = scene->mMeshes[m];
-    const int base = static_cast<int>(mesh.vertices_m.size());
+    std::vector<int> welded(in->mNumVertices);
     for (unsigned v = 0; v < in->mNumVertices; ++v) {
       const aiVector3D& p = in->mVertices[v];
-      mesh.vertices_m.emplace_back(scale * p.x, scale * p.y, scale * p.z);
+      auto [it, fresh] = index_of.try_emplace({p.x, p.y, p.z}, static_cast<int>(mesh.vertices_m.size()));
+      if (fresh) mesh.vertices_m.emplace_back(scale * p.x, scale * p.y, scale * p.z);
+      welded[v] = it->second;
     }
     for (unsigned f = 0; f < in->mNumFaces; ++f) {
       const aiFace& face = in->mFaces[f];
       if (face.mNumIndices != 3) continue;  // points and lines carry no surface
-      mesh.triangles.emplace_back(base + static_cast<int>(face.mIndices[0]), base + static_cast<int>(face.mIndices[1]),
-                                  base + static_cast<int>(face.mIndices[2]));
+      mesh.triangles.emplace_back(welded[face.mIndices[0]], welded[face.mIndices[1]], welded[face.mIndices[2]]);
     }
   }
   if (mesh.triangles.empty()) throw std::runtime_error("mesh file " + path + ": holds no triangles");

@@ -6,7 +6,8 @@
 #include <vector>
 
 #include "fcl_reference.hpp"
-#include "synthetic_meshes.hpp"
+#include "test_files.hpp"
+#include "vfix/constraints/mesh_shapes.hpp"
 #include "vfix/constraints/distance_grid.hpp"
 #include "vfix/constraints/fixture_set.hpp"
 #include "vfix/constraints/mesh_distance_field.hpp"
@@ -18,7 +19,7 @@ namespace {
 using Eigen::Vector3d;
 
 // An M10-like bolt: shank radius 5 mm, 40 mm long, head 17 mm across flats, 6.4 mm high.
-TriangleMesh bolt() { return test::make_hex_bolt(0.005, 0.040, 0.017, 0.0064); }
+TriangleMesh bolt() { return make_hex_bolt(0.005, 0.040, 0.017, 0.0064); }
 
 // The bolt's solid, analytically (the shank's 72 facets are within 5 um of the circle).
 bool inside_bolt(const Vector3d& p) {
@@ -48,15 +49,33 @@ TEST(Meshes, SyntheticBoltIsClosedWithAboutTwoThousandTriangles) {
   EXPECT_NO_THROW(m.validate_closed("bolt"));
 }
 
-TEST(Meshes, LoadsAnObjFileWithAssimp) {
-  const std::string path = temp_path("bolt.obj");
-  test::write_obj(bolt(), path);
-  const TriangleMesh loaded = load_triangle_mesh(path);
-  EXPECT_EQ(loaded.triangles.size(), 2016u);
-  EXPECT_EQ(loaded.open_edge_count(), 0u) << "identical vertices are welded";
-  EXPECT_NEAR(loaded.max_corner().z(), 0.0464, 1e-6);
-  const TriangleMesh mm = load_triangle_mesh(path, 1000.0);
-  EXPECT_NEAR(mm.max_corner().z(), 46.4, 1e-3);
+TEST(Meshes, RoundTripThroughStlPlyAndObj) {
+  for (const char* ext : {"stl", "ply", "obj"}) {
+    const std::string path = temp_path(std::string("bolt.") + ext);
+    save_triangle_mesh(bolt(), path);
+    const TriangleMesh loaded = load_triangle_mesh(path);
+    EXPECT_EQ(loaded.triangles.size(), 2016u) << ext;
+    EXPECT_EQ(loaded.open_edge_count(), 0u) << ext << ": identical vertices are welded";
+    EXPECT_NEAR(loaded.max_corner().z(), 0.0464, 1e-6) << ext;
+    const TriangleMesh mm = load_triangle_mesh(path, 1000.0);
+    EXPECT_NEAR(mm.max_corner().z(), 46.4, 1e-3) << ext;
+  }
+  EXPECT_THROW(save_triangle_mesh(bolt(), temp_path("bolt.xyz")), std::runtime_error);
+}
+
+TEST(Meshes, BlockWithHoleIsClosedAndHollowWhereTheHoleIs) {
+  const TriangleMesh block = make_block_with_hole(0.06, 0.04, 0.03, 0.006, 0.02);
+  EXPECT_EQ(block.open_edge_count(), 0u);
+  EXPECT_NEAR(block.max_corner().x(), 0.03, 1e-12) << "corners kept";
+  EXPECT_NEAR(block.max_corner().y(), 0.02, 1e-12);
+  const MeshDistanceField field(block, 0.05, 0.012);
+  GridSample s;
+  ASSERT_TRUE(field.sample({0.0, 0.0, 0.02}, &s));  // in the hole, 6 mm from its wall
+  // On the hole's axis the distance has a ridge that 2 mm cells round down (towards more repulsion).
+  EXPECT_GT(s.distance_m, 0.004);
+  EXPECT_LE(s.distance_m, 0.006 + 1e-4);
+  ASSERT_TRUE(field.sample({0.02, 0.0, 0.015}, &s));  // in the material
+  EXPECT_LT(s.distance_m, -0.004);
 }
 
 TEST(Meshes, MissingOrCorruptFilesAreClearErrors) {
@@ -69,7 +88,7 @@ TEST(Meshes, MissingOrCorruptFilesAreClearErrors) {
   const std::string corrupt =
       test::write_temp_file("corrupt.stl", "solid x\n facet normal 0 0 1\n  outer loop\n   vertex 0 0\n");
   EXPECT_THROW(load_triangle_mesh(corrupt), std::runtime_error);
-  TriangleMesh open = test::make_box(0.01, 0.01, 0.01);
+  TriangleMesh open = make_box(0.01, 0.01, 0.01);
   open.triangles.pop_back();
   try {
     open.validate_closed("open box");
@@ -167,7 +186,7 @@ TEST(MeshDistanceField, IsContinuousAcrossTheFineGridsEdge) {
 }
 
 TEST(MeshDistanceGrid, BoxDistancesAreExactOnFaces) {
-  const TriangleMesh box = test::make_box(0.04, 0.03, 0.02);
+  const TriangleMesh box = make_box(0.04, 0.03, 0.02);
   const DistanceGrid grid = build_mesh_distance_grid(box, 0.02);
   GridSample s;
   ASSERT_TRUE(grid.sample({0.0, 0.0, 0.02}, &s));

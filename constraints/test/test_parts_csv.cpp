@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "synthetic_meshes.hpp"
+#include "test_files.hpp"
 #include "vfix/constraints/parts_csv.hpp"
 
 namespace vfix::constraints {

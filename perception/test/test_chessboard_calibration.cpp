@@ -5,7 +5,7 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
-#include "synthetic_meshes.hpp"
+#include "test_files.hpp"
 #include "vfix/perception/chessboard_calibration.hpp"
 #include "vfix/perception/stereo_rectifier.hpp"
 

@@ -3,7 +3,7 @@
 #include <filesystem>
 #include <functional>
 
-#include "synthetic_meshes.hpp"
+#include "test_files.hpp"
 #include "vfix/perception/stereo_calibration.hpp"
 
 namespace vfix::perception {
