@@ -1,6 +1,7 @@
 # vfix::perception: from stereo pairs to parts in the robot base frame (OpenCV; PCL to come).
 add_library(vfix_perception
   src/chessboard_calibration.cpp
+  src/dataset.cpp
   src/disparity.cpp
   src/stereo_calibration.cpp
   src/stereo_rectifier.cpp)
@@ -15,6 +16,7 @@ vfix_warnings(vfix_perception)
 vfix_test(test_perception
   SOURCES
     test/test_stereo_calibration.cpp
+    test/test_dataset.cpp
     test/test_disparity.cpp
     test/test_chessboard_calibration.cpp
   LIBS vfix::perception vfix_test_support opencv_imgproc opencv_imgcodecs opencv_calib3d)

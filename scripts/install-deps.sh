@@ -11,6 +11,7 @@ packages=(
   libassimp-dev           # mesh I/O: STL, PLY, OBJ (constraints)
   libopencv-dev           # stereo, calibration, images (perception)
   opencv-doc              # real test images: Middlebury Aloe, chessboard pairs
+  libmujoco-dev libosmesa6-dev  # the simulated world, rendered offscreen without a display
   libyaml-cpp-dev         # task files
   libcli11-dev            # the vfix command line
   libgtest-dev libgmock-dev libbenchmark-dev

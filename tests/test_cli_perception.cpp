@@ -3,10 +3,12 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <sstream>
 
 #include "cli_runner.hpp"
 #include "test_files.hpp"
+#include "vfix/perception/dataset.hpp"
 #include "vfix/perception/stereo_calibration.hpp"
 
 namespace {
@@ -67,6 +69,35 @@ TEST(CliCalibrate, BadBoardIsAnError) {
   const auto r = run_vfix("calibrate --pairs " + pairs + " --board 9by6 --out /tmp/vfix_never");
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.out.find("--board 9by6"), std::string::npos) << r.out;
+}
+
+TEST(CliRenderDataset, WritesADatasetTheReaderLoads) {
+  const auto out = std::filesystem::temp_directory_path() / "vfix_cli_render";
+  std::filesystem::remove_all(out);
+  const auto r = run_vfix("render-dataset --out " + out.string() + " --frames 3 --size 320x240 --seed 4 --move-bolt-at 2");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto ds = vfix::perception::load_dataset(out.string());
+  ASSERT_EQ(ds.frames.size(), 3u);
+  EXPECT_TRUE(ds.has_camera_poses);
+  EXPECT_TRUE(ds.calibration.already_rectified()) << "an ideal pinhole pair";
+  EXPECT_EQ(ds.calibration.left.image_size, cv::Size(320, 240));
+  // Ground truth per frame: bolts and one fixture; bolt 1 moves at frame 2, the others stay.
+  std::map<int, std::vector<Eigen::Vector3d>> by_id;
+  int fixtures = 0;
+  for (const auto& p : ds.ground_truth) {
+    by_id[p.id].push_back(p.p_base);
+    fixtures += p.class_name == "fixture";
+  }
+  EXPECT_EQ(fixtures, 3);
+  ASSERT_TRUE(by_id.count(1));
+  ASSERT_EQ(by_id[1].size(), 3u);
+  EXPECT_LT((by_id[1][0] - by_id[1][1]).norm(), 1e-9);
+  EXPECT_GT((by_id[1][1] - by_id[1][2]).norm(), 0.01);
+  EXPECT_LT((by_id[2][0] - by_id[2][2]).norm(), 1e-9);
+  // The camera moved a little between frames (eye-in-hand), a few millimetres to centimetres.
+  const double moved = (ds.frames[0].T_base_camera->translation() - ds.frames[1].T_base_camera->translation()).norm();
+  EXPECT_GT(moved, 1e-4);
+  EXPECT_LT(moved, 0.05);
 }
 
 }  // namespace

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
       {"force", vfix::tools::add_force_command(app)},
       {"eval-stereo", vfix::tools::add_eval_stereo_command(app)},
       {"calibrate", vfix::tools::add_calibrate_command(app)},
+      {"render-dataset", vfix::tools::add_render_dataset_command(app)},
   };
   CLI11_PARSE(app, argc, argv);
   try {
