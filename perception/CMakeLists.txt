@@ -1,16 +1,25 @@
-# vfix::perception: from stereo pairs to parts in the robot base frame (OpenCV; PCL to come).
+# vfix::perception: from stereo pairs to parts in the robot base frame (OpenCV, PCL).
 add_library(vfix_perception
   src/chessboard_calibration.cpp
+  src/colour_blob.cpp
   src/dataset.cpp
+  src/detector_config.cpp
+  src/evaluation.cpp
   src/disparity.cpp
+  src/part_detector.cpp
+  src/part_tracker.cpp
   src/stereo_calibration.cpp
   src/stereo_rectifier.cpp)
 add_library(vfix::perception ALIAS vfix_perception)
 target_include_directories(vfix_perception PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(vfix_perception
   PUBLIC opencv_core Eigen3::Eigen vfix::constraints
-  PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d yaml-cpp)
+  PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d yaml-cpp
+          pcl_common pcl_filters pcl_search pcl_kdtree pcl_sample_consensus pcl_segmentation pcl_io pcl_io_ply)
 target_include_directories(vfix_perception SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+# PCL stays private: only src/ files include it (they are slow to compile).
+target_include_directories(vfix_perception SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_link_directories(vfix_perception PRIVATE ${PCL_LIBRARY_DIRS})
 vfix_warnings(vfix_perception)
 
 vfix_test(test_perception

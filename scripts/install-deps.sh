@@ -10,6 +10,7 @@ packages=(
   liboctomap-dev          # occupancy octree (constraints)
   libassimp-dev           # mesh I/O: STL, PLY, OBJ (constraints)
   libopencv-dev           # stereo, calibration, images (perception)
+  libpcl-dev              # clouds, plane, clusters (perception)
   opencv-doc              # real test images: Middlebury Aloe, chessboard pairs
   libmujoco-dev libosmesa6-dev  # the simulated world, rendered offscreen without a display
   libyaml-cpp-dev         # task files

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
       {"eval-stereo", vfix::tools::add_eval_stereo_command(app)},
       {"calibrate", vfix::tools::add_calibrate_command(app)},
       {"render-dataset", vfix::tools::add_render_dataset_command(app)},
+      {"detect", vfix::tools::add_detect_command(app)},
   };
   CLI11_PARSE(app, argc, argv);
   try {

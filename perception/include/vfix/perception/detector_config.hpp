@@ -1,0 +1,49 @@
+#pragma once
+// The `perception:` section of a task file: what the detector looks for and how.
+
+#include <string>
+
+#include "vfix/perception/disparity.hpp"
+
+namespace vfix::perception {
+
+struct DetectorConfig {
+  DisparityConfig disparity;  ///< num/min disparities are overridden by the depth band below.
+  double min_depth_m = 0.2;   ///< The work volume's depth band seen by the camera [m]: it sets the
+  double max_depth_m = 1.0;   ///< disparity band f * B / [max, min].
+  int cloud_stride = 1;       ///< Use every n-th pixel in both directions for the cloud.
+
+  // Table plane and height cut (heights along the table's normal) [m].
+  double plane_voxel_m = 0.006;
+  double plane_threshold_m = 0.003;
+  double max_table_tilt_deg = 20.0;  ///< From the base frame's z (with camera poses).
+  double cut_min_m = 0.004, cut_max_m = 0.12;
+
+  // Clusters.
+  double voxel_m = 0.002;
+  double cluster_tolerance_m = 0.005;
+  int min_cluster_points = 15;
+
+  // Bolts: standing clusters of this height with a head of this width.
+  std::string bolt_class = "bolt";
+  double bolt_min_height_m = 0.025, bolt_max_height_m = 0.066;
+  double bolt_min_head_m = 0.008, bolt_max_head_m = 0.025;  ///< Largest horizontal extent of the top.
+  double bolt_top_slab_m = 0.0012;  ///< Points this close to the top's height are the top face.
+
+  // The colour-marked fixture: an HSV blob (OpenCV ranges: H 0-180, S and V 0-255), a vertical
+  // prism of known height standing on the table, referenced at the centre of its top face.
+  std::string fixture_class = "fixture";
+  int hue_min = 100, hue_max = 130, saturation_min = 120, value_min = 40;
+  double fixture_height_m = 0.03;
+  int fixture_min_area_px = 400;
+
+  /// Throws std::invalid_argument naming the field.
+  void validate() const;
+};
+
+/// Parses the `perception:` section of a task file (absent: the defaults). Unknown keys and bad
+/// values are errors naming the file, the line and the key (std::runtime_error).
+DetectorConfig parse_detector_config(const std::string& yaml_text, const std::string& source);
+DetectorConfig load_detector_config(const std::string& path);
+
+}  // namespace vfix::perception

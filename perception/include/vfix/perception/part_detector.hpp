@@ -1,0 +1,61 @@
+#pragma once
+// One stereo frame in, the task's parts out (base frame, or camera frame without a pose).
+
+#include <Eigen/Geometry>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vfix/perception/detector_config.hpp"
+#include "vfix/perception/stereo_calibration.hpp"
+
+namespace vfix::perception {
+
+struct Detection {
+  std::string class_name;
+  Eigen::Vector3d p_base = Eigen::Vector3d::Zero();  ///< Reference point [m]: bolt head top centre, fixture top centre.
+  cv::Rect image_box;                                ///< In the rectified left image.
+  int support = 0;                                   ///< Points (bolts) or pixels (fixture) behind it.
+};
+
+/// Wall time of each stage [ms] of one frame.
+struct StageTimes {
+  double rectify = 0, disparity = 0, cloud = 0, plane = 0, cut = 0, clusters = 0, colour = 0;
+  double total() const { return rectify + disparity + cloud + plane + cut + clusters + colour; }
+};
+
+struct FrameResult {
+  std::vector<Detection> detections;
+  StageTimes times;
+  bool table_found = false;
+  Eigen::Vector4d table_plane_base = Eigen::Vector4d::Zero();  ///< n.x + d = 0, n up (towards the camera).
+  cv::Mat left_rect;                  ///< For overlays.
+  cv::Mat disparity;                  ///< CV_32F [px], NaN where none.
+  cv::Mat height_cut_mask;            ///< CV_8U, 255 where a point lies in the height band.
+  std::vector<Eigen::Vector3f> cut_points_base;  ///< The height-cut cloud (for the occupancy octree).
+};
+
+class PartDetector {
+ public:
+  PartDetector(const StereoCalibration& calibration, const DetectorConfig& config);
+  ~PartDetector();
+  PartDetector(const PartDetector&) = delete;
+  PartDetector& operator=(const PartDetector&) = delete;
+
+  /// T_base_camera: the left optical frame in the base frame; without it results are in the
+  /// camera frame and the table's "up" is its normal towards the camera.
+  FrameResult detect(const cv::Mat& left_raw, const cv::Mat& right_raw, const std::optional<Eigen::Isometry3d>& T_base_camera);
+
+  /// Writes the last frame's base-frame cloud (PLY or PCD by extension).
+  void save_last_cloud(const std::string& path) const;
+
+  const DetectorConfig& config() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace vfix::perception

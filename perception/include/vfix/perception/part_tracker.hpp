@@ -1,0 +1,47 @@
+#pragma once
+// Parts over frames: stable ids, smoothed positions, confirmation and loss (base frame).
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "vfix/constraints/part.hpp"
+#include "vfix/perception/part_detector.hpp"
+
+namespace vfix::perception {
+
+struct TrackerConfig {
+  double gate_m = 0.015;       ///< A detection farther than this from a track starts a new one.
+  double smoothing = 0.5;      ///< Weight of a new detection in the track's position (1: no smoothing).
+  int confirm_after = 2;       ///< Detections before a track is confirmed (becomes a fixture).
+  int drop_after_misses = 3;   ///< Frames without a detection before a track is dropped.
+};
+
+struct Track {
+  int id = 0;
+  std::string class_name;
+  Eigen::Vector3d p_base = Eigen::Vector3d::Zero();
+  int hits = 0, misses = 0;
+  bool confirmed = false;
+};
+
+class PartTracker {
+ public:
+  explicit PartTracker(const TrackerConfig& config = {});
+
+  /// Associates a frame's detections with the tracks (same class, within the gate, nearest pairs
+  /// first) and returns each detection's track id, in order. Unmatched detections start tracks;
+  /// tracks missed too often are dropped.
+  std::vector<int> update(const std::vector<Detection>& detections);
+
+  const std::vector<Track>& tracks() const { return tracks_; }
+  /// The confirmed tracks as parts for the constraints library.
+  constraints::PartSet confirmed_parts(double stamp_s) const;
+
+ private:
+  TrackerConfig config_;
+  std::vector<Track> tracks_;
+  int next_id_ = 1;
+};
+
+}  // namespace vfix::perception

@@ -1,0 +1,127 @@
+#include "vfix/perception/detector_config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+namespace vfix::perception {
+
+void DetectorConfig::validate() const {
+  disparity.validate();
+  auto fail = [](const std::string& m) { throw std::invalid_argument("perception: " + m); };
+  if (!(min_depth_m > 0 && min_depth_m < max_depth_m)) fail("need 0 < min_depth_m < max_depth_m");
+  if (cloud_stride < 1) fail("cloud_stride must be >= 1");
+  if (!(plane_voxel_m > 0 && plane_threshold_m > 0)) fail("plane_voxel_m and plane_threshold_m must be > 0");
+  if (!(cut_min_m >= 0 && cut_min_m < cut_max_m)) fail("need 0 <= cut_min_m < cut_max_m");
+  if (!(voxel_m > 0 && cluster_tolerance_m > voxel_m)) fail("need 0 < voxel_m < cluster_tolerance_m");
+  if (min_cluster_points < 1) fail("min_cluster_points must be >= 1");
+  if (!(bolt_min_height_m > 0 && bolt_min_height_m < bolt_max_height_m)) fail("need 0 < bolt_min_height_m < bolt_max_height_m");
+  if (!(bolt_min_head_m > 0 && bolt_min_head_m < bolt_max_head_m)) fail("need 0 < bolt_min_head_m < bolt_max_head_m");
+  if (!(bolt_top_slab_m > 0)) fail("bolt_top_slab_m must be > 0");
+  if (hue_min < 0 || hue_max > 180 || hue_min > hue_max) fail("need 0 <= hue_min <= hue_max <= 180");
+  if (saturation_min < 0 || saturation_min > 255 || value_min < 0 || value_min > 255) fail("saturation_min, value_min: 0..255");
+  if (!(fixture_height_m > 0)) fail("fixture_height_m must be > 0");
+  if (bolt_class.empty() || fixture_class.empty()) fail("class names must not be empty");
+}
+
+namespace {
+
+struct Reader {
+  std::string source;
+  std::string where(const YAML::Node& n) const {
+    return source + (n.Mark().line >= 0 ? ":" + std::to_string(n.Mark().line + 1) : std::string()) + ": ";
+  }
+  template <class T>
+  void get(const YAML::Node& map, const char* key, T* out) const {
+    const YAML::Node n = map[key];
+    if (!n) return;
+    try {
+      *out = n.as<T>();
+    } catch (const YAML::Exception&) {
+      throw std::runtime_error(where(n) + "perception." + key + ": expected a " +
+                               (std::is_same<T, std::string>::value ? "string" : std::is_integral<T>::value ? "whole number" : "number"));
+    }
+  }
+};
+
+}  // namespace
+
+DetectorConfig parse_detector_config(const std::string& yaml_text, const std::string& source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(source + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML (" + e.msg + ")");
+  }
+  DetectorConfig c;
+  if (!root || root.IsNull() || !root["perception"]) return c;
+  const YAML::Node p = root["perception"];
+  const Reader r{source};
+  if (!p.IsMap()) throw std::runtime_error(r.where(p) + "perception: expected a mapping");
+  const std::set<std::string> keys{
+      "algorithm", "block_size", "uniqueness_ratio", "speckle_window", "speckle_range", "max_lr_difference",
+      "min_depth_m", "max_depth_m", "cloud_stride", "plane_voxel_m", "plane_threshold_m", "max_table_tilt_deg",
+      "cut_min_m", "cut_max_m", "voxel_m", "cluster_tolerance_m", "min_cluster_points", "bolt_class",
+      "bolt_min_height_m", "bolt_max_height_m", "bolt_min_head_m", "bolt_max_head_m", "bolt_top_slab_m",
+      "fixture_class", "hue_min", "hue_max", "saturation_min", "value_min", "fixture_height_m", "fixture_min_area_px"};
+  for (const auto& kv : p) {
+    const auto key = kv.first.as<std::string>();
+    if (!keys.count(key)) throw std::runtime_error(r.where(kv.first) + "perception." + key + ": unknown key");
+  }
+  std::string algorithm = to_string(c.disparity.algorithm);
+  r.get(p, "algorithm", &algorithm);
+  try {
+    c.disparity.algorithm = parse_stereo_algorithm(algorithm);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(r.where(p["algorithm"]) + "perception.algorithm: " + e.what());
+  }
+  r.get(p, "block_size", &c.disparity.block_size);
+  r.get(p, "uniqueness_ratio", &c.disparity.uniqueness_ratio);
+  r.get(p, "speckle_window", &c.disparity.speckle_window);
+  r.get(p, "speckle_range", &c.disparity.speckle_range);
+  r.get(p, "max_lr_difference", &c.disparity.max_lr_difference);
+  r.get(p, "min_depth_m", &c.min_depth_m);
+  r.get(p, "max_depth_m", &c.max_depth_m);
+  r.get(p, "cloud_stride", &c.cloud_stride);
+  r.get(p, "plane_voxel_m", &c.plane_voxel_m);
+  r.get(p, "plane_threshold_m", &c.plane_threshold_m);
+  r.get(p, "max_table_tilt_deg", &c.max_table_tilt_deg);
+  r.get(p, "cut_min_m", &c.cut_min_m);
+  r.get(p, "cut_max_m", &c.cut_max_m);
+  r.get(p, "voxel_m", &c.voxel_m);
+  r.get(p, "cluster_tolerance_m", &c.cluster_tolerance_m);
+  r.get(p, "min_cluster_points", &c.min_cluster_points);
+  r.get(p, "bolt_class", &c.bolt_class);
+  r.get(p, "bolt_min_height_m", &c.bolt_min_height_m);
+  r.get(p, "bolt_max_height_m", &c.bolt_max_height_m);
+  r.get(p, "bolt_min_head_m", &c.bolt_min_head_m);
+  r.get(p, "bolt_max_head_m", &c.bolt_max_head_m);
+  r.get(p, "bolt_top_slab_m", &c.bolt_top_slab_m);
+  r.get(p, "fixture_class", &c.fixture_class);
+  r.get(p, "hue_min", &c.hue_min);
+  r.get(p, "hue_max", &c.hue_max);
+  r.get(p, "saturation_min", &c.saturation_min);
+  r.get(p, "value_min", &c.value_min);
+  r.get(p, "fixture_height_m", &c.fixture_height_m);
+  r.get(p, "fixture_min_area_px", &c.fixture_min_area_px);
+  try {
+    c.validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(source + ": " + e.what());
+  }
+  return c;
+}
+
+DetectorConfig load_detector_config(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("task file " + path + ": cannot open it");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_detector_config(ss.str(), path);
+}
+
+}  // namespace vfix::perception

@@ -1,0 +1,177 @@
+// vfix detect: the perception pipeline over every frame of a recorded dataset.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
+
+#include "commands.hpp"
+#include "vfix/perception/dataset.hpp"
+#include "vfix/perception/evaluation.hpp"
+#include "vfix/perception/part_detector.hpp"
+#include "vfix/perception/part_tracker.hpp"
+
+namespace vfix::tools {
+namespace {
+
+cv::Mat colour_disparity(const cv::Mat& disparity) {
+  double lo = 0, hi = 1;
+  cv::Mat valid = disparity == disparity;  // not NaN
+  cv::minMaxLoc(disparity, &lo, &hi, nullptr, nullptr, valid);
+  cv::Mat scaled, colour;
+  disparity.convertTo(scaled, CV_8U, 255.0 / std::max(1e-6, hi - lo), -lo * 255.0 / std::max(1e-6, hi - lo));
+  cv::applyColorMap(scaled, colour, cv::COLORMAP_TURBO);
+  colour.setTo(cv::Scalar(0, 0, 0), ~valid);
+  return colour;
+}
+
+cv::Mat overlay(const perception::FrameResult& r, const std::vector<int>& ids, const perception::StereoCalibration& c,
+                const std::optional<Eigen::Isometry3d>& pose) {
+  cv::Mat out = r.left_rect.channels() == 3 ? r.left_rect.clone() : cv::Mat();
+  if (out.empty()) cv::cvtColor(r.left_rect, out, cv::COLOR_GRAY2BGR);
+  if (!r.height_cut_mask.empty()) {
+    cv::Mat tint(out.size(), CV_8UC3, cv::Scalar(0, 200, 255));
+    cv::Mat dilated;
+    cv::dilate(r.height_cut_mask, dilated, cv::Mat());
+    cv::Mat blended;
+    cv::addWeighted(out, 0.6, tint, 0.4, 0, blended);
+    blended.copyTo(out, dilated);
+  }
+  const Eigen::Isometry3d T_camera_base = pose.value_or(Eigen::Isometry3d::Identity()).inverse();
+  for (std::size_t i = 0; i < r.detections.size(); ++i) {
+    const auto& d = r.detections[i];
+    const cv::Scalar colour = d.class_name == "fixture" ? cv::Scalar(255, 255, 0) : cv::Scalar(0, 255, 0);
+    cv::rectangle(out, d.image_box, colour, 2);
+    const Eigen::Vector3d p = T_camera_base * d.p_base;
+    const cv::Point px(static_cast<int>(c.focal_px() * p.x() / p.z() + c.left.P(0, 2)),
+                       static_cast<int>(c.focal_px() * p.y() / p.z() + c.left.P(1, 2)));
+    cv::drawMarker(out, px, cv::Scalar(0, 0, 255), cv::MARKER_CROSS, 14, 2);
+    cv::putText(out, d.class_name + " " + std::to_string(ids[i]), d.image_box.tl() + cv::Point(0, -6),
+                cv::FONT_HERSHEY_SIMPLEX, 0.6, colour, 2);
+  }
+  return out;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+std::function<int()> add_detect_command(CLI::App& app) {
+  struct Options {
+    std::string dataset, task, out;
+    int save_cloud = -1;
+    bool evaluate = false, no_images = false;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("detect", "Detect the task's parts in every frame of a recorded stereo dataset");
+  cmd->footer(
+      "Writes DIR/parts.csv (stamp,track_id,class,x,y,z; base frame, metres; one row per part detected in each frame),\n"
+      "DIR/timing.csv (per-stage milliseconds), DIR/overlay/NNNNNN.png and DIR/disparity/NNNNNN.png; prints a summary.\n"
+      "The dataset layout is documented in data/README.md; the task file's perception: section in README.");
+  cmd->add_option("DATASET", o->dataset, "Dataset folder")->required()->check(CLI::ExistingDirectory);
+  cmd->add_option("--task", o->task, "Task YAML file (its perception: section)")->check(CLI::ExistingFile);
+  cmd->add_option("--out", o->out, "Output folder")->required();
+  cmd->add_option("--save-cloud", o->save_cloud, "Also write frame N's base-frame cloud as DIR/cloud_NNNNNN.ply");
+  cmd->add_flag("--evaluate", o->evaluate, "Score against the dataset's ground_truth.csv (match radius 10 mm)");
+  cmd->add_flag("--no-images", o->no_images, "Skip the overlay and disparity images");
+  return [o]() {
+    namespace fs = std::filesystem;
+    const perception::Dataset ds = perception::load_dataset(o->dataset);
+    const perception::DetectorConfig config =
+        o->task.empty() ? perception::DetectorConfig{} : perception::load_detector_config(o->task);
+    if (o->evaluate && ds.ground_truth.empty()) {
+      throw std::runtime_error("detect --evaluate: " + o->dataset + " has no ground_truth.csv");
+    }
+    if (!ds.has_camera_poses) {
+      std::cerr << "detect: " << o->dataset << " has no camera_poses.txt: results are in the left camera's frame\n";
+    }
+    const fs::path out(o->out);
+    fs::create_directories(out);
+    if (!o->no_images) {
+      fs::create_directories(out / "overlay");
+      fs::create_directories(out / "disparity");
+    }
+    perception::PartDetector detector(ds.calibration, config);
+    perception::PartTracker tracker;
+    std::ofstream parts((out / "parts.csv").string()), timing((out / "timing.csv").string());
+    parts << "stamp,track_id,class,x,y,z\n";
+    timing << "stamp,rectify_ms,disparity_ms,cloud_ms,plane_ms,colour_ms,cut_ms,clusters_ms,tracking_ms,total_ms\n";
+    parts.precision(9);
+    std::vector<perception::ReportedPart> reported;
+    std::map<std::string, std::vector<double>> stage_ms;
+    std::map<std::string, int> found;
+    const auto start = std::chrono::steady_clock::now();
+    for (std::size_t k = 0; k < ds.frames.size(); ++k) {
+      const auto& frame = ds.frames[k];
+      const cv::Mat left = cv::imread(frame.left_path, cv::IMREAD_UNCHANGED), right = cv::imread(frame.right_path, cv::IMREAD_UNCHANGED);
+      if (left.empty()) throw std::runtime_error(frame.left_path + ": cannot read the image");
+      if (right.empty()) throw std::runtime_error(frame.right_path + ": cannot read the image");
+      perception::FrameResult r = detector.detect(left, right, frame.T_base_camera);
+      const auto t0 = std::chrono::steady_clock::now();
+      const std::vector<int> ids = tracker.update(r.detections);
+      const double tracking_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      if (!r.table_found) std::cerr << "\ndetect: frame " << k << ": no table plane found\n";
+      for (std::size_t i = 0; i < r.detections.size(); ++i) {
+        // The tracked (smoothed) position of the part this detection belongs to.
+        Eigen::Vector3d p = r.detections[i].p_base;
+        for (const auto& t : tracker.tracks())
+          if (t.id == ids[i]) p = t.p_base;
+        parts << frame.stamp_s << "," << ids[i] << "," << r.detections[i].class_name << "," << p.x() << "," << p.y()
+              << "," << p.z() << "\n";
+        reported.push_back({frame.stamp_s, ids[i], r.detections[i].class_name, p});
+        ++found[r.detections[i].class_name];
+      }
+      const auto& t = r.times;
+      const double total = t.total() + tracking_ms;
+      timing << frame.stamp_s << "," << t.rectify << "," << t.disparity << "," << t.cloud << "," << t.plane << ","
+             << t.colour << "," << t.cut << "," << t.clusters << "," << tracking_ms << "," << total << "\n";
+      for (const auto& [name, ms] : std::initializer_list<std::pair<const char*, double>>{
+               {"rectify", t.rectify}, {"disparity", t.disparity}, {"cloud", t.cloud}, {"plane", t.plane},
+               {"colour", t.colour}, {"cut", t.cut}, {"clusters", t.clusters}, {"tracking", tracking_ms}, {"total", total}}) {
+        stage_ms[name].push_back(ms);
+      }
+      if (!o->no_images) {
+        char name[32];
+        std::snprintf(name, sizeof name, "%06zu.png", k);
+        cv::imwrite((out / "overlay" / name).string(), overlay(r, ids, ds.calibration, frame.T_base_camera));
+        cv::imwrite((out / "disparity" / name).string(), colour_disparity(r.disparity));
+      }
+      if (static_cast<int>(k) == o->save_cloud) {
+        char name[32];
+        std::snprintf(name, sizeof name, "cloud_%06zu.ply", k);
+        detector.save_last_cloud((out / name).string());
+      }
+      const int width = 30, done = static_cast<int>((k + 1) * width / ds.frames.size());
+      std::cerr << "\rdetect [" << std::string(done, '#') << std::string(width - done, ' ') << "] " << k + 1 << "/"
+                << ds.frames.size() << std::flush;
+    }
+    std::cerr << '\n';
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::printf("detect: %zu frames of %s\n", ds.frames.size(), o->dataset.c_str());
+    for (const auto& [cls, n] : found) std::printf("  %-8s %d detections (%.1f per frame)\n", cls.c_str(), n, double(n) / ds.frames.size());
+    std::printf("  median ms per stage:");
+    for (const char* name : {"rectify", "disparity", "cloud", "plane", "colour", "cut", "clusters", "tracking", "total"}) {
+      std::printf(" %s %.1f", name, median(stage_ms[name]));
+    }
+    std::printf("\n  %.2f frames per second (with image I/O)\n", ds.frames.size() / seconds);
+    if (o->evaluate) {
+      for (const auto& [cls, s] : perception::evaluate_parts(reported, ds.ground_truth)) {
+        std::printf("  evaluate %-8s recall %.3f precision %.3f mean_error_mm %.2f max_error_mm %.2f (tp %d fp %d fn %d)\n",
+                    cls.c_str(), s.recall(), s.precision(), s.mean_error_m * 1000, s.max_error_m * 1000,
+                    s.true_positives, s.false_positives, s.false_negatives);
+      }
+    }
+    return 0;
+  };
+}
+
+}  // namespace vfix::tools
