@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <iostream>
 #include <opencv2/imgcodecs.hpp>
+#include <fstream>
 #include <random>
 #include <stdexcept>
 
@@ -18,6 +19,7 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
   struct Options {
     std::string out, size = "1292x964", format = "png";
     int frames = 3, move_at = -1;
+    bool keep_scene = false;
     unsigned seed = 1;
     double distance_min = 0.3, distance_max = 0.7, tilt_max_deg = 30.0, jitter_m = 0.01, jitter_deg = 2.0;
     drivers::StereoRigSpec rig;
@@ -26,8 +28,9 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("render-dataset", "Render a stereo dataset of a random table scene with ground truth");
   cmd->footer(
       "Writes the dataset layout of data/README.md: calib/left.yaml, calib/right.yaml, frames.csv, images/,\n"
-      "camera_poses.txt, ground_truth.csv (bolt head top centres and the fixture's hole, base frame), and\n"
-      "scene/ (the MJCF and meshes it was rendered from). Rendering: MuJoCo through Mesa, no display.");
+      "camera_poses.txt, ground_truth.csv (bolt head top centres and the fixture's hole, base frame, for the parts\n"
+      "both cameras see), render.txt (the command that made it) and, with --keep-scene, scene/ (the MJCF, meshes\n"
+      "and textures). Rendering: MuJoCo through Mesa, no display.");
   cmd->add_option("--out", o->out, "Output folder")->required();
   cmd->add_option("--frames", o->frames, "Number of frames")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--seed", o->seed, "Seed of the scene, camera and motion")->capture_default_str();
@@ -38,6 +41,7 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
   cmd->add_option("--distance-max", o->distance_max, "... most [m]")->capture_default_str();
   cmd->add_option("--tilt-max", o->tilt_max_deg, "Largest tilt of the optical axis from vertical [deg]")->capture_default_str();
   cmd->add_option("--format", o->format, "Image files: png, or jpg (quality 95)")->capture_default_str()->check(CLI::IsMember({"png", "jpg"}));
+  cmd->add_flag("--keep-scene", o->keep_scene, "Keep the MJCF, meshes and textures in DIR/scene/");
   cmd->add_option("--move-bolt-at", o->move_at, "Frame at which one bolt is moved elsewhere (-1: never)")->capture_default_str();
   return [o]() {
     char tail = 0;
@@ -56,8 +60,9 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
     const drivers::SceneRandomization randomization;
     drivers::SimScene scene = drivers::random_scene(randomization, rng);
-    const std::string xml =
-        drivers::write_scene_mjcf(scene, o->rig.width, o->rig.height, o->rig.fovy_deg, (out / "scene").string());
+    // The MJCF, meshes and textures go to a scratch folder unless asked for: a dataset stays small.
+    const fs::path scene_dir = o->keep_scene ? out / "scene" : fs::temp_directory_path() / ("vfix_scene_" + std::to_string(o->seed));
+    const std::string xml = drivers::write_scene_mjcf(scene, o->rig.width, o->rig.height, o->rig.fovy_deg, scene_dir.string());
     drivers::SimStereoCamera camera(xml, o->rig);
     const auto calib = o->rig.calibration();
     perception::write_ros_camera_info(calib.left, (out / "calib" / "left.yaml").string());
@@ -98,14 +103,46 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
       }
       frame.T_base_camera = T_base_camera;
       frames.push_back(frame);
-      for (const drivers::SimBolt& b : scene.bolts) truth.push_back({frame.stamp_s, b.id, "bolt", b.top_centre_base()});
-      truth.push_back({frame.stamp_s, scene.fixture.id, "fixture", scene.fixture.top_centre_base()});
+      // Ground truth lists the parts both cameras see: reference point inside both images, with a
+      // margin of a part's size (stereo cannot measure what only one camera sees).
+      auto seen_by_both = [&](const Eigen::Vector3d& p_base, double radius_m) {
+        for (const double shift : {0.0, o->rig.baseline_m}) {
+          const Eigen::Vector3d p = (T_base_camera * Eigen::Translation3d(shift, 0, 0)).inverse() * p_base;
+          if (p.z() <= 0) return false;
+          const double f = calib.focal_px(), margin = f * radius_m / p.z();
+          const double u = f * p.x() / p.z() + calib.left.P(0, 2), v = f * p.y() / p.z() + calib.left.P(1, 2);
+          if (u < margin || v < margin || u > o->rig.width - 1 - margin || v > o->rig.height - 1 - margin) return false;
+        }
+        return true;
+      };
+      for (const drivers::SimBolt& b : scene.bolts) {
+        if (seen_by_both(b.top_centre_base(), 0.5 * b.head_across_flats_m)) truth.push_back({frame.stamp_s, b.id, "bolt", b.top_centre_base()});
+      }
+      // The fixture is found from the left image and the table, so it counts when the left camera
+      // sees all of it.
+      const drivers::SimFixture& fx = scene.fixture;
+      bool fixture_in_view = true;
+      for (int corner = 0; corner < 8; ++corner) {
+        const Eigen::Vector3d local(((corner & 1) ? 0.5 : -0.5) * fx.size_x_m, ((corner & 2) ? 0.5 : -0.5) * fx.size_y_m,
+                                    (corner & 4) ? fx.size_z_m : 0.0);
+        const Eigen::Vector3d p = T_base_camera.inverse() *
+                                  (fx.p_bottom_base + Eigen::AngleAxisd(fx.yaw_rad, Eigen::Vector3d::UnitZ()) * local);
+        const double u = calib.focal_px() * p.x() / p.z() + calib.left.P(0, 2), v = calib.focal_px() * p.y() / p.z() + calib.left.P(1, 2);
+        fixture_in_view = fixture_in_view && p.z() > 0 && u >= 3 && v >= 3 && u <= o->rig.width - 4 && v <= o->rig.height - 4;
+      }
+      if (fixture_in_view) truth.push_back({frame.stamp_s, fx.id, "fixture", fx.top_centre_base()});
       std::cerr << "\rrender-dataset: frame " << k + 1 << "/" << o->frames << std::flush;
     }
     std::cerr << '\n';
     perception::write_frames_csv((out / "frames.csv").string(), frames, out.string());
     perception::write_camera_poses((out / "camera_poses.txt").string(), frames);
     perception::write_ground_truth((out / "ground_truth.csv").string(), truth);
+    if (!o->keep_scene) fs::remove_all(scene_dir);
+    std::ofstream((out / "render.txt").string())
+        << "vfix render-dataset --out " << o->out << " --frames " << o->frames << " --seed " << o->seed << " --size "
+        << o->size << " --format " << o->format << " --fovy " << o->rig.fovy_deg << " --baseline " << o->rig.baseline_m
+        << " --distance-min " << o->distance_min << " --distance-max " << o->distance_max << " --tilt-max "
+        << o->tilt_max_deg << " --move-bolt-at " << o->move_at << "\n";
     std::printf("render-dataset: %d frames of %dx%d, %zu bolts, 1 fixture, %zu distractors, table at z = %.3f m, "
                 "camera %.2f m away, tilted %.1f deg -> %s\n",
                 o->frames, o->rig.width, o->rig.height, scene.bolts.size(), scene.distractors.size(),

@@ -24,11 +24,14 @@ std::optional<ColourBlob> find_colour_blob(const cv::Mat& bgr, const DetectorCon
     }
   }
   if (best < 0 || best_area < c.fixture_min_area_px) return std::nullopt;
+  // A blob cut by the image border is not the whole silhouette: its footprint would be wrong.
+  const cv::Rect box = cv::boundingRect(contours[best]);
+  if (box.x <= 1 || box.y <= 1 || box.br().x >= bgr.cols - 1 || box.br().y >= bgr.rows - 1) return std::nullopt;
   ColourBlob blob;
   blob.mask = cv::Mat::zeros(bgr.size(), CV_8U);
   cv::drawContours(blob.mask, contours, best, cv::Scalar(255), cv::FILLED);  // fills the hole too
   cv::convexHull(contours[best], blob.hull);
-  blob.box = cv::boundingRect(contours[best]);
+  blob.box = box;
   blob.area_px = cv::countNonZero(blob.mask);
   return blob;
 }

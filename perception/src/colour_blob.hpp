@@ -24,7 +24,7 @@ struct ColourBlob {
 };
 
 /// HSV threshold, opening and closing, largest outer contour with its holes filled; none when
-/// no blob reaches fixture_min_area_px.
+/// no blob reaches fixture_min_area_px or the blob touches the image border (partly out of view).
 std::optional<ColourBlob> find_colour_blob(const cv::Mat& bgr, const DetectorConfig& config);
 
 }  // namespace vfix::perception

@@ -21,7 +21,7 @@ void DetectorConfig::validate() const {
   if (min_cluster_points < 1) fail("min_cluster_points must be >= 1");
   if (!(bolt_min_height_m > 0 && bolt_min_height_m < bolt_max_height_m)) fail("need 0 < bolt_min_height_m < bolt_max_height_m");
   if (!(bolt_min_head_m > 0 && bolt_min_head_m < bolt_max_head_m)) fail("need 0 < bolt_min_head_m < bolt_max_head_m");
-  if (!(bolt_top_slab_m > 0)) fail("bolt_top_slab_m must be > 0");
+  if (!(bolt_top_slab_m > 0 && bolt_shoulder_depth_m > bolt_top_slab_m)) fail("need 0 < bolt_top_slab_m < bolt_shoulder_depth_m");
   if (hue_min < 0 || hue_max > 180 || hue_min > hue_max) fail("need 0 <= hue_min <= hue_max <= 180");
   if (saturation_min < 0 || saturation_min > 255 || value_min < 0 || value_min > 255) fail("saturation_min, value_min: 0..255");
   if (!(fixture_height_m > 0)) fail("fixture_height_m must be > 0");
@@ -66,7 +66,7 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
       "algorithm", "block_size", "uniqueness_ratio", "speckle_window", "speckle_range", "max_lr_difference",
       "min_depth_m", "max_depth_m", "cloud_stride", "plane_voxel_m", "plane_threshold_m", "max_table_tilt_deg",
       "cut_min_m", "cut_max_m", "voxel_m", "cluster_tolerance_m", "min_cluster_points", "bolt_class",
-      "bolt_min_height_m", "bolt_max_height_m", "bolt_min_head_m", "bolt_max_head_m", "bolt_top_slab_m",
+      "bolt_min_height_m", "bolt_max_height_m", "bolt_min_head_m", "bolt_max_head_m", "bolt_top_slab_m", "bolt_shoulder_depth_m",
       "fixture_class", "hue_min", "hue_max", "saturation_min", "value_min", "fixture_height_m", "fixture_min_area_px"};
   for (const auto& kv : p) {
     const auto key = kv.first.as<std::string>();
@@ -101,6 +101,7 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
   r.get(p, "bolt_min_head_m", &c.bolt_min_head_m);
   r.get(p, "bolt_max_head_m", &c.bolt_max_head_m);
   r.get(p, "bolt_top_slab_m", &c.bolt_top_slab_m);
+  r.get(p, "bolt_shoulder_depth_m", &c.bolt_shoulder_depth_m);
   r.get(p, "fixture_class", &c.fixture_class);
   r.get(p, "hue_min", &c.hue_min);
   r.get(p, "hue_max", &c.hue_max);

@@ -313,6 +313,15 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
         extent = std::max(extent, 2.0 * along);
       }
       if (extent < cfg.bolt_min_head_m || extent > cfg.bolt_max_head_m) continue;
+      // A head has vertical sides: just below the top the part is no wider than the head. A ball
+      // or a dome has a small flat-looking cap but widens quickly below it.
+      double shoulder = 0;
+      for (std::size_t k = 0; k < cluster.indices.size(); ++k) {
+        if (heights[k] < top - cfg.bolt_shoulder_depth_m) continue;
+        const Vector3d d = voxels->points[cluster.indices[k]].getVector3fMap().cast<double>() - centre;
+        shoulder = std::max(shoulder, 2.0 * std::hypot(d.dot(e1), d.dot(e2)));
+      }
+      if (shoulder > cfg.bolt_max_head_m) continue;
       Detection det;
       det.class_name = cfg.bolt_class;
       // On the top face: the slab's centroid, lifted onto the median top height.

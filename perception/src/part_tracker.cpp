@@ -7,7 +7,7 @@
 namespace vfix::perception {
 
 PartTracker::PartTracker(const TrackerConfig& config) : config_(config) {
-  if (!(config.gate_m > 0) || !(config.smoothing > 0 && config.smoothing <= 1) || config.confirm_after < 1 ||
+  if (!(config.gate_m > 0) || !(config.smoothing > 0 && config.smoothing <= 1) || !(config.jump_m > 0) || config.confirm_after < 1 ||
       config.drop_after_misses < 1) {
     throw std::invalid_argument("PartTracker: gate > 0, 0 < smoothing <= 1, confirm_after >= 1, drop_after_misses >= 1");
   }
@@ -28,7 +28,8 @@ std::vector<int> PartTracker::update(const std::vector<Detection>& detections) {
     if (track_used[t] || ids[d] >= 0) continue;
     track_used[t] = true;
     Track& track = tracks_[t];
-    track.p_base += config_.smoothing * (detections[d].p_base - track.p_base);
+    const bool moved = dist > config_.jump_m;
+    track.p_base += (moved ? 1.0 : config_.smoothing) * (detections[d].p_base - track.p_base);
     ++track.hits;
     track.misses = 0;
     track.confirmed = track.confirmed || track.hits >= config_.confirm_after;

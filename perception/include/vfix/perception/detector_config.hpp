@@ -29,6 +29,7 @@ struct DetectorConfig {
   double bolt_min_height_m = 0.025, bolt_max_height_m = 0.066;
   double bolt_min_head_m = 0.008, bolt_max_head_m = 0.025;  ///< Largest horizontal extent of the top.
   double bolt_top_slab_m = 0.0012;  ///< Points this close to the top's height are the top face.
+  double bolt_shoulder_depth_m = 0.006;  ///< Down to this far below the top, no wider than a head.
 
   // The colour-marked fixture: an HSV blob (OpenCV ranges: H 0-180, S and V 0-255), a vertical
   // prism of known height standing on the table, referenced at the centre of its top face.

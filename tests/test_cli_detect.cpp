@@ -1,0 +1,105 @@
+// `vfix detect` end to end on the bundled datasets: the accuracy the perception issue asks for.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "cli_runner.hpp"
+
+namespace {
+
+using vfix::test::run_vfix;
+
+struct ClassLine {
+  double recall = NAN, precision = NAN, mean_mm = NAN, max_mm = NAN;
+};
+
+// Parses "evaluate <class> recall R precision P mean_error_mm M max_error_mm X ..." lines.
+std::map<std::string, ClassLine> evaluation(const std::string& out) {
+  std::map<std::string, ClassLine> lines;
+  std::istringstream in(out);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream words(line);
+    std::string w, cls, k;
+    if (!(words >> w) || w != "evaluate" || !(words >> cls)) continue;
+    ClassLine c;
+    while (words >> k) {
+      double v;
+      if (k == "recall" && words >> v) c.recall = v;
+      if (k == "precision" && words >> v) c.precision = v;
+      if (k == "mean_error_mm" && words >> v) c.mean_mm = v;
+      if (k == "max_error_mm" && words >> v) c.max_mm = v;
+    }
+    lines[cls] = c;
+  }
+  return lines;
+}
+
+class BundledDataset : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(BundledDataset, FindsEveryPartWithinTheIssuesErrors) {
+  const std::string dataset = std::string(VFIX_DATA_DIR) + "/datasets/" + GetParam();
+  const auto out = std::filesystem::temp_directory_path() / ("vfix_detect_" + GetParam());
+  std::filesystem::remove_all(out);
+  const auto r = run_vfix("detect " + dataset + " --out " + out.string() + " --evaluate");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto scores = evaluation(r.out);
+  ASSERT_TRUE(scores.count("bolt") && scores.count("fixture")) << r.out;
+  EXPECT_EQ(scores.at("bolt").recall, 1.0) << r.out;
+  EXPECT_EQ(scores.at("bolt").precision, 1.0) << r.out;
+  EXPECT_LE(scores.at("bolt").mean_mm, 1.0) << r.out;
+  EXPECT_EQ(scores.at("fixture").recall, 1.0) << r.out;
+  EXPECT_EQ(scores.at("fixture").precision, 1.0) << r.out;
+  EXPECT_LE(scores.at("fixture").mean_mm, 2.0) << r.out;
+
+  // The files the issue names.
+  std::ifstream parts(out / "parts.csv"), timing(out / "timing.csv");
+  std::string header;
+  std::getline(parts, header);
+  EXPECT_EQ(header, "stamp,track_id,class,x,y,z");
+  std::getline(timing, header);
+  EXPECT_EQ(header.rfind("stamp,", 0), 0u);
+  EXPECT_NE(header.find("disparity_ms"), std::string::npos);
+  EXPECT_NE(header.find("total_ms"), std::string::npos);
+  int timing_rows = 0;
+  for (std::string row; std::getline(timing, row);) ++timing_rows;
+  EXPECT_EQ(timing_rows, 3);
+  EXPECT_TRUE(std::filesystem::exists(out / "overlay" / "000000.png"));
+  EXPECT_TRUE(std::filesystem::exists(out / "disparity" / "000002.png"));
+}
+
+// In every bundled dataset bolt 1 is moved before the third frame: its track jumps with it, the
+// other parts keep their ids over all frames.
+TEST_P(BundledDataset, TrackIdsAreStableAndFollowAMovedBolt) {
+  const std::string dataset = std::string(VFIX_DATA_DIR) + "/datasets/" + GetParam();
+  const auto out = std::filesystem::temp_directory_path() / ("vfix_track_" + GetParam());
+  const auto r = run_vfix("detect " + dataset + " --out " + out.string() + " --no-images");
+  ASSERT_EQ(r.status, 0) << r.out;
+  std::ifstream parts(out / "parts.csv");
+  std::string row;
+  std::getline(parts, row);
+  std::map<double, std::map<int, std::string>> ids_by_stamp;  // stamp -> track id -> class
+  while (std::getline(parts, row)) {
+    std::istringstream in(row);
+    std::string stamp, id, cls;
+    std::getline(in, stamp, ',');
+    std::getline(in, id, ',');
+    std::getline(in, cls, ',');
+    ids_by_stamp[std::stod(stamp)][std::stoi(id)] = cls;
+  }
+  ASSERT_EQ(ids_by_stamp.size(), 3u);
+  const auto& first = ids_by_stamp.begin()->second;
+  const auto& second = std::next(ids_by_stamp.begin())->second;
+  EXPECT_EQ(first, second) << "the same parts under the same ids in frames 0 and 1";
+  int kept = 0;
+  for (const auto& [id, cls] : ids_by_stamp.rbegin()->second) kept += first.count(id);
+  EXPECT_GE(kept, static_cast<int>(first.size()) - 1) << "at most the moved bolt changes id";
+}
+
+INSTANTIATE_TEST_SUITE_P(Data, BundledDataset, ::testing::Values("table_a", "close_b", "tilted_c"));
+
+}  // namespace
