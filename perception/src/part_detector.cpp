@@ -14,6 +14,7 @@
 #include <pcl/segmentation/sac_segmentation.h>
 
 #include <algorithm>
+#include <optional>
 #include <chrono>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
@@ -77,7 +78,53 @@ struct PartDetector::Impl {
   }
 
   Impl(const StereoCalibration& c, const DetectorConfig& config)
-      : calib(c), cfg(config), rectifier(c), matcher(banded(c, config)) {}
+      : calib(c), cfg(config), rectifier(c), matcher(banded(c, config)), full_band(matcher.config()) {}
+
+  DisparityConfig full_band;                 // from the configured depth range
+  std::optional<Eigen::Vector4d> last_table;  // base frame, from the previous frame
+
+  // The disparity band of the work volume (heights from just below the table to above the cut)
+  // as this frame sees it, when the table is known from the previous frame: the depth range of a
+  // grid of pixel rays between those two planes. Falls back to the full band.
+  void choose_band(const Eigen::Isometry3d& T) {
+    DisparityConfig want = full_band;
+    if (last_table) {
+      const Vector3d n = last_table->head<3>();
+      const double d = (*last_table)[3];
+      const double fb = calib.focal_px() * calib.baseline_m();
+      double lo = 1e9, hi = 0;
+      bool ok = true;
+      const int w = calib.left.image_size.width, h = calib.left.image_size.height;
+      for (int i = 0; i <= 8 && ok; ++i)
+        for (int j = 0; j <= 8 && ok; ++j) {
+          Vector3d o, dir;
+          pixel_ray(T, (w - 1) * i / 8.0, (h - 1) * j / 8.0, &o, &dir);
+          const double denom = n.dot(dir);
+          if (denom > -1e-3) {  // this ray never meets the table in front of the camera
+            ok = false;
+            break;
+          }
+          for (const double height : {-kBandBelowTable, cfg.cut_max_m + kBandAboveCut}) {
+            const double t = (height - d - n.dot(o)) / denom;
+            const double depth = t * dir.dot(T.linear().col(2));
+            if (depth <= 0) ok = false;
+            lo = std::min(lo, fb / depth);
+            hi = std::max(hi, fb / depth);
+          }
+        }
+      if (ok) {
+        want.min_disparity = std::max(full_band.min_disparity, static_cast<int>(std::floor(lo)) - kBandMarginPx);
+        const int top = std::min(full_band.min_disparity + full_band.num_disparities, static_cast<int>(std::ceil(hi)) + kBandMarginPx);
+        want.num_disparities = std::max(16, (top - want.min_disparity + 15) / 16 * 16);
+      }
+    }
+    const DisparityConfig& have = matcher.config();
+    if (want.min_disparity != have.min_disparity || want.num_disparities != have.num_disparities) {
+      matcher = DisparityMatcher(want);
+    }
+  }
+  static constexpr double kBandBelowTable = 0.02, kBandAboveCut = 0.01;
+  static constexpr int kBandMarginPx = 8;
 
   // Ray through pixel (u, v) of the rectified left image, in the base frame.
   void pixel_ray(const Eigen::Isometry3d& T, double u, double v, Vector3d* origin, Vector3d* dir) const {
@@ -104,6 +151,8 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
   s.rectifier.rectify(left_raw, right_raw, &out.left_rect, &right_rect);
   out.times.rectify = clock.lap();
 
+  s.choose_band(T);
+  out.disparity_band_px = {s.matcher.config().min_disparity, s.matcher.config().num_disparities};
   out.disparity = s.matcher.compute(out.left_rect, right_rect);
   out.times.disparity = clock.lap();
 
@@ -149,11 +198,14 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
 
   // Table plane: RANSAC on a voxelized copy, normal oriented towards the camera.
   {
+    // Every 4th point in both directions is plenty for a plane filling most of the view.
     pcl::PointCloud<pcl::PointXYZ>::Ptr xyz(new pcl::PointCloud<pcl::PointXYZ>);
-    xyz->reserve(cloud.size() / 4);
-    for (const auto& p : cloud.points) {
-      if (std::isfinite(p.x)) xyz->push_back(pcl::PointXYZ(p.x, p.y, p.z));
-    }
+    xyz->reserve(cloud.size() / 16);
+    for (std::uint32_t r = 0; r < cloud.height; r += 4)
+      for (std::uint32_t c = 0; c < cloud.width; c += 4) {
+        const auto& p = cloud.points[r * cloud.width + c];
+        if (std::isfinite(p.x)) xyz->push_back(pcl::PointXYZ(p.x, p.y, p.z));
+      }
     pcl::PointCloud<pcl::PointXYZ>::Ptr sparse(new pcl::PointCloud<pcl::PointXYZ>);
     pcl::VoxelGrid<pcl::PointXYZ> grid;
     grid.setInputCloud(xyz);
@@ -188,7 +240,11 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
     }
   }
   out.times.plane = clock.lap();
-  if (!out.table_found) return out;
+  if (!out.table_found) {
+    s.last_table.reset();
+    return out;
+  }
+  s.last_table = out.table_plane_base;
   const Vector3d n = out.table_plane_base.head<3>();
   const double plane_d = out.table_plane_base[3];
   Vector3d e1, e2;

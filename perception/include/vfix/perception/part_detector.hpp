@@ -33,6 +33,7 @@ struct FrameResult {
   Eigen::Vector4d table_plane_base = Eigen::Vector4d::Zero();  ///< n.x + d = 0, n up (towards the camera).
   cv::Mat left_rect;                  ///< For overlays.
   cv::Mat disparity;                  ///< CV_32F [px], NaN where none.
+  cv::Vec2i disparity_band_px;        ///< Smallest disparity and count searched in this frame.
   cv::Mat height_cut_mask;            ///< CV_8U, 255 where a point lies in the height band.
   std::vector<Eigen::Vector3f> cut_points_base;  ///< The height-cut cloud (for the occupancy octree).
 };
@@ -45,7 +46,8 @@ class PartDetector {
   PartDetector& operator=(const PartDetector&) = delete;
 
   /// T_base_camera: the left optical frame in the base frame; without it results are in the
-  /// camera frame and the table's "up" is its normal towards the camera.
+  /// camera frame and the table's "up" is its normal towards the camera. After a frame with a
+  /// table, the next frame searches only the disparities of the work volume above that table.
   FrameResult detect(const cv::Mat& left_raw, const cv::Mat& right_raw, const std::optional<Eigen::Isometry3d>& T_base_camera);
 
   /// Writes the last frame's base-frame cloud (PLY or PCD by extension).
