@@ -31,3 +31,8 @@ vfix_test(test_perception
   LIBS vfix::perception vfix_test_support opencv_imgproc opencv_imgcodecs opencv_calib3d)
 # Real images shipped by Debian's opencv-doc (installed by scripts/install-deps.sh).
 target_compile_definitions(test_perception PRIVATE VFIX_OPENCV_DATA="${VFIX_OPENCV_DATA}")
+
+vfix_benchmark(vfix_bench_perception
+  SOURCES bench/bench_perception.cpp
+  LIBS vfix::perception opencv_imgcodecs opencv_imgproc opencv_calib3d)
+target_compile_definitions(vfix_bench_perception PRIVATE VFIX_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
