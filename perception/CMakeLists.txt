@@ -5,6 +5,7 @@ add_library(vfix_perception
   src/dataset.cpp
   src/detector_config.cpp
   src/evaluation.cpp
+  src/geometry.cpp
   src/disparity.cpp
   src/part_detector.cpp
   src/part_tracker.cpp

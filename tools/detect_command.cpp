@@ -37,7 +37,8 @@ cv::Mat overlay(const perception::FrameResult& r, const std::vector<int>& ids, c
   if (!r.height_cut_mask.empty()) {
     cv::Mat tint(out.size(), CV_8UC3, cv::Scalar(0, 200, 255));
     cv::Mat dilated;
-    cv::dilate(r.height_cut_mask, dilated, cv::Mat());
+    cv::resize(r.height_cut_mask, dilated, out.size(), 0, 0, cv::INTER_NEAREST);
+    cv::dilate(dilated, dilated, cv::Mat());
     cv::Mat blended;
     cv::addWeighted(out, 0.6, tint, 0.4, 0, blended);
     blended.copyTo(out, dilated);
@@ -104,7 +105,7 @@ std::function<int()> add_detect_command(CLI::App& app) {
     perception::PartTracker tracker;
     std::ofstream parts((out / "parts.csv").string()), timing((out / "timing.csv").string());
     parts << "stamp,track_id,class,x,y,z\n";
-    timing << "stamp,rectify_ms,disparity_ms,cloud_ms,plane_ms,colour_ms,cut_ms,clusters_ms,tracking_ms,total_ms\n";
+    timing << "stamp,rectify_ms,disparity_ms,cloud_ms,plane_ms,colour_ms,cut_ms,clusters_ms,refine_ms,tracking_ms,total_ms\n";
     parts.precision(9);
     std::vector<perception::ReportedPart> reported;
     std::map<std::string, std::vector<double>> stage_ms;
@@ -133,10 +134,11 @@ std::function<int()> add_detect_command(CLI::App& app) {
       const auto& t = r.times;
       const double total = t.total() + tracking_ms;
       timing << frame.stamp_s << "," << t.rectify << "," << t.disparity << "," << t.cloud << "," << t.plane << ","
-             << t.colour << "," << t.cut << "," << t.clusters << "," << tracking_ms << "," << total << "\n";
+             << t.colour << "," << t.cut << "," << t.clusters << "," << t.refine << "," << tracking_ms << "," << total << "\n";
       for (const auto& [name, ms] : std::initializer_list<std::pair<const char*, double>>{
                {"rectify", t.rectify}, {"disparity", t.disparity}, {"cloud", t.cloud}, {"plane", t.plane},
-               {"colour", t.colour}, {"cut", t.cut}, {"clusters", t.clusters}, {"tracking", tracking_ms}, {"total", total}}) {
+               {"colour", t.colour}, {"cut", t.cut}, {"clusters", t.clusters}, {"refine", t.refine},
+               {"tracking", tracking_ms}, {"total", total}}) {
         stage_ms[name].push_back(ms);
       }
       if (!o->no_images) {
@@ -159,7 +161,7 @@ std::function<int()> add_detect_command(CLI::App& app) {
     std::printf("detect: %zu frames of %s\n", ds.frames.size(), o->dataset.c_str());
     for (const auto& [cls, n] : found) std::printf("  %-8s %d detections (%.1f per frame)\n", cls.c_str(), n, double(n) / ds.frames.size());
     std::printf("  median ms per stage:");
-    for (const char* name : {"rectify", "disparity", "cloud", "plane", "colour", "cut", "clusters", "tracking", "total"}) {
+    for (const char* name : {"rectify", "disparity", "cloud", "plane", "colour", "cut", "clusters", "refine", "tracking", "total"}) {
       std::printf(" %s %.1f", name, median(stage_ms[name]));
     }
     std::printf("\n  %.2f frames per second (with image I/O)\n", ds.frames.size() / seconds);

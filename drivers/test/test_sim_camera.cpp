@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
+#include <unistd.h>
 
 #include "vfix/drivers/sim_scene.hpp"
 #include "vfix/drivers/sim_stereo_camera.hpp"
@@ -26,7 +27,8 @@ const Rendered& rendered() {
     out.scene = random_scene(SceneRandomization{}, rng);
     out.rig.width = 640;
     out.rig.height = 480;
-    const auto dir = std::filesystem::temp_directory_path() / "vfix_test_sim_scene";
+    // Per process: CTest runs each test of this file in a process of its own, in parallel.
+    const auto dir = std::filesystem::temp_directory_path() / ("vfix_test_sim_scene_" + std::to_string(::getpid()));
     const std::string xml = write_scene_mjcf(out.scene, out.rig.width, out.rig.height, out.rig.fovy_deg, dir.string());
     SimStereoCamera camera(xml, out.rig);
     const Eigen::Vector3d target(out.scene.table_centre_xy.x(), out.scene.table_centre_xy.y(), out.scene.table_height_m);

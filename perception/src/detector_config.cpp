@@ -14,7 +14,7 @@ void DetectorConfig::validate() const {
   disparity.validate();
   auto fail = [](const std::string& m) { throw std::invalid_argument("perception: " + m); };
   if (!(min_depth_m > 0 && min_depth_m < max_depth_m)) fail("need 0 < min_depth_m < max_depth_m");
-  if (cloud_stride < 1) fail("cloud_stride must be >= 1");
+  if (coarse_scale < 1 || coarse_scale > 4) fail("coarse_scale must be 1..4");
   if (!(plane_voxel_m > 0 && plane_threshold_m > 0)) fail("plane_voxel_m and plane_threshold_m must be > 0");
   if (!(cut_min_m >= 0 && cut_min_m < cut_max_m)) fail("need 0 <= cut_min_m < cut_max_m");
   if (!(voxel_m > 0 && cluster_tolerance_m > voxel_m)) fail("need 0 < voxel_m < cluster_tolerance_m");
@@ -64,7 +64,7 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
   if (!p.IsMap()) throw std::runtime_error(r.where(p) + "perception: expected a mapping");
   const std::set<std::string> keys{
       "algorithm", "block_size", "uniqueness_ratio", "speckle_window", "speckle_range", "max_lr_difference",
-      "min_depth_m", "max_depth_m", "cloud_stride", "plane_voxel_m", "plane_threshold_m", "max_table_tilt_deg",
+      "min_depth_m", "max_depth_m", "coarse_scale", "plane_voxel_m", "plane_threshold_m", "max_table_tilt_deg",
       "cut_min_m", "cut_max_m", "voxel_m", "cluster_tolerance_m", "min_cluster_points", "bolt_class",
       "bolt_min_height_m", "bolt_max_height_m", "bolt_min_head_m", "bolt_max_head_m", "bolt_top_slab_m", "bolt_shoulder_depth_m",
       "fixture_class", "hue_min", "hue_max", "saturation_min", "value_min", "fixture_height_m", "fixture_min_area_px"};
@@ -86,7 +86,7 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
   r.get(p, "max_lr_difference", &c.disparity.max_lr_difference);
   r.get(p, "min_depth_m", &c.min_depth_m);
   r.get(p, "max_depth_m", &c.max_depth_m);
-  r.get(p, "cloud_stride", &c.cloud_stride);
+  r.get(p, "coarse_scale", &c.coarse_scale);
   r.get(p, "plane_voxel_m", &c.plane_voxel_m);
   r.get(p, "plane_threshold_m", &c.plane_threshold_m);
   r.get(p, "max_table_tilt_deg", &c.max_table_tilt_deg);

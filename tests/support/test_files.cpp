@@ -3,11 +3,13 @@
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
+#include <unistd.h>
 
 namespace vfix::test {
 
 std::string write_temp_file(const std::string& name, const std::string& text) {
-  const auto dir = std::filesystem::temp_directory_path() / "vfix_tests";
+  // One folder per process: CTest runs tests in parallel processes that may write the same name.
+  const auto dir = std::filesystem::temp_directory_path() / ("vfix_tests_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string path = (dir / name).string();
   std::ofstream out(path);

@@ -11,7 +11,9 @@ struct DetectorConfig {
   DisparityConfig disparity;  ///< num/min disparities are overridden by the depth band below.
   double min_depth_m = 0.2;   ///< The work volume's depth band seen by the camera [m]: it sets the
   double max_depth_m = 1.0;   ///< disparity band f * B / [max, min].
-  int cloud_stride = 1;       ///< Use every n-th pixel in both directions for the cloud.
+  /// Disparity, cloud, plane and clusters run on images reduced by this factor; each bolt's top
+  /// is then measured again at full resolution in a small region with a narrow band.
+  int coarse_scale = 2;
 
   // Table plane and height cut (heights along the table's normal) [m].
   double plane_voxel_m = 0.006;
@@ -26,7 +28,7 @@ struct DetectorConfig {
 
   // Bolts: standing clusters of this height with a head of this width.
   std::string bolt_class = "bolt";
-  double bolt_min_height_m = 0.025, bolt_max_height_m = 0.066;
+  double bolt_min_height_m = 0.025, bolt_max_height_m = 0.064;
   double bolt_min_head_m = 0.008, bolt_max_head_m = 0.025;  ///< Largest horizontal extent of the top.
   double bolt_top_slab_m = 0.0012;  ///< Points this close to the top's height are the top face.
   double bolt_shoulder_depth_m = 0.006;  ///< Down to this far below the top, no wider than a head.

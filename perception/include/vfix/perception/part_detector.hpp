@@ -22,8 +22,8 @@ struct Detection {
 
 /// Wall time of each stage [ms] of one frame.
 struct StageTimes {
-  double rectify = 0, disparity = 0, cloud = 0, plane = 0, cut = 0, clusters = 0, colour = 0;
-  double total() const { return rectify + disparity + cloud + plane + cut + clusters + colour; }
+  double rectify = 0, disparity = 0, cloud = 0, plane = 0, cut = 0, clusters = 0, colour = 0, refine = 0;
+  double total() const { return rectify + disparity + cloud + plane + cut + clusters + colour + refine; }
 };
 
 struct FrameResult {
@@ -32,9 +32,9 @@ struct FrameResult {
   bool table_found = false;
   Eigen::Vector4d table_plane_base = Eigen::Vector4d::Zero();  ///< n.x + d = 0, n up (towards the camera).
   cv::Mat left_rect;                  ///< For overlays.
-  cv::Mat disparity;                  ///< CV_32F [px], NaN where none.
-  cv::Vec2i disparity_band_px;        ///< Smallest disparity and count searched in this frame.
-  cv::Mat height_cut_mask;            ///< CV_8U, 255 where a point lies in the height band.
+  cv::Mat disparity;                  ///< CV_32F, full-resolution pixels, on the coarse grid; NaN where none.
+  cv::Vec2i disparity_band_px;        ///< Smallest disparity and count searched (full resolution).
+  cv::Mat height_cut_mask;            ///< CV_8U on the coarse grid, 255 where a point lies in the height band.
   std::vector<Eigen::Vector3f> cut_points_base;  ///< The height-cut cloud (for the occupancy octree).
 };
 
