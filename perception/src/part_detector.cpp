@@ -158,8 +158,14 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
     DisparityConfig c = cfg.disparity;
     c.min_disparity = band[0] / k;
     c.num_disparities = round_up_16((band[1] + k - 1) / k - c.min_disparity);
-    if (!s.coarse || s.coarse->config().min_disparity != c.min_disparity ||
-        s.coarse->config().num_disparities != c.num_disparities) {
+    // Keep the matcher (and its buffers) while its band still covers the one wanted and is not
+    // much wider: a small camera motion should not cost a reallocation.
+    const bool covers = s.coarse && s.coarse->config().min_disparity <= c.min_disparity &&
+                        s.coarse->config().min_disparity + s.coarse->config().num_disparities >= c.min_disparity + c.num_disparities &&
+                        s.coarse->config().num_disparities <= c.num_disparities + 16;
+    if (!covers) {
+      c.min_disparity = std::max(0, c.min_disparity - 4);  // some room for the next frames
+      c.num_disparities += 16;
       s.coarse.emplace(c);
     }
   }
