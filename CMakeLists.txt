@@ -32,7 +32,7 @@ find_package(Threads REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(mujoco REQUIRED)
 # Only the components perception links; PCL_LIBRARIES would drag in VTK, Qt and OpenNI.
-find_package(PCL 1.13 REQUIRED COMPONENTS common filters search kdtree sample_consensus segmentation io)
+find_package(PCL 1.13 REQUIRED COMPONENTS common filters search kdtree sample_consensus segmentation io features registration)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMesa REQUIRED IMPORTED_TARGET osmesa)
 
