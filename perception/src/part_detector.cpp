@@ -66,7 +66,7 @@ struct PartDetector::Impl {
   pcl::PointCloud<pcl::PointXYZRGB> last_cloud;
 
   static constexpr double kBandBelowTable = 0.02, kBandAboveCut = 0.01;
-  static constexpr int kBandMarginPx = 8;
+  static constexpr int kBandMarginPx = 6;
   static constexpr double kCoarseSlack = 1.4;
 
   Impl(const StereoCalibration& c, const DetectorConfig& config) : calib(c), cfg(config), rectifier(c) {
@@ -117,18 +117,26 @@ struct PartDetector::Impl {
             std::min(full[1], static_cast<int>(std::ceil(hi)) + kBandMarginPx)};
   }
 
-  // Full-resolution disparity of a region of the left image, over a band [lo, hi]: both images are
-  // cropped to the region widened left by the band, so only the matches it needs are searched.
+  // Full-resolution disparity of a region of the left image over a band [lo, hi]. The right crop
+  // is shifted left by lo, so the matcher searches 0..hi-lo and needs only that much extra width
+  // (OpenCV leaves the first num_disparities columns of its input without a value).
   cv::Mat region_disparity(const cv::Mat& left_grey, const cv::Mat& right_grey, const cv::Rect& roi, int lo, int hi) const {
     DisparityConfig c = cfg.disparity;
-    c.min_disparity = std::max(0, lo);
-    c.num_disparities = round_up_16(hi - c.min_disparity);
+    c.min_disparity = 0;
+    c.num_disparities = round_up_16(hi - std::max(0, lo));
     c.pad_left_border = false;
-    const int x0 = std::max(0, roi.x - c.min_disparity - c.num_disparities);
-    const cv::Rect crop(x0, roi.y, roi.br().x - x0, roi.height);
+    const int shift = std::max(0, lo);
+    cv::Mat out(roi.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+    const int x0 = std::max(shift, roi.x - c.num_disparities);  // the right crop starts at x0 - shift >= 0
+    if (x0 >= roi.br().x) return out;  // every match of this region lies left of the right image
+    const cv::Rect left_crop(x0, roi.y, roi.br().x - x0, roi.height);
+    const cv::Rect right_crop(x0 - shift, roi.y, left_crop.width, roi.height);
     DisparityMatcher matcher(c);
-    const cv::Mat d = matcher.compute(left_grey(crop), right_grey(crop));
-    return d.colRange(roi.x - x0, d.cols).clone();
+    cv::Mat d = matcher.compute(left_grey(left_crop), right_grey(right_crop));
+    d += static_cast<float>(shift);  // NaN stays NaN
+    const int first = std::max(roi.x, x0);  // image column of the first region column computed
+    d.colRange(first - x0, d.cols).copyTo(out.colRange(first - roi.x, out.cols));
+    return out;
   }
 };
 
@@ -162,9 +170,10 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
     // much wider: a small camera motion should not cost a reallocation.
     const bool covers = s.coarse && s.coarse->config().min_disparity <= c.min_disparity &&
                         s.coarse->config().min_disparity + s.coarse->config().num_disparities >= c.min_disparity + c.num_disparities &&
-                        s.coarse->config().num_disparities <= c.num_disparities + 16;
+                        s.coarse->config().num_disparities <= c.num_disparities + 32;  // hysteresis: shrink late
     if (!covers) {
-      c.min_disparity = std::max(0, c.min_disparity - 4);  // some room for the next frames
+      // Room for the next frames' motion: a new matcher costs a reallocation of its buffers.
+      c.min_disparity = std::max(0, c.min_disparity - 8);
       c.num_disparities += 16;
       s.coarse.emplace(c);
     }
@@ -214,10 +223,11 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
   }
   out.times.cloud = clock.lap();
 
-  // Table plane: RANSAC on a strided, voxelized copy, normal oriented towards the camera.
+  // Table plane: RANSAC on a strided (every 8th full-resolution pixel), voxelized copy, normal
+  // oriented towards the camera; plenty for a plane that fills most of the view.
   {
     pcl::PointCloud<pcl::PointXYZ>::Ptr xyz(new pcl::PointCloud<pcl::PointXYZ>);
-    const std::uint32_t stride = static_cast<std::uint32_t>(std::max(1, 4 / k));
+    const std::uint32_t stride = static_cast<std::uint32_t>(std::max(1, 8 / k));
     for (std::uint32_t r = 0; r < cloud.height; r += stride)
       for (std::uint32_t c = 0; c < cloud.width; c += stride) {
         const auto& p = cloud.points[r * cloud.width + c];

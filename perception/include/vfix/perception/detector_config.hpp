@@ -22,7 +22,7 @@ struct DetectorConfig {
   double cut_min_m = 0.004, cut_max_m = 0.12;
 
   // Clusters.
-  double voxel_m = 0.002;
+  double voxel_m = 0.003;  ///< Of the coarse clusters (the tops are measured at full resolution).
   double cluster_tolerance_m = 0.005;
   int min_cluster_points = 15;
 
