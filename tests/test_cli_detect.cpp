@@ -7,7 +7,12 @@
 #include <map>
 #include <sstream>
 
+#include <octomap/OcTree.h>
+
 #include "cli_runner.hpp"
+#include "vfix/constraints/fixture_set.hpp"
+#include "vfix/constraints/occupancy.hpp"
+#include "vfix/perception/dataset.hpp"
 
 namespace {
 
@@ -101,5 +106,45 @@ TEST_P(BundledDataset, TrackIdsAreStableAndFollowAMovedBolt) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Data, BundledDataset, ::testing::Values("table_a", "close_b", "tilted_c"));
+
+}  // namespace
+
+namespace {
+
+// The occupancy octree of the scene above the table: occupied where the parts and the distractors
+// stand, and, once the known parts are cut out, a repulsive fixture from the distractors only.
+TEST(CliDetectOctree, WritesTheSceneAboveTheTable) {
+  const std::string dataset = std::string(VFIX_DATA_DIR) + "/datasets/tilted_c";
+  const auto out = std::filesystem::temp_directory_path() / "vfix_detect_octree";
+  std::filesystem::remove_all(out);
+  const auto r = vfix::test::run_vfix("detect " + dataset + " --out " + out.string() + " --octree 0 --no-images");
+  ASSERT_EQ(r.status, 0) << r.out;
+  octomap::OcTree tree(0.005);
+  ASSERT_TRUE(tree.readBinary((out / "octree_000000.bt").string()));
+  const auto truth = vfix::perception::load_dataset(dataset).ground_truth;
+  vfix::constraints::PartSet parts;
+  for (const auto& g : truth) {
+    if (g.stamp_s != 0.0) continue;
+    // Something occupied within a centimetre of every part's reference point.
+    bool near = false;
+    for (const auto& c : vfix::constraints::occupied_voxel_centres(tree)) near |= (c - g.p_base).norm() < 0.01;
+    EXPECT_TRUE(near) << g.class_name << " " << g.id;
+    vfix::constraints::Part p;
+    p.track_id = g.id;
+    p.class_name = g.class_name;
+    p.p_base = g.p_base;
+    parts.parts.push_back(p);
+  }
+  vfix::constraints::FixtureSetBuilder builder(vfix::constraints::TaskConfig::defaults());
+  const auto with_tree = builder.build(parts, &tree);
+  const auto without = builder.build(parts);
+  ASSERT_TRUE(with_tree->has_occupancy()) << "the distractor is left after the parts are cut out";
+  for (const auto& part : parts.parts) {
+    const Eigen::Vector3d above = part.p_base + Eigen::Vector3d(0, 0, 0.012);
+    EXPECT_LT((with_tree->force(above, vfix::constraints::TaskState::free()) -
+               without->force(above, vfix::constraints::TaskState::free())).norm(), 0.05)
+        << "no occupancy push right above part " << part.track_id;
+  }
+}
 
 }  // namespace

@@ -10,7 +10,10 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+#include <octomap/OcTree.h>
+
 #include "commands.hpp"
+#include "vfix/constraints/occupancy.hpp"
 #include "vfix/perception/dataset.hpp"
 #include "vfix/perception/evaluation.hpp"
 #include "vfix/perception/part_detector.hpp"
@@ -69,7 +72,8 @@ double median(std::vector<double> v) {
 std::function<int()> add_detect_command(CLI::App& app) {
   struct Options {
     std::string dataset, task, out;
-    int save_cloud = -1;
+    int save_cloud = -1, octree = -1;
+    double octree_resolution = 0.005;
     bool evaluate = false, no_images = false;
   };
   auto o = std::make_shared<Options>();
@@ -82,6 +86,9 @@ std::function<int()> add_detect_command(CLI::App& app) {
   cmd->add_option("--task", o->task, "Task YAML file (its perception: section)")->check(CLI::ExistingFile);
   cmd->add_option("--out", o->out, "Output folder")->required();
   cmd->add_option("--save-cloud", o->save_cloud, "Also write frame N's base-frame cloud as DIR/cloud_NNNNNN.ply");
+  cmd->add_option("--octree", o->octree,
+                  "Also write frame N's occupancy octree of the scene above the table as DIR/octree_NNNNNN.bt (OctoMap)");
+  cmd->add_option("--octree-resolution", o->octree_resolution, "Octree voxel [m]")->capture_default_str();
   cmd->add_flag("--evaluate", o->evaluate, "Score against the dataset's ground_truth.csv (match radius 10 mm)");
   cmd->add_flag("--no-images", o->no_images, "Skip the overlay and disparity images");
   return [o]() {
@@ -146,6 +153,22 @@ std::function<int()> add_detect_command(CLI::App& app) {
         std::snprintf(name, sizeof name, "%06zu.png", k);
         cv::imwrite((out / "overlay" / name).string(), overlay(r, ids, ds.calibration, frame.T_base_camera));
         cv::imwrite((out / "disparity" / name).string(), colour_disparity(r.disparity));
+      }
+      if (static_cast<int>(k) == o->octree) {
+        // The height-cut cloud, seen from the camera: rays clear free space (the constraints
+        // library's occupancy fixture is built from this tree).
+        const auto t_oct = std::chrono::steady_clock::now();
+        std::vector<Eigen::Vector3d> points;
+        points.reserve(r.cut_points_base.size());
+        for (const auto& p : r.cut_points_base) points.push_back(p.cast<double>());
+        const Eigen::Vector3d origin = frame.T_base_camera.value_or(Eigen::Isometry3d::Identity()).translation();
+        const auto tree = constraints::build_occupancy_tree(points, origin, o->octree_resolution, 2.0);
+        char name[32];
+        std::snprintf(name, sizeof name, "octree_%06zu.bt", k);
+        if (!tree->writeBinary((out / name).string())) throw std::runtime_error("detect: cannot write " + (out / name).string());
+        const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_oct).count();
+        std::cerr << "\ndetect: frame " << k << ": octree of " << points.size() << " points, "
+                  << constraints::occupied_voxel_centres(*tree).size() << " occupied voxels, " << ms << " ms\n";
       }
       if (static_cast<int>(k) == o->save_cloud) {
         char name[32];

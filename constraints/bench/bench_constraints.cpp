@@ -220,7 +220,9 @@ void BM_BuildOccupancyFixture(benchmark::State& state) {
   const auto tree = build_occupancy_tree(s.cloud, Vector3d(0.55, 0.0, 0.5), 0.005);
   const TaskConfig t = TaskConfig::defaults();
   for (auto _ : state) {
-    benchmark::DoNotOptimize(build_occupancy_grid(*tree, s.parts.parts, t.occupancy,
+    std::vector<OccupancyExclusion> exclusions;
+    for (const Part& p : s.parts.parts) exclusions.push_back({p.p_base, t.occupancy.exclusion_radius_m, t.occupancy.exclusion_above_m});
+    benchmark::DoNotOptimize(build_occupancy_grid(*tree, exclusions, t.occupancy,
                                                   t.tool_radius_m + t.occupancy.profile.range_m + 0.005));
   }
   state.counters["occupied_voxels"] = static_cast<double>(occupied_voxel_centres(*tree).size());

@@ -132,7 +132,13 @@ std::shared_ptr<const FixtureSet> FixtureSetBuilder::build(const PartSet& parts,
     set->fixtures_.push_back(std::move(f));
   }
   if (occupancy != nullptr && config_.occupancy.enabled) {
-    set->occupancy_ = build_occupancy_grid(*occupancy, parts.parts, config_.occupancy,
+    std::vector<OccupancyExclusion> exclusions;
+    for (const Part& part : parts.parts) {
+      const ClassConfig& cls = config_.class_config(part.class_name);
+      exclusions.push_back({part.p_base, cls.exclusion_radius_m > 0 ? cls.exclusion_radius_m : config_.occupancy.exclusion_radius_m,
+                            config_.occupancy.exclusion_above_m});
+    }
+    set->occupancy_ = build_occupancy_grid(*occupancy, exclusions, config_.occupancy,
                                            config_.tool_radius_m + config_.occupancy.profile.range_m + 0.005);
     set->occupancy_profile_ = config_.occupancy.profile;
   }

@@ -45,15 +45,15 @@ std::vector<Vector3d> occupied_voxel_centres(const octomap::OcTree& tree) {
   return centres;
 }
 
-std::shared_ptr<const DistanceGrid> build_occupancy_grid(const octomap::OcTree& tree, const std::vector<Part>& parts,
+std::shared_ptr<const DistanceGrid> build_occupancy_grid(const octomap::OcTree& tree,
+                                                         const std::vector<OccupancyExclusion>& exclusions,
                                                          const OccupancyConfig& config, double margin_m) {
   std::vector<Vector3d> kept;
-  const double r2 = config.exclusion_radius_m * config.exclusion_radius_m;
   for (const Vector3d& c : occupied_voxel_centres(tree)) {
     bool excluded = false;
-    for (const Part& part : parts) {
-      const double dx = c.x() - part.p_base.x(), dy = c.y() - part.p_base.y();
-      if (dx * dx + dy * dy < r2 && c.z() < part.p_base.z() + config.exclusion_above_m) {
+    for (const OccupancyExclusion& e : exclusions) {
+      const double dx = c.x() - e.p_base.x(), dy = c.y() - e.p_base.y();
+      if (dx * dx + dy * dy < e.radius_m * e.radius_m && c.z() < e.p_base.z() + e.above_m) {
         excluded = true;
         break;
       }

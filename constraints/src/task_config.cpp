@@ -30,6 +30,7 @@ TaskConfig TaskConfig::defaults() {
   fixture.free = Role::kNone;
   fixture.holding = Role::kAttract;
   fixture.profile = c.profile;
+  fixture.exclusion_radius_m = 0.045;  // the 60 x 45 mm block's half diagonal and some
   c.classes = {{"bolt", bolt}, {"fixture", fixture}};
   return c;
 }
@@ -46,7 +47,12 @@ void TaskConfig::validate() const {
   positive(blend_time_s, "blend_time_s", true);
   positive(tool_radius_m, "tool_radius_m", true);
   profile.validate("task: fixtures.profile");
-  for (const auto& [name, cls] : classes) cls.profile.validate(("task: fixtures.classes." + name).c_str());
+  for (const auto& [name, cls] : classes) {
+    cls.profile.validate(("task: fixtures.classes." + name).c_str());
+    if (!std::isfinite(cls.exclusion_radius_m) || cls.exclusion_radius_m < 0) {
+      throw std::invalid_argument("task: fixtures.classes." + name + ".exclusion_radius_m must be finite and >= 0");
+    }
+  }
   occupancy.profile.validate("task: fixtures.occupancy");
   positive(occupancy.exclusion_radius_m, "occupancy.exclusion_radius_m", true);
   positive(occupancy.exclusion_above_m, "occupancy.exclusion_above_m", true);
@@ -167,12 +173,14 @@ TaskConfig parse_task_config(const std::string& yaml_text, const std::string& so
     for (const auto& kv : classes) {
       const auto name = kv.first.as<std::string>();
       const std::string where = "fixtures.classes." + name;
-      r.expect_keys(kv.second, where, {"free", "holding", "graspable", "gain_N", "length_m", "core_radius_m", "range_m"});
+      r.expect_keys(kv.second, where,
+                    {"free", "holding", "graspable", "gain_N", "length_m", "core_radius_m", "range_m", "exclusion_radius_m"});
       ClassConfig cls;
       cls.profile = c.profile;
       r.role(kv.second, "free", where, &cls.free);
       r.role(kv.second, "holding", where, &cls.holding);
       r.boolean(kv.second, "graspable", where, &cls.graspable);
+      r.number(kv.second, "exclusion_radius_m", where, &cls.exclusion_radius_m);
       r.profile(kv.second, where, &cls.profile);
       c.classes[name] = cls;
     }

@@ -59,7 +59,7 @@ TEST(OccupancyGrid, DistancesMatchBruteForceAndPartsAreCutOut) {
   bolt.class_name = "bolt";
   bolt.p_base = s.bolt_top;
   OccupancyConfig cfg;
-  const auto grid = build_occupancy_grid(*tree, {bolt}, cfg, 0.05);
+  const auto grid = build_occupancy_grid(*tree, {OccupancyExclusion{bolt.p_base, cfg.exclusion_radius_m, cfg.exclusion_above_m}}, cfg, 0.05);
   ASSERT_NE(grid, nullptr);
   std::vector<Vector3d> kept;
   for (const Vector3d& c : occupied_voxel_centres(*tree)) {

@@ -49,6 +49,7 @@ TEST(TaskConfig, TheShippedDefaultTaskFileEqualsTheBuiltInDefaults) {
     EXPECT_EQ(f.profile.length_m, cls.profile.length_m) << name;
     EXPECT_EQ(f.profile.core_radius_m, cls.profile.core_radius_m) << name;
     EXPECT_EQ(f.profile.range_m, cls.profile.range_m) << name;
+    EXPECT_EQ(f.exclusion_radius_m, cls.exclusion_radius_m) << name;
   }
   EXPECT_EQ(file.occupancy.enabled, d.occupancy.enabled);
   EXPECT_EQ(file.occupancy.profile.gain_N, d.occupancy.profile.gain_N);

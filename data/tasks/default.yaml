@@ -19,6 +19,7 @@ fixtures:
       free: none
       holding: attract     # the goal, while a bolt is held
       graspable: false
+      exclusion_radius_m: 0.045  # the occupancy fixture leaves this much room around it (0: occupancy's default)
   occupancy:               # occupied space that is no known part repels
     enabled: true
     gain_N: 2.0

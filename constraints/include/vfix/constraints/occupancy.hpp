@@ -24,10 +24,18 @@ std::unique_ptr<octomap::OcTree> build_occupancy_tree(const std::vector<Eigen::V
 /// Centres of the occupied voxels at the tree's finest resolution (pruned leaves are expanded).
 std::vector<Eigen::Vector3d> occupied_voxel_centres(const octomap::OcTree& tree);
 
-/// The distance grid of the occupied voxels (each a ball of half the voxel size) that lie outside
-/// every part's exclusion cylinder (vertical, radius exclusion_radius_m, up to exclusion_above_m
-/// above the reference point), covering them grown by `margin_m`. Null when nothing is left.
-std::shared_ptr<const DistanceGrid> build_occupancy_grid(const octomap::OcTree& tree, const std::vector<Part>& parts,
+/// Space around a known part that the occupancy fixture leaves to the part's own fixture: a
+/// vertical cylinder of `radius_m` around its reference point, from below up to `above_m` over it.
+struct OccupancyExclusion {
+  Eigen::Vector3d p_base = Eigen::Vector3d::Zero();
+  double radius_m = 0.03;
+  double above_m = 0.02;
+};
+
+/// The distance grid of the occupied voxels (each a ball of half the voxel size) outside every
+/// exclusion, covering them grown by `margin_m`. Null when nothing is left.
+std::shared_ptr<const DistanceGrid> build_occupancy_grid(const octomap::OcTree& tree,
+                                                         const std::vector<OccupancyExclusion>& exclusions,
                                                          const OccupancyConfig& config, double margin_m);
 
 }  // namespace vfix::constraints

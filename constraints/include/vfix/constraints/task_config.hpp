@@ -17,6 +17,9 @@ struct ClassConfig {
   Role holding = Role::kNone;  ///< Role while the gripper holds another part (the held part does nothing).
   bool graspable = false;      ///< Closing the gripper near it starts HOLDING(it).
   ExponentialProfile profile;  ///< Point fixtures use it as is; mesh fixtures with core radius 0.
+  /// Radius around its parts that the occupancy fixture leaves out [m]; 0: occupancy's default.
+  /// A part wider than a bolt (the fixture block) needs more.
+  double exclusion_radius_m = 0.0;
 };
 
 struct OccupancyConfig {
