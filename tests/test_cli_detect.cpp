@@ -10,6 +10,7 @@
 #include <octomap/OcTree.h>
 
 #include "cli_runner.hpp"
+#include "test_files.hpp"
 #include "vfix/constraints/fixture_set.hpp"
 #include "vfix/constraints/occupancy.hpp"
 #include "vfix/perception/dataset.hpp"
@@ -145,6 +146,46 @@ TEST(CliDetectOctree, WritesTheSceneAboveTheTable) {
                without->force(above, vfix::constraints::TaskState::free())).norm(), 0.05)
         << "no occupancy push right above part " << part.track_id;
   }
+}
+
+}  // namespace
+
+namespace {
+
+// With a CAD model for bolts in the task file, every bolt gets a pose standing upright near its
+// measured top, written to poses.csv.
+TEST(CliDetectCad, BoltsGetAnUprightPoseFromTheirModel) {
+  const std::string task = vfix::test::write_temp_file(
+      "cad_task.yaml", "perception:\n  cad_models:\n    bolt: {file: " + std::string(VFIX_DATA_DIR) + "/models/bolt_m10x40.stl}\n");
+  const std::string dataset = std::string(VFIX_DATA_DIR) + "/datasets/table_a";
+  const auto out = std::filesystem::temp_directory_path() / "vfix_detect_cad";
+  std::filesystem::remove_all(out);
+  const auto r = vfix::test::run_vfix("detect " + dataset + " --task " + task + " --out " + out.string() + " --no-images");
+  ASSERT_EQ(r.status, 0) << r.out;
+  std::ifstream poses(out / "poses.csv");
+  std::string row;
+  std::getline(poses, row);
+  EXPECT_EQ(row, "stamp,track_id,class,tx,ty,tz,qx,qy,qz,qw,rmse_mm,inlier_ratio");
+  int rows = 0;
+  while (std::getline(poses, row)) {
+    std::istringstream in(row);
+    std::vector<double> v;
+    std::string field;
+    for (int i = 0; std::getline(in, field, ','); ++i)
+      if (i != 2) v.push_back(std::stod(field));
+    ASSERT_EQ(v.size(), 11u) << row;
+    const Eigen::Quaterniond q(v[8], v[5], v[6], v[7]);
+    const double tilt = std::acos(std::min(1.0, (q.normalized() * Eigen::Vector3d::UnitZ()).z()));
+    EXPECT_LT(tilt, 0.35) << "standing, not lying: " << row;
+    EXPECT_LT(v[9], 4.0) << "rmse [mm]: " << row;
+    ++rows;
+  }
+  EXPECT_EQ(rows, 12) << "4 bolts in 3 frames";
+  const auto bad = vfix::test::run_vfix("detect " + dataset + " --task " +
+                                        vfix::test::write_temp_file("bad_cad.yaml", "perception:\n  cad_models:\n    bolt: {file: nope.stl}\n") +
+                                        " --out " + out.string());
+  EXPECT_NE(bad.status, 0);
+  EXPECT_NE(bad.out.find("nope.stl does not exist"), std::string::npos) << bad.out;
 }
 
 }  // namespace

@@ -81,6 +81,7 @@ std::function<int()> add_detect_command(CLI::App& app) {
   cmd->footer(
       "Writes DIR/parts.csv (stamp,track_id,class,x,y,z; base frame, metres; one row per part detected in each frame),\n"
       "DIR/timing.csv (per-stage milliseconds), DIR/overlay/NNNNNN.png and DIR/disparity/NNNNNN.png; prints a summary.\n"
+      "With CAD models in the task file (perception: cad_models:), also DIR/poses.csv (6-DoF pose, RMSE, inliers).\n"
       "The dataset layout is documented in data/README.md; the task file's perception: section in README.");
   cmd->add_option("DATASET", o->dataset, "Dataset folder")->required()->check(CLI::ExistingDirectory);
   cmd->add_option("--task", o->task, "Task YAML file (its perception: section)")->check(CLI::ExistingFile);
@@ -112,7 +113,13 @@ std::function<int()> add_detect_command(CLI::App& app) {
     perception::PartTracker tracker;
     std::ofstream parts((out / "parts.csv").string()), timing((out / "timing.csv").string());
     parts << "stamp,track_id,class,x,y,z\n";
-    timing << "stamp,rectify_ms,disparity_ms,cloud_ms,plane_ms,colour_ms,cut_ms,clusters_ms,refine_ms,tracking_ms,total_ms\n";
+    timing << "stamp,rectify_ms,disparity_ms,cloud_ms,plane_ms,colour_ms,cut_ms,clusters_ms,refine_ms,cad_ms,tracking_ms,total_ms\n";
+    std::ofstream poses;
+    if (!config.cad_models.empty()) {
+      poses.open((out / "poses.csv").string());
+      poses << "stamp,track_id,class,tx,ty,tz,qx,qy,qz,qw,rmse_mm,inlier_ratio\n";
+      poses.precision(9);
+    }
     parts.precision(9);
     std::vector<perception::ReportedPart> reported;
     std::map<std::string, std::vector<double>> stage_ms;
@@ -136,15 +143,23 @@ std::function<int()> add_detect_command(CLI::App& app) {
         parts << frame.stamp_s << "," << ids[i] << "," << r.detections[i].class_name << "," << p.x() << "," << p.y()
               << "," << p.z() << "\n";
         reported.push_back({frame.stamp_s, ids[i], r.detections[i].class_name, p});
+        if (poses.is_open() && r.detections[i].T_base_part) {
+          const Eigen::Isometry3d& T = *r.detections[i].T_base_part;
+          const Eigen::Quaterniond q(T.linear());
+          poses << frame.stamp_s << "," << ids[i] << "," << r.detections[i].class_name << "," << T.translation().x() << ","
+                << T.translation().y() << "," << T.translation().z() << "," << q.x() << "," << q.y() << "," << q.z() << ","
+                << q.w() << "," << r.detections[i].cad_rmse_m * 1000 << "," << r.detections[i].cad_inlier_ratio << "\n";
+        }
         ++found[r.detections[i].class_name];
       }
       const auto& t = r.times;
       const double total = t.total() + tracking_ms;
       timing << frame.stamp_s << "," << t.rectify << "," << t.disparity << "," << t.cloud << "," << t.plane << ","
-             << t.colour << "," << t.cut << "," << t.clusters << "," << t.refine << "," << tracking_ms << "," << total << "\n";
+             << t.colour << "," << t.cut << "," << t.clusters << "," << t.refine << "," << t.cad << "," << tracking_ms << ","
+             << total << "\n";
       for (const auto& [name, ms] : std::initializer_list<std::pair<const char*, double>>{
                {"rectify", t.rectify}, {"disparity", t.disparity}, {"cloud", t.cloud}, {"plane", t.plane},
-               {"colour", t.colour}, {"cut", t.cut}, {"clusters", t.clusters}, {"refine", t.refine},
+               {"colour", t.colour}, {"cut", t.cut}, {"clusters", t.clusters}, {"refine", t.refine}, {"cad", t.cad},
                {"tracking", tracking_ms}, {"total", total}}) {
         stage_ms[name].push_back(ms);
       }
@@ -184,7 +199,7 @@ std::function<int()> add_detect_command(CLI::App& app) {
     std::printf("detect: %zu frames of %s\n", ds.frames.size(), o->dataset.c_str());
     for (const auto& [cls, n] : found) std::printf("  %-8s %d detections (%.1f per frame)\n", cls.c_str(), n, double(n) / ds.frames.size());
     std::printf("  median ms per stage:");
-    for (const char* name : {"rectify", "disparity", "cloud", "plane", "colour", "cut", "clusters", "refine", "tracking", "total"}) {
+    for (const char* name : {"rectify", "disparity", "cloud", "plane", "colour", "cut", "clusters", "refine", "cad", "tracking", "total"}) {
       std::printf(" %s %.1f", name, median(stage_ms[name]));
     }
     std::printf("\n  %.2f frames per second (with image I/O)\n", ds.frames.size() / seconds);

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
       {"calibrate", vfix::tools::add_calibrate_command(app)},
       {"render-dataset", vfix::tools::add_render_dataset_command(app)},
       {"detect", vfix::tools::add_detect_command(app)},
+      {"export-models", vfix::tools::add_export_models_command(app)},
   };
   CLI11_PARSE(app, argc, argv);
   try {

@@ -20,7 +20,8 @@ namespace {
 using Cloud = pcl::PointCloud<pcl::PointNormal>;
 using Features = pcl::PointCloud<pcl::FPFHSignature33>;
 
-Cloud::Ptr prepare(const std::vector<Eigen::Vector3f>& points, const CadMatchConfig& c) {
+// Voxelized copy; normals only where features need them (ICP here is point to point).
+Cloud::Ptr prepare(const std::vector<Eigen::Vector3f>& points, const CadMatchConfig& c, bool with_normals) {
   pcl::PointCloud<pcl::PointXYZ>::Ptr raw(new pcl::PointCloud<pcl::PointXYZ>);
   raw->reserve(points.size());
   for (const auto& p : points) {
@@ -34,6 +35,7 @@ Cloud::Ptr prepare(const std::vector<Eigen::Vector3f>& points, const CadMatchCon
   grid.filter(*sparse);
   Cloud::Ptr out(new Cloud);
   pcl::copyPointCloud(*sparse, *out);
+  if (!with_normals) return out;
   pcl::NormalEstimationOMP<pcl::PointNormal, pcl::PointNormal> normals;
   normals.setNumberOfThreads(2);
   normals.setRadiusSearch(c.normal_radius_m);
@@ -88,7 +90,7 @@ struct CadMatcher::Impl {
 CadMatcher::CadMatcher(const std::vector<Eigen::Vector3f>& model_points, const CadMatchConfig& config)
     : impl_(std::make_unique<Impl>()) {
   impl_->config = config;
-  impl_->model = prepare(model_points, config);
+  impl_->model = prepare(model_points, config, true);
   if (impl_->model->size() < 10) throw std::invalid_argument("CadMatcher: the model has fewer than 10 points after voxelizing");
   impl_->model_features = features(impl_->model, config);
 }
@@ -98,7 +100,7 @@ CadMatcher::~CadMatcher() = default;
 std::optional<CadMatch> CadMatcher::match(const std::vector<Eigen::Vector3f>& scene_points,
                                           const std::optional<Eigen::Isometry3d>& guess) const {
   const CadMatchConfig& c = impl_->config;
-  const Cloud::Ptr scene = prepare(scene_points, c);
+  const Cloud::Ptr scene = prepare(scene_points, c, !guess.has_value());
   if (scene->size() < 10) return std::nullopt;
   Eigen::Matrix4f initial = Eigen::Matrix4f::Identity();
   if (guess) initial = guess->matrix().cast<float>();

@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -67,7 +68,8 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
       "min_depth_m", "max_depth_m", "coarse_scale", "plane_voxel_m", "plane_threshold_m", "max_table_tilt_deg",
       "cut_min_m", "cut_max_m", "voxel_m", "cluster_tolerance_m", "min_cluster_points", "bolt_class",
       "bolt_min_height_m", "bolt_max_height_m", "bolt_min_head_m", "bolt_max_head_m", "bolt_top_slab_m", "bolt_shoulder_depth_m",
-      "fixture_class", "hue_min", "hue_max", "saturation_min", "value_min", "fixture_height_m", "fixture_min_area_px"};
+      "fixture_class", "hue_min", "hue_max", "saturation_min", "value_min", "fixture_height_m", "fixture_min_area_px",
+      "cad_models"};
   for (const auto& kv : p) {
     const auto key = kv.first.as<std::string>();
     if (!keys.count(key)) throw std::runtime_error(r.where(kv.first) + "perception." + key + ": unknown key");
@@ -109,6 +111,26 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
   r.get(p, "value_min", &c.value_min);
   r.get(p, "fixture_height_m", &c.fixture_height_m);
   r.get(p, "fixture_min_area_px", &c.fixture_min_area_px);
+  if (const YAML::Node models = p["cad_models"]) {
+    if (!models.IsMap()) throw std::runtime_error(r.where(models) + "perception.cad_models: expected class: {file, scale}");
+    const std::filesystem::path base = std::filesystem::path(source).parent_path();
+    for (const auto& kv : models) {
+      const auto cls = kv.first.as<std::string>();
+      const std::string where = "perception.cad_models." + cls;
+      if (!kv.second.IsMap() || !kv.second["file"]) throw std::runtime_error(r.where(kv.second) + where + ": expected {file, scale}");
+      for (const auto& field : kv.second) {
+        const auto key = field.first.as<std::string>();
+        if (key != "file" && key != "scale") throw std::runtime_error(r.where(field.first) + where + "." + key + ": unknown key");
+      }
+      DetectorConfig::CadModel m;
+      m.file = kv.second["file"].as<std::string>();
+      if (std::filesystem::path(m.file).is_relative()) m.file = (base / m.file).string();
+      if (kv.second["scale"]) m.scale = kv.second["scale"].as<double>();
+      if (!std::filesystem::exists(m.file)) throw std::runtime_error(r.where(kv.second["file"]) + where + ".file: " + m.file + " does not exist");
+      if (!(m.scale > 0)) throw std::runtime_error(r.where(kv.second) + where + ".scale: must be > 0");
+      c.cad_models[cls] = m;
+    }
+  }
   try {
     c.validate();
   } catch (const std::invalid_argument& e) {

@@ -14,6 +14,7 @@
 #include <pcl/segmentation/sac_segmentation.h>
 
 #include <algorithm>
+#include <map>
 #include <optional>
 #include <chrono>
 #include <cmath>
@@ -21,6 +22,7 @@
 #include <stdexcept>
 
 #include "colour_blob.hpp"
+#include "vfix/perception/cad_matcher.hpp"
 #include "geometry.hpp"
 #include "vfix/perception/disparity.hpp"
 #include "vfix/perception/stereo_rectifier.hpp"
@@ -69,8 +71,27 @@ struct PartDetector::Impl {
   static constexpr int kBandMarginPx = 6;
   static constexpr double kCoarseSlack = 1.4;
 
+  struct CadEntry {
+    std::shared_ptr<const constraints::TriangleMesh> mesh;
+    std::unique_ptr<CadMatcher> matcher;
+    double height_m = 0;  // of the model above its z = 0
+  };
+  std::map<std::string, CadEntry> cad;
+
   Impl(const StereoCalibration& c, const DetectorConfig& config) : calib(c), cfg(config), rectifier(c) {
     cfg.validate();
+    for (const auto& [cls, model] : cfg.cad_models) {
+      CadEntry e;
+      e.mesh = std::make_shared<const constraints::TriangleMesh>(constraints::load_triangle_mesh(model.file, model.scale));
+      CadMatchConfig m;
+      m.voxel_m = 0.002;
+      m.normal_radius_m = 0.005;
+      m.feature_radius_m = 0.01;
+      m.icp_max_distance_m = 0.004;
+      e.matcher = std::make_unique<CadMatcher>(sample_surface(*e.mesh, 0.001), m);
+      e.height_m = e.mesh->max_corner().z();
+      cad.emplace(cls, std::move(e));
+    }
     const double fb = c.focal_px() * c.baseline_m();
     full_band = cfg.disparity;
     full_band.min_disparity = std::max(0, static_cast<int>(std::floor(fb / cfg.max_depth_m)));
@@ -334,7 +355,11 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
   out.times.cut = clock.lap();
 
   // Clusters, and which of them are bolts (on the coarse cloud).
-  std::vector<TopFace> candidates;
+  struct Candidate {
+    TopFace top;
+    std::vector<Vector3d> points;  // the cluster's (coarse) points, for CAD registration
+  };
+  std::vector<Candidate> candidates;
   if (voxels->size() >= static_cast<std::size_t>(cfg.min_cluster_points)) {
     pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
     tree->setInputCloud(voxels);
@@ -351,17 +376,19 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
       points.reserve(cluster.indices.size());
       for (int i : cluster.indices) points.push_back(voxels->points[i].getVector3fMap().cast<double>());
       const auto top = measure_top_face(points, table, cfg);
-      if (top && looks_like_bolt(*top, cfg, k > 1 ? Impl::kCoarseSlack : 1.0)) candidates.push_back(*top);
+      if (top && looks_like_bolt(*top, cfg, k > 1 ? Impl::kCoarseSlack : 1.0)) candidates.push_back({*top, std::move(points)});
     }
   }
   // A bolt's shank, seen below its head in a tilted view, can come apart as a cluster of its own:
   // a lower candidate standing under a higher one is part of it.
-  std::sort(candidates.begin(), candidates.end(), [](const TopFace& a, const TopFace& b) { return a.height > b.height; });
-  std::vector<TopFace> bolts;
-  for (const TopFace& c : candidates) {
+  std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.top.height > b.top.height; });
+  std::vector<Candidate> bolts;
+  for (Candidate& c : candidates) {
     bool under_another = false;
-    for (const TopFace& kept : bolts) under_another |= (table.coords(c.centre) - table.coords(kept.centre)).norm() < 0.5 * cfg.bolt_max_head_m;
-    if (!under_another) bolts.push_back(c);
+    for (const Candidate& kept : bolts) {
+      under_another |= (table.coords(c.top.centre) - table.coords(kept.top.centre)).norm() < 0.5 * cfg.bolt_max_head_m;
+    }
+    if (!under_another) bolts.push_back(std::move(c));
   }
   out.times.clusters = clock.lap();
 
@@ -370,7 +397,9 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
   // applies the strict shape test.
   const Eigen::Isometry3d T_camera_base = T.inverse();
   const double f = s.calib.focal_px(), cx = s.calib.left.P(0, 2), cy = s.calib.left.P(1, 2);
-  for (const TopFace& coarse_top : bolts) {
+  const auto cad = s.cad.find(cfg.bolt_class);
+  for (const Candidate& candidate : bolts) {
+    const TopFace& coarse_top = candidate.top;
     const Vector3d pc = T_camera_base * coarse_top.centre;
     // The region reaches past the largest head the coarse test let through, so a wider top (a
     // box's) is seen whole and fails the strict test.
@@ -411,6 +440,31 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
     if (accepted) out.detections.push_back(det);
   }
   out.times.refine = clock.lap();
+
+  // CAD registration of the bolts, when the task gives a model: ICP from the model standing
+  // upright (its z along the table normal) with its top on the measured top.
+  if (cad != s.cad.end()) {
+    for (Detection& det : out.detections) {
+      if (det.class_name != cfg.bolt_class) continue;
+      const Candidate* source = nullptr;
+      for (const Candidate& c : bolts) {
+        if (!source || (c.top.centre - det.p_base).norm() < (source->top.centre - det.p_base).norm()) source = &c;
+      }
+      if (!source) continue;
+      Eigen::Isometry3d guess = Eigen::Isometry3d::Identity();
+      guess.linear() = Eigen::Quaterniond::FromTwoVectors(Vector3d::UnitZ(), table.n).toRotationMatrix();
+      guess.translation() = det.p_base - cad->second.height_m * table.n;
+      std::vector<Eigen::Vector3f> scene;
+      for (const Vector3d& q : source->points) scene.push_back(q.cast<float>());
+      if (const auto m = cad->second.matcher->match(scene, guess)) {
+        det.T_base_part = m->T_scene_model;
+        det.mesh = cad->second.mesh;
+        det.cad_rmse_m = m->rmse_m;
+        det.cad_inlier_ratio = m->inlier_ratio;
+      }
+    }
+  }
+  out.times.cad = clock.lap();
   return out;
 }
 

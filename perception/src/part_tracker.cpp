@@ -32,6 +32,10 @@ std::vector<int> PartTracker::update(const std::vector<Detection>& detections) {
     track.p_base += (moved ? 1.0 : config_.smoothing) * (detections[d].p_base - track.p_base);
     ++track.hits;
     track.misses = 0;
+    if (detections[d].T_base_part) {
+      track.T_base_part = detections[d].T_base_part;
+      track.mesh = detections[d].mesh;
+    }
     track.confirmed = track.confirmed || track.hits >= config_.confirm_after;
     ids[d] = track.id;
   }
@@ -49,6 +53,8 @@ std::vector<int> PartTracker::update(const std::vector<Detection>& detections) {
     track.p_base = detections[d].p_base;
     track.hits = 1;
     track.confirmed = config_.confirm_after <= 1;
+    track.T_base_part = detections[d].T_base_part;
+    track.mesh = detections[d].mesh;
     ids[d] = track.id;
     tracks_.push_back(track);
   }
@@ -64,6 +70,10 @@ constraints::PartSet PartTracker::confirmed_parts(double stamp_s) const {
     p.track_id = t.id;
     p.class_name = t.class_name;
     p.p_base = t.p_base;
+    if (t.T_base_part && t.mesh) {
+      p.T_base_part = t.T_base_part;
+      p.mesh = t.mesh;
+    }
     set.parts.push_back(p);
   }
   return set;

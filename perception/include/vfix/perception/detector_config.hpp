@@ -1,6 +1,7 @@
 #pragma once
 // The `perception:` section of a task file: what the detector looks for and how.
 
+#include <map>
 #include <string>
 
 #include "vfix/perception/disparity.hpp"
@@ -39,6 +40,14 @@ struct DetectorConfig {
   int hue_min = 100, hue_max = 130, saturation_min = 120, value_min = 40;
   double fixture_height_m = 0.03;
   int fixture_min_area_px = 400;
+
+  /// CAD models by class: parts of that class get a 6-DoF pose by registering the model (its
+  /// frame: z up, standing on z = 0) to their points, ICP from an upright guess.
+  struct CadModel {
+    std::string file;   ///< STL, PLY or OBJ; relative paths are relative to the task file
+    double scale = 1.0; ///< to metres, e.g. 0.001 for millimetres
+  };
+  std::map<std::string, CadModel> cad_models;
 
   /// Throws std::invalid_argument naming the field.
   void validate() const;

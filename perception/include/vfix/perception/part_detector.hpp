@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "vfix/constraints/triangle_mesh.hpp"
 #include "vfix/perception/detector_config.hpp"
 #include "vfix/perception/stereo_calibration.hpp"
 
@@ -15,6 +16,10 @@ namespace vfix::perception {
 
 struct Detection {
   std::string class_name;
+  /// With a CAD model for the class: the model's pose and how well it fits the part's points.
+  std::optional<Eigen::Isometry3d> T_base_part;
+  std::shared_ptr<const constraints::TriangleMesh> mesh;
+  double cad_rmse_m = 0, cad_inlier_ratio = 0;
   Eigen::Vector3d p_base = Eigen::Vector3d::Zero();  ///< Reference point [m]: bolt head top centre, fixture top centre.
   cv::Rect image_box;                                ///< In the rectified left image.
   int support = 0;                                   ///< Points (bolts) or pixels (fixture) behind it.
@@ -22,8 +27,8 @@ struct Detection {
 
 /// Wall time of each stage [ms] of one frame.
 struct StageTimes {
-  double rectify = 0, disparity = 0, cloud = 0, plane = 0, cut = 0, clusters = 0, colour = 0, refine = 0;
-  double total() const { return rectify + disparity + cloud + plane + cut + clusters + colour + refine; }
+  double rectify = 0, disparity = 0, cloud = 0, plane = 0, cut = 0, clusters = 0, colour = 0, refine = 0, cad = 0;
+  double total() const { return rectify + disparity + cloud + plane + cut + clusters + colour + refine + cad; }
 };
 
 struct FrameResult {

@@ -1,7 +1,9 @@
 #pragma once
 // Parts over frames: stable ids, smoothed positions, confirmation and loss (base frame).
 
-#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,6 +27,8 @@ struct Track {
   Eigen::Vector3d p_base = Eigen::Vector3d::Zero();
   int hits = 0, misses = 0;
   bool confirmed = false;
+  std::optional<Eigen::Isometry3d> T_base_part;           ///< The latest CAD pose, if any.
+  std::shared_ptr<const constraints::TriangleMesh> mesh;  ///< Its model.
 };
 
 class PartTracker {
@@ -37,7 +41,8 @@ class PartTracker {
   std::vector<int> update(const std::vector<Detection>& detections);
 
   const std::vector<Track>& tracks() const { return tracks_; }
-  /// The confirmed tracks as parts for the constraints library.
+  /// The confirmed tracks as parts for the constraints library (with their CAD pose and mesh,
+  /// which become mesh fixtures where the class repels).
   constraints::PartSet confirmed_parts(double stamp_s) const;
 
  private:
