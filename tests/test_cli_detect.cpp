@@ -73,12 +73,12 @@ TEST_P(BundledDataset, FindsEveryPartWithinTheIssuesErrors) {
   EXPECT_NE(header.find("total_ms"), std::string::npos);
   int timing_rows = 0;
   for (std::string row; std::getline(timing, row);) ++timing_rows;
-  EXPECT_EQ(timing_rows, 3);
+  EXPECT_EQ(timing_rows, static_cast<int>(vfix::perception::load_dataset(dataset).frames.size()));
   EXPECT_TRUE(std::filesystem::exists(out / "overlay" / "000000.png"));
   EXPECT_TRUE(std::filesystem::exists(out / "disparity" / "000002.png"));
 }
 
-// In every bundled dataset bolt 1 is moved before the third frame: its track jumps with it, the
+// In every bundled dataset bolt 1 is moved before a later frame: its track jumps with it, the
 // other parts keep their ids over all frames.
 TEST_P(BundledDataset, TrackIdsAreStableAndFollowAMovedBolt) {
   const std::string dataset = std::string(VFIX_DATA_DIR) + "/datasets/" + GetParam();
@@ -97,7 +97,7 @@ TEST_P(BundledDataset, TrackIdsAreStableAndFollowAMovedBolt) {
     std::getline(in, cls, ',');
     ids_by_stamp[std::stod(stamp)][std::stoi(id)] = cls;
   }
-  ASSERT_EQ(ids_by_stamp.size(), 3u);
+  ASSERT_GE(ids_by_stamp.size(), 3u);
   const auto& first = ids_by_stamp.begin()->second;
   const auto& second = std::next(ids_by_stamp.begin())->second;
   EXPECT_EQ(first, second) << "the same parts under the same ids in frames 0 and 1";
@@ -180,7 +180,7 @@ TEST(CliDetectCad, BoltsGetAnUprightPoseFromTheirModel) {
     EXPECT_LT(v[9], 4.0) << "rmse [mm]: " << row;
     ++rows;
   }
-  EXPECT_EQ(rows, 12) << "4 bolts in 3 frames";
+  EXPECT_EQ(rows, 4 * static_cast<int>(vfix::perception::load_dataset(dataset).frames.size())) << "4 bolts in every frame";
   const auto bad = vfix::test::run_vfix("detect " + dataset + " --task " +
                                         vfix::test::write_temp_file("bad_cad.yaml", "perception:\n  cad_models:\n    bolt: {file: nope.stl}\n") +
                                         " --out " + out.string());

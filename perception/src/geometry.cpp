@@ -38,7 +38,17 @@ std::optional<TopFace> measure_top_face(const std::vector<Vector3d>& points, con
   heights.reserve(points.size());
   for (const Vector3d& p : points) heights.push_back(table.height(p));
   TopFace f;
-  f.height = percentile(heights, 0.9);
+  if (heights.empty()) return std::nullopt;
+  // Start at the highest slab-thick layer that holds a real share of the points: a few stray
+  // matches above the head (a blob of fattened disparity) do not make a top.
+  const double lo = *std::min_element(heights.begin(), heights.end());
+  const double bin = cfg.bolt_top_slab_m;
+  std::vector<int> counts(static_cast<std::size_t>((percentile(heights, 1.0) - lo) / bin) + 1, 0);
+  for (double h : heights) ++counts[std::min(counts.size() - 1, static_cast<std::size_t>((h - lo) / bin))];
+  const int needed = std::max(4, static_cast<int>(0.05 * static_cast<double>(heights.size())));
+  std::size_t top_bin = counts.size() - 1;
+  while (top_bin > 0 && counts[top_bin] < needed) --top_bin;
+  f.height = lo + (top_bin + 0.5) * bin;
   for (int pass = 0; pass < 2; ++pass) {
     std::vector<double> near_top;
     for (double h : heights)

@@ -71,6 +71,15 @@ struct PartDetector::Impl {
   static constexpr int kBandMarginPx = 6;
   static constexpr double kCoarseSlack = 1.4;
 
+  struct Images {
+    const cv::Mat* left_rect;
+    const cv::Mat* left_grey;
+    const cv::Mat* right_grey;
+  };
+  // Plane, fixture, height cut, clusters, bolts, refinement and CAD on last_cloud, whose grid is
+  // 1/k of the full-resolution image; without images there is no colour and no refinement.
+  void analyse(const Eigen::Isometry3d& T, bool have_pose, int k, const Images* images, Stopwatch& clock, FrameResult& out);
+
   struct CadEntry {
     std::shared_ptr<const constraints::TriangleMesh> mesh;
     std::unique_ptr<CadMatcher> matcher;
@@ -186,16 +195,18 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
   {
     DisparityConfig c = cfg.disparity;
     c.min_disparity = band[0] / k;
-    c.num_disparities = round_up_16((band[1] + k - 1) / k - c.min_disparity);
-    // Keep the matcher (and its buffers) while its band still covers the one wanted and is not
-    // much wider: a small camera motion should not cost a reallocation.
-    const bool covers = s.coarse && s.coarse->config().min_disparity <= c.min_disparity &&
-                        s.coarse->config().min_disparity + s.coarse->config().num_disparities >= c.min_disparity + c.num_disparities &&
-                        s.coarse->config().num_disparities <= c.num_disparities + 32;  // hysteresis: shrink late
+    const int needed_span = (band[1] + k - 1) / k - c.min_disparity;
+    c.num_disparities = round_up_16(needed_span);
+    // Keep the matcher (and its buffers: a new one costs a reallocation) while its band covers
+    // the one wanted; replace it when it does not, or when it is far too wide (after the first
+    // frame's full band). A new band gets 4 px of room (8 at full resolution) on each side.
+    const int need_lo = c.min_disparity, need_hi = c.min_disparity + needed_span;
+    const bool covers = s.coarse && s.coarse->config().min_disparity <= need_lo &&
+                        s.coarse->config().min_disparity + s.coarse->config().num_disparities >= need_hi &&
+                        s.coarse->config().num_disparities <= 2 * needed_span + 32;
     if (!covers) {
-      // Room for the next frames' motion: a new matcher costs a reallocation of its buffers.
-      c.min_disparity = std::max(0, c.min_disparity - 8);
-      c.num_disparities += 16;
+      c.min_disparity = std::max(0, need_lo - 4);
+      c.num_disparities = round_up_16(need_hi + 4 - c.min_disparity);
       s.coarse.emplace(c);
     }
   }
@@ -244,6 +255,42 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
   }
   out.times.cloud = clock.lap();
 
+  const Impl::Images images{&out.left_rect, &left_grey, &right_grey};
+  s.analyse(T, pose.has_value(), k, &images, clock, out);
+  return out;
+}
+
+FrameResult PartDetector::detect_in_cloud(const OrganizedCloud& input, const std::optional<Eigen::Isometry3d>& pose) {
+  Impl& s = *impl_;
+  if (input.width <= 0 || input.height <= 0 || input.points_base.size() != static_cast<std::size_t>(input.width) * input.height) {
+    throw std::invalid_argument("detect_in_cloud: points_base must hold width * height points");
+  }
+  FrameResult out;
+  Stopwatch clock;
+  auto& cloud = s.last_cloud;
+  cloud.width = static_cast<std::uint32_t>(input.width);
+  cloud.height = static_cast<std::uint32_t>(input.height);
+  cloud.is_dense = false;
+  cloud.points.resize(input.points_base.size());
+  for (std::size_t i = 0; i < input.points_base.size(); ++i) {
+    const Eigen::Vector3f& p = input.points_base[i];
+    cloud.points[i].x = p.x();
+    cloud.points[i].y = p.y();
+    cloud.points[i].z = p.z();
+    cloud.points[i].r = cloud.points[i].g = cloud.points[i].b = 128;
+  }
+  out.times.cloud = clock.lap();
+  s.analyse(pose.value_or(Eigen::Isometry3d::Identity()), pose.has_value(), 1, nullptr, clock, out);
+  return out;
+}
+
+void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int k, const Images* images,
+                                 Stopwatch& clock, FrameResult& out) {
+  Impl& s = *this;
+  const auto& cloud = s.last_cloud;
+  auto full_pixel = [k](int i) { return k * i + 0.5 * (k - 1); };
+  const bool refines = images != nullptr && k > 1;  // the coarse test may be looser: the fine one decides
+  const cv::Mat left_grey = images ? *images->left_grey : cv::Mat(), right_grey = images ? *images->right_grey : cv::Mat();
   // Table plane: RANSAC on a strided (every 8th full-resolution pixel), voxelized copy, normal
   // oriented towards the camera; plenty for a plane that fills most of the view.
   {
@@ -263,7 +310,7 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
     if (sparse->size() >= 50) {
       pcl::SACSegmentation<pcl::PointXYZ> sac;
       sac.setOptimizeCoefficients(true);
-      if (pose) {
+      if (have_pose) {
         sac.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);
         sac.setAxis(Eigen::Vector3f::UnitZ());
         sac.setEpsAngle(cfg.max_table_tilt_deg * M_PI / 180.0);
@@ -289,7 +336,7 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
   out.times.plane = clock.lap();
   if (!out.table_found) {
     s.last_table.reset();
-    return out;
+    return;
   }
   s.last_table = out.table_plane_base;
   const TablePlane table(out.table_plane_base);
@@ -297,7 +344,8 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
   // The colour-marked fixture, first: its pixels are kept out of the clusters. Its footprint is
   // where the blob's rays meet both the plane of its top and the table (see colour_blob.hpp).
   cv::Mat fixture_mask;
-  if (const std::optional<ColourBlob> blob = find_colour_blob(out.left_rect, cfg)) {
+  const std::optional<ColourBlob> blob = images ? find_colour_blob(*images->left_rect, cfg) : std::nullopt;
+  if (blob) {
     cv::dilate(blob->mask, fixture_mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(15, 15)));
     std::vector<cv::Point2f> on_top, on_table;
     for (const cv::Point& px : blob->hull) {
@@ -330,7 +378,7 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
   out.times.colour = clock.lap();
 
   // Height cut.
-  out.height_cut_mask = cv::Mat::zeros(out.disparity.size(), CV_8U);
+  out.height_cut_mask = cv::Mat::zeros(static_cast<int>(cloud.height), static_cast<int>(cloud.width), CV_8U);
   pcl::PointCloud<pcl::PointXYZ>::Ptr cut(new pcl::PointCloud<pcl::PointXYZ>);
   for (std::uint32_t r = 0; r < cloud.height; ++r)
     for (std::uint32_t c = 0; c < cloud.width; ++c) {
@@ -376,7 +424,7 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
       points.reserve(cluster.indices.size());
       for (int i : cluster.indices) points.push_back(voxels->points[i].getVector3fMap().cast<double>());
       const auto top = measure_top_face(points, table, cfg);
-      if (top && looks_like_bolt(*top, cfg, k > 1 ? Impl::kCoarseSlack : 1.0)) candidates.push_back({*top, std::move(points)});
+      if (top && looks_like_bolt(*top, cfg, refines ? Impl::kCoarseSlack : 1.0)) candidates.push_back({*top, std::move(points)});
     }
   }
   // A bolt's shank, seen below its head in a tilted view, can come apart as a cluster of its own:
@@ -415,7 +463,7 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
     det.support = coarse_top.support;
     det.image_box = roi;
     bool accepted = looks_like_bolt(coarse_top, cfg);
-    if (k > 1 && roi.area() > 0) {
+    if (images && k > 1 && roi.area() > 0) {
       const double z_top = pc.z(), z_table = z_top + coarse_top.height / std::max(0.3, std::abs(T.linear().col(2).dot(-table.n)));
       const cv::Mat fine = s.region_disparity(left_grey, right_grey, roi, static_cast<int>(s.fb() / z_table) - Impl::kBandMarginPx,
                                               static_cast<int>(s.fb() / z_top) + Impl::kBandMarginPx);
@@ -465,8 +513,8 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
     }
   }
   out.times.cad = clock.lap();
-  return out;
 }
+
 
 void PartDetector::save_last_cloud(const std::string& path) const {
   const auto& cloud = impl_->last_cloud;

@@ -43,6 +43,12 @@ struct FrameResult {
   std::vector<Eigen::Vector3f> cut_points_base;  ///< The height-cut cloud (for the occupancy octree).
 };
 
+/// An organized cloud in the base frame, row-major, NaN where a pixel has no point.
+struct OrganizedCloud {
+  int width = 0, height = 0;
+  std::vector<Eigen::Vector3f> points_base;
+};
+
 class PartDetector {
  public:
   PartDetector(const StereoCalibration& calibration, const DetectorConfig& config);
@@ -54,6 +60,10 @@ class PartDetector {
   /// camera frame and the table's "up" is its normal towards the camera. After a frame with a
   /// table, the next frame searches only the disparities of the work volume above that table.
   FrameResult detect(const cv::Mat& left_raw, const cv::Mat& right_raw, const std::optional<Eigen::Isometry3d>& T_base_camera);
+
+  /// The stages after the cloud alone (plane, height cut, clusters, bolts; no colour, no
+  /// full-resolution refinement) on an organized cloud from elsewhere, e.g. a synthetic one.
+  FrameResult detect_in_cloud(const OrganizedCloud& cloud, const std::optional<Eigen::Isometry3d>& T_base_camera);
 
   /// Writes the last frame's base-frame cloud (PLY or PCD by extension).
   void save_last_cloud(const std::string& path) const;
