@@ -9,6 +9,9 @@
 #include <pcl/point_types.h>
 #include <pcl/registration/icp.h>
 #include <pcl/registration/sample_consensus_prerejective.h>
+#include <pcl/registration/transformation_estimation_lm.h>
+#include <pcl/registration/warp_point_rigid_3d.h>
+#include <pcl/common/transforms.h>
 #include <pcl/search/kdtree.h>
 
 #include <random>
@@ -124,14 +127,28 @@ std::optional<CadMatch> CadMatcher::match(const std::vector<Eigen::Vector3f>& sc
   }
   pcl::IterativeClosestPoint<pcl::PointNormal, pcl::PointNormal> icp;
   icp.setInputSource(impl_->model);
-  icp.setInputTarget(scene);
   icp.setMaxCorrespondenceDistance(c.icp_max_distance_m);
   icp.setMaximumIterations(c.icp_iterations);
   icp.setTransformationEpsilon(1e-10);
   Cloud refined;
-  icp.align(refined, initial);
   CadMatch m;
-  m.T_scene_model.matrix() = icp.getFinalTransformation().cast<double>();
+  if (guess && c.upright) {
+    // In the guess's frame, a warp of x, y and the turn about z only (Levenberg-Marquardt).
+    using Estimation = pcl::registration::TransformationEstimationLM<pcl::PointNormal, pcl::PointNormal>;
+    auto estimation = std::make_shared<Estimation>();
+    estimation->setWarpFunction(std::make_shared<pcl::registration::WarpPointRigid3D<pcl::PointNormal, pcl::PointNormal>>());
+    icp.setTransformationEstimation(estimation);
+    Cloud::Ptr scene_in_guess(new Cloud);
+    pcl::transformPointCloudWithNormals(*scene, *scene_in_guess, Eigen::Matrix4f(initial.inverse()));
+    icp.setInputTarget(scene_in_guess);
+    icp.align(refined);
+    m.T_scene_model.matrix() = (initial * icp.getFinalTransformation()).cast<double>();
+    pcl::transformPointCloudWithNormals(refined, refined, initial);
+  } else {
+    icp.setInputTarget(scene);
+    icp.align(refined, initial);
+    m.T_scene_model.matrix() = icp.getFinalTransformation().cast<double>();
+  }
   // getFitnessScore compares squared distances with its argument.
   m.rmse_m = std::sqrt(icp.getFitnessScore(c.icp_max_distance_m * c.icp_max_distance_m));
   pcl::KdTreeFLANN<pcl::PointNormal> tree;

@@ -97,6 +97,7 @@ struct PartDetector::Impl {
       m.normal_radius_m = 0.005;
       m.feature_radius_m = 0.01;
       m.icp_max_distance_m = 0.004;
+      m.upright = true;  // parts stand on the table; a partial view must not tilt them
       e.matcher = std::make_unique<CadMatcher>(sample_surface(*e.mesh, 0.001), m);
       e.height_m = e.mesh->max_corner().z();
       cad.emplace(cls, std::move(e));

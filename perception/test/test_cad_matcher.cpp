@@ -48,6 +48,25 @@ TEST(CadMatcher, RefinesAGuessOnASyntheticCluster) {
   EXPECT_GT(m->inlier_ratio, 0.9);
 }
 
+TEST(CadMatcher, UprightModeKeepsTheGuessAxisAndHeight) {
+  const auto model = sample_surface(block(), 0.0015);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(0.3, Vector3d::UnitZ()).toRotationMatrix();
+  T.translation() = Vector3d(0.5, 0.0, 0.0);
+  Eigen::Isometry3d guess = T;
+  guess.linear() = Eigen::AngleAxisd(0.4, Vector3d::UnitZ()).toRotationMatrix();
+  guess.translation() += Vector3d(0.003, 0.002, 0.0);
+  CadMatchConfig config;
+  config.voxel_m = 0.002;
+  config.upright = true;
+  const auto m = CadMatcher(model, config).match(synthetic_scene(model, T), guess);
+  ASSERT_TRUE(m.has_value());
+  EXPECT_NEAR((m->T_scene_model.linear() * Vector3d::UnitZ()).z(), 1.0, 1e-6) << "still standing";
+  EXPECT_NEAR(m->T_scene_model.translation().z(), 0.0, 1e-6) << "height kept";
+  EXPECT_LT((m->T_scene_model.translation() - T.translation()).norm(), 0.001);
+  EXPECT_LT(Eigen::AngleAxisd(m->T_scene_model.linear().transpose() * T.linear()).angle(), 0.02);
+}
+
 TEST(CadMatcher, FindsThePoseWithoutAGuess) {
   const auto model = sample_surface(block(), 0.0015);
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();

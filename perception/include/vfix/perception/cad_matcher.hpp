@@ -20,6 +20,9 @@ struct CadMatchConfig {
   double inlier_fraction = 0.25;     ///< of the model, for a global hypothesis to count
   double icp_max_distance_m = 0.006; ///< ICP correspondences, ~2 voxels
   int icp_iterations = 50;
+  /// With a guess: keep the guess's z axis and height, refine only x, y and the turn about z (an
+  /// upright part on a table; a partial view would otherwise tilt a 6-DoF fit).
+  bool upright = false;
 };
 
 struct CadMatch {
