@@ -50,7 +50,13 @@ cv::Mat overlay(const perception::FrameResult& r, const std::vector<int>& ids, c
   for (std::size_t i = 0; i < r.detections.size(); ++i) {
     const auto& d = r.detections[i];
     const cv::Scalar colour = d.class_name == "fixture" ? cv::Scalar(255, 255, 0) : cv::Scalar(0, 255, 0);
-    cv::rectangle(out, d.image_box, colour, 2);
+    if (d.image_oriented_box.size.area() > 0) {
+      cv::Point2f corners[4];
+      d.image_oriented_box.points(corners);
+      for (int k = 0; k < 4; ++k) cv::line(out, corners[k], corners[(k + 1) % 4], colour, 2);
+    } else {
+      cv::rectangle(out, d.image_box, colour, 2);
+    }
     const Eigen::Vector3d p = T_camera_base * d.p_base;
     const cv::Point px(static_cast<int>(c.focal_px() * p.x() / p.z() + c.left.P(0, 2)),
                        static_cast<int>(c.focal_px() * p.y() / p.z() + c.left.P(1, 2)));

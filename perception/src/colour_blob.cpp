@@ -57,6 +57,9 @@ std::optional<ColourBlob> find_colour_blob(const cv::Mat& full_bgr, const Detect
   cv::drawContours(blob.mask, full_contours, biggest, cv::Scalar(255), cv::FILLED);  // fills the hole too
   cv::convexHull(full_contours[biggest], blob.hull);
   blob.box = cv::boundingRect(full_contours[biggest]);
+  blob.oriented_box = cv::minAreaRect(full_contours[biggest]);
+  const cv::Moments m = cv::moments(blob.mask(blob.box), true);
+  if (m.m00 > 0) blob.centroid_px = cv::Point2d(blob.box.x + m.m10 / m.m00, blob.box.y + m.m01 / m.m00);
   blob.area_px = cv::countNonZero(blob.mask(blob.box));
   return blob;
 }

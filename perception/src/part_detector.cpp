@@ -372,6 +372,7 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
       det.class_name = cfg.fixture_class;
       det.p_base = table.point(Eigen::Vector2d(m.m10 / m.m00, m.m01 / m.m00) / 1000.0, cfg.fixture_height_m);
       det.image_box = blob->box;
+      det.image_oriented_box = blob->oriented_box;
       det.support = blob->area_px;
       out.detections.push_back(det);
     }

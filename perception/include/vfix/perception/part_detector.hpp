@@ -22,6 +22,7 @@ struct Detection {
   double cad_rmse_m = 0, cad_inlier_ratio = 0;
   Eigen::Vector3d p_base = Eigen::Vector3d::Zero();  ///< Reference point [m]: bolt head top centre, fixture top centre.
   cv::Rect image_box;                                ///< In the rectified left image.
+  cv::RotatedRect image_oriented_box;                ///< The colour blob's oriented rectangle (colour-marked parts).
   int support = 0;                                   ///< Points (bolts) or pixels (fixture) behind it.
 };
 
