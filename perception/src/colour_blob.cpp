@@ -3,13 +3,11 @@
 #include <opencv2/imgproc.hpp>
 
 namespace vfix::perception {
+namespace {
 
-std::optional<ColourBlob> find_colour_blob(const cv::Mat& full_bgr, const DetectorConfig& c) {
-  if (full_bgr.channels() != 3) return std::nullopt;  // a grey camera sees no colour marks
-  // The blob is found on a half-size image (a quarter of the work); its outline is then traced
-  // again at full resolution inside its box, where the footprint's accuracy comes from.
-  cv::Mat bgr;
-  cv::resize(full_bgr, bgr, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+// The outer contour of the largest region of the task's colour in `bgr`, in the coordinates of
+// the image `bgr` was cut from (offset); empty when there is none.
+std::vector<cv::Point> largest_region(const cv::Mat& bgr, const DetectorConfig& c, const cv::Point& offset) {
   cv::Mat hsv, mask;
   cv::cvtColor(bgr, hsv, cv::COLOR_BGR2HSV);
   cv::inRange(hsv, cv::Scalar(c.hue_min, c.saturation_min, c.value_min), cv::Scalar(c.hue_max, 255, 255), mask);
@@ -17,47 +15,44 @@ std::optional<ColourBlob> find_colour_blob(const cv::Mat& full_bgr, const Detect
   cv::morphologyEx(mask, mask, cv::MORPH_OPEN, kernel);
   cv::morphologyEx(mask, mask, cv::MORPH_CLOSE, kernel);
   std::vector<std::vector<cv::Point>> contours;
-  cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
-  int best = -1;
+  cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, offset);
+  std::vector<cv::Point> best;
   double best_area = 0;
-  for (int i = 0; i < static_cast<int>(contours.size()); ++i) {
-    const double a = cv::contourArea(contours[i]);
+  for (auto& contour : contours) {
+    const double a = cv::contourArea(contour);
     if (a > best_area) {
       best_area = a;
-      best = i;
+      best = std::move(contour);
     }
   }
-  if (best < 0 || 4.0 * best_area < c.fixture_min_area_px) return std::nullopt;
+  return best;
+}
+
+}  // namespace
+
+std::optional<ColourBlob> find_colour_blob(const cv::Mat& full_bgr, const DetectorConfig& c) {
+  if (full_bgr.channels() != 3) return std::nullopt;  // a grey camera sees no colour marks
+  // The blob is found on a half-size image (a quarter of the work); its outline is then traced
+  // again at full resolution inside its box, where the footprint's accuracy comes from.
+  cv::Mat small;
+  cv::resize(full_bgr, small, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+  const std::vector<cv::Point> coarse = largest_region(small, c, cv::Point(0, 0));
+  if (coarse.empty() || 4.0 * cv::contourArea(coarse) < c.fixture_min_area_px) return std::nullopt;
   // A blob cut by the image border is not the whole silhouette: its footprint would be wrong.
-  const cv::Rect small_box = cv::boundingRect(contours[best]);
-  if (small_box.x <= 1 || small_box.y <= 1 || small_box.br().x >= bgr.cols - 1 || small_box.br().y >= bgr.rows - 1) {
+  const cv::Rect small_box = cv::boundingRect(coarse);
+  if (small_box.x <= 1 || small_box.y <= 1 || small_box.br().x >= small.cols - 1 || small_box.br().y >= small.rows - 1) {
     return std::nullopt;
   }
   const cv::Rect box = cv::Rect(2 * small_box.x - 4, 2 * small_box.y - 4, 2 * small_box.width + 8, 2 * small_box.height + 8) &
                        cv::Rect(0, 0, full_bgr.cols, full_bgr.rows);
-  cv::Mat hsv_full, mask_full;
-  cv::cvtColor(full_bgr(box), hsv_full, cv::COLOR_BGR2HSV);
-  cv::inRange(hsv_full, cv::Scalar(c.hue_min, c.saturation_min, c.value_min), cv::Scalar(c.hue_max, 255, 255), mask_full);
-  cv::morphologyEx(mask_full, mask_full, cv::MORPH_OPEN, kernel);
-  cv::morphologyEx(mask_full, mask_full, cv::MORPH_CLOSE, kernel);
-  std::vector<std::vector<cv::Point>> full_contours;
-  cv::findContours(mask_full, full_contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, box.tl());
-  int biggest = -1;
-  double biggest_area = 0;
-  for (int i = 0; i < static_cast<int>(full_contours.size()); ++i) {
-    const double a = cv::contourArea(full_contours[i]);
-    if (a > biggest_area) {
-      biggest_area = a;
-      biggest = i;
-    }
-  }
-  if (biggest < 0) return std::nullopt;
+  std::vector<cv::Point> outline = largest_region(full_bgr(box), c, box.tl());
+  if (outline.empty()) return std::nullopt;
   ColourBlob blob;
   blob.mask = cv::Mat::zeros(full_bgr.size(), CV_8U);
-  cv::drawContours(blob.mask, full_contours, biggest, cv::Scalar(255), cv::FILLED);  // fills the hole too
-  cv::convexHull(full_contours[biggest], blob.hull);
-  blob.box = cv::boundingRect(full_contours[biggest]);
-  blob.oriented_box = cv::minAreaRect(full_contours[biggest]);
+  cv::drawContours(blob.mask, std::vector<std::vector<cv::Point>>{outline}, 0, cv::Scalar(255), cv::FILLED);  // fills the hole too
+  cv::convexHull(outline, blob.hull);
+  blob.box = cv::boundingRect(outline);
+  blob.oriented_box = cv::minAreaRect(outline);
   const cv::Moments m = cv::moments(blob.mask(blob.box), true);
   if (m.m00 > 0) blob.centroid_px = cv::Point2d(blob.box.x + m.m10 / m.m00, blob.box.y + m.m01 / m.m00);
   blob.area_px = cv::countNonZero(blob.mask(blob.box));

@@ -56,6 +56,16 @@ cv::Mat grey(const cv::Mat& image) {
 
 int round_up_16(int v) { return std::max(16, (v + 15) / 16 * 16); }
 
+pcl::PointCloud<pcl::PointXYZ>::Ptr voxelized(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, double leaf_m) {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr out(new pcl::PointCloud<pcl::PointXYZ>);
+  pcl::VoxelGrid<pcl::PointXYZ> grid;
+  grid.setInputCloud(cloud);
+  const float leaf = static_cast<float>(leaf_m);
+  grid.setLeafSize(leaf, leaf, leaf);
+  grid.filter(*out);
+  return out;
+}
+
 }  // namespace
 
 struct PartDetector::Impl {
@@ -302,12 +312,7 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
         const auto& p = cloud.points[r * cloud.width + c];
         if (std::isfinite(p.x)) xyz->push_back(pcl::PointXYZ(p.x, p.y, p.z));
       }
-    pcl::PointCloud<pcl::PointXYZ>::Ptr sparse(new pcl::PointCloud<pcl::PointXYZ>);
-    pcl::VoxelGrid<pcl::PointXYZ> grid;
-    grid.setInputCloud(xyz);
-    const float leaf = static_cast<float>(cfg.plane_voxel_m);
-    grid.setLeafSize(leaf, leaf, leaf);
-    grid.filter(*sparse);
+    const pcl::PointCloud<pcl::PointXYZ>::Ptr sparse = voxelized(xyz, cfg.plane_voxel_m);
     if (sparse->size() >= 50) {
       pcl::SACSegmentation<pcl::PointXYZ> sac;
       sac.setOptimizeCoefficients(true);
@@ -394,14 +399,7 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
       if (!fixture_mask.empty() && fixture_mask.at<uchar>(v, u)) continue;
       cut->push_back(pcl::PointXYZ(p.x, p.y, p.z));
     }
-  pcl::PointCloud<pcl::PointXYZ>::Ptr voxels(new pcl::PointCloud<pcl::PointXYZ>);
-  {
-    pcl::VoxelGrid<pcl::PointXYZ> grid;
-    grid.setInputCloud(cut);
-    const float leaf = static_cast<float>(cfg.voxel_m);
-    grid.setLeafSize(leaf, leaf, leaf);
-    grid.filter(*voxels);
-  }
+  const pcl::PointCloud<pcl::PointXYZ>::Ptr voxels = voxelized(cut, cfg.voxel_m);
   out.times.cut = clock.lap();
 
   // Clusters, and which of them are bolts (on the coarse cloud).
