@@ -1,0 +1,74 @@
+#pragma once
+// The passivity layer of the two-layer approach (Franken et al., IEEE T-RO 2011): each side of the
+// bilateral loop keeps an energy tank; every force sent to a device is paid from that side's tank,
+// and the tanks exchange energy in packets over the master-slave channel.
+//
+// Units: J, N, m, s. Real-time safe: no allocation, no lock, no I/O.
+
+#include <Eigen/Core>
+
+namespace vfix::teleop {
+
+struct TankConfig {
+  double initial_J = 1.5;    ///< Level at start.
+  double min_J = 0.05;       ///< H_min: forces are cut back so the level stays above it.
+  double desired_J = 1.5;    ///< H_desired: the transfer protocol shares what lies above it.
+  double max_J = 3.0;        ///< H_max: the tank-level controller dissipates what exceeds it.
+  double beta = 0.2;         ///< Share of the level above H_desired sent per packet.
+  double max_force_N = 12.0; ///< Absolute limit on the force to the device (Omega 7: 12 N).
+  /// Throws std::invalid_argument naming the field unless 0 <= min < desired <= max, min <= initial
+  /// <= max, 0 <= beta <= 1 and max_force > 0, all finite.
+  void validate() const;
+};
+
+/// One side's tank. Per control cycle, in this order:
+///   1. exchange(x): books the energy the device exchanged during the last cycle under zero-order
+///      hold, dH = -F(k-1) . (x(k) - x(k-1)) (energy delivered to the operator leaves the tank);
+///   2. receive(E) for each energy packet that arrived; send() for the one to send;
+///   3. limit(F_desired): the force actually applied, paid for in advance so the level stays
+///      above H_min, saturated at max_force, zero for non-finite input and for an empty tank.
+/// The advance payment predicts the next cycle's displacement by the last one, so the level can
+/// undershoot H_min by at most one cycle's change of work, |F| |dx(k) - dx(k-1)| (about a
+/// millijoule at 1 kHz and hand speeds); the energy delivered stays bounded by what the tank holds.
+class EnergyTank {
+ public:
+  explicit EnergyTank(const TankConfig& config);
+
+  /// Books the work done on the device since the last call at position x_m [m]. The first call
+  /// only records the position.
+  void exchange(const Eigen::Vector3d& x_m) noexcept;
+
+  /// The force to apply this cycle [N]: F_desired scaled down so that the energy it would
+  /// deliver over the next cycle (predicted from the last displacement) leaves the tank at or
+  /// above H_min; remembered as F(k) for the next exchange().
+  Eigen::Vector3d limit(const Eigen::Vector3d& F_desired_N) noexcept;
+
+  /// Energy leaving in a packet to the other side: beta times the level above H_desired.
+  double send() noexcept;
+  /// Energy arriving in a packet (negative or non-finite quanta are ignored).
+  void receive(double energy_J) noexcept;
+
+  double level_J() const noexcept { return level_; }
+  /// Energy delivered to the device's operator so far (sum of positive F . dx) [J].
+  double delivered_J() const noexcept { return delivered_; }
+  /// Energy the operator put into the tank so far (sum of negative F . dx) [J].
+  double absorbed_J() const noexcept { return absorbed_; }
+  /// Energy dissipated by the tank-level controller above H_max [J].
+  double dissipated_J() const noexcept { return dissipated_; }
+  /// Cycles in which the desired force was cut back to protect H_min.
+  long limited_cycles() const noexcept { return limited_; }
+
+ private:
+  void clamp_top() noexcept;
+
+  TankConfig config_;
+  double level_;
+  double delivered_ = 0, absorbed_ = 0, dissipated_ = 0;
+  long limited_ = 0;
+  bool has_position_ = false;
+  Eigen::Vector3d last_x_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d last_dx_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d applied_ = Eigen::Vector3d::Zero();
+};
+
+}  // namespace vfix::teleop

@@ -1,0 +1,82 @@
+#include "vfix/teleop/energy_tank.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace vfix::teleop {
+
+void TankConfig::validate() const {
+  auto fail = [](const std::string& m) { throw std::invalid_argument("energy tank: " + m); };
+  for (const double v : {initial_J, min_J, desired_J, max_J, beta, max_force_N}) {
+    if (!std::isfinite(v)) fail("every parameter must be finite");
+  }
+  if (!(min_J >= 0 && min_J < desired_J && desired_J <= max_J)) fail("need 0 <= min_J < desired_J <= max_J");
+  if (!(initial_J >= min_J && initial_J <= max_J)) fail("need min_J <= initial_J <= max_J");
+  if (!(beta >= 0 && beta <= 1)) fail("beta must be in [0, 1]");
+  if (!(max_force_N > 0)) fail("max_force_N must be > 0");
+}
+
+EnergyTank::EnergyTank(const TankConfig& config) : config_(config), level_(config.initial_J) { config_.validate(); }
+
+void EnergyTank::clamp_top() noexcept {
+  if (level_ > config_.max_J) {
+    dissipated_ += level_ - config_.max_J;
+    level_ = config_.max_J;
+  }
+}
+
+void EnergyTank::exchange(const Eigen::Vector3d& x) noexcept {
+  if (!x.allFinite()) {  // a broken position reading: book nothing, apply nothing
+    applied_.setZero();
+    return;
+  }
+  if (has_position_) {
+    const Eigen::Vector3d dx = x - last_x_;
+    const double to_operator = applied_.dot(dx);  // exact under zero-order hold
+    level_ -= to_operator;
+    if (to_operator > 0) delivered_ += to_operator;
+    else absorbed_ -= to_operator;
+    last_dx_ = dx;
+    clamp_top();
+  }
+  last_x_ = x;
+  has_position_ = true;
+}
+
+Eigen::Vector3d EnergyTank::limit(const Eigen::Vector3d& F_desired) noexcept {
+  Eigen::Vector3d F = F_desired.allFinite() ? F_desired : Eigen::Vector3d::Zero();
+  const double n = F.norm();
+  if (n > config_.max_force_N) F *= config_.max_force_N / n;
+  // The energy this force would deliver if the device moves as it just did.
+  const double predicted = F.dot(last_dx_);
+  const double budget = level_ - config_.min_J;
+  if (budget <= 0) {
+    // An empty tank applies nothing: even a force the operator pushed against last cycle could
+    // deliver energy if the motion turns.
+    if (n > 0) ++limited_;
+    F.setZero();
+  } else if (predicted > budget) {
+    F *= budget / predicted;
+    ++limited_;
+  }
+  applied_ = F;
+  return F;
+}
+
+double EnergyTank::send() noexcept {
+  const double surplus = level_ - config_.desired_J;
+  if (surplus <= 0) return 0.0;
+  const double packet = config_.beta * surplus;
+  level_ -= packet;
+  return packet;
+}
+
+void EnergyTank::receive(double energy_J) noexcept {
+  if (!(energy_J > 0) || !std::isfinite(energy_J)) return;
+  level_ += energy_J;
+  clamp_top();
+}
+
+}  // namespace vfix::teleop

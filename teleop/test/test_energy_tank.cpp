@@ -1,0 +1,155 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "vfix/teleop/delayed_channel.hpp"
+#include "vfix/teleop/energy_tank.hpp"
+
+namespace vfix::teleop {
+namespace {
+
+using Eigen::Vector3d;
+constexpr double kDt = 0.001;
+
+// The operator's hand moving in a circle (2 cm radius, 1 Hz) under a force field that pushes it
+// along its motion: a non-conservative field that delivers energy every cycle, the worst case of a
+// virtual fixture switched on and off on line.
+struct Circle {
+  Vector3d at(int k) const {
+    const double a = 2 * M_PI * k * kDt;
+    return {0.02 * std::cos(a), 0.02 * std::sin(a), 0.0};
+  }
+  Vector3d pushing_along(int k, double magnitude) const {
+    const double a = 2 * M_PI * k * kDt;
+    return magnitude * Vector3d(-std::sin(a), std::cos(a), 0.0);
+  }
+};
+
+// Energy delivered to the operator computed from the applied forces and the positions, as the
+// issue asks: sum F(k-1) . (x(k) - x(k-1)), independent of the tank's own bookkeeping.
+struct Ledger {
+  Vector3d last_x = Vector3d::Zero(), last_F = Vector3d::Zero();
+  bool started = false;
+  double net = 0;
+  void step(const Vector3d& x, const Vector3d& F_applied) {
+    if (started) net += last_F.dot(x - last_x);
+    last_x = x;
+    last_F = F_applied;
+    started = true;
+  }
+};
+
+TEST(TankConfig, RejectsBadParameters) {
+  TankConfig c;
+  c.min_J = 2.0;
+  EXPECT_THROW(EnergyTank{c}, std::invalid_argument);
+  c = TankConfig{};
+  c.beta = 1.5;
+  EXPECT_THROW(EnergyTank{c}, std::invalid_argument);
+  c = TankConfig{};
+  c.initial_J = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(EnergyTank{c}, std::invalid_argument);
+  EXPECT_NO_THROW(EnergyTank{TankConfig{}});
+}
+
+TEST(EnergyTank, AnActiveFieldCannotDeliverMoreThanTheTankHolds) {
+  const TankConfig config;  // 1.5 J, H_min 0.05 J
+  EnergyTank tank(config);
+  Circle hand;
+  Ledger ledger, unlimited;
+  double lowest = config.initial_J;
+  for (int k = 0; k < 10000; ++k) {  // 10 revolutions: ~6 J without a tank
+    const Vector3d x = hand.at(k);
+    tank.exchange(x);
+    const Vector3d desired = hand.pushing_along(k, 5.0);
+    const Vector3d applied = tank.limit(desired);
+    ledger.step(x, applied);
+    unlimited.step(x, desired);
+    lowest = std::min(lowest, tank.level_J());
+  }
+  EXPECT_GT(unlimited.net, 5.0) << "the field is active: it would pump energy without the tank";
+  EXPECT_LE(ledger.net, config.initial_J - config.min_J + 1e-3);
+  EXPECT_GE(lowest, config.min_J - 1e-3);
+  EXPECT_NEAR(ledger.net, tank.delivered_J() - tank.absorbed_J(), 1e-9) << "the tank's books agree with the log";
+  EXPECT_GT(tank.limited_cycles(), 0);
+}
+
+TEST(EnergyTank, EnergyTheOperatorPutsInCanComeBackButNoMore) {
+  const TankConfig config;
+  EnergyTank tank(config);
+  Ledger ledger;
+  // Pressing into a 500 N/m spring for 2 cm and letting it push back, 20 times.
+  double peak = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const double phase = std::fmod(k * kDt, 1.0);
+    const Vector3d x(0.02 * std::sin(M_PI * phase), 0, 0);
+    tank.exchange(x);
+    const Vector3d applied = tank.limit(Vector3d(-500.0 * x.x(), 0, 0));
+    ledger.step(x, applied);
+    peak = std::max(peak, tank.level_J());
+  }
+  EXPECT_LE(ledger.net, config.initial_J - config.min_J + 1e-3);
+  EXPECT_LE(peak, config.max_J + 1e-12) << "the tank-level controller caps the level";
+  EXPECT_GE(tank.level_J(), config.min_J - 1e-3);
+}
+
+TEST(EnergyTank, SaturatesAndRejectsNonFiniteInput) {
+  EnergyTank tank(TankConfig{});
+  tank.exchange(Vector3d::Zero());
+  EXPECT_NEAR(tank.limit(Vector3d(100, 0, 0)).norm(), 12.0, 1e-12);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(tank.limit(Vector3d(nan, 0, 0)).norm(), 0.0);
+  tank.exchange(Vector3d(nan, 0, 0));
+  EXPECT_TRUE(std::isfinite(tank.level_J()));
+}
+
+TEST(DelayedChannel, DelaysAndLoses) {
+  DelayedChannel<int> channel(3, 0.0);
+  std::vector<int> got;
+  for (int k = 0; k < 10; ++k) {
+    if (auto m = channel.cycle(k)) got.push_back(*m);
+  }
+  ASSERT_FALSE(got.empty());
+  EXPECT_EQ(got.front(), 0);
+  EXPECT_EQ(got.size(), 7u) << "sent at cycle k, arrives at k + 3";
+  DelayedChannel<int> lossy(0, 0.1, 5);
+  int arrived = 0;
+  for (int k = 0; k < 10000; ++k) arrived += lossy.cycle(k).has_value();
+  EXPECT_NEAR(arrived, 9000, 300);
+}
+
+// Both sides with active fields, tanks exchanging energy over 100 ms of delay and 10 % loss:
+// the energy delivered at both ports together never exceeds what the tanks held at the start.
+TEST(EnergyTank, TheLoopStaysPassiveUnderDelayAndLoss) {
+  const TankConfig config;
+  EnergyTank master(config), slave(config);
+  DelayedChannel<double> to_slave(100, 0.1, 1), to_master(100, 0.1, 2);
+  Circle hand;
+  Ledger master_ledger, slave_ledger;
+  double sent = 0, received = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const Vector3d xm = hand.at(k), xs = 1.5 * hand.at(k + 37);
+    master.exchange(xm);
+    slave.exchange(xs);
+    const double m_out = master.send(), s_out = slave.send();
+    sent += m_out + s_out;
+    if (auto e = to_slave.cycle(m_out)) {
+      slave.receive(*e);
+      received += *e;
+    }
+    if (auto e = to_master.cycle(s_out)) {
+      master.receive(*e);
+      received += *e;
+    }
+    master_ledger.step(xm, master.limit(hand.pushing_along(k, 4.0)));
+    slave_ledger.step(xs, slave.limit(hand.pushing_along(k + 37, 6.0)));
+  }
+  EXPECT_LE(received, sent + 1e-12) << "the channel only loses energy";
+  EXPECT_LE(master_ledger.net + slave_ledger.net, 2 * config.initial_J + 2e-3);
+  EXPECT_GE(master.level_J(), config.min_J - 1e-3);
+  EXPECT_GE(slave.level_J(), config.min_J - 1e-3);
+}
+
+}  // namespace
+}  // namespace vfix::teleop
