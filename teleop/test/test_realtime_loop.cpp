@@ -15,7 +15,7 @@ TEST(RealtimeLoop, KeepsThePeriodInRealTime) {
   const auto start = std::chrono::steady_clock::now();
   const LoopStats stats = loop.run([](std::int64_t cycle, double dt) { return cycle < 299 && dt == 0.001; });
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  EXPECT_EQ(stats.cycles + stats.overruns, 300);
+  EXPECT_EQ(stats.cycles, 300);
   EXPECT_GE(elapsed, 0.299) << "300 periods of 1 ms cannot pass sooner";
   EXPECT_LT(elapsed, 1.0);
 }
