@@ -1,6 +1,8 @@
 # vfix::drivers: devices, real and simulated. Today: the simulated stereo camera (MuJoCo,
-# rendered offscreen through Mesa's OSMesa) and the table scene it renders.
+# rendered offscreen through Mesa's OSMesa), the table scene it renders, and the simulated
+# haptic master held by a simulated operator.
 add_library(vfix_drivers
+  src/sim_haptic_master.cpp
   src/sim_scene.cpp
   src/sim_stereo_camera.cpp)
 add_library(vfix::drivers ALIAS vfix_drivers)
@@ -11,5 +13,5 @@ target_link_libraries(vfix_drivers
 vfix_warnings(vfix_drivers)
 
 vfix_test(test_drivers
-  SOURCES test/test_sim_camera.cpp
+  SOURCES test/test_sim_camera.cpp test/test_sim_haptic_master.cpp
   LIBS vfix::drivers vfix::perception opencv_imgproc opencv_calib3d)
