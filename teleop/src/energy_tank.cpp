@@ -49,8 +49,9 @@ Eigen::Vector3d EnergyTank::limit(const Eigen::Vector3d& F_desired) noexcept {
   Eigen::Vector3d F = F_desired.allFinite() ? F_desired : Eigen::Vector3d::Zero();
   const double n = F.norm();
   if (n > config_.max_force_N) F *= config_.max_force_N / n;
-  // The energy this force would deliver if the device moves as it just did.
-  const double predicted = F.dot(last_dx_);
+  // The most this force can deliver next cycle if the device moves about as far as it just did, in
+  // any direction: 10 % and a micrometre of room for the change of motion between cycles.
+  const double predicted = F.norm() * (1.1 * last_dx_.norm() + 1e-6);
   const double budget = level_ - config_.min_J;
   if (budget <= 0) {
     // An empty tank applies nothing: even a force the operator pushed against last cycle could

@@ -27,9 +27,9 @@ struct TankConfig {
 ///   2. receive(E) for each energy packet that arrived; send() for the one to send;
 ///   3. limit(F_desired): the force actually applied, paid for in advance so the level stays
 ///      above H_min, saturated at max_force, zero for non-finite input and for an empty tank.
-/// The advance payment predicts the next cycle's displacement by the last one, so the level can
-/// undershoot H_min by at most one cycle's change of work, |F| |dx(k) - dx(k-1)| (about a
-/// millijoule at 1 kHz and hand speeds); the energy delivered stays bounded by what the tank holds.
+/// The advance payment bounds the next cycle's work by |F| (1.1 |dx(k-1)| + 1 um), whatever the
+/// direction, so the level stays above H_min unless the displacement grows by more than 10 % and a
+/// micrometre from one millisecond to the next.
 class EnergyTank {
  public:
   explicit EnergyTank(const TankConfig& config);
@@ -38,9 +38,9 @@ class EnergyTank {
   /// only records the position.
   void exchange(const Eigen::Vector3d& x_m) noexcept;
 
-  /// The force to apply this cycle [N]: F_desired scaled down so that the energy it would
-  /// deliver over the next cycle (predicted from the last displacement) leaves the tank at or
-  /// above H_min; remembered as F(k) for the next exchange().
+  /// The force to apply this cycle [N]: F_desired scaled down so that the most energy it could
+  /// deliver over the next cycle leaves the tank at or above H_min; remembered as F(k) for the
+  /// next exchange().
   Eigen::Vector3d limit(const Eigen::Vector3d& F_desired_N) noexcept;
 
   /// Energy leaving in a packet to the other side: beta times the level above H_desired.

@@ -1,0 +1,90 @@
+#pragma once
+// A teleoperation session: the 1 kHz loop around a controller callback, in the spirit of
+// libfranka's robot.control(callback). Every cycle the session reads both devices and the latest
+// FixtureSet, decides the task phase, computes the guidance force at the slave tool, calls the
+// controller (the transparency layer: mapping and feedback), then passes the master force through
+// the master's energy tank and writes both commands. The controller is pure computation.
+//
+// Safety, whatever the controller returns: a non-finite force becomes zero (and is counted); the
+// master force is zero while the slave's state is older than slave_timeout; guidance fades out
+// linearly once perception has not published for fixture_timeout (gone fixture_fade later).
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <functional>
+#include <memory>
+
+#include "vfix/constraints/fixture_set.hpp"
+#include "vfix/constraints/snapshot_channel.hpp"
+#include "vfix/constraints/task_phase.hpp"
+#include "vfix/drivers/haptic_device.hpp"
+#include "vfix/drivers/slave_robot.hpp"
+#include "vfix/teleop/energy_tank.hpp"
+#include "vfix/teleop/realtime_loop.hpp"
+
+namespace vfix::teleop {
+
+struct SessionConfig {
+  LoopConfig loop;
+  TankConfig master_tank;
+  double slave_timeout_s = 0.008;   ///< Master force to zero when the slave's state is older (issue: within 10 ms).
+  double fixture_timeout_s = 0.1;   ///< No new FixtureSet for this long: guidance starts to fade...
+  double fixture_fade_s = 0.4;      ///< ...and is gone this much later (0.5 s in all).
+  double gripper_closed_above = 0.5;
+  double capture_radius_m = 0.02;   ///< Task phase (see constraints::TaskPhaseTracker).
+  double blend_time_s = 0.2;
+};
+
+/// What the controller sees each cycle.
+struct LoopState {
+  double t_s = 0;
+  drivers::HapticState master;
+  drivers::SlaveState slave;
+  bool slave_fresh = false;
+  constraints::TaskState phase;
+  Eigen::Vector3d F_vf_base_N = Eigen::Vector3d::Zero();  ///< Guidance at the slave tool, base frame.
+  double guidance_weight = 0;       ///< 1 with fresh fixtures, 0 after the fade (or before any).
+};
+
+/// What the controller returns.
+struct LoopCommand {
+  Eigen::Isometry3d T_base_tool_desired = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d F_master_N = Eigen::Vector3d::Zero();   ///< Desired master force, before the passivity layer.
+};
+
+struct SessionStats {
+  LoopStats loop;
+  std::int64_t nonfinite_commands = 0;   ///< Cycles whose controller force was not finite (zeroed).
+  std::int64_t slave_stale_cycles = 0;   ///< Cycles with the master force held at zero.
+  double tank_min_J = 0;
+  double delivered_J = 0, absorbed_J = 0;   ///< Master port, from the tank's books.
+};
+
+class Session {
+ public:
+  using Controller = std::function<LoopCommand(const LoopState&, double dt_s)>;
+  /// Called first every cycle: advances a simulated world (lockstep); returns false to end.
+  using World = std::function<bool(std::int64_t cycle, double dt_s)>;
+
+  /// Subscribes to `fixtures` (not real-time safe: construct before running).
+  Session(drivers::HapticDevice& master, drivers::SlaveRobot& slave,
+          constraints::SnapshotChannel<constraints::FixtureSet>& fixtures, const SessionConfig& config);
+
+  /// Runs until the world or stop() ends it. After the controller, each cycle: the applied
+  /// master force is available as last_master_force() (for logging from the world callback).
+  SessionStats run(const Controller& controller, const World& world = {});
+  void stop() noexcept { loop_.stop(); }
+  const Eigen::Vector3d& last_master_force() const noexcept { return last_force_; }
+  const LoopState& last_state() const noexcept { return state_; }
+
+ private:
+  drivers::HapticDevice& master_;
+  drivers::SlaveRobot& slave_;
+  std::shared_ptr<constraints::SnapshotChannel<constraints::FixtureSet>::Reader> fixtures_;
+  SessionConfig config_;
+  RealtimeLoop loop_;
+  LoopState state_;
+  Eigen::Vector3d last_force_ = Eigen::Vector3d::Zero();
+};
+
+}  // namespace vfix::teleop

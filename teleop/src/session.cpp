@@ -1,0 +1,72 @@
+#include "vfix/teleop/session.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace vfix::teleop {
+
+Session::Session(drivers::HapticDevice& master, drivers::SlaveRobot& slave,
+                 constraints::SnapshotChannel<constraints::FixtureSet>& fixtures, const SessionConfig& config)
+    : master_(master), slave_(slave), fixtures_(fixtures.subscribe()), config_(config), loop_(config.loop) {
+  config_.master_tank.validate();
+}
+
+SessionStats Session::run(const Controller& controller, const World& world) {
+  SessionStats stats;
+  EnergyTank tank(config_.master_tank);
+  constraints::TaskPhaseTracker phase(config_.capture_radius_m, config_.blend_time_s);
+  stats.tank_min_J = tank.level_J();
+  double last_slave_stamp = -1, slave_changed_at = -1e9;
+  std::uint64_t last_version = 0;
+  double fixtures_changed_at = -1e9;
+  stats.loop = loop_.run([&](std::int64_t cycle, double dt) {
+    if (world && !world(cycle, dt)) return false;
+    LoopState& s = state_;
+    s.t_s = static_cast<double>(cycle) * dt;
+    s.master = master_.read();
+    s.slave = slave_.read();
+    if (s.slave.valid && s.slave.stamp_s != last_slave_stamp) {
+      last_slave_stamp = s.slave.stamp_s;
+      slave_changed_at = s.t_s;
+    }
+    s.slave_fresh = s.slave.valid && s.t_s - slave_changed_at <= config_.slave_timeout_s + 1e-9;
+
+    const constraints::FixtureSet* fixtures = fixtures_->latest();
+    if (fixtures && fixtures->version() != last_version) {
+      last_version = fixtures->version();
+      fixtures_changed_at = s.t_s;
+    }
+    const double age = s.t_s - fixtures_changed_at;
+    s.guidance_weight = fixtures ? std::clamp(1.0 - (age - config_.fixture_timeout_s) / config_.fixture_fade_s, 0.0, 1.0) : 0.0;
+    const Eigen::Vector3d p_tool = s.slave.T_base_tool.translation();
+    if (fixtures && s.slave_fresh) {
+      phase.update(dt, s.master.gripper_closure >= config_.gripper_closed_above, p_tool, *fixtures);
+      s.F_vf_base_N = s.guidance_weight * phase.force(p_tool, *fixtures);
+    } else {
+      s.F_vf_base_N.setZero();
+    }
+    s.phase = phase.state();
+
+    const LoopCommand cmd = controller(s, dt);
+    Eigen::Vector3d F = cmd.F_master_N;
+    if (!F.allFinite()) {
+      F.setZero();
+      ++stats.nonfinite_commands;
+    }
+    if (!s.slave_fresh || !s.master.valid) {
+      F.setZero();
+      ++stats.slave_stale_cycles;
+    }
+    tank.exchange(s.master.p_m);
+    last_force_ = tank.limit(F);
+    master_.command_force(last_force_);
+    if (s.slave_fresh && cmd.T_base_tool_desired.matrix().allFinite()) slave_.command(cmd.T_base_tool_desired);
+    stats.tank_min_J = std::min(stats.tank_min_J, tank.level_J());
+    return true;
+  });
+  stats.delivered_J = tank.delivered_J();
+  stats.absorbed_J = tank.absorbed_J();
+  return stats;
+}
+
+}  // namespace vfix::teleop
