@@ -12,5 +12,5 @@ vfix_test(test_teleop
 
 # A tool that prints the loop's figures (a real-time run, not a Google Benchmark).
 add_executable(vfix_bench_loop bench/bench_loop.cpp)
-target_link_libraries(vfix_bench_loop PRIVATE vfix::teleop vfix::constraints)
+target_link_libraries(vfix_bench_loop PRIVATE vfix::teleop vfix::constraints vfix::drivers)
 vfix_warnings(vfix_bench_loop)

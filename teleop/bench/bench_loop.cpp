@@ -1,18 +1,17 @@
-// The 1 kHz loop with the guidance computation it will run: wake-up jitter and body time.
+// The teleoperation session's 1 kHz loop in real time: wake-up jitter and body time.
 //
 //   build/teleop/vfix_bench_loop [seconds]      (default 10 s; prints p50 / p99 / p99.9 / max)
 //
-// Body: the phase tracker and the blended guidance force of 20 point fixtures and 10 mesh fixtures
-// (2016-triangle bolts) at a moving tool, through the master's energy tank.
+// The whole session body runs (devices read, task phase, blended guidance of 20 point fixtures and
+// 10 mesh fixtures of 2016-triangle bolts at the slave tool, the controller, the master tank), with
+// the simulated Omega 7 and a kinematic slave stepped in the same cycle.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 
-#include "vfix/constraints/fixture_set.hpp"
 #include "vfix/constraints/mesh_shapes.hpp"
-#include "vfix/constraints/task_phase.hpp"
-#include "vfix/teleop/energy_tank.hpp"
-#include "vfix/teleop/realtime_loop.hpp"
+#include "vfix/drivers/sim_haptic_master.hpp"
+#include "vfix/teleop/session.hpp"
 
 using namespace vfix;
 using Eigen::Vector3d;
@@ -45,22 +44,34 @@ int main(int argc, char** argv) {
     parts.parts.push_back(p);
   }
   constraints::FixtureSetBuilder builder(task);
-  const auto fixtures = builder.build(parts);
-  constraints::TaskPhaseTracker phase(task.capture_radius_m, task.blend_time_s);
-  teleop::EnergyTank tank(teleop::TankConfig{});
+  constraints::SnapshotChannel<constraints::FixtureSet> fixtures;
+  fixtures.publish(builder.build(parts));
 
-  teleop::LoopConfig config;
-  teleop::RealtimeLoop loop(config);
+  drivers::SimHapticMaster master{drivers::SimMasterConfig{}};
+  drivers::KinematicSlave slave;
+  const Vector3d origin(0.48, 0.0, 0.06);
+  slave.place(Eigen::Isometry3d(Eigen::Translation3d(origin)));
+  teleop::SessionConfig config;
+  config.fixture_timeout_s = 1e9;  // one snapshot for the whole run
+  teleop::Session session(master, slave, fixtures, config);
   const auto cycles = static_cast<std::int64_t>(seconds * 1000);
-  Vector3d sink = Vector3d::Zero();
-  const teleop::LoopStats s = loop.run([&](std::int64_t k, double dt) {
-    const double t = k * dt;
-    const Vector3d tool(0.48 + 0.06 * std::sin(0.7 * t), 0.05 * std::sin(1.1 * t), 0.05 + 0.01 * std::sin(2.3 * t));
-    phase.update(dt, std::fmod(t, 4.0) > 2.0, tool, *fixtures);
-    tank.exchange(tool);
-    sink += tank.limit(phase.force(tool, *fixtures));
-    return k + 1 < cycles;
-  });
+  const teleop::SessionStats stats = session.run(
+      [&](const teleop::LoopState& s, double) {
+        teleop::LoopCommand c;
+        c.T_base_tool_desired = Eigen::Isometry3d(Eigen::Translation3d(origin + 2.0 * s.master.p_m));
+        c.F_master_N = 0.5 * s.F_vf_base_N;
+        return c;
+      },
+      [&](std::int64_t k, double dt) {
+        if (k % 2000 == 0) {
+          const double a = 0.37 * static_cast<double>(k / 2000);
+          master.reach({master.read().p_m, Vector3d(0.03 * std::cos(a), 0.03 * std::sin(a), 0.01 * std::sin(2 * a)), master.time_s(), 1.5});
+        }
+        master.step(dt);
+        slave.step(dt);
+        return k + 1 < cycles;
+      });
+  const teleop::LoopStats& s = stats.loop;
   std::printf("vfix_bench_loop: %lld cycles at 1 kHz, %lld overruns, real-time priority and locked memory: %s%s\n",
               static_cast<long long>(s.cycles), static_cast<long long>(s.overruns), s.realtime_granted ? "granted" : "not granted: ",
               s.warning.c_str());
@@ -68,6 +79,8 @@ int main(int argc, char** argv) {
               s.lateness_p999 * 1e6, s.lateness_max * 1e6);
   std::printf("  body compute time [us]: p50 %.2f  p99 %.2f  p99.9 %.2f  max %.2f  (target p99 <= 100)\n", s.body_p50 * 1e6,
               s.body_p99 * 1e6, s.body_p999 * 1e6, s.body_max * 1e6);
-  std::printf("  (checksum %.3f)\n", sink.norm());
+  std::printf("  master tank: min %.3f J, delivered %.3f J, absorbed %.3f J; non-finite commands %lld, stale cycles %lld\n",
+              stats.tank_min_J, stats.delivered_J, stats.absorbed_J, static_cast<long long>(stats.nonfinite_commands),
+              static_cast<long long>(stats.slave_stale_cycles));
   return 0;
 }
