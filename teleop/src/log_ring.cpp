@@ -1,0 +1,48 @@
+#include "vfix/teleop/log_ring.hpp"
+
+#include <chrono>
+#include <stdexcept>
+
+namespace vfix::teleop {
+
+CsvLogger::CsvLogger(const std::string& path) : ring_(std::make_unique<Ring>()), out_(path) {
+  if (!out_) throw std::runtime_error(path + ": cannot write the log");
+  out_ << "t,phase,x_m,y_m,z_m,vx_m,vy_m,vz_m,x_s,y_s,z_s,fx_vf,fy_vf,fz_vf,fx_fb,fy_fb,fz_fb,fx_cmd,fy_cmd,fz_cmd,"
+          "fx_ext,fy_ext,fz_ext,tank_master,tank_slave,gripper\n";
+  out_.precision(9);
+  thread_ = std::thread([this] { drain(); });
+}
+
+CsvLogger::~CsvLogger() {
+  running_.store(false);
+  thread_.join();
+}
+
+void CsvLogger::drain() {
+  LogRecord r;
+  auto write3 = [&](const double* v) { out_ << ',' << v[0] << ',' << v[1] << ',' << v[2]; };
+  for (;;) {
+    const bool stopping = !running_.load();
+    bool any = false;
+    while (ring_->pop(&r)) {
+      any = true;
+      out_ << r.t << ',';
+      if (r.held_part < 0) out_ << "free";
+      else out_ << "holding:" << r.held_part;
+      write3(r.x_m);
+      write3(r.v_m);
+      write3(r.x_s);
+      write3(r.f_vf);
+      write3(r.f_fb);
+      write3(r.f_cmd);
+      write3(r.f_ext);
+      out_ << ',' << r.tank_master << ',' << r.tank_slave << ',' << r.gripper << '\n';
+      written_.fetch_add(1);
+    }
+    if (stopping) break;  // everything pushed before stop() has been written
+    if (!any) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  out_.flush();
+}
+
+}  // namespace vfix::teleop
