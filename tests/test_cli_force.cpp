@@ -1,6 +1,8 @@
 // `vfix force` end to end: output format, agreement with the library, and its errors.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <sstream>
 #include <string>
 
@@ -92,8 +94,27 @@ TEST(CliForce, ErrorsNameTheProblem) {
 TEST(CliForce, MapShowsBothPhases) {
   const RunResult r = run("force --parts " + kParts + " --map");
   ASSERT_EQ(r.status, 0) << r.out;
-  EXPECT_NE(r.out.find("Phase FREE"), std::string::npos);
-  EXPECT_NE(r.out.find("Phase HOLDING"), std::string::npos);
+  const auto free_at = r.out.find("Phase FREE"), holding_at = r.out.find("Phase HOLDING");
+  ASSERT_NE(free_at, std::string::npos);
+  ASSERT_NE(holding_at, std::string::npos);
+  // Each map reports its peak force: felt, and within the saturation (10 N by default).
+  for (const auto start : {free_at, holding_at}) {
+    const auto peak_at = r.out.find("peak |F| on this map: ", start);
+    ASSERT_NE(peak_at, std::string::npos);
+    const double peak = std::stod(r.out.substr(peak_at + 22));
+    EXPECT_GT(peak, 0.5);
+    EXPECT_LE(peak, 10.0 + 1e-9);
+  }
+  // The demo's four parts are marked in the FREE map's cells: three bolts and the fixture.
+  int bolts = 0, fixtures = 0;
+  std::istringstream rows(r.out.substr(free_at, holding_at - free_at));
+  for (std::string row; std::getline(rows, row);) {
+    if (row.rfind("  ", 0) != 0 || row.find("peak") != std::string::npos) continue;  // map rows only
+    bolts += static_cast<int>(std::count(row.begin(), row.end(), 'B'));
+    fixtures += static_cast<int>(std::count(row.begin(), row.end(), 'F'));
+  }
+  EXPECT_EQ(bolts, 3);
+  EXPECT_EQ(fixtures, 1);
 }
 
 }  // namespace

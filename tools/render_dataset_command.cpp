@@ -3,8 +3,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-#include <opencv2/imgcodecs.hpp>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <random>
 #include <stdexcept>
 
@@ -103,34 +103,8 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
       }
       frame.T_base_camera = T_base_camera;
       frames.push_back(frame);
-      // Ground truth lists the parts both cameras see: reference point inside both images, with a
-      // margin of a part's size (stereo cannot measure what only one camera sees).
-      auto seen_by_both = [&](const Eigen::Vector3d& p_base, double radius_m) {
-        for (const double shift : {0.0, o->rig.baseline_m}) {
-          const Eigen::Vector3d p = (T_base_camera * Eigen::Translation3d(shift, 0, 0)).inverse() * p_base;
-          if (p.z() <= 0) return false;
-          const double f = calib.focal_px(), margin = f * radius_m / p.z();
-          const double u = f * p.x() / p.z() + calib.left.P(0, 2), v = f * p.y() / p.z() + calib.left.P(1, 2);
-          if (u < margin || v < margin || u > o->rig.width - 1 - margin || v > o->rig.height - 1 - margin) return false;
-        }
-        return true;
-      };
-      for (const drivers::SimBolt& b : scene.bolts) {
-        if (seen_by_both(b.top_centre_base(), 0.5 * b.head_across_flats_m)) truth.push_back({frame.stamp_s, b.id, "bolt", b.top_centre_base()});
-      }
-      // The fixture is found from the left image and the table, so it counts when the left camera
-      // sees all of it.
-      const drivers::SimFixture& fx = scene.fixture;
-      bool fixture_in_view = true;
-      for (int corner = 0; corner < 8; ++corner) {
-        const Eigen::Vector3d local(((corner & 1) ? 0.5 : -0.5) * fx.size_x_m, ((corner & 2) ? 0.5 : -0.5) * fx.size_y_m,
-                                    (corner & 4) ? fx.size_z_m : 0.0);
-        const Eigen::Vector3d p = T_base_camera.inverse() *
-                                  (fx.p_bottom_base + Eigen::AngleAxisd(fx.yaw_rad, Eigen::Vector3d::UnitZ()) * local);
-        const double u = calib.focal_px() * p.x() / p.z() + calib.left.P(0, 2), v = calib.focal_px() * p.y() / p.z() + calib.left.P(1, 2);
-        fixture_in_view = fixture_in_view && p.z() > 0 && u >= 3 && v >= 3 && u <= o->rig.width - 4 && v <= o->rig.height - 4;
-      }
-      if (fixture_in_view) truth.push_back({frame.stamp_s, fx.id, "fixture", fx.top_centre_base()});
+      const auto seen = drivers::ground_truth_in_view(scene, o->rig, T_base_camera, frame.stamp_s);
+      truth.insert(truth.end(), seen.begin(), seen.end());
       std::cerr << "\rrender-dataset: frame " << k + 1 << "/" << o->frames << std::flush;
     }
     std::cerr << '\n';

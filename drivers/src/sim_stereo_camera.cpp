@@ -32,6 +32,38 @@ perception::StereoCalibration StereoRigSpec::calibration() const {
   return c;
 }
 
+std::vector<perception::GroundTruthPart> ground_truth_in_view(const SimScene& scene, const StereoRigSpec& rig,
+                                                              const Eigen::Isometry3d& T_base_left, double stamp_s) {
+  const perception::StereoCalibration c = rig.calibration();
+  // Inside the image of the camera at T_base_camera, `margin_m` (at the point's depth) plus
+  // `margin_px` from its edges.
+  auto inside = [&](const Eigen::Isometry3d& T_base_camera, const Eigen::Vector3d& p_base, double margin_m, double margin_px) {
+    const Eigen::Vector3d p = T_base_camera.inverse() * p_base;
+    if (p.z() <= 0) return false;
+    const double f = c.focal_px(), margin = margin_px + f * margin_m / p.z();
+    const double u = f * p.x() / p.z() + c.left.P(0, 2), v = f * p.y() / p.z() + c.left.P(1, 2);
+    return u >= margin && v >= margin && u <= rig.width - 1 - margin && v <= rig.height - 1 - margin;
+  };
+  const Eigen::Isometry3d T_base_right = T_base_left * Eigen::Translation3d(rig.baseline_m, 0, 0);
+  std::vector<perception::GroundTruthPart> out;
+  for (const SimBolt& b : scene.bolts) {
+    const double margin = 0.5 * b.head_across_flats_m;
+    if (inside(T_base_left, b.top_centre_base(), margin, 0.0) && inside(T_base_right, b.top_centre_base(), margin, 0.0)) {
+      out.push_back({stamp_s, b.id, "bolt", b.top_centre_base()});
+    }
+  }
+  const SimFixture& fx = scene.fixture;
+  bool all_corners = true;
+  for (int corner = 0; corner < 8; ++corner) {
+    const Eigen::Vector3d local(((corner & 1) ? 0.5 : -0.5) * fx.size_x_m, ((corner & 2) ? 0.5 : -0.5) * fx.size_y_m,
+                                (corner & 4) ? fx.size_z_m : 0.0);
+    all_corners = all_corners &&
+                  inside(T_base_left, fx.p_bottom_base + Eigen::AngleAxisd(fx.yaw_rad, Eigen::Vector3d::UnitZ()) * local, 0.0, 3.0);
+  }
+  if (all_corners) out.push_back({stamp_s, fx.id, "fixture", fx.top_centre_base()});
+  return out;
+}
+
 struct SimStereoCamera::Impl {
   OSMesaContext gl = nullptr;
   std::vector<unsigned char> gl_buffer;

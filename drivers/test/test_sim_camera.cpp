@@ -94,6 +94,22 @@ TEST(SimStereoCamera, TheFixtureIsBlueWhereItProjects) {
   EXPECT_GT(bgr[0], bgr[2] + 40) << "blue over red at the fixture's top face";
 }
 
+TEST(SimStereoCamera, GroundTruthListsWhatTheCamerasSee) {
+  const Rendered& r = rendered();
+  const auto all = ground_truth_in_view(r.scene, r.rig, r.T_base_camera, 0.5);
+  ASSERT_FALSE(all.empty());
+  for (const auto& g : all) EXPECT_EQ(g.stamp_s, 0.5);
+  // Looking away from the table, nothing is seen.
+  const Eigen::Isometry3d away = r.T_base_camera * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX());
+  EXPECT_TRUE(ground_truth_in_view(r.scene, r.rig, away, 0.5).empty());
+  // Aimed at one bolt, that bolt is seen.
+  const SimBolt& b = r.scene.bolts.front();
+  const auto close = ground_truth_in_view(r.scene, r.rig, look_at_from_above(b.top_centre_base(), 0.3, 0.0, 0.0), 0.5);
+  bool has_bolt = false;
+  for (const auto& g : close) has_bolt |= g.class_name == "bolt" && g.id == b.id;
+  EXPECT_TRUE(has_bolt);
+}
+
 TEST(SimScene, RandomScenesAreValidAndSeeded) {
   std::mt19937 a(9), b(9);
   const SimScene s1 = random_scene(SceneRandomization{}, a), s2 = random_scene(SceneRandomization{}, b);

@@ -53,8 +53,6 @@ std::optional<ColourBlob> find_colour_blob(const cv::Mat& full_bgr, const Detect
   cv::convexHull(outline, blob.hull);
   blob.box = cv::boundingRect(outline);
   blob.oriented_box = cv::minAreaRect(outline);
-  const cv::Moments m = cv::moments(blob.mask(blob.box), true);
-  if (m.m00 > 0) blob.centroid_px = cv::Point2d(blob.box.x + m.m10 / m.m00, blob.box.y + m.m01 / m.m00);
   blob.area_px = cv::countNonZero(blob.mask(blob.box));
   return blob;
 }

@@ -21,7 +21,6 @@ struct ColourBlob {
   std::vector<cv::Point> hull;  ///< Convex hull of the blob's outline [px].
   cv::Rect box;
   cv::RotatedRect oriented_box;  ///< Minimum-area rectangle of the outline.
-  cv::Point2d centroid_px;       ///< Of the filled blob.
   int area_px = 0;
 };
 

@@ -56,6 +56,9 @@ cv::Mat grey(const cv::Mat& image) {
 
 int round_up_16(int v) { return std::max(16, (v + 15) / 16 * 16); }
 
+// The full-resolution pixel coordinate at the centre of cell i of a grid reduced by k.
+double full_resolution_pixel(int k, int i) { return k * i + 0.5 * (k - 1); }
+
 pcl::PointCloud<pcl::PointXYZ>::Ptr voxelized(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, double leaf_m) {
   pcl::PointCloud<pcl::PointXYZ>::Ptr out(new pcl::PointCloud<pcl::PointXYZ>);
   pcl::VoxelGrid<pcl::PointXYZ> grid;
@@ -232,7 +235,7 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
 
   // Organized cloud in the base frame: one point per reduced pixel, at the full-resolution pixel
   // it covers the centre of.
-  auto full_pixel = [k](int i) { return k * i + 0.5 * (k - 1); };
+  auto full_pixel = [k](int i) { return full_resolution_pixel(k, i); };
   auto& cloud = s.last_cloud;
   cloud.width = static_cast<std::uint32_t>(out.disparity.cols);
   cloud.height = static_cast<std::uint32_t>(out.disparity.rows);
@@ -299,7 +302,7 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
                                  Stopwatch& clock, FrameResult& out) {
   Impl& s = *this;
   const auto& cloud = s.last_cloud;
-  auto full_pixel = [k](int i) { return k * i + 0.5 * (k - 1); };
+  auto full_pixel = [k](int i) { return full_resolution_pixel(k, i); };
   const bool refines = images != nullptr && k > 1;  // the coarse test may be looser: the fine one decides
   const cv::Mat left_grey = images ? *images->left_grey : cv::Mat(), right_grey = images ? *images->right_grey : cv::Mat();
   // Table plane: RANSAC on a strided (every 8th full-resolution pixel), voxelized copy, normal

@@ -75,23 +75,29 @@ TEST(EnergyTank, AnActiveFieldCannotDeliverMoreThanTheTankHolds) {
   EXPECT_GT(tank.limited_cycles(), 0);
 }
 
-TEST(EnergyTank, EnergyTheOperatorPutsInCanComeBackButNoMore) {
+TEST(EnergyTank, WorkDoneAgainstTheForceFillsTheTankUpToItsMaximum) {
   const TankConfig config;
   EnergyTank tank(config);
   Ledger ledger;
-  // Pressing into a 500 N/m spring for 2 cm and letting it push back, 20 times.
+  // A damper the operator keeps pushing through: F = -b v always opposes the motion, so every
+  // cycle the operator puts energy into the tank (about 8 J in 20 s), and the tank-level
+  // controller must dissipate what would rise above H_max.
+  Circle hand;
   double peak = 0;
+  Vector3d last = hand.at(0);
   for (int k = 0; k < 20000; ++k) {
-    const double phase = std::fmod(k * kDt, 1.0);
-    const Vector3d x(0.02 * std::sin(M_PI * phase), 0, 0);
+    const Vector3d x = hand.at(k);
     tank.exchange(x);
-    const Vector3d applied = tank.limit(Vector3d(-500.0 * x.x(), 0, 0));
+    const Vector3d applied = tank.limit(-100.0 * (x - last) / kDt);
     ledger.step(x, applied);
+    last = x;
     peak = std::max(peak, tank.level_J());
   }
-  EXPECT_LE(ledger.net, config.initial_J - config.min_J + 1e-3);
-  EXPECT_LE(peak, config.max_J + 1e-12) << "the tank-level controller caps the level";
-  EXPECT_GE(tank.level_J(), config.min_J - 1e-3);
+  EXPECT_LT(ledger.net, -5.0) << "the operator did the work";
+  EXPECT_LE(peak, config.max_J + 1e-12);
+  EXPECT_NEAR(tank.level_J(), config.max_J, 0.01) << "full";
+  EXPECT_GT(tank.dissipated_J(), 3.0) << "the excess went to the tank-level controller";
+  EXPECT_NEAR(tank.absorbed_J() - tank.delivered_J(), -ledger.net, 1e-9);
 }
 
 TEST(EnergyTank, SaturatesAndRejectsNonFiniteInput) {

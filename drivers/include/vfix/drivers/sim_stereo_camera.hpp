@@ -5,7 +5,10 @@
 #include <memory>
 #include <opencv2/core.hpp>
 #include <string>
+#include <vector>
 
+#include "vfix/drivers/sim_scene.hpp"
+#include "vfix/perception/dataset.hpp"
 #include "vfix/perception/stereo_calibration.hpp"
 
 namespace vfix::drivers {
@@ -17,6 +20,12 @@ struct StereoRigSpec {
   /// The ideal pinhole pair MuJoCo renders: no distortion, already rectified.
   perception::StereoCalibration calibration() const;
 };
+
+/// The ground truth of a rendered frame: the parts the stereo pair can measure. A bolt counts when
+/// its head's top centre lies inside both images with a margin of half its head; the fixture, found
+/// from the left image and the table, when all its corners are inside the left image.
+std::vector<perception::GroundTruthPart> ground_truth_in_view(const SimScene& scene, const StereoRigSpec& rig,
+                                                              const Eigen::Isometry3d& T_base_left, double stamp_s);
 
 class SimStereoCamera {
  public:
