@@ -4,7 +4,8 @@
 add_library(vfix_drivers
   src/sim_haptic_master.cpp
   src/sim_scene.cpp
-  src/sim_stereo_camera.cpp)
+  src/sim_stereo_camera.cpp
+  src/sim_world.cpp)
 add_library(vfix::drivers ALIAS vfix_drivers)
 target_include_directories(vfix_drivers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(vfix_drivers
@@ -13,5 +14,5 @@ target_link_libraries(vfix_drivers
 vfix_warnings(vfix_drivers)
 
 vfix_test(test_drivers
-  SOURCES test/test_sim_camera.cpp test/test_sim_haptic_master.cpp
+  SOURCES test/test_sim_camera.cpp test/test_sim_haptic_master.cpp test/test_sim_world.cpp
   LIBS vfix::drivers vfix::perception opencv_imgproc opencv_calib3d)

@@ -173,7 +173,8 @@ Eigen::Isometry3d look_at_from_above(const Vector3d& target, double distance, do
   return T;
 }
 
-std::string write_scene_mjcf(const SimScene& s, int width, int height, double fovy_deg, const std::string& dir) {
+std::string write_scene_mjcf(const SimScene& s, int width, int height, double fovy_deg, const std::string& dir,
+                             const MjcfExtras& extras) {
   namespace fs = std::filesystem;
   fs::create_directories(dir);
   const fs::path root(dir);
@@ -193,6 +194,7 @@ std::string write_scene_mjcf(const SimScene& s, int width, int height, double fo
   x.precision(9);
   x << "<mujoco model=\"vfix_table_scene\">\n"
     << "  <compiler angle=\"radian\" meshdir=\".\" texturedir=\".\"/>\n"
+    << extras.option_xml
     << "  <visual>\n"
     << "    <global offwidth=\"" << width << "\" offheight=\"" << height << "\"/>\n"
     << "    <quality shadowsize=\"4096\" offsamples=\"4\"/>\n"
@@ -218,19 +220,52 @@ std::string write_scene_mjcf(const SimScene& s, int width, int height, double fo
     << "    <light directional=\"true\" castshadow=\"true\" dir=\"" << vec(s.light_dir) << "\" diffuse=\""
     << s.light_intensity << " " << s.light_intensity << " " << s.light_intensity << "\" specular=\"0.3 0.3 0.3\"/>\n"
     << "    <geom name=\"table\" type=\"box\" size=\"0.5 0.5 0.02\" pos=\""
-    << vec(Vector3d(s.table_centre_xy.x(), s.table_centre_xy.y(), s.table_height_m - 0.02)) << "\" material=\"table\"/>\n";
+    << vec(Vector3d(s.table_centre_xy.x(), s.table_centre_xy.y(), s.table_height_m - 0.02)) << "\" material=\"table\" contype=\"1\" conaffinity=\"3\"/>\n";
   for (const SimBolt& b : s.bolts) {
     // The head's top carries stamped markings (texture), as real bolt heads do.
     const double a = 0.45 * b.head_across_flats_m;
-    x << "    <body name=\"bolt" << b.id << "\" mocap=\"true\" pos=\"" << vec(b.p_bottom_base) << "\" quat=\""
-      << quat_yaw(b.yaw_rad) << "\">\n"
-      << "      <geom type=\"mesh\" mesh=\"bolt" << b.id << "\" material=\"steel\"/>\n"
+    x << "    <body name=\"bolt" << b.id << "\"" << (extras.dynamic_parts ? "" : " mocap=\"true\"") << " pos=\""
+      << vec(b.p_bottom_base) << "\" quat=\"" << quat_yaw(b.yaw_rad) << "\">\n";
+    if (extras.dynamic_parts) {
+      // Collision: the shank and the head as square boxes inside them (MuJoCo 2.2's cylinder
+      // contacts come from a general convex solver that lets a falling bolt sink into thin
+      // floors; boxes collide analytically), each with the mass of the steel cylinder it stands for.
+      const double shank_half = 0.5 * b.shank_length_m, head_half = 0.5 * b.head_height_m;
+      const double shank_mass = 7850 * M_PI * b.shank_radius_m * b.shank_radius_m * b.shank_length_m;
+      const double head_r = 0.5 * b.head_across_flats_m, head_mass = 7850 * M_PI * head_r * head_r * b.head_height_m;
+      x << "      <freejoint name=\"bolt" << b.id << "\"/>\n"
+        << "      <geom type=\"box\" group=\"3\" mass=\"" << shank_mass << "\" size=\"" << 0.8 * b.shank_radius_m << " "
+        << 0.8 * b.shank_radius_m << " " << shank_half << "\" pos=\"0 0 " << shank_half
+        << "\" contype=\"1\" conaffinity=\"1\" friction=\"0.6 0.005 0.0001\"/>\n"
+        << "      <geom type=\"box\" group=\"3\" mass=\"" << head_mass << "\" size=\"" << 0.8 * head_r << " " << 0.8 * head_r
+        << " " << head_half << "\" pos=\"0 0 " << b.shank_length_m + head_half << "\" contype=\"1\" conaffinity=\"1\"/>\n";
+    }
+    x << "      <geom type=\"mesh\" mesh=\"bolt" << b.id << "\" material=\"steel\""
+      << (extras.dynamic_parts ? " contype=\"0\" conaffinity=\"0\" mass=\"0\"" : "") << "/>\n"
       << "      <geom type=\"box\" size=\"" << a << " " << a * 0.8 << " 0.00005\" pos=\"0 0 " << b.height_m() - 0.00004
       << "\" material=\"stamped\" contype=\"0\" conaffinity=\"0\"/>\n"
       << "    </body>\n";
   }
   x << "    <body name=\"fixture\" mocap=\"true\" pos=\"" << vec(f.p_bottom_base) << "\" quat=\"" << quat_yaw(f.yaw_rad)
-    << "\">\n      <geom type=\"mesh\" mesh=\"fixture\" material=\"blue\"/>\n    </body>\n";
+    << "\">\n      <geom type=\"mesh\" mesh=\"fixture\" material=\"blue\""
+    << (extras.dynamic_parts ? " contype=\"0\" conaffinity=\"0\"" : "") << "/>\n";
+  if (extras.dynamic_parts) {
+    // The block as five boxes: the floor under the hole and four walls around a square hole whose
+    // side is the hole's diameter (a mesh collides as its convex hull, which has no hole).
+    const double hx = 0.5 * f.size_x_m, hy = 0.5 * f.size_y_m, r = f.hole_radius_m;
+    const double floor_h = f.size_z_m - f.hole_depth_m;
+    auto box = [&](double cx, double cy, double cz, double sx, double sy, double sz) {
+      x << "      <geom type=\"box\" group=\"3\" contype=\"1\" conaffinity=\"3\" pos=\"" << cx << " " << cy << " " << cz
+        << "\" size=\"" << sx << " " << sy << " " << sz << "\"/>\n";
+    };
+    box(0, 0, 0.5 * floor_h, hx, hy, 0.5 * floor_h);
+    const double wall_z = floor_h + 0.5 * f.hole_depth_m, wall_h = 0.5 * f.hole_depth_m;
+    box(0.5 * (hx + r), 0, wall_z, 0.5 * (hx - r), hy, wall_h);
+    box(-0.5 * (hx + r), 0, wall_z, 0.5 * (hx - r), hy, wall_h);
+    box(0, 0.5 * (hy + r), wall_z, r, 0.5 * (hy - r), wall_h);
+    box(0, -0.5 * (hy + r), wall_z, r, 0.5 * (hy - r), wall_h);
+  }
+  x << "    </body>\n";
   for (std::size_t i = 0; i < s.distractors.size(); ++i) {
     const SimDistractor& d = s.distractors[i];
     x << "    <body name=\"distractor" << i << "\" mocap=\"true\" pos=\"" << vec(d.p_bottom_base) << "\" quat=\""
@@ -251,7 +286,7 @@ std::string write_scene_mjcf(const SimScene& s, int width, int height, double fo
   }
   x << "    <camera name=\"left\" pos=\"0 0 1\" fovy=\"" << fovy_deg << "\"/>\n"
     << "    <camera name=\"right\" pos=\"0.06 0 1\" fovy=\"" << fovy_deg << "\"/>\n"
-    << "  </worldbody>\n</mujoco>\n";
+    << extras.worldbody_xml << "  </worldbody>\n" << extras.model_xml << "</mujoco>\n";
   const std::string path = (root / "scene.xml").string();
   std::ofstream out(path);
   out << x.str();

@@ -3,6 +3,7 @@
 #include <GL/osmesa.h>
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -156,6 +157,15 @@ void SimStereoCamera::set_body_pose(const std::string& body, const Eigen::Isomet
   s.data->mocap_quat[4 * mocap + 1] = q.x();
   s.data->mocap_quat[4 * mocap + 2] = q.y();
   s.data->mocap_quat[4 * mocap + 3] = q.z();
+}
+
+void SimStereoCamera::set_joint_positions(const std::vector<double>& qpos) {
+  Impl& s = *impl_;
+  if (static_cast<int>(qpos.size()) != s.model->nq) {
+    throw std::invalid_argument("SimStereoCamera: " + std::to_string(qpos.size()) + " joint positions for a model with " +
+                                std::to_string(s.model->nq));
+  }
+  std::copy(qpos.begin(), qpos.end(), s.data->qpos);
 }
 
 void SimStereoCamera::render(const Eigen::Isometry3d& T_base_left, cv::Mat* left, cv::Mat* right) {

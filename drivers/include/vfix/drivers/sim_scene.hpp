@@ -61,11 +61,22 @@ SimScene random_scene(const SceneRandomization& options, std::mt19937& rng);
 /// Moves bolt `index` to another free spot of the layout (yaw redrawn); false when none is found.
 bool relocate_bolt(SimScene* scene, std::size_t index, const SceneRandomization& options, std::mt19937& rng);
 
+/// What a physics world adds to the rendered scene (see SimWorld).
+struct MjcfExtras {
+  /// Bolts become free bodies with collision shapes (steel density), the fixture gets collision
+  /// boxes around its hole; collision shapes sit in geom group 3, which the cameras do not draw.
+  bool dynamic_parts = false;
+  std::string worldbody_xml;  ///< Inserted at the end of <worldbody>.
+  std::string model_xml;      ///< Inserted after </worldbody> (actuators, sensors, equalities).
+  std::string option_xml;     ///< Inserted before <asset> (e.g. <option timestep=.../>).
+};
+
 /// Writes DIR/scene.xml (and the meshes and texture it uses) for an offscreen stereo camera of
-/// the given image size and vertical field of view; returns the XML's path. The parts are mocap
-/// bodies named after them ("bolt<id>", "fixture") so a frame can move them without a reload.
+/// the given image size and vertical field of view; returns the XML's path. The parts are bodies
+/// named after them ("bolt<id>", "fixture"); without dynamic parts they are mocap bodies, so a
+/// frame can move them without a reload.
 std::string write_scene_mjcf(const SimScene& scene, int image_width, int image_height, double fovy_deg,
-                             const std::string& dir);
+                             const std::string& dir, const MjcfExtras& extras = {});
 
 /// The pose of a camera optical frame (z forward, x right, y down) at `distance_m` from
 /// `target_base`, its optical axis tilted `tilt_rad` from straight down, seen from azimuth `yaw_rad`.

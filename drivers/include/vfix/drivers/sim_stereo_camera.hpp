@@ -38,6 +38,9 @@ class SimStereoCamera {
 
   /// Moves a mocap body (e.g. "bolt2") to a new pose in the base frame.
   void set_body_pose(const std::string& body, const Eigen::Isometry3d& T_base_body);
+  /// Sets the model's joint positions (a SimWorld's state, see SimWorld::copy_joint_positions);
+  /// throws std::invalid_argument when the size does not match the model.
+  void set_joint_positions(const std::vector<double>& qpos);
   /// Renders both images (8-bit BGR) with the left optical frame at T_base_left_optical.
   void render(const Eigen::Isometry3d& T_base_left_optical, cv::Mat* left_bgr, cv::Mat* right_bgr);
 
