@@ -35,6 +35,7 @@ vfix_test(test_perception
     test/test_chessboard_calibration.cpp
     test/test_cad_matcher.cpp
     test/test_cloud_stages.cpp
+    test/test_part_tracker.cpp
   LIBS vfix::perception vfix_test_support opencv_imgproc opencv_imgcodecs opencv_calib3d)
 # Real images shipped by Debian's opencv-doc (installed by scripts/install-deps.sh).
 target_compile_definitions(test_perception PRIVATE VFIX_OPENCV_DATA="${VFIX_OPENCV_DATA}")

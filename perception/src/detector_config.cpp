@@ -69,7 +69,7 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
       "cut_min_m", "cut_max_m", "voxel_m", "cluster_tolerance_m", "min_cluster_points", "bolt_class",
       "bolt_min_height_m", "bolt_max_height_m", "bolt_min_head_m", "bolt_max_head_m", "bolt_top_slab_m", "bolt_shoulder_depth_m",
       "fixture_class", "hue_min", "hue_max", "saturation_min", "value_min", "fixture_height_m", "fixture_min_area_px",
-      "cad_models"};
+      "cad_models", "self_filter_camera_m"};
   for (const auto& kv : p) {
     const auto key = kv.first.as<std::string>();
     if (!keys.count(key)) throw std::runtime_error(r.where(kv.first) + "perception." + key + ": unknown key");
@@ -111,6 +111,23 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
   r.get(p, "value_min", &c.value_min);
   r.get(p, "fixture_height_m", &c.fixture_height_m);
   r.get(p, "fixture_min_area_px", &c.fixture_min_area_px);
+  if (const YAML::Node box = p["self_filter_camera_m"]) {
+    const char* expected = "perception.self_filter_camera_m: expected {min: [x, y, z], max: [x, y, z]} (left optical frame, m)";
+    if (!box.IsMap() || !box["min"] || !box["max"] || box.size() != 2) throw std::runtime_error(r.where(box) + expected);
+    for (const char* end : {"min", "max"}) {
+      const YAML::Node v = box[end];
+      if (!v.IsSequence() || v.size() != 3) throw std::runtime_error(r.where(v) + expected);
+      Eigen::Vector3d& out = std::string(end) == "min" ? c.self_filter_min_camera_m : c.self_filter_max_camera_m;
+      for (int k = 0; k < 3; ++k) {
+        try {
+          out[k] = v[k].as<double>();
+        } catch (const YAML::Exception&) {
+          throw std::runtime_error(r.where(v[k]) + expected);
+        }
+      }
+    }
+    if (!c.has_self_filter()) throw std::runtime_error(r.where(box) + "perception.self_filter_camera_m: min must not exceed max");
+  }
   if (const YAML::Node models = p["cad_models"]) {
     if (!models.IsMap()) throw std::runtime_error(r.where(models) + "perception.cad_models: expected class: {file, scale}");
     const std::filesystem::path base = std::filesystem::path(source).parent_path();

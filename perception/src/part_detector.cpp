@@ -79,6 +79,7 @@ struct PartDetector::Impl {
   std::optional<DisparityMatcher> coarse;     // at 1 / coarse_scale of the resolution
   std::optional<Eigen::Vector4d> last_table;  // base frame, from the previous frame
   pcl::PointCloud<pcl::PointXYZRGB> last_cloud;
+  cv::Mat self_mask;  // full resolution, 255 where the self filter's box hides the scene (empty: none)
 
   static constexpr double kBandBelowTable = 0.02, kBandAboveCut = 0.01;
   static constexpr int kBandMarginPx = 6;
@@ -115,6 +116,7 @@ struct PartDetector::Impl {
       e.height_m = e.mesh->max_corner().z();
       cad.emplace(cls, std::move(e));
     }
+    if (cfg.has_self_filter()) self_mask = self_filter_mask();
     const double fb = c.focal_px() * c.baseline_m();
     full_band = cfg.disparity;
     full_band.min_disparity = std::max(0, static_cast<int>(std::floor(fb / cfg.max_depth_m)));
@@ -122,6 +124,35 @@ struct PartDetector::Impl {
   }
 
   double fb() const { return calib.focal_px() * calib.baseline_m(); }
+
+  // The self filter's box is fixed in the camera frame, so its image is a fixed region: the
+  // convex hull of its projected corners (corners behind the camera are pulled in front of it).
+  cv::Mat self_filter_mask() const {
+    const double f = calib.focal_px(), cx = calib.left.P(0, 2), cy = calib.left.P(1, 2);
+    std::vector<cv::Point> corners;
+    for (int i = 0; i < 8; ++i) {
+      const Vector3d lo = cfg.self_filter_min_camera_m, hi = cfg.self_filter_max_camera_m;
+      const Vector3d p((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(), std::max(0.01, (i & 4) ? hi.z() : lo.z()));
+      corners.emplace_back(cvRound(f * p.x() / p.z() + cx), cvRound(f * p.y() / p.z() + cy));
+    }
+    std::vector<cv::Point> hull;
+    cv::convexHull(corners, hull);
+    cv::Mat mask = cv::Mat::zeros(calib.left.image_size, CV_8U);
+    cv::fillConvexPoly(mask, hull, cv::Scalar(255));
+    return mask;
+  }
+
+  bool expects_to_see(const Vector3d& p_base, const Eigen::Isometry3d& T) const {
+    const Vector3d p = T.inverse() * p_base;
+    if (!(p.z() >= cfg.min_depth_m && p.z() <= cfg.max_depth_m)) return false;
+    const double f = calib.focal_px();
+    const int u = static_cast<int>(std::lround(f * p.x() / p.z() + calib.left.P(0, 2)));
+    const int v = static_cast<int>(std::lround(f * p.y() / p.z() + calib.left.P(1, 2)));
+    constexpr int kMargin = 20;
+    const cv::Size size = calib.left.image_size;
+    if (u < kMargin || v < kMargin || u >= size.width - kMargin || v >= size.height - kMargin) return false;
+    return self_mask.empty() || !self_mask.at<uchar>(v, u);
+  }
 
   // Ray through full-resolution pixel (u, v) of the rectified left image, in the base frame.
   void pixel_ray(const Eigen::Isometry3d& T, double u, double v, Vector3d* origin, Vector3d* dir) const {
@@ -188,6 +219,9 @@ PartDetector::PartDetector(const StereoCalibration& calibration, const DetectorC
     : impl_(std::make_unique<Impl>(calibration, config)) {}
 PartDetector::~PartDetector() = default;
 const DetectorConfig& PartDetector::config() const { return impl_->cfg; }
+bool PartDetector::expects_to_see(const Eigen::Vector3d& p_base, const Eigen::Isometry3d& T_base_camera) const {
+  return impl_->expects_to_see(p_base, T_base_camera);
+}
 
 FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_raw,
                                  const std::optional<Eigen::Isometry3d>& pose) {
@@ -247,7 +281,9 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
     for (std::uint32_t c = 0; c < cloud.width; ++c) {
       pcl::PointXYZRGB& p = cloud.points[r * cloud.width + c];
       const float d = drow[c];
-      if (!(d > 0.0f)) {
+      const bool hidden = !s.self_mask.empty() && s.self_mask.at<uchar>(static_cast<int>(full_pixel(static_cast<int>(r))),
+                                                                         static_cast<int>(full_pixel(static_cast<int>(c))));
+      if (!(d > 0.0f) || hidden) {
         p.x = p.y = p.z = std::numeric_limits<float>::quiet_NaN();
         continue;
       }

@@ -1,6 +1,7 @@
 #pragma once
 // The `perception:` section of a task file: what the detector looks for and how.
 
+#include <Eigen/Core>
 #include <map>
 #include <string>
 
@@ -40,6 +41,13 @@ struct DetectorConfig {
   int hue_min = 100, hue_max = 130, saturation_min = 120, value_min = 40;
   double fixture_height_m = 0.03;
   int fixture_min_area_px = 400;
+
+  /// Eye-in-hand self filter: points inside this box of the left optical frame (the gripper, which
+  /// the camera carries) are dropped, and parts behind it count as hidden, not missed [m].
+  /// Empty (min > max, the default): no filter.
+  Eigen::Vector3d self_filter_min_camera_m = Eigen::Vector3d::Constant(1.0);
+  Eigen::Vector3d self_filter_max_camera_m = Eigen::Vector3d::Constant(-1.0);
+  bool has_self_filter() const { return (self_filter_min_camera_m.array() <= self_filter_max_camera_m.array()).all(); }
 
   /// CAD models by class: parts of that class get a 6-DoF pose by registering the model (its
   /// frame: z up, standing on z = 0) to their points, ICP from an upright guess.

@@ -2,6 +2,7 @@
 // Parts over frames: stable ids, smoothed positions, confirmation and loss (base frame).
 
 #include <Eigen/Geometry>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -37,8 +38,11 @@ class PartTracker {
 
   /// Associates a frame's detections with the tracks (same class, within the gate, nearest pairs
   /// first) and returns each detection's track id, in order. Unmatched detections start tracks;
-  /// tracks missed too often are dropped.
-  std::vector<int> update(const std::vector<Detection>& detections);
+  /// tracks missed too often are dropped. With `expected_visible`, an unmatched track counts a
+  /// miss only where the predicate says the frame should have shown it (see
+  /// PartDetector::expects_to_see); elsewhere it is kept as it was.
+  std::vector<int> update(const std::vector<Detection>& detections,
+                          const std::function<bool(const Eigen::Vector3d&)>& expected_visible = {});
 
   const std::vector<Track>& tracks() const { return tracks_; }
   /// The confirmed tracks as parts for the constraints library (with their CAD pose and mesh,
