@@ -1,13 +1,13 @@
 # vfix::teleop: the bilateral loop. Today: the real-time loop clock, the energy-tank passivity
 # layer and the delayed master-slave channel (mapping, session and simulated world to come).
-add_library(vfix_teleop src/energy_tank.cpp src/log_ring.cpp src/mapping.cpp src/realtime_loop.cpp src/session.cpp)
+add_library(vfix_teleop src/bilateral_channel.cpp src/energy_tank.cpp src/log_ring.cpp src/mapping.cpp src/realtime_loop.cpp src/session.cpp)
 add_library(vfix::teleop ALIAS vfix_teleop)
 target_include_directories(vfix_teleop PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(vfix_teleop PUBLIC Eigen3::Eigen vfix::constraints vfix::drivers PRIVATE Threads::Threads)
 vfix_warnings(vfix_teleop)
 
 vfix_test(test_teleop
-  SOURCES test/test_energy_tank.cpp test/test_mapping.cpp test/test_realtime_loop.cpp test/test_session.cpp
+  SOURCES test/test_bilateral_channel.cpp test/test_energy_tank.cpp test/test_mapping.cpp test/test_realtime_loop.cpp test/test_session.cpp
   LIBS vfix::teleop vfix::drivers Threads::Threads)
 
 # The log ring alone (std only), so the ThreadSanitizer tree (scripts/test.sh) builds just this.

@@ -6,8 +6,9 @@
 namespace vfix::teleop {
 
 Session::Session(drivers::HapticDevice& master, drivers::SlaveRobot& slave,
-                 constraints::SnapshotChannel<constraints::FixtureSet>& fixtures, const SessionConfig& config)
-    : master_(master), slave_(slave), fixtures_(fixtures.subscribe()), config_(config), loop_(config.loop) {
+                 constraints::SnapshotChannel<constraints::FixtureSet>& fixtures, const SessionConfig& config,
+                 EnergyLink* energy)
+    : master_(master), slave_(slave), fixtures_(fixtures.subscribe()), config_(config), loop_(config.loop), energy_(energy) {
   config_.master_tank.validate();
 }
 
@@ -15,7 +16,7 @@ SessionStats Session::run(const Controller& controller, const World& world) {
   SessionStats stats;
   EnergyTank tank(config_.master_tank);
   constraints::TaskPhaseTracker phase(config_.capture_radius_m, config_.blend_time_s);
-  stats.tank_min_J = tank.level_J();
+  stats.tank_min_J = tank_level_J_ = tank.level_J();
   double last_slave_stamp = -1, slave_changed_at = -1e9;
   std::uint64_t last_version = 0;
   double fixtures_changed_at = -1e9;
@@ -58,7 +59,12 @@ SessionStats Session::run(const Controller& controller, const World& world) {
       ++stats.slave_stale_cycles;
     }
     tank.exchange(s.master.p_m);
+    if (energy_) {
+      tank.receive(energy_->receive_energy());
+      energy_->send_energy(tank.send());
+    }
     last_force_ = tank.limit(F);
+    tank_level_J_ = tank.level_J();
     master_.command_force(last_force_);
     if (s.slave_fresh && cmd.T_base_tool_desired.matrix().allFinite()) slave_.command(cmd.T_base_tool_desired);
     stats.tank_min_J = std::min(stats.tank_min_J, tank.level_J());

@@ -19,6 +19,7 @@
 #include "vfix/constraints/task_phase.hpp"
 #include "vfix/drivers/haptic_device.hpp"
 #include "vfix/drivers/slave_robot.hpp"
+#include "vfix/teleop/bilateral_channel.hpp"
 #include "vfix/teleop/energy_tank.hpp"
 #include "vfix/teleop/realtime_loop.hpp"
 
@@ -66,9 +67,12 @@ class Session {
   /// Called first every cycle: advances a simulated world (lockstep); returns false to end.
   using World = std::function<bool(std::int64_t cycle, double dt_s)>;
 
-  /// Subscribes to `fixtures` (not real-time safe: construct before running).
+  /// Subscribes to `fixtures` (not real-time safe: construct before running). With `energy`, the
+  /// master tank exchanges energy packets with the slave side's tank every cycle (usually the
+  /// same object as `slave`, an InProcessChannel); without it, the master tank stands alone.
   Session(drivers::HapticDevice& master, drivers::SlaveRobot& slave,
-          constraints::SnapshotChannel<constraints::FixtureSet>& fixtures, const SessionConfig& config);
+          constraints::SnapshotChannel<constraints::FixtureSet>& fixtures, const SessionConfig& config,
+          EnergyLink* energy = nullptr);
 
   /// Runs until the world or stop() ends it. After the controller, each cycle: the applied
   /// master force is available as last_master_force() (for logging from the world callback).
@@ -76,6 +80,8 @@ class Session {
   void stop() noexcept { loop_.stop(); }
   const Eigen::Vector3d& last_master_force() const noexcept { return last_force_; }
   const LoopState& last_state() const noexcept { return state_; }
+  /// The master tank's level after the last cycle [J].
+  double master_tank_J() const noexcept { return tank_level_J_; }
 
  private:
   drivers::HapticDevice& master_;
@@ -85,6 +91,8 @@ class Session {
   RealtimeLoop loop_;
   LoopState state_;
   Eigen::Vector3d last_force_ = Eigen::Vector3d::Zero();
+  EnergyLink* energy_ = nullptr;
+  double tank_level_J_ = 0;
 };
 
 }  // namespace vfix::teleop

@@ -1,0 +1,112 @@
+#pragma once
+// The master-slave channel and the slave side's passivity layer.
+//
+// The master side (Session) sees the slave through the channel as a drivers::SlaveRobot: the
+// latest slave state that arrived, and a command that leaves with the next message. Energy packets
+// of the two tanks travel in the same messages (subtracted at the sender, added at the receiver:
+// delay or loss can only lose energy).
+//
+// The slave side wraps the arm's Cartesian impedance controller: its tank pays for the force the
+// controller applies, F = K (x_d - x) - D v, booked under zero-order hold; a set-point the tank
+// cannot pay for is pulled towards the measured position until it can. Position only: the
+// orientation set-point passes through (the rotational impedance holds a fixed orientation).
+//
+// Real-time safe: no allocation (storage is reserved at construction), no lock, no I/O.
+
+#include <Eigen/Geometry>
+#include <cstdint>
+
+#include "vfix/drivers/slave_robot.hpp"
+#include "vfix/teleop/delayed_channel.hpp"
+#include "vfix/teleop/energy_tank.hpp"
+
+namespace vfix::teleop {
+
+/// The energy packets of the passivity layer as the master's Session sees them.
+class EnergyLink {
+ public:
+  virtual ~EnergyLink() = default;
+  virtual void send_energy(double energy_J) noexcept = 0;
+  /// Energy that arrived since the last call [J].
+  virtual double receive_energy() noexcept = 0;
+};
+
+struct SlaveCommandMessage {
+  Eigen::Isometry3d T_base_tool_desired = Eigen::Isometry3d::Identity();
+  bool has_command = false;
+  double energy_J = 0;
+};
+
+struct SlaveStateMessage {
+  drivers::SlaveState state;
+  double energy_J = 0;
+};
+
+struct SlaveSideConfig {
+  TankConfig tank{1.5, 0.05, 1.5, 3.0, 0.2, 200.0};  ///< The arm's force limit: 200 N.
+  double stiffness_N_m = 2500.0;   ///< The arm's Cartesian impedance (must match the controller's).
+  double damping_Ns_m = 138.0;     ///< 2 * 0.7 * sqrt(2500 N/m * 3.9 kg).
+  double dt_s = 0.001;
+};
+
+class SlaveSide {
+ public:
+  SlaveSide(drivers::SlaveRobot& arm, const SlaveSideConfig& config);
+
+  /// One slave cycle: books the energy the arm exchanged, takes the command and energy that
+  /// arrived (if any), commands the arm with the set-point its tank can pay for, and returns the
+  /// message for the master (state and an energy packet).
+  SlaveStateMessage cycle(const SlaveCommandMessage* arrived) noexcept;
+
+  const EnergyTank& tank() const noexcept { return tank_; }
+  /// Cycles in which the tank held the set-point back.
+  long limited_cycles() const noexcept { return tank_.limited_cycles(); }
+
+ private:
+  drivers::SlaveRobot& arm_;
+  SlaveSideConfig config_;
+  EnergyTank tank_;
+  Eigen::Isometry3d desired_ = Eigen::Isometry3d::Identity();
+  bool has_desired_ = false;
+  bool has_last_ = false;
+  Eigen::Vector3d last_x_ = Eigen::Vector3d::Zero();
+};
+
+/// The in-process channel: a fixed delay (cycles) and random loss each way, and the slave side
+/// run at the same rate. cycle() once per control cycle, before the master reads.
+class InProcessChannel final : public drivers::SlaveRobot, public EnergyLink {
+ public:
+  InProcessChannel(SlaveSide& slave, int delay_cycles, double loss, std::uint32_t seed = 1);
+
+  /// Moves one cycle's messages both ways and runs the slave side.
+  void cycle() noexcept;
+
+  // The master's side.
+  drivers::SlaveState read() noexcept override { return latest_state_; }
+  void command(const Eigen::Isometry3d& T_base_tool_desired) noexcept override {
+    outgoing_.T_base_tool_desired = T_base_tool_desired;
+    outgoing_.has_command = true;
+  }
+  void send_energy(double energy_J) noexcept override { outgoing_.energy_J += energy_J; }
+  double receive_energy() noexcept override {
+    const double e = arrived_energy_J_;
+    arrived_energy_J_ = 0;
+    return e;
+  }
+
+  /// Energy put into packets and energy that arrived, both ways [J]; the difference was lost or
+  /// is still in flight.
+  double sent_energy_J() const noexcept { return sent_J_; }
+  double received_energy_J() const noexcept { return received_J_; }
+
+ private:
+  SlaveSide& slave_;
+  DelayedChannel<SlaveCommandMessage> to_slave_;
+  DelayedChannel<SlaveStateMessage> to_master_;
+  SlaveCommandMessage outgoing_;
+  drivers::SlaveState latest_state_;
+  double arrived_energy_J_ = 0;
+  double sent_J_ = 0, received_J_ = 0;
+};
+
+}  // namespace vfix::teleop

@@ -1,0 +1,59 @@
+#include "vfix/teleop/bilateral_channel.hpp"
+
+namespace vfix::teleop {
+
+SlaveSide::SlaveSide(drivers::SlaveRobot& arm, const SlaveSideConfig& config)
+    : arm_(arm), config_(config), tank_(config.tank) {
+  config_.tank.validate();
+}
+
+SlaveStateMessage SlaveSide::cycle(const SlaveCommandMessage* arrived) noexcept {
+  SlaveStateMessage out;
+  out.state = arm_.read();
+  const Eigen::Vector3d x = out.state.T_base_tool.translation();
+  if (out.state.valid) tank_.exchange(x);
+  if (arrived) {
+    tank_.receive(arrived->energy_J);
+    if (arrived->has_command && arrived->T_base_tool_desired.matrix().allFinite()) {
+      desired_ = arrived->T_base_tool_desired;
+      has_desired_ = true;
+    }
+  }
+  if (out.state.valid && has_desired_) {
+    const Eigen::Vector3d v = has_last_ ? Eigen::Vector3d((x - last_x_) / config_.dt_s) : Eigen::Vector3d::Zero();
+    const double K = config_.stiffness_N_m, D = config_.damping_Ns_m;
+    const Eigen::Vector3d F_wanted = K * (desired_.translation() - x) - D * v;
+    const Eigen::Vector3d F = tank_.limit(F_wanted);
+    Eigen::Isometry3d command = desired_;
+    command.translation() = x + (F + D * v) / K;
+    arm_.command(command);
+  }
+  if (out.state.valid) {
+    last_x_ = x;
+    has_last_ = true;
+  }
+  out.energy_J = tank_.send();
+  return out;
+}
+
+InProcessChannel::InProcessChannel(SlaveSide& slave, int delay_cycles, double loss, std::uint32_t seed)
+    : slave_(slave), to_slave_(delay_cycles, loss, seed), to_master_(delay_cycles, loss, seed + 7919) {}
+
+void InProcessChannel::cycle() noexcept {
+  // Every message repeats the latest command (as FRI's command packets do) and carries the
+  // energy sent since the last one.
+  const std::optional<SlaveCommandMessage> at_slave = to_slave_.cycle(outgoing_);
+  sent_J_ += outgoing_.energy_J;
+  outgoing_.energy_J = 0;
+  if (at_slave) received_J_ += at_slave->energy_J;
+  const SlaveStateMessage reply = slave_.cycle(at_slave ? &*at_slave : nullptr);
+  sent_J_ += reply.energy_J;
+  const std::optional<SlaveStateMessage> at_master = to_master_.cycle(reply);
+  if (at_master) {
+    latest_state_ = at_master->state;
+    arrived_energy_J_ += at_master->energy_J;
+    received_J_ += at_master->energy_J;
+  }
+}
+
+}  // namespace vfix::teleop

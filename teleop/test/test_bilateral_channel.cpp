@@ -1,0 +1,105 @@
+// The master-slave channel and the slave side's passivity layer.
+#include <gtest/gtest.h>
+
+#include "vfix/teleop/bilateral_channel.hpp"
+
+namespace vfix::teleop {
+namespace {
+
+using Eigen::Vector3d;
+
+// An arm that stays where it is told to be placed and records the set-points it receives.
+struct RecordingArm final : drivers::SlaveRobot {
+  drivers::SlaveState state;
+  Eigen::Isometry3d last_command = Eigen::Isometry3d::Identity();
+  int commands = 0;
+  RecordingArm() { state.valid = true; }
+  drivers::SlaveState read() noexcept override { return state; }
+  void command(const Eigen::Isometry3d& T) noexcept override {
+    last_command = T;
+    ++commands;
+  }
+};
+
+SlaveCommandMessage go_to(const Vector3d& p) {
+  SlaveCommandMessage m;
+  m.T_base_tool_desired.translation() = p;
+  m.has_command = true;
+  return m;
+}
+
+TEST(SlaveSide, PassesASetPointItsTankCanPayFor) {
+  RecordingArm arm;
+  SlaveSide slave(arm, SlaveSideConfig{});
+  const SlaveCommandMessage m = go_to(Vector3d(0.01, 0, 0));
+  slave.cycle(&m);
+  EXPECT_NEAR((arm.last_command.translation() - Vector3d(0.01, 0, 0)).norm(), 0.0, 1e-12);
+}
+
+TEST(SlaveSide, AnEmptyTankHoldsTheSetPointAtTheArm) {
+  RecordingArm arm;
+  SlaveSideConfig config;
+  config.tank.initial_J = config.tank.min_J;
+  SlaveSide slave(arm, config);
+  const SlaveCommandMessage m = go_to(Vector3d(0.01, 0, 0));
+  slave.cycle(&m);
+  // The arm moves at 0.2 m/s: the set-point is what makes the impedance force zero, K (x_d - x) = D v.
+  for (int k = 1; k <= 5; ++k) {
+    arm.state.T_base_tool.translation().x() = 0.0002 * k;
+    slave.cycle(nullptr);
+    EXPECT_NEAR(arm.last_command.translation().x(), arm.state.T_base_tool.translation().x() + 138.0 / 2500.0 * 0.2, 1e-9);
+  }
+  EXPECT_GE(slave.tank().level_J(), config.tank.min_J - 1e-12);
+  EXPECT_GT(slave.limited_cycles(), 0);
+}
+
+TEST(InProcessChannel, DelaysCommandsAndStatesByTheSameCyclesEachWay) {
+  RecordingArm arm;
+  SlaveSide slave(arm, SlaveSideConfig{});
+  InProcessChannel channel(slave, 5, 0.0);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Vector3d(0.001, 0, 0);
+  channel.command(T);
+  int arrived_at = -1;
+  for (int k = 0; k < 20 && arrived_at < 0; ++k) {
+    arm.state.stamp_s = k;
+    channel.cycle();
+    if (arm.commands > 0) arrived_at = k;
+  }
+  EXPECT_EQ(arrived_at, 5);
+  // A state sampled at cycle k reaches the master 5 cycles later.
+  arm.state.stamp_s = 100;
+  for (int k = 0; k < 5; ++k) {
+    channel.cycle();
+    arm.state.stamp_s = 200;
+    EXPECT_LT(channel.read().stamp_s, 100);
+  }
+  channel.cycle();
+  EXPECT_EQ(channel.read().stamp_s, 100);
+}
+
+TEST(InProcessChannel, EnergyIsConservedWithoutLossAndOnlyLostWithIt) {
+  for (const double loss : {0.0, 0.3}) {
+    RecordingArm arm;
+    SlaveSide slave(arm, SlaveSideConfig{});
+    InProcessChannel channel(slave, 3, loss, 9);
+    double received_at_master = 0;
+    for (int k = 0; k < 200; ++k) {
+      if (k < 100) channel.send_energy(0.01);
+      channel.cycle();
+      received_at_master += channel.receive_energy();
+    }
+    EXPECT_GE(channel.sent_energy_J(), 1.0 - 1e-9);  // the master's 1 J, and what the slave sent back
+    if (loss == 0.0) {
+      EXPECT_NEAR(channel.received_energy_J(), channel.sent_energy_J(), 1e-9);
+    } else {
+      EXPECT_LT(channel.received_energy_J(), channel.sent_energy_J() - 0.1);
+    }
+    // The slave tank's level rose by what reached it, less what it sent back.
+    EXPECT_LE(slave.tank().level_J(), SlaveSideConfig{}.tank.max_J + 1e-12);
+    EXPECT_GE(received_at_master, 0.0);
+  }
+}
+
+}  // namespace
+}  // namespace vfix::teleop
