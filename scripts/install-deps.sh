@@ -15,6 +15,7 @@ packages=(
   libmujoco-dev libosmesa6-dev  # the simulated world, rendered offscreen without a display
   libyaml-cpp-dev         # task files
   libcli11-dev            # the vfix command line
+  nlohmann-json3-dev      # summary.json of a teleoperation session
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 

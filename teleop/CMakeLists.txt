@@ -1,6 +1,7 @@
 # vfix::teleop: the bilateral loop. Today: the real-time loop clock, the energy-tank passivity
 # layer and the delayed master-slave channel (mapping, session and simulated world to come).
-add_library(vfix_teleop src/bilateral_channel.cpp src/energy_tank.cpp src/log_ring.cpp src/mapping.cpp src/realtime_loop.cpp src/session.cpp)
+add_library(vfix_teleop src/bilateral_channel.cpp src/energy_tank.cpp src/log_ring.cpp src/mapping.cpp src/realtime_loop.cpp src/session.cpp
+  src/transparency.cpp)
 add_library(vfix::teleop ALIAS vfix_teleop)
 target_include_directories(vfix_teleop PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(vfix_teleop PUBLIC Eigen3::Eigen vfix::constraints vfix::drivers PRIVATE Threads::Threads)
@@ -20,3 +21,13 @@ target_include_directories(test_log_ring PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/inc
 add_executable(vfix_bench_loop bench/bench_loop.cpp)
 target_link_libraries(vfix_bench_loop PRIVATE vfix::teleop vfix::constraints vfix::drivers)
 vfix_warnings(vfix_bench_loop)
+
+# vfix::teleop_sim: the simulated experiment around the loop (world, operators, the perception
+# thread on rendered images, logs, summary, plots). A library of its own so that the loop's
+# library stays free of perception and PCL.
+add_library(vfix_teleop_sim src/sim/experiment.cpp src/sim/operator.cpp src/sim/perception_worker.cpp src/sim/plots.cpp)
+add_library(vfix::teleop_sim ALIAS vfix_teleop_sim)
+target_link_libraries(vfix_teleop_sim
+  PUBLIC vfix::teleop vfix::drivers
+  PRIVATE vfix::perception vfix::constraints nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs Threads::Threads)
+vfix_warnings(vfix_teleop_sim)

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
       {"render-dataset", vfix::tools::add_render_dataset_command(app)},
       {"detect", vfix::tools::add_detect_command(app)},
       {"export-models", vfix::tools::add_export_models_command(app)},
+      {"teleop", vfix::tools::add_teleop_command(app)},
   };
   CLI11_PARSE(app, argc, argv);
   try {

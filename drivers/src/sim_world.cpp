@@ -31,10 +31,10 @@ std::string tool_xml(const SimWorldConfig& c, const Eigen::Isometry3d& T_base_to
     << "      <joint name=\"tool_ry\" type=\"hinge\" axis=\"0 1 0\"/>\n"
     << "      <joint name=\"tool_rz\" type=\"hinge\" axis=\"0 0 1\"/>\n"
     << "      <inertial pos=\"0 0 0\" mass=\"" << c.arm_mass_kg << "\" diaginertia=\"0.03 0.03 0.03\"/>\n"
-    << "      <geom type=\"cylinder\" size=\"0.04 0.01\" pos=\"0 0 0.01\" rgba=\"0.9 0.5 0.1 1\" contype=\"0\" conaffinity=\"0\" mass=\"0\"/>\n"
+    << "      <geom type=\"cylinder\" size=\"0.03 0.01\" pos=\"0 0 0.01\" rgba=\"0.35 0.35 0.38 1\" contype=\"0\" conaffinity=\"0\" mass=\"0\"/>\n"
     << "      <body name=\"gripper\" pos=\"0 0 " << -kFlangeToSensor << "\">\n"
     << "        <site name=\"ft\" size=\"0.004\"/>\n"
-    << "        <geom type=\"cylinder\" size=\"0.035 " << 0.5 * kFlangeToSensor << "\" pos=\"0 0 " << 0.5 * kFlangeToSensor
+    << "        <geom type=\"cylinder\" size=\"0.025 " << 0.5 * kFlangeToSensor << "\" pos=\"0 0 " << 0.5 * kFlangeToSensor
     << "\" rgba=\"0.3 0.3 0.32 1\" contype=\"0\" conaffinity=\"0\" mass=\"0\"/>\n"
     << "        <geom name=\"palm\" type=\"box\" size=\"0.02 0.05 " << 0.5 * kPalmHeight << "\" pos=\"0 0 " << -0.5 * kPalmHeight
     << "\" rgba=\"0.15 0.15 0.16 1\" contype=\"2\" conaffinity=\"0\" mass=\"" << palm_mass << "\"/>\n";
@@ -71,8 +71,10 @@ std::string model_xml(const SimScene& scene, const SimWorldConfig& c) {
 }  // namespace
 
 Eigen::Isometry3d SimWorldConfig::default_hand_eye() {
-  // Looking at a point 4 cm ahead of and 5 cm below the TCP from 0.30 m, tilted 25 degrees.
-  return look_at_from_above(Vector3d(0.04, 0.0, -0.05), 0.30, 25.0 * M_PI / 180.0, 0.0);
+  // Mounted on the front of the wrist, 6 cm ahead of and 20 cm above the TCP, looking 20 degrees
+  // forward from straight down: the gripper stays just out of view, the table ahead of it is seen
+  // (15 cm below the TCP: at 0.37 m along the axis).
+  return look_at_from_above(Vector3d(0.187, 0.0, -0.15), 0.3725, 20.0 * M_PI / 180.0, 0.0);
 }
 
 struct SimWorld::Impl final : SlaveRobot {

@@ -38,11 +38,25 @@ TEST(SimHapticMaster, TheHandleFollowsTheHand) {
 }
 
 TEST(SimHapticMaster, AForceDeflectsTheHandAsTheGripSpringSays) {
-  SimHapticMaster master(SimMasterConfig{});
+  SimMasterConfig config;
+  config.hand_integral_N_ms = 0;  // the grip spring alone
+  SimHapticMaster master(config);
   master.command_force(Vector3d(3.0, 0, 0));
   for (int k = 0; k < 2000; ++k) master.step(0.001);
   // At rest: the hand's spring holds the device force, 3 N / 300 N/m = 1 cm.
   EXPECT_NEAR(master.read().p_m.x(), 0.01, 0.0007);
+}
+
+TEST(SimHapticMaster, TheHandTakesUpASustainedLoadWithinSeconds) {
+  SimHapticMaster master(SimMasterConfig{});
+  master.command_force(Vector3d(8.0, 0, 0));
+  double worst = 0;
+  for (int k = 0; k < 6000; ++k) {
+    master.step(0.001);
+    worst = std::max(worst, master.read().p_m.x());
+  }
+  EXPECT_LT(worst, 0.04);                             // a step load: the grip spring's 2.7 cm and some overshoot
+  EXPECT_LT(std::abs(master.read().p_m.x()), 0.001);  // then back where the hand aims
 }
 
 TEST(SimHapticMaster, SaturatesRejectsNaNAndStaysInItsWorkspace) {

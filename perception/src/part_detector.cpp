@@ -142,16 +142,20 @@ struct PartDetector::Impl {
     return mask;
   }
 
-  bool expects_to_see(const Vector3d& p_base, const Eigen::Isometry3d& T) const {
+  bool expects_to_see(const Vector3d& p_base, const Eigen::Isometry3d& T, double radius_m) const {
     const Vector3d p = T.inverse() * p_base;
     if (!(p.z() >= cfg.min_depth_m && p.z() <= cfg.max_depth_m)) return false;
     const double f = calib.focal_px();
     const int u = static_cast<int>(std::lround(f * p.x() / p.z() + calib.left.P(0, 2)));
     const int v = static_cast<int>(std::lround(f * p.y() / p.z() + calib.left.P(1, 2)));
-    constexpr int kMargin = 20;
+    const int margin = 20 + static_cast<int>(std::ceil(f * radius_m / p.z()));
     const cv::Size size = calib.left.image_size;
-    if (u < kMargin || v < kMargin || u >= size.width - kMargin || v >= size.height - kMargin) return false;
-    return self_mask.empty() || !self_mask.at<uchar>(v, u);
+    if (u < margin || v < margin || u >= size.width - margin || v >= size.height - margin) return false;
+    if (self_mask.empty()) return true;
+    // Clear of the self filter: the part's square around its centre holds no masked pixel.
+    const cv::Rect box = cv::Rect(u - margin + 20, v - margin + 20, 2 * (margin - 20) + 1, 2 * (margin - 20) + 1) &
+                         cv::Rect(0, 0, size.width, size.height);
+    return cv::countNonZero(self_mask(box)) == 0;
   }
 
   // Ray through full-resolution pixel (u, v) of the rectified left image, in the base frame.
@@ -219,8 +223,9 @@ PartDetector::PartDetector(const StereoCalibration& calibration, const DetectorC
     : impl_(std::make_unique<Impl>(calibration, config)) {}
 PartDetector::~PartDetector() = default;
 const DetectorConfig& PartDetector::config() const { return impl_->cfg; }
-bool PartDetector::expects_to_see(const Eigen::Vector3d& p_base, const Eigen::Isometry3d& T_base_camera) const {
-  return impl_->expects_to_see(p_base, T_base_camera);
+bool PartDetector::expects_to_see(const Eigen::Vector3d& p_base, const Eigen::Isometry3d& T_base_camera,
+                                  double radius_m) const {
+  return impl_->expects_to_see(p_base, T_base_camera, radius_m);
 }
 
 FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_raw,

@@ -14,7 +14,7 @@ PartTracker::PartTracker(const TrackerConfig& config) : config_(config) {
 }
 
 std::vector<int> PartTracker::update(const std::vector<Detection>& detections,
-                                     const std::function<bool(const Eigen::Vector3d&)>& expected_visible) {
+                                     const std::function<bool(const Track&)>& expected_visible) {
   std::vector<std::tuple<double, std::size_t, std::size_t>> pairs;  // distance, track, detection
   for (std::size_t t = 0; t < tracks_.size(); ++t)
     for (std::size_t d = 0; d < detections.size(); ++d) {
@@ -41,7 +41,7 @@ std::vector<int> PartTracker::update(const std::vector<Detection>& detections,
     ids[d] = track.id;
   }
   for (std::size_t t = 0; t < track_used.size(); ++t) {
-    if (!track_used[t] && (!expected_visible || expected_visible(tracks_[t].p_base))) ++tracks_[t].misses;
+    if (!track_used[t] && (!expected_visible || expected_visible(tracks_[t]))) ++tracks_[t].misses;
   }
   tracks_.erase(std::remove_if(tracks_.begin(), tracks_.end(),
                                [&](const Track& t) { return t.misses >= config_.drop_after_misses; }),

@@ -41,7 +41,7 @@ TEST(PartTracker, APartTheCameraCouldNotSeeIsKeptNotMissed) {
   const Vector3d hidden(0.5, 0.0, 0.05), seen(0.6, 0.0, 0.05);
   tracker.update({bolt_at(hidden), bolt_at(seen)});
   tracker.update({bolt_at(hidden), bolt_at(seen)});
-  const auto visible = [&](const Vector3d& p) { return (p - hidden).norm() > 0.01; };
+  const auto visible = [&](const Track& t) { return (t.p_base - hidden).norm() > 0.01; };
   for (int i = 0; i < 10; ++i) tracker.update({}, visible);
   ASSERT_EQ(tracker.tracks().size(), 1u);
   EXPECT_NEAR((tracker.tracks().front().p_base - hidden).norm(), 0.0, 1e-12);
@@ -71,6 +71,9 @@ TEST(SelfFilter, PartsBehindTheGripperOrOutsideTheImageAreNotExpected) {
   PartDetector detector(pinhole(640, 480, 600), cfg);
   const Eigen::Isometry3d T = Eigen::Isometry3d::Identity();  // results in the camera frame
   EXPECT_TRUE(detector.expects_to_see(Vector3d(0.0, -0.05, 0.4), T));   // above the box
+  EXPECT_TRUE(detector.expects_to_see(Vector3d(0.0, 0.0, 0.4), T));          // just above it...
+  EXPECT_FALSE(detector.expects_to_see(Vector3d(0.0, 0.0, 0.4), T, 0.04));   // ...but not all of a part 4 cm wide
+  EXPECT_FALSE(detector.expects_to_see(Vector3d(0.0, -0.15, 0.4), T, 0.04)); // nor one that reaches past the top edge
   EXPECT_FALSE(detector.expects_to_see(Vector3d(0.0, 0.08, 0.4), T));   // behind it
   EXPECT_FALSE(detector.expects_to_see(Vector3d(0.5, 0.0, 0.4), T));    // beyond the image's right edge
   EXPECT_FALSE(detector.expects_to_see(Vector3d(0.0, 0.0, 1.5), T));    // beyond the depth range

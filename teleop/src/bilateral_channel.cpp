@@ -22,10 +22,10 @@ SlaveStateMessage SlaveSide::cycle(const SlaveCommandMessage* arrived) noexcept 
   if (out.state.valid && has_desired_) {
     const Eigen::Vector3d v = has_last_ ? Eigen::Vector3d((x - last_x_) / config_.dt_s) : Eigen::Vector3d::Zero();
     const double K = config_.stiffness_N_m, D = config_.damping_Ns_m;
-    const Eigen::Vector3d F_wanted = K * (desired_.translation() - x) - D * v;
-    const Eigen::Vector3d F = tank_.limit(F_wanted);
+    // The spring is paid from the tank; the damper always acts and its dissipation fills it.
+    const Eigen::Vector3d F = tank_.limit(K * (desired_.translation() - x), -D * v);
     Eigen::Isometry3d command = desired_;
-    command.translation() = x + (F + D * v) / K;
+    command.translation() = x + F / K;  // the arm then applies K (x_cmd - x) - D v = F - D v
     arm_.command(command);
   }
   if (out.state.valid) {

@@ -9,12 +9,13 @@ namespace vfix::teleop {
 
 void TankConfig::validate() const {
   auto fail = [](const std::string& m) { throw std::invalid_argument("energy tank: " + m); };
-  for (const double v : {initial_J, min_J, desired_J, max_J, beta, max_force_N}) {
+  for (const double v : {initial_J, min_J, desired_J, max_J, beta, max_force_N, transfer_threshold_J}) {
     if (!std::isfinite(v)) fail("every parameter must be finite");
   }
   if (!(min_J >= 0 && min_J < desired_J && desired_J <= max_J)) fail("need 0 <= min_J < desired_J <= max_J");
   if (!(initial_J >= min_J && initial_J <= max_J)) fail("need min_J <= initial_J <= max_J");
   if (!(beta >= 0 && beta <= 1)) fail("beta must be in [0, 1]");
+  if (!(transfer_threshold_J >= min_J && transfer_threshold_J <= max_J)) fail("need min_J <= transfer_threshold_J <= max_J");
   if (!(max_force_N > 0)) fail("max_force_N must be > 0");
 }
 
@@ -66,8 +67,18 @@ Eigen::Vector3d EnergyTank::limit(const Eigen::Vector3d& F_desired) noexcept {
   return F;
 }
 
+Eigen::Vector3d EnergyTank::limit(const Eigen::Vector3d& F_active, const Eigen::Vector3d& F_dissipative) noexcept {
+  const Eigen::Vector3d active = limit(F_active);
+  if (F_dissipative.allFinite()) {
+    applied_ += F_dissipative;
+    const double n = applied_.norm();
+    if (n > config_.max_force_N) applied_ *= config_.max_force_N / n;
+  }
+  return active;
+}
+
 double EnergyTank::send() noexcept {
-  const double surplus = level_ - config_.desired_J;
+  const double surplus = level_ - config_.transfer_threshold_J;
   if (surplus <= 0) return 0.0;
   const double packet = config_.beta * surplus;
   level_ -= packet;

@@ -49,21 +49,26 @@ SessionStats Session::run(const Controller& controller, const World& world) {
     s.phase = phase.state();
 
     const LoopCommand cmd = controller(s, dt);
-    Eigen::Vector3d F = cmd.F_master_N;
-    if (!F.allFinite()) {
+    Eigen::Vector3d F = cmd.F_master_N, F_damping = cmd.F_master_damping_N;
+    if (!F.allFinite() || !F_damping.allFinite()) {
       F.setZero();
+      F_damping.setZero();
       ++stats.nonfinite_commands;
     }
     if (!s.slave_fresh || !s.master.valid) {
       F.setZero();
+      F_damping.setZero();
       ++stats.slave_stale_cycles;
     }
+    // No force step at start: the operator's hand has not yet taken up the load.
+    if (config_.force_ramp_s > 0 && s.t_s < config_.force_ramp_s) F *= s.t_s / config_.force_ramp_s;
     tank.exchange(s.master.p_m);
     if (energy_) {
       tank.receive(energy_->receive_energy());
       energy_->send_energy(tank.send());
     }
-    last_force_ = tank.limit(F);
+    tank.limit(F, F_damping);
+    last_force_ = tank.applied_force();
     tank_level_J_ = tank.level_J();
     master_.command_force(last_force_);
     if (s.slave_fresh && cmd.T_base_tool_desired.matrix().allFinite()) slave_.command(cmd.T_base_tool_desired);

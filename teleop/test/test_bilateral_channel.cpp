@@ -42,15 +42,29 @@ TEST(SlaveSide, AnEmptyTankHoldsTheSetPointAtTheArm) {
   config.tank.initial_J = config.tank.min_J;
   SlaveSide slave(arm, config);
   const SlaveCommandMessage m = go_to(Vector3d(0.01, 0, 0));
-  slave.cycle(&m);
-  // The arm moves at 0.2 m/s: the set-point is what makes the impedance force zero, K (x_d - x) = D v.
-  for (int k = 1; k <= 5; ++k) {
-    arm.state.T_base_tool.translation().x() = 0.0002 * k;
-    slave.cycle(nullptr);
-    EXPECT_NEAR(arm.last_command.translation().x(), arm.state.T_base_tool.translation().x() + 138.0 / 2500.0 * 0.2, 1e-9);
+  for (int k = 0; k < 5; ++k) {
+    slave.cycle(k == 0 ? &m : nullptr);
+    EXPECT_NEAR(arm.last_command.translation().norm(), 0.0, 1e-12);  // the arm at rest stays at rest
   }
-  EXPECT_GE(slave.tank().level_J(), config.tank.min_J - 1e-12);
   EXPECT_GT(slave.limited_cycles(), 0);
+  EXPECT_NEAR(slave.tank().level_J(), config.tank.min_J, 1e-12);
+}
+
+TEST(SlaveSide, TheDamperRefillsTheTankAndNeverGoesBelowHmin) {
+  RecordingArm arm;
+  SlaveSideConfig config;
+  config.tank.initial_J = config.tank.min_J;
+  SlaveSide slave(arm, config);
+  const SlaveCommandMessage m = go_to(Vector3d(0.0, 0, 0));
+  // Pushed away from its set-point at 0.2 m/s: the spring would deliver nothing, the damper takes
+  // D v^2 dt = 5.5 mJ per cycle.
+  for (int k = 0; k <= 20; ++k) {
+    arm.state.T_base_tool.translation().x() = -0.0002 * k;
+    slave.cycle(k == 0 ? &m : nullptr);
+    EXPECT_GE(slave.tank().level_J(), config.tank.min_J - 1e-12);
+  }
+  // At least the damper's share (the spring, once paid, absorbs energy too: the arm moves against it).
+  EXPECT_GE(slave.tank().level_J() - config.tank.min_J, 19 * 138.0 * 0.2 * 0.0002 - 1e-9);
 }
 
 TEST(InProcessChannel, DelaysCommandsAndStatesByTheSameCyclesEachWay) {

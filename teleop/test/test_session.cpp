@@ -20,6 +20,7 @@ struct Rig {
   SessionConfig config;
   Rig() {
     config.loop.lockstep = true;
+    config.force_ramp_s = 0;  // forces from the first cycle (the ramp has a test of its own)
     slave.place(Eigen::Isometry3d(Eigen::Translation3d(0.5, 0.0, 0.1)));
   }
   void publish_bolt_below_tool() {
@@ -78,6 +79,27 @@ TEST(Session, ASilentSlaveZeroesTheMasterForceWithin10ms) {
               });
   ASSERT_GT(first_zero, 200);
   EXPECT_LE(first_zero - 200, 10) << "cycles of 1 ms";
+}
+
+TEST(Session, TheMasterForceIsRampedInAtStart) {
+  Rig rig;
+  rig.config.force_ramp_s = 0.5;
+  Session session(rig.master, rig.slave, rig.fixtures, rig.config);
+  double at_100 = 0, at_600 = 0, largest_step = 0, last = 0;
+  session.run([&](const LoopState& s, double) { return follow(s, Vector3d(4.0, 0, 0)); },
+              [&](std::int64_t k, double dt) {
+                rig.master.step(dt);
+                rig.slave.step(dt);
+                const double f = session.last_master_force().x();
+                if (k == 101) at_100 = f;  // the force of cycle 100
+                if (k == 601) at_600 = f;
+                largest_step = std::max(largest_step, std::abs(f - last));
+                last = f;
+                return k < 700;
+              });
+  EXPECT_NEAR(at_100, 4.0 * 0.1 / 0.5, 0.05);
+  EXPECT_NEAR(at_600, 4.0, 1e-9);
+  EXPECT_LT(largest_step, 0.05) << "no step at start";
 }
 
 TEST(Session, NonFiniteForcesBecomeZeroAndAreCounted) {

@@ -23,6 +23,9 @@ struct SimMasterConfig {
   double handle_mass_kg = 0.22;          ///< Omega 7's apparent translational mass, about
   double hand_stiffness_N_m = 300.0;     ///< The grip: hand to handle.
   double hand_damping_Ns_m = 6.0;
+  /// The hand takes up a sustained load (a weight fed back) as a person does, over about
+  /// stiffness / integral = 1 s: grip force += integral * integral of (aim - handle) dt.
+  double hand_integral_N_ms = 300.0;
   double max_force_N = 12.0;             ///< Omega 7 continuous force.
   double workspace_radius_m = 0.075;     ///< A stiff wall beyond it (the device's mechanical limits).
   double wall_stiffness_N_m = 20000.0;
@@ -57,6 +60,7 @@ class SimHapticMaster final : public HapticDevice {
   MinimumJerkReach reach_;
   double t_ = 0, gripper_ = 0;
   Eigen::Vector3d p_ = Eigen::Vector3d::Zero(), v_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d hand_integral_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d commanded_ = Eigen::Vector3d::Zero(), applied_ = Eigen::Vector3d::Zero();
 };
 

@@ -37,8 +37,8 @@ struct SimWorldConfig {
   double gripper_mass_kg = 0.9;          ///< Below the sensor (Robotiq 2F-85: about 0.9 kg).
   double gripper_open_gap_m = 0.085;
   double ft_cutoff_hz = 100.0;           ///< First-order low-pass of the wrist force (the paper's 100 Hz).
-  /// The left camera's optical frame in the tool frame (eye-in-hand, fixed on the flange): behind
-  /// and above the fingers, looking down past them at the table.
+  /// The left camera's optical frame in the tool frame (eye-in-hand, fixed on the flange): ahead
+  /// of and above the fingers, looking forward and down at the table ahead of the tool.
   Eigen::Isometry3d T_tool_camera = default_hand_eye();
   static Eigen::Isometry3d default_hand_eye();
 };

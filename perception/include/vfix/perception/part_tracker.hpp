@@ -42,7 +42,7 @@ class PartTracker {
   /// miss only where the predicate says the frame should have shown it (see
   /// PartDetector::expects_to_see); elsewhere it is kept as it was.
   std::vector<int> update(const std::vector<Detection>& detections,
-                          const std::function<bool(const Eigen::Vector3d&)>& expected_visible = {});
+                          const std::function<bool(const Track&)>& expected_visible = {});
 
   const std::vector<Track>& tracks() const { return tracks_; }
   /// The confirmed tracks as parts for the constraints library (with their CAD pose and mesh,

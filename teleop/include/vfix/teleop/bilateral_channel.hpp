@@ -6,9 +6,11 @@
 // of the two tanks travel in the same messages (subtracted at the sender, added at the receiver:
 // delay or loss can only lose energy).
 //
-// The slave side wraps the arm's Cartesian impedance controller: its tank pays for the force the
-// controller applies, F = K (x_d - x) - D v, booked under zero-order hold; a set-point the tank
-// cannot pay for is pulled towards the measured position until it can. Position only: the
+// The slave side wraps the arm's Cartesian impedance controller: its tank books the force the
+// controller applies, F = K (x_d - x) - D v, under zero-order hold. The spring is paid for (a
+// set-point the tank cannot pay for is pulled towards the measured position until it can); the
+// damper always acts, and the energy it dissipates fills the tank, which passes the surplus to
+// the master side. Position only: the
 // orientation set-point passes through (the rotational impedance holds a fixed orientation).
 //
 // Real-time safe: no allocation (storage is reserved at construction), no lock, no I/O.
@@ -43,7 +45,11 @@ struct SlaveStateMessage {
 };
 
 struct SlaveSideConfig {
-  TankConfig tank{1.5, 0.05, 1.5, 3.0, 0.2, 200.0};  ///< The arm's force limit: 200 N.
+  TankConfig tank = [] {
+    TankConfig t;
+    t.max_force_N = 200.0;  // the arm's, not the haptic device's
+    return t;
+  }();
   double stiffness_N_m = 2500.0;   ///< The arm's Cartesian impedance (must match the controller's).
   double damping_Ns_m = 138.0;     ///< 2 * 0.7 * sqrt(2500 N/m * 3.9 kg).
   double dt_s = 0.001;

@@ -14,10 +14,13 @@ struct TankConfig {
   double min_J = 0.05;       ///< H_min: forces are cut back so the level stays above it.
   double desired_J = 1.5;    ///< H_desired: the transfer protocol shares what lies above it.
   double max_J = 3.0;        ///< H_max: the tank-level controller dissipates what exceeds it.
-  double beta = 0.2;         ///< Share of the level above H_desired sent per packet.
+  double beta = 0.2;         ///< Share of the level above the transfer threshold sent per packet.
+  /// The transfer protocol sends beta times the level above this; below H_desired, so that both
+  /// sides keep sending and energy flows from the fuller tank to the emptier one.
+  double transfer_threshold_J = 0.5;
   double max_force_N = 12.0; ///< Absolute limit on the force to the device (Omega 7: 12 N).
   /// Throws std::invalid_argument naming the field unless 0 <= min < desired <= max, min <= initial
-  /// <= max, 0 <= beta <= 1 and max_force > 0, all finite.
+  /// <= max, min <= transfer_threshold <= max, 0 <= beta <= 1 and max_force > 0, all finite.
   void validate() const;
 };
 
@@ -42,8 +45,16 @@ class EnergyTank {
   /// deliver over the next cycle leaves the tank at or above H_min; remembered as F(k) for the
   /// next exchange().
   Eigen::Vector3d limit(const Eigen::Vector3d& F_desired_N) noexcept;
+  /// As limit(F_active), plus a force that can only take energy from the device (a damper's
+  /// -D v): it is applied in full, not paid for in advance, and booked with the rest by the next
+  /// exchange(), so the energy it dissipates fills the tank (Franken et al.: the controller's
+  /// damping is harvested). Returns the active part as applied; applied_force() is the sum.
+  /// Non-finite input counts as zero.
+  Eigen::Vector3d limit(const Eigen::Vector3d& F_active_N, const Eigen::Vector3d& F_dissipative_N) noexcept;
+  /// The force applied this cycle (what the next exchange() books) [N].
+  const Eigen::Vector3d& applied_force() const noexcept { return applied_; }
 
-  /// Energy leaving in a packet to the other side: beta times the level above H_desired.
+  /// Energy leaving in a packet to the other side: beta times the level above the transfer threshold.
   double send() noexcept;
   /// Energy arriving in a packet (negative or non-finite quanta are ignored).
   void receive(double energy_J) noexcept;

@@ -34,6 +34,7 @@ struct SessionConfig {
   double gripper_closed_above = 0.5;
   double capture_radius_m = 0.02;   ///< Task phase (see constraints::TaskPhaseTracker).
   double blend_time_s = 0.2;
+  double force_ramp_s = 1.0;        ///< The master force is ramped in from zero over this time at start.
 };
 
 /// What the controller sees each cycle.
@@ -51,6 +52,9 @@ struct LoopState {
 struct LoopCommand {
   Eigen::Isometry3d T_base_tool_desired = Eigen::Isometry3d::Identity();
   Eigen::Vector3d F_master_N = Eigen::Vector3d::Zero();   ///< Desired master force, before the passivity layer.
+  /// A master force that only takes energy from the operator (a damper, -B v_m): applied in full
+  /// besides F_master_N, and the energy it dissipates fills the master tank.
+  Eigen::Vector3d F_master_damping_N = Eigen::Vector3d::Zero();
 };
 
 struct SessionStats {
