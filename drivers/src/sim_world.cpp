@@ -233,7 +233,9 @@ void SimWorld::step() noexcept {
       const Vector3d p = T.inverse() * head;
       const bool between = std::abs(p.x()) < 0.009 && std::abs(p.y()) < 0.5 * b.head_across_flats_m &&
                            std::abs(p.z()) < 0.012;
-      if (!between || gripper_gap_m() > b.head_across_flats_m + 0.001) continue;
+      // The pads close onto the head now: a gripper that is already shut grabs nothing.
+      const double gap = gripper_gap_m();
+      if (!between || gap > b.head_across_flats_m + 0.001 || gap < b.head_across_flats_m - 0.002) continue;
       // Weld at the current relative pose: anchor at the bolt's origin, relpose = q_gripper^-1 q_bolt.
       mjtNum* e = m->eq_data + mjNEQDATA * s.bolt_weld[i];
       const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R_g(d->xmat + 9 * gripper);

@@ -5,6 +5,7 @@
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
+#include <pcl/console/print.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/sample_consensus/method_types.h>
@@ -103,6 +104,9 @@ struct PartDetector::Impl {
 
   Impl(const StereoCalibration& c, const DetectorConfig& config) : calib(c), cfg(config), rectifier(c) {
     cfg.validate();
+    // RANSAC on a sparse strided cloud meets collinear samples now and then: PCL's warning for
+    // each is noise on the console, not news.
+    pcl::console::setVerbosityLevel(pcl::console::L_ERROR);
     for (const auto& [cls, model] : cfg.cad_models) {
       CadEntry e;
       e.mesh = std::make_shared<const constraints::TriangleMesh>(constraints::load_triangle_mesh(model.file, model.scale));

@@ -3,15 +3,18 @@
 //   build/teleop/vfix_bench_loop [seconds]      (default 10 s; prints p50 / p99 / p99.9 / max)
 //
 // The whole session body runs (devices read, task phase, blended guidance of 20 point fixtures and
-// 10 mesh fixtures of 2016-triangle bolts at the slave tool, the controller, the master tank), with
-// the simulated Omega 7 and a kinematic slave stepped in the same cycle.
+// 10 mesh fixtures of 2016-triangle bolts at the slave tool, the transparency layer in
+// position-force with the camera-view mapping, the master tank, the in-process channel with the
+// slave side's tank), with the simulated Omega 7 and a kinematic slave stepped in the same cycle.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 
 #include "vfix/constraints/mesh_shapes.hpp"
 #include "vfix/drivers/sim_haptic_master.hpp"
+#include "vfix/teleop/bilateral_channel.hpp"
 #include "vfix/teleop/session.hpp"
+#include "vfix/teleop/transparency.hpp"
 
 using namespace vfix;
 using Eigen::Vector3d;
@@ -51,23 +54,26 @@ int main(int argc, char** argv) {
   drivers::KinematicSlave slave;
   const Vector3d origin(0.48, 0.0, 0.06);
   slave.place(Eigen::Isometry3d(Eigen::Translation3d(origin)));
+  teleop::SlaveSide slave_side(slave, teleop::SlaveSideConfig{});
+  teleop::InProcessChannel channel(slave_side, 0, 0.0);
   teleop::SessionConfig config;
   config.fixture_timeout_s = 1e9;  // one snapshot for the whole run
-  teleop::Session session(master, slave, fixtures, config);
+  teleop::Session session(master, channel, fixtures, config, &channel);
+  teleop::MappingConfig mapping_config;
+  mapping_config.position_scale = 2.0;
+  const teleop::MasterSlaveMapping mapping(mapping_config, Vector3d::Zero(), origin,
+                                           Eigen::AngleAxisd(M_PI, Vector3d::UnitX()).toRotationMatrix());
+  teleop::TransparencyLayer transparency(teleop::TransparencyConfig{}, mapping, Eigen::Matrix3d::Identity(), 2.0);
   const auto cycles = static_cast<std::int64_t>(seconds * 1000);
   const teleop::SessionStats stats = session.run(
-      [&](const teleop::LoopState& s, double) {
-        teleop::LoopCommand c;
-        c.T_base_tool_desired = Eigen::Isometry3d(Eigen::Translation3d(origin + 2.0 * s.master.p_m));
-        c.F_master_N = 0.5 * s.F_vf_base_N;
-        return c;
-      },
+      [&](const teleop::LoopState& s, double dt) { return transparency(s, dt); },
       [&](std::int64_t k, double dt) {
         if (k % 2000 == 0) {
           const double a = 0.37 * static_cast<double>(k / 2000);
           master.reach({master.read().p_m, Vector3d(0.03 * std::cos(a), 0.03 * std::sin(a), 0.01 * std::sin(2 * a)), master.time_s(), 1.5});
         }
         master.step(dt);
+        channel.cycle();
         slave.step(dt);
         return k + 1 < cycles;
       });

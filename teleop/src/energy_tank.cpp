@@ -68,13 +68,26 @@ Eigen::Vector3d EnergyTank::limit(const Eigen::Vector3d& F_desired) noexcept {
 }
 
 Eigen::Vector3d EnergyTank::limit(const Eigen::Vector3d& F_active, const Eigen::Vector3d& F_dissipative) noexcept {
-  const Eigen::Vector3d active = limit(F_active);
-  if (F_dissipative.allFinite()) {
-    applied_ += F_dissipative;
-    const double n = applied_.norm();
-    if (n > config_.max_force_N) applied_ *= config_.max_force_N / n;
+  const Eigen::Vector3d D = F_dissipative.allFinite() ? F_dissipative : Eigen::Vector3d::Zero();
+  Eigen::Vector3d F = F_active.allFinite() ? F_active : Eigen::Vector3d::Zero();
+  const double n = F.norm();
+  if (n > config_.max_force_N) F *= config_.max_force_N / n;
+  // A damper's force is applied a cycle late under zero-order hold: if the motion turns, it too
+  // can deliver a little. The advance payment covers both; only the active part is cut back.
+  const double reach = 1.1 * last_dx_.norm() + 1e-6;
+  const double budget = level_ - config_.min_J;
+  const double room = budget / reach - D.norm();  // force magnitude the budget leaves for F
+  if (budget <= 0 || room <= 0) {
+    if (n > 0) ++limited_;
+    F.setZero();
+  } else if (F.norm() > room) {
+    F *= room / F.norm();
+    ++limited_;
   }
-  return active;
+  applied_ = F + D;
+  const double total = applied_.norm();
+  if (total > config_.max_force_N) applied_ *= config_.max_force_N / total;
+  return F;
 }
 
 double EnergyTank::send() noexcept {

@@ -123,6 +123,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   if (c.operator_trajectory.empty()) {
     PickAndPlaceConfig pc;
     pc.seed = c.seed;
+    pc.settle_s = 0.1 + 2 * c.delay_s;  // the operator knows the round trip and waits it out
     auto p = std::make_unique<PickAndPlaceOperator>(scene, mapping, c.position_scale, pc);
     scripted = p.get();
     op = std::move(p);

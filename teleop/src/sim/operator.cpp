@@ -67,7 +67,7 @@ void PickAndPlaceOperator::begin_step(const OperatorView& view, drivers::SimHapt
   const Vector3d to = within_reach(hand_aim_ + mapping_.to_master(error) / scale_);
   master.reach({hand_aim_, to, view.t_s, duration});
   hand_aim_ = to;
-  reach_end_ = view.t_s + duration + 0.1;
+  reach_end_ = view.t_s + duration + config_.settle_s;
 }
 
 void PickAndPlaceOperator::act(const OperatorView& view, drivers::SimHapticMaster& master) {
@@ -103,7 +103,7 @@ void PickAndPlaceOperator::act(const OperatorView& view, drivers::SimHapticMaste
       const Vector3d to = within_reach(hand_aim_ + mapping_.to_master(error) / scale_);
       master.reach({hand_aim_, to, view.t_s, config_.correction_s});
       hand_aim_ = to;
-      reach_end_ = view.t_s + config_.correction_s + 0.1;
+      reach_end_ = view.t_s + config_.correction_s + config_.settle_s;
       ++corrections_;
       break;
     }

@@ -47,6 +47,9 @@ struct PickAndPlaceConfig {
   double place_tolerance_m = 0.0012;  ///< ...and above the hole before going down.
   double gross_tolerance_m = 0.004;
   double correction_s = 0.3;          ///< Duration of a corrective reach.
+  /// Time to watch the tool settle after a reach before judging it (move and wait: under a
+  /// delay, a person waits for the round trip).
+  double settle_s = 0.1;
   int max_corrections = 12;
 };
 
