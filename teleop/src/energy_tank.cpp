@@ -51,8 +51,8 @@ Eigen::Vector3d EnergyTank::limit(const Eigen::Vector3d& F_desired) noexcept {
   const double n = F.norm();
   if (n > config_.max_force_N) F *= config_.max_force_N / n;
   // The most this force can deliver next cycle if the device moves about as far as it just did, in
-  // any direction: 10 % and a micrometre of room for the change of motion between cycles.
-  const double predicted = F.norm() * (1.1 * last_dx_.norm() + 1e-6);
+  // any direction: 50 % and 5 micrometres of room for the change of motion between cycles.
+  const double predicted = F.norm() * (1.5 * last_dx_.norm() + 5e-6);
   const double budget = level_ - config_.min_J;
   if (budget <= 0) {
     // An empty tank applies nothing: even a force the operator pushed against last cycle could
@@ -74,7 +74,7 @@ Eigen::Vector3d EnergyTank::limit(const Eigen::Vector3d& F_active, const Eigen::
   if (n > config_.max_force_N) F *= config_.max_force_N / n;
   // A damper's force is applied a cycle late under zero-order hold: if the motion turns, it too
   // can deliver a little. The advance payment covers both; only the active part is cut back.
-  const double reach = 1.1 * last_dx_.norm() + 1e-6;
+  const double reach = 1.5 * last_dx_.norm() + 5e-6;
   const double budget = level_ - config_.min_J;
   const double room = budget / reach - D.norm();  // force magnitude the budget leaves for F
   if (budget <= 0 || room <= 0) {

@@ -30,9 +30,9 @@ struct TankConfig {
 ///   2. receive(E) for each energy packet that arrived; send() for the one to send;
 ///   3. limit(F_desired): the force actually applied, paid for in advance so the level stays
 ///      above H_min, saturated at max_force, zero for non-finite input and for an empty tank.
-/// The advance payment bounds the next cycle's work by |F| (1.1 |dx(k-1)| + 1 um), whatever the
-/// direction, so the level stays above H_min unless the displacement grows by more than 10 % and a
-/// micrometre from one millisecond to the next.
+/// The advance payment bounds the next cycle's work by |F| (1.5 |dx(k-1)| + 5 um), whatever the
+/// direction, so the level stays above H_min unless the displacement grows by more than 50 % and 5
+/// micrometres from one millisecond to the next.
 class EnergyTank {
  public:
   explicit EnergyTank(const TankConfig& config);
