@@ -19,7 +19,7 @@ namespace {
 struct Options {
   bool sim = false, lockstep = false, no_fixtures = false, no_plots = false, quiet = false;
   std::string scenario = "pick-and-place", out, task = VFIX_SOURCE_DIR "/data/tasks/pick_and_place.yaml";
-  std::string operator_trajectory, scheme = "position-force", config;
+  std::string operator_trajectory, scheme = "position-force", config, transfer = "threshold";
   unsigned seed = 1;
   int trials = 0;
   double delay_ms = 0, loss = 0, camera_hz = 30, max_duration_s = 40, force_scale = 1.0, position_scale = 4.5;
@@ -34,6 +34,7 @@ teleop::sim::ExperimentConfig experiment(const Options& o, unsigned seed, bool f
   c.fixtures = fixtures;
   c.transparency.scheme = teleop::parse_bilateral_scheme(o.scheme);
   c.transparency.force_scale = o.force_scale;
+  c.level_aware_transfer = o.transfer == "level-aware";
   c.position_scale = o.position_scale;
   c.max_duration_s = o.max_duration_s;
   c.camera_hz = o.camera_hz;
@@ -143,6 +144,9 @@ std::function<int()> add_teleop_command(CLI::App& app) {
   cmd->add_option("--operator-trajectory", o->operator_trajectory, "CSV t,x,y,z,gripper replacing the scripted operator")
       ->check(CLI::ExistingFile);
   cmd->add_option("--scheme", o->scheme, "Bilateral scheme")->capture_default_str()->check(CLI::IsMember({"position-force", "position-position"}));
+  cmd->add_option("--transfer", o->transfer, "Tank energy transfer protocol")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"threshold", "level-aware"}));
   cmd->add_option("--force-scale", o->force_scale, "Position-force: master force per wrist force")->capture_default_str();
   cmd->add_option("--position-scale", o->position_scale, "Tool motion per master motion")->capture_default_str();
   cmd->add_option("--camera-hz", o->camera_hz, "Camera (and perception) rate [Hz]")->capture_default_str()->check(CLI::PositiveNumber);

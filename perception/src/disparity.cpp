@@ -76,6 +76,11 @@ cv::Mat DisparityMatcher::compute(const cv::Mat& left_rect, const cv::Mat& right
     cv::copyMakeBorder(left, left, 0, 0, pad, 0, cv::BORDER_REPLICATE);
     cv::copyMakeBorder(right, right, 0, 0, pad, 0, cv::BORDER_REPLICATE);
   }
+  // OpenCV 4.6's SGBM asserts in its buffer cleanup (and aborts the program from a destructor)
+  // when no column is left to match: such an image has no disparity at all.
+  if (left.cols <= config_.min_disparity + config_.num_disparities + config_.block_size || left.rows < config_.block_size) {
+    return cv::Mat(left_rect.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+  }
   cv::Mat fixed16;
   matcher_->compute(left, right, fixed16);
   if (pad > 0) fixed16 = fixed16.colRange(pad, fixed16.cols);

@@ -72,6 +72,25 @@ TEST(Disparity, BadConfigsAreRejected) {
   EXPECT_THROW(parse_stereo_algorithm("census"), std::invalid_argument);
 }
 
+// OpenCV 4.6's SGBM aborts the program (an assertion in a destructor) on an image no wider than
+// its disparity range: the matcher returns no disparity there instead (measured: width 64 with
+// 64 disparities aborts, 65 works).
+TEST(Disparity, ANarrowRegionGivesNoDisparityInsteadOfAborting) {
+  DisparityConfig c;
+  c.num_disparities = 64;
+  c.pad_left_border = false;
+  DisparityMatcher matcher(c);
+  cv::Mat left(50, 40, CV_8U), right(50, 40, CV_8U);
+  cv::randu(left, 0, 255);
+  cv::randu(right, 0, 255);
+  const cv::Mat d = matcher.compute(left, right);
+  ASSERT_EQ(d.size(), left.size());
+  EXPECT_EQ(cv::countNonZero(d == d), 0) << "all NaN";
+  cv::Mat wide(50, 200, CV_8U);
+  cv::randu(wide, 0, 255);
+  EXPECT_EQ(matcher.compute(wide, wide).cols, 200);
+}
+
 // Real data: Middlebury's Aloe pair (opencv-doc). The reference, measured on this machine:
 // OpenCV SGBM_3WAY (block 5, 224 disparities) bad2 2.8 % at 72 % density. vfix's default must beat
 // it on both figures, and beat the same matcher with OpenCV's stereo_match sample parameters run

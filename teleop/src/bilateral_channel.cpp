@@ -3,7 +3,7 @@
 namespace vfix::teleop {
 
 SlaveSide::SlaveSide(drivers::SlaveRobot& arm, const SlaveSideConfig& config)
-    : arm_(arm), config_(config), tank_(config.tank) {
+    : arm_(arm), config_(config), tank_(config.tank), master_level_J_(config.tank.initial_J) {
   config_.tank.validate();
 }
 
@@ -14,6 +14,7 @@ SlaveStateMessage SlaveSide::cycle(const SlaveCommandMessage* arrived) noexcept 
   if (out.state.valid) tank_.exchange(x);
   if (arrived) {
     tank_.receive(arrived->energy_J);
+    master_level_J_ = arrived->level_J;
     if (arrived->has_command && arrived->T_base_tool_desired.matrix().allFinite()) {
       desired_ = arrived->T_base_tool_desired;
       has_desired_ = true;
@@ -32,12 +33,18 @@ SlaveStateMessage SlaveSide::cycle(const SlaveCommandMessage* arrived) noexcept 
     last_x_ = x;
     has_last_ = true;
   }
-  out.energy_J = tank_.send();
+  out.energy_J = tank_.send_to(master_level_J_);
+  out.level_J = tank_.level_J();
   return out;
 }
 
 InProcessChannel::InProcessChannel(SlaveSide& slave, int delay_cycles, double loss, std::uint32_t seed)
-    : slave_(slave), to_slave_(delay_cycles, loss, seed), to_master_(delay_cycles, loss, seed + 7919) {}
+    : slave_(slave),
+      to_slave_(delay_cycles, loss, seed),
+      to_master_(delay_cycles, loss, seed + 7919),
+      slave_level_J_(slave.tank().level_J()) {
+  outgoing_.level_J = slave_level_J_;  // until the session reports the master's (both start alike)
+}
 
 void InProcessChannel::cycle() noexcept {
   // Every message repeats the latest command (as FRI's command packets do) and carries the
@@ -51,6 +58,7 @@ void InProcessChannel::cycle() noexcept {
   const std::optional<SlaveStateMessage> at_master = to_master_.cycle(reply);
   if (at_master) {
     latest_state_ = at_master->state;
+    slave_level_J_ = at_master->level_J;
     arrived_energy_J_ += at_master->energy_J;
     received_J_ += at_master->energy_J;
   }

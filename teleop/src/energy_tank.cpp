@@ -9,13 +9,14 @@ namespace vfix::teleop {
 
 void TankConfig::validate() const {
   auto fail = [](const std::string& m) { throw std::invalid_argument("energy tank: " + m); };
-  for (const double v : {initial_J, min_J, desired_J, max_J, beta, max_force_N, transfer_threshold_J}) {
+  for (const double v : {initial_J, min_J, desired_J, max_J, beta, max_force_N, transfer_threshold_J, level_aware_rate}) {
     if (!std::isfinite(v)) fail("every parameter must be finite");
   }
   if (!(min_J >= 0 && min_J < desired_J && desired_J <= max_J)) fail("need 0 <= min_J < desired_J <= max_J");
   if (!(initial_J >= min_J && initial_J <= max_J)) fail("need min_J <= initial_J <= max_J");
   if (!(beta >= 0 && beta <= 1)) fail("beta must be in [0, 1]");
   if (!(transfer_threshold_J >= min_J && transfer_threshold_J <= max_J)) fail("need min_J <= transfer_threshold_J <= max_J");
+  if (!(level_aware_rate >= 0 && level_aware_rate <= 1)) fail("level_aware_rate must be in [0, 1]");
   if (!(max_force_N > 0)) fail("max_force_N must be > 0");
 }
 
@@ -94,6 +95,16 @@ double EnergyTank::send() noexcept {
   const double surplus = level_ - config_.transfer_threshold_J;
   if (surplus <= 0) return 0.0;
   const double packet = config_.beta * surplus;
+  level_ -= packet;
+  return packet;
+}
+
+double EnergyTank::send_to(double peer_level_J) noexcept {
+  if (!config_.level_aware_transfer) return send();
+  if (!std::isfinite(peer_level_J)) return 0.0;
+  const double wanted = config_.level_aware_rate * 0.5 * (level_ - peer_level_J);
+  const double packet = std::min(wanted, level_ - config_.transfer_threshold_J);
+  if (!(packet > 0)) return 0.0;
   level_ -= packet;
   return packet;
 }

@@ -117,3 +117,53 @@ TEST(InProcessChannel, EnergyIsConservedWithoutLossAndOnlyLostWithIt) {
 
 }  // namespace
 }  // namespace vfix::teleop
+
+namespace vfix::teleop {
+namespace {
+
+TEST(EnergyTank, LevelAwareTransferSendsFromTheFullerSideOnly) {
+  TankConfig c;
+  c.level_aware_transfer = true;
+  c.initial_J = 2.0;
+  EnergyTank full(c);
+  c.initial_J = 1.0;
+  EnergyTank empty(c);
+  EXPECT_NEAR(full.send_to(1.0), 0.01 * 0.5 * (2.0 - 1.0), 1e-12);
+  EXPECT_NEAR(full.level_J(), 2.0 - 0.005, 1e-12);
+  EXPECT_EQ(empty.send_to(2.0), 0.0);
+  EXPECT_EQ(empty.level_J(), 1.0);
+  // Never from below the transfer threshold (0.5 J), whatever the peer says.
+  c.initial_J = 0.5;
+  EnergyTank low(c);
+  EXPECT_EQ(low.send_to(0.05), 0.0);
+  // Without the option, send_to is the threshold rule.
+  TankConfig t;
+  t.initial_J = 2.0;
+  EnergyTank threshold(t);
+  EXPECT_NEAR(threshold.send_to(3.0), 0.2 * (2.0 - 0.5), 1e-12);
+}
+
+TEST(InProcessChannel, LevelAwareTanksEqualizeWithoutSloshing) {
+  RecordingArm arm;
+  SlaveSideConfig config;
+  config.tank.level_aware_transfer = true;
+  config.tank.initial_J = 0.6;
+  SlaveSide slave(arm, config);
+  InProcessChannel channel(slave, 5, 0.0);
+  TankConfig master_config;
+  master_config.level_aware_transfer = true;
+  master_config.initial_J = 2.4;
+  EnergyTank master(master_config);
+  for (int k = 0; k < 3000; ++k) {
+    channel.cycle();
+    master.receive(channel.receive_energy());
+    channel.send_energy(master.send_to(channel.peer_level_J()));
+    channel.report_level(master.level_J());
+  }
+  EXPECT_NEAR(master.level_J(), slave.tank().level_J(), 0.05);
+  EXPECT_NEAR(master.level_J() + slave.tank().level_J(), 3.0, 0.02);  // a little still in flight
+  EXPECT_LT(channel.sent_energy_J(), 1.2) << "about the 0.9 J that had to move, not kilojoules";
+}
+
+}  // namespace
+}  // namespace vfix::teleop

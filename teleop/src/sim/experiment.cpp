@@ -105,6 +105,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   slave_config.stiffness_N_m = world_config.stiffness_N_m;
   slave_config.damping_Ns_m =
       2 * world_config.damping_ratio * std::sqrt(world_config.stiffness_N_m * (world_config.arm_mass_kg + world_config.gripper_mass_kg));
+  slave_config.tank.level_aware_transfer = c.level_aware_transfer;
   SlaveSide slave(world.arm(), slave_config);
   InProcessChannel channel(slave, static_cast<int>(std::lround(c.delay_s / 0.001)), c.loss, c.seed);
 
@@ -138,6 +139,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   session_config.loop.recorded_cycles = static_cast<std::size_t>(c.max_duration_s * 1000) + 100;
   session_config.capture_radius_m = task.capture_radius_m;
   session_config.blend_time_s = task.blend_time_s;
+  session_config.master_tank.level_aware_transfer = c.level_aware_transfer;
   Session session(master, channel, fixtures, session_config, &channel);
   TransparencyLayer transparency(c.transparency, mapping, world.T_base_tool().linear(), c.position_scale);
 
@@ -321,6 +323,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   j["scheme"] = summary.scheme;
   j["delay_s"] = c.delay_s;
   j["loss"] = c.loss;
+  j["transfer"] = c.level_aware_transfer ? "level-aware" : "threshold";
   j["lockstep"] = c.lockstep;
   j["target_bolt"] = summary.target_bolt;
   j["success"] = summary.success;

@@ -31,17 +31,22 @@ class EnergyLink {
   virtual void send_energy(double energy_J) noexcept = 0;
   /// Energy that arrived since the last call [J].
   virtual double receive_energy() noexcept = 0;
+  /// This side's tank level, sent with the next message; the peer's last level that arrived [J].
+  virtual void report_level(double level_J) noexcept = 0;
+  virtual double peer_level_J() const noexcept = 0;
 };
 
 struct SlaveCommandMessage {
   Eigen::Isometry3d T_base_tool_desired = Eigen::Isometry3d::Identity();
   bool has_command = false;
   double energy_J = 0;
+  double level_J = 0;  ///< The master tank's level when sent.
 };
 
 struct SlaveStateMessage {
   drivers::SlaveState state;
   double energy_J = 0;
+  double level_J = 0;  ///< The slave tank's level when sent.
 };
 
 struct SlaveSideConfig {
@@ -76,6 +81,7 @@ class SlaveSide {
   bool has_desired_ = false;
   bool has_last_ = false;
   Eigen::Vector3d last_x_ = Eigen::Vector3d::Zero();
+  double master_level_J_;
 };
 
 /// The in-process channel: a fixed delay (cycles) and random loss each way, and the slave side
@@ -99,6 +105,8 @@ class InProcessChannel final : public drivers::SlaveRobot, public EnergyLink {
     arrived_energy_J_ = 0;
     return e;
   }
+  void report_level(double level_J) noexcept override { outgoing_.level_J = level_J; }
+  double peer_level_J() const noexcept override { return slave_level_J_; }
 
   /// Energy put into packets and energy that arrived, both ways [J]; the difference was lost or
   /// is still in flight.
@@ -112,6 +120,7 @@ class InProcessChannel final : public drivers::SlaveRobot, public EnergyLink {
   SlaveCommandMessage outgoing_;
   drivers::SlaveState latest_state_;
   double arrived_energy_J_ = 0;
+  double slave_level_J_;
   double sent_J_ = 0, received_J_ = 0;
 };
 

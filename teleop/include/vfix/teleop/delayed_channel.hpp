@@ -25,7 +25,8 @@ class DelayedChannel {
   /// One cycle: sends `message` (maybe lost) and returns what arrives this cycle, if anything.
   std::optional<Message> cycle(const Message& message) noexcept {
     Slot& slot = ring_[head_];
-    const std::optional<Message> arriving = slot.full ? std::optional<Message>(slot.message) : std::nullopt;
+    std::optional<Message> arriving;
+    if (slot.full) arriving.emplace(slot.message);
     const bool lost = std::uniform_real_distribution<double>(0.0, 1.0)(rng_) < loss_;
     slot.full = !lost;
     if (!lost) slot.message = message;

@@ -18,6 +18,11 @@ struct TankConfig {
   /// The transfer protocol sends beta times the level above this; below H_desired, so that both
   /// sides keep sending and energy flows from the fuller tank to the emptier one.
   double transfer_threshold_J = 0.5;
+  /// Level-aware transfer instead: messages carry the sender's level and only the fuller side
+  /// sends, `level_aware_rate` of half the difference per packet (never from below the threshold).
+  /// Slower and one-way, so less energy is in flight or lost under delay and loss.
+  bool level_aware_transfer = false;
+  double level_aware_rate = 0.01;
   double max_force_N = 12.0; ///< Absolute limit on the force to the device (Omega 7: 12 N).
   /// Throws std::invalid_argument naming the field unless 0 <= min < desired <= max, min <= initial
   /// <= max, min <= transfer_threshold <= max, 0 <= beta <= 1 and max_force > 0, all finite.
@@ -56,6 +61,9 @@ class EnergyTank {
 
   /// Energy leaving in a packet to the other side: beta times the level above the transfer threshold.
   double send() noexcept;
+  /// The packet for a peer whose last reported level is `peer_level_J`: the level-aware rule when
+  /// configured, otherwise send().
+  double send_to(double peer_level_J) noexcept;
   /// Energy arriving in a packet (negative or non-finite quanta are ignored).
   void receive(double energy_J) noexcept;
 

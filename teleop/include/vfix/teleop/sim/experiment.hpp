@@ -17,6 +17,7 @@ struct ExperimentConfig {
   double loss = 0.0;                 ///< Packet loss probability, each way.
   bool fixtures = true;              ///< false: no guidance (perception is not run).
   TransparencyConfig transparency;
+  bool level_aware_transfer = false;  ///< The tanks' level-aware transfer protocol (see TankConfig).
   double position_scale = 4.5;       ///< Tool motion per master motion (the layout within the Omega 7's reach).
   double max_duration_s = 40.0;
   double camera_hz = 30.0;
