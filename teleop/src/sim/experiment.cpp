@@ -259,7 +259,8 @@ TrialSummary run_trial(const ExperimentConfig& c) {
         return false;
       }
     }
-    if (c.progress && t >= next_progress) {
+    // Progress is I/O: only lock-stepped, where the body is not held to a deadline.
+    if (c.progress && c.lockstep && t >= next_progress) {
       next_progress += 1.0;
       std::ostringstream m;
       m.precision(3);

@@ -26,7 +26,8 @@ struct ExperimentConfig {
   std::string operator_trajectory;   ///< CSV t,x,y,z,gripper; empty: the scripted pick-and-place operator.
   std::string out_dir;               ///< log.csv, fixtures.csv, summary.json, plots/*.png, world/.
   bool write_plots = true;
-  std::function<void(const std::string&)> progress;  ///< Called about once per simulated second.
+  /// Called about once per simulated second, lock-stepped only (in real time the loop does no I/O).
+  std::function<void(const std::string&)> progress;
 };
 
 /// What summary.json holds (SI units; times from the session's start).
