@@ -109,9 +109,9 @@ int run_trials(const Options& o) {
   for (const auto* t : {&with, &without}) {
     const double n = std::max(1, t->n);
     std::printf("%s fixtures: success %d/%d (%.0f %%), mean place time %.2f s, mean path %.3f m, mean closest approach "
-                "%.4f m, passive %d/%d, lowest tank %.3f J%s\n",
+                "%.4f m, passive %d/%d, lowest tank %.3f J\n",
                 t == &with ? "with" : "without", t->success, t->n, 100.0 * t->success / n, t->time / n, t->path / n,
-                t->closest / n, t->passive, t->n, t->tank_min, t == &with ? "" : "");
+                t->closest / n, t->passive, t->n, t->tank_min);
   }
   std::printf("with fixtures: roles right in %d/%d trials; largest max|F_vf| / median|F_ext| while holding %.3f\n", with.roles,
               with.n, with.max_ratio);

@@ -14,8 +14,10 @@ namespace {
 
 constexpr double kFlangeToSensor = 0.03;   // flange plate to the sensor's face
 constexpr double kPalmHeight = 0.06;       // sensor face to the finger roots
-constexpr double kFingerLength = 0.04;     // finger roots to the pad centres: the TCP
-constexpr double kTcpBelowFlange = kFlangeToSensor + kPalmHeight + kFingerLength - 0.012;
+constexpr double kFingerLength = 0.04;     // finger roots to their tips
+constexpr double kPadAboveTip = 0.012;     // the pads' centre, the TCP, above the tips
+constexpr double kTcpBelowSensor = kPalmHeight + kFingerLength - kPadAboveTip;
+constexpr double kTcpBelowFlange = kFlangeToSensor + kTcpBelowSensor;
 
 std::string tool_xml(const SimWorldConfig& c, const Eigen::Isometry3d& T_base_tool) {
   const Vector3d p = T_base_tool.translation() + Vector3d(0, 0, kTcpBelowFlange);
@@ -46,7 +48,7 @@ std::string tool_xml(const SimWorldConfig& c, const Eigen::Isometry3d& T_base_to
       << -0.5 * kFingerLength << "\" rgba=\"0.2 0.2 0.22 1\" contype=\"2\" conaffinity=\"0\" mass=\"" << finger_mass << "\"/>\n"
       << "        </body>\n";
   }
-  x << "        <site name=\"tcp\" pos=\"0 0 " << -(kPalmHeight + kFingerLength - 0.012) << "\" size=\"0.002\"/>\n"
+  x << "        <site name=\"tcp\" pos=\"0 0 " << -kTcpBelowSensor << "\" size=\"0.002\"/>\n"
     << "      </body>\n"
     << "    </body>\n";
   return x.str();
@@ -80,7 +82,6 @@ Eigen::Isometry3d SimWorldConfig::default_hand_eye() {
 struct SimWorld::Impl final : SlaveRobot {
   mjModel* model = nullptr;
   mjData* data = nullptr;
-  SimWorld* world = nullptr;
   int tcp_site = -1, ft_site = -1, ft_force_adr = -1, finger_act[2] = {-1, -1};
   int tool_dof = -1;  // first of the six tool dofs
   std::vector<int> bolt_body, bolt_weld;
@@ -122,7 +123,6 @@ SimWorld::SimWorld(const SimScene& scene, const StereoRigSpec& rig, const SimWor
   mjcf_path_ = write_scene_mjcf(scene, rig.width, rig.height, rig.fovy_deg, dir, extras);
 
   Impl& s = *impl_;
-  s.world = this;
   char error[1000] = "";
   s.model = mj_loadXML(mjcf_path_.c_str(), nullptr, error, sizeof error);
   if (!s.model) throw std::runtime_error(mjcf_path_ + ": MuJoCo cannot load it: " + error);
@@ -145,8 +145,7 @@ SimWorld::SimWorld(const SimScene& scene, const StereoRigSpec& rig, const SimWor
   s.state.T_base_tool = s.T_desired;
   s.state.valid = true;
   // Start with the sensor's steady reading (the gripper hanging still), as a running filter would.
-  for (int k = 0; k < 3; ++k) F_filtered_[k] = 0;
-  F_filtered_.z() = -config.gripper_mass_kg * 9.81;
+  F_filtered_ = Vector3d(0, 0, -config.gripper_mass_kg * 9.81);
   s.state.F_ext_base_N = F_filtered_;
 }
 
@@ -203,7 +202,6 @@ void SimWorld::step() noexcept {
   const Vector3d F = c.stiffness_N_m * (s.T_desired.translation() - T.translation()) - D * v;
   const Eigen::AngleAxisd error(s.T_desired.linear() * T.linear().transpose());
   const Vector3d tau = c.rot_stiffness_Nm_rad * error.angle() * error.axis() - D_rot * w;
-  for (int j = 0; j < m->nv; ++j) d->qfrc_applied[j] = 0;
   for (int j = 0; j < m->nv; ++j) {
     double q = 0;
     for (int r = 0; r < 3; ++r) q += s.jacp[r * m->nv + j] * F[r] + s.jacr[r * m->nv + j] * tau[r];

@@ -152,14 +152,13 @@ struct PartDetector::Impl {
     const double f = calib.focal_px();
     const int u = static_cast<int>(std::lround(f * p.x() / p.z() + calib.left.P(0, 2)));
     const int v = static_cast<int>(std::lround(f * p.y() / p.z() + calib.left.P(1, 2)));
-    const int margin = 20 + static_cast<int>(std::ceil(f * radius_m / p.z()));
+    const int radius_px = static_cast<int>(std::ceil(f * radius_m / p.z())), margin = 20 + radius_px;
     const cv::Size size = calib.left.image_size;
     if (u < margin || v < margin || u >= size.width - margin || v >= size.height - margin) return false;
     if (self_mask.empty()) return true;
     // Clear of the self filter: the part's square around its centre holds no masked pixel.
-    const cv::Rect box = cv::Rect(u - margin + 20, v - margin + 20, 2 * (margin - 20) + 1, 2 * (margin - 20) + 1) &
-                         cv::Rect(0, 0, size.width, size.height);
-    return cv::countNonZero(self_mask(box)) == 0;
+    const cv::Rect part(u - radius_px, v - radius_px, 2 * radius_px + 1, 2 * radius_px + 1);
+    return cv::countNonZero(self_mask(part)) == 0;
   }
 
   // Ray through full-resolution pixel (u, v) of the rectified left image, in the base frame.

@@ -48,24 +48,7 @@ void EnergyTank::exchange(const Eigen::Vector3d& x) noexcept {
 }
 
 Eigen::Vector3d EnergyTank::limit(const Eigen::Vector3d& F_desired) noexcept {
-  Eigen::Vector3d F = F_desired.allFinite() ? F_desired : Eigen::Vector3d::Zero();
-  const double n = F.norm();
-  if (n > config_.max_force_N) F *= config_.max_force_N / n;
-  // The most this force can deliver next cycle if the device moves about as far as it just did, in
-  // any direction: 50 % and 5 micrometres of room for the change of motion between cycles.
-  const double predicted = F.norm() * (1.5 * last_dx_.norm() + 5e-6);
-  const double budget = level_ - config_.min_J;
-  if (budget <= 0) {
-    // An empty tank applies nothing: even a force the operator pushed against last cycle could
-    // deliver energy if the motion turns.
-    if (n > 0) ++limited_;
-    F.setZero();
-  } else if (predicted > budget) {
-    F *= budget / predicted;
-    ++limited_;
-  }
-  applied_ = F;
-  return F;
+  return limit(F_desired, Eigen::Vector3d::Zero());
 }
 
 Eigen::Vector3d EnergyTank::limit(const Eigen::Vector3d& F_active, const Eigen::Vector3d& F_dissipative) noexcept {
@@ -73,8 +56,12 @@ Eigen::Vector3d EnergyTank::limit(const Eigen::Vector3d& F_active, const Eigen::
   Eigen::Vector3d F = F_active.allFinite() ? F_active : Eigen::Vector3d::Zero();
   const double n = F.norm();
   if (n > config_.max_force_N) F *= config_.max_force_N / n;
-  // A damper's force is applied a cycle late under zero-order hold: if the motion turns, it too
-  // can deliver a little. The advance payment covers both; only the active part is cut back.
+  // The most this force can deliver next cycle if the device moves about as far as it just did, in
+  // any direction: 50 % and 5 micrometres of room for the change of motion between cycles. A
+  // damper's force is applied a cycle late under zero-order hold, so if the motion turns it too
+  // can deliver a little: the payment covers both, and only the active part is cut back; an empty
+  // tank applies no active force (even one the operator pushed against could deliver if the
+  // motion turns).
   const double reach = 1.5 * last_dx_.norm() + 5e-6;
   const double budget = level_ - config_.min_J;
   const double room = budget / reach - D.norm();  // force magnitude the budget leaves for F

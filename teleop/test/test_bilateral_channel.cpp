@@ -28,6 +28,12 @@ SlaveCommandMessage go_to(const Vector3d& p) {
   return m;
 }
 
+SlaveSideConfig empty_tank() {
+  SlaveSideConfig config;
+  config.tank.initial_J = config.tank.min_J;
+  return config;
+}
+
 TEST(SlaveSide, PassesASetPointItsTankCanPayFor) {
   RecordingArm arm;
   SlaveSide slave(arm, SlaveSideConfig{});
@@ -38,8 +44,7 @@ TEST(SlaveSide, PassesASetPointItsTankCanPayFor) {
 
 TEST(SlaveSide, AnEmptyTankHoldsTheSetPointAtTheArm) {
   RecordingArm arm;
-  SlaveSideConfig config;
-  config.tank.initial_J = config.tank.min_J;
+  const SlaveSideConfig config = empty_tank();
   SlaveSide slave(arm, config);
   const SlaveCommandMessage m = go_to(Vector3d(0.01, 0, 0));
   for (int k = 0; k < 5; ++k) {
@@ -52,8 +57,7 @@ TEST(SlaveSide, AnEmptyTankHoldsTheSetPointAtTheArm) {
 
 TEST(SlaveSide, TheDamperRefillsTheTankAndNeverGoesBelowHmin) {
   RecordingArm arm;
-  SlaveSideConfig config;
-  config.tank.initial_J = config.tank.min_J;
+  const SlaveSideConfig config = empty_tank();
   SlaveSide slave(arm, config);
   const SlaveCommandMessage m = go_to(Vector3d(0.0, 0, 0));
   // Pushed away from its set-point at 0.2 m/s: the spring would deliver nothing, the damper takes
@@ -115,11 +119,6 @@ TEST(InProcessChannel, EnergyIsConservedWithoutLossAndOnlyLostWithIt) {
   }
 }
 
-}  // namespace
-}  // namespace vfix::teleop
-
-namespace vfix::teleop {
-namespace {
 
 TEST(EnergyTank, LevelAwareTransferSendsFromTheFullerSideOnly) {
   TankConfig c;

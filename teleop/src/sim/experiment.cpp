@@ -18,6 +18,7 @@
 #include "vfix/teleop/sim/operator.hpp"
 #include "vfix/teleop/sim/perception_worker.hpp"
 #include "vfix/teleop/sim/plots.hpp"
+#include "median.hpp"
 
 namespace vfix::teleop::sim {
 
@@ -31,28 +32,19 @@ namespace {
 void set_self_filter(const drivers::SimWorldConfig& w, const drivers::StereoRigSpec& rig, perception::DetectorConfig* d) {
   const Vector3d lo(-0.03, -0.5 * w.gripper_open_gap_m - 0.012, -0.02), hi(0.03, 0.5 * w.gripper_open_gap_m + 0.012, 0.16);
   const Eigen::Isometry3d T_camera_tool = w.T_tool_camera.inverse();
+  // Out of view: every corner below the image's lower edge (or behind the camera).
+  const double tan_half = std::tan(0.5 * rig.fovy_deg * M_PI / 180.0);
   Vector3d mn = Vector3d::Constant(1e9), mx = Vector3d::Constant(-1e9);
+  bool in_view = false;
   for (int i = 0; i < 8; ++i) {
     const Vector3d p = T_camera_tool * Vector3d((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(), (i & 4) ? hi.z() : lo.z());
     mn = mn.cwiseMin(p);
     mx = mx.cwiseMax(p);
-  }
-  // Out of view: every corner below the image's lower edge (or behind the camera).
-  const double tan_half = std::tan(0.5 * rig.fovy_deg * M_PI / 180.0);
-  bool in_view = false;
-  for (int i = 0; i < 8; ++i) {
-    const Vector3d p = T_camera_tool * Vector3d((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(), (i & 4) ? hi.z() : lo.z());
     in_view = in_view || (p.z() > 0 && p.y() < tan_half * p.z());
   }
   if (!in_view) return;
   d->self_filter_min_camera_m = mn;
   d->self_filter_max_camera_m = mx;
-}
-
-double median_of(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-  return v[v.size() / 2];
 }
 
 }  // namespace
@@ -171,11 +163,11 @@ TrialSummary run_trial(const ExperimentConfig& c) {
     bool ok = true, fixture_seen = false;
     for (const constraints::Fixture& fx : f->fixtures()) {
       const constraints::Role role = fx.role(state);
-      if (fx.class_name == "bolt") {
+      if (fx.class_name == detector.bolt_class) {
         ++bolts;
         if (state.phase == constraints::TaskState::Phase::kFree) ok = ok && role == constraints::Role::kAttract;
         else ok = ok && (fx.track_id == state.held_track_id ? role == constraints::Role::kNone : role == constraints::Role::kRepel);
-      } else if (fx.class_name == "fixture") {
+      } else if (fx.class_name == detector.fixture_class) {
         fixture_seen = true;
         ok = ok && role == (state.phase == constraints::TaskState::Phase::kFree ? constraints::Role::kNone : constraints::Role::kAttract);
       }
@@ -309,7 +301,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
       ext_holding.push_back(Eigen::Map<const Vector3d>(b.f_ext).norm());
     }
   }
-  summary.median_F_ext_holding_N = median_of(ext_holding);
+  summary.median_F_ext_holding_N = median(ext_holding);
   summary.vf_ext_ratio = summary.median_F_ext_holding_N > 0 ? summary.max_F_vf_holding_N / summary.median_F_ext_holding_N : 0;
   summary.passive = summary.max_net_to_operator_J <= summary.initial_tanks_J + 1e-9;
   summary.channel_sent_J = channel.sent_energy_J();

@@ -9,16 +9,11 @@
 #include "vfix/drivers/sim_stereo_camera.hpp"
 #include "vfix/perception/part_detector.hpp"
 #include "vfix/perception/part_tracker.hpp"
+#include "median.hpp"
 
 namespace vfix::teleop::sim {
 
 namespace {
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-  return v[v.size() / 2];
-}
 
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -81,7 +76,6 @@ PerceptionStats PerceptionWorker::stats() const {
   PerceptionStats s;
   s.frames = frames_;
   s.dropped = dropped_.load();
-  s.published = published_;
   s.render_ms_median = median(render_ms_);
   s.detect_ms_median = median(detect_ms_);
   return s;
@@ -124,7 +118,6 @@ void PerceptionWorker::run() {
       detect_ms_.push_back(ms_since(t0));
       ++frames_;
       out_.publish(fixtures);
-      ++published_;
       for (const constraints::Fixture& f : fixtures->fixtures()) {
         fixtures_csv_ << fixtures->stamp_s() << "," << fixtures->version() << "," << f.track_id << ","
                       << f.class_name << "," << f.p_base.x() << "," << f.p_base.y() << "," << f.p_base.z() << ","

@@ -22,7 +22,7 @@
 namespace vfix::teleop::sim {
 
 struct PerceptionStats {
-  std::int64_t frames = 0, dropped = 0, published = 0;
+  std::int64_t frames = 0, dropped = 0;  ///< Processed (each one published), and dropped unprocessed.
   double render_ms_median = 0, detect_ms_median = 0;
 };
 
@@ -76,7 +76,7 @@ class PerceptionWorker {
   std::atomic<std::int64_t> dropped_{0};
   std::string error_;
   std::vector<double> render_ms_, detect_ms_;
-  std::int64_t frames_ = 0, published_ = 0;
+  std::int64_t frames_ = 0;
   std::thread thread_;
 };
 
