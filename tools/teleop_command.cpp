@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "vfix/constraints/fixture_set.hpp"
 #include "vfix/teleop/sim/experiment.hpp"
 
 namespace vfix::tools {
@@ -50,7 +51,8 @@ void print_summary(const teleop::sim::TrialSummary& s, const std::string& out) {
   std::printf("grasp_time_s: %.2f\nplace_time_s: %.2f\nduration_s: %.2f\npath_length_m: %.3f\n", s.grasp_time_s,
               s.place_time_s, s.duration_s, s.path_length_m);
   std::printf("closest_other_bolt_m: %.4f\n", s.closest_other_bolt_m);
-  std::printf("phase: holding from %.2f s (track %d); roles at start %s, at grasp %s\n", s.holding_phase_at_s, s.held_track_id,
+  const std::string held = s.held_track_id == constraints::TaskState::kUnseenPart ? "unseen" : std::to_string(s.held_track_id);
+  std::printf("phase: holding from %.2f s (track %s); roles at start %s, at grasp %s\n", s.holding_phase_at_s, held.c_str(),
               s.roles_free_ok ? "ok" : "WRONG", s.roles_holding_ok ? "ok" : "WRONG");
   std::printf("max_F_vf_holding_N: %.3f\nmedian_F_ext_holding_N: %.3f\nvf_to_ext_ratio: %.3f\n", s.max_F_vf_holding_N,
               s.median_F_ext_holding_N, s.vf_ext_ratio);
@@ -58,8 +60,12 @@ void print_summary(const teleop::sim::TrialSummary& s, const std::string& out) {
   std::printf("energy_to_operator_J: delivered %.3f, absorbed %.3f, largest net %.3f of %.3f initial: %s\n",
               s.delivered_to_operator_J, s.absorbed_from_operator_J, s.max_net_to_operator_J, s.initial_tanks_J,
               s.passive ? "passive" : "NOT PASSIVE");
+  std::printf("tank_overdrawn_cycles: master %ld, slave %ld\n", s.tank_master_overdrawn_cycles, s.tank_slave_overdrawn_cycles);
   std::printf("overruns: %ld\nperception: %ld frames, %.1f ms median (render %.1f ms)\n", s.overruns, s.perception_frames,
               s.perception_ms_median, s.render_ms_median);
+  if (s.nonfinite_commands > 0 || s.implausible_commands > 0)
+    std::fprintf(stderr, "error: the controller asked for a non-finite force in %ld cycles and an implausibly large one in %ld (zeroed)\n",
+                 s.nonfinite_commands, s.implausible_commands);
   std::printf("outputs: %s/log.csv, fixtures.csv, summary.json; plots in %s/plots/\n", out.c_str(), out.c_str());
 }
 

@@ -33,15 +33,19 @@ void TaskPhaseTracker::switch_to(const TaskState& next) noexcept {
   }
 }
 
-void TaskPhaseTracker::update(double dt_s, bool gripper_closed, const Eigen::Vector3d& p_tool_base,
-                              const FixtureSet& fixtures) noexcept {
-  if (gripper_closed && !gripper_was_closed_ && state().phase == TaskState::Phase::kFree) {
+void TaskPhaseTracker::update(double dt_s, bool gripper_closed, bool gripper_holds_object,
+                              const Eigen::Vector3d& p_tool_base, const FixtureSet& fixtures) noexcept {
+  const bool closing = gripper_closed && !gripper_was_closed_;
+  const bool object_arrived = gripper_closed && gripper_holds_object && !object_was_held_;
+  if ((closing || object_arrived) && state().phase == TaskState::Phase::kFree) {
     const int id = fixtures.graspable_part_near(p_tool_base, capture_radius_m_);
     if (id >= 0) switch_to(TaskState::holding(id));
+    else if (gripper_holds_object) switch_to(TaskState::holding_unseen());
   } else if (!gripper_closed && gripper_was_closed_ && state().phase == TaskState::Phase::kHolding) {
     switch_to(TaskState::free());
   }
   gripper_was_closed_ = gripper_closed;
+  object_was_held_ = gripper_closed && gripper_holds_object;
 
   if (count_ == 1) return;
   const double dt = std::isfinite(dt_s) && dt_s > 0.0 ? dt_s : 0.0;

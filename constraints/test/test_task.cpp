@@ -122,26 +122,44 @@ struct PhaseScene : ::testing::Test {
 TEST_F(PhaseScene, ClosingNearABoltHoldsItAndOpeningReleases) {
   TaskPhaseTracker tracker(0.02, 0.2);
   const Vector3d near1(0.505, 0.0, 0.065);
-  tracker.update(dt, false, near1, *set);
+  tracker.update(dt, false, false, near1, *set);
   EXPECT_EQ(tracker.state(), TaskState::free());
-  tracker.update(dt, true, near1, *set);
+  tracker.update(dt, true, false, near1, *set);
   EXPECT_EQ(tracker.state(), TaskState::holding(1));
-  tracker.update(dt, true, Vector3d(0.3, 0.3, 0.3), *set);
+  tracker.update(dt, true, false, Vector3d(0.3, 0.3, 0.3), *set);
   EXPECT_EQ(tracker.state(), TaskState::holding(1)) << "stays held while closed";
-  tracker.update(dt, false, near1, *set);
+  tracker.update(dt, false, false, near1, *set);
   EXPECT_EQ(tracker.state(), TaskState::free());
 }
 
 TEST_F(PhaseScene, ClosingAwayFromPartsOrNearTheFixtureHoldsNothing) {
   TaskPhaseTracker tracker(0.02, 0.2);
-  tracker.update(dt, true, Vector3d(0.6, -0.1, 0.1), *set);
+  tracker.update(dt, true, false, Vector3d(0.6, -0.1, 0.1), *set);
   EXPECT_EQ(tracker.state(), TaskState::free());
-  tracker.update(dt, false, Vector3d(0.47, -0.02, 0.05), *set);
-  tracker.update(dt, true, Vector3d(0.47, -0.02, 0.05), *set);
+  tracker.update(dt, false, false, Vector3d(0.47, -0.02, 0.05), *set);
+  tracker.update(dt, true, false, Vector3d(0.47, -0.02, 0.05), *set);
   EXPECT_EQ(tracker.state(), TaskState::free()) << "the fixture is not graspable";
   // Already closed when arriving at a bolt: no grasp without a closing edge.
-  tracker.update(dt, true, Vector3d(0.5, 0.0, 0.062), *set);
+  tracker.update(dt, true, false, Vector3d(0.5, 0.0, 0.062), *set);
   EXPECT_EQ(tracker.state(), TaskState::free());
+}
+
+TEST_F(PhaseScene, AnObjectTheGripperReportsAwayFromEveryTrackIsHeldUnseen) {
+  TaskPhaseTracker tracker(0.02, 0.0);
+  const Vector3d away(0.6, -0.1, 0.1);
+  tracker.update(dt, true, false, away, *set);
+  EXPECT_EQ(tracker.state(), TaskState::free()) << "closed on nothing";
+  tracker.update(dt, true, true, away, *set);  // the fingers stopped on an object vision never saw
+  EXPECT_EQ(tracker.state(), TaskState::holding_unseen());
+  const Vector3d near2 = Vector3d(0.53, 0.0, 0.06) + Vector3d(0.008, 0, 0);
+  EXPECT_GT(tracker.force(near2, *set).x(), 0.5) << "every bolt repels";
+  tracker.update(dt, false, false, away, *set);
+  EXPECT_EQ(tracker.state(), TaskState::free());
+  // Reported while near a bolt: that bolt is held.
+  const Vector3d near1(0.505, 0.0, 0.065);
+  tracker.update(dt, true, false, Vector3d(0.3, 0.3, 0.3), *set);
+  tracker.update(dt, true, true, near1, *set);
+  EXPECT_EQ(tracker.state(), TaskState::holding(1));
 }
 
 TEST_F(PhaseScene, HoldingFlipsTheRolesAsInThePaper) {
@@ -177,9 +195,9 @@ TEST_F(PhaseScene, SwitchingBlendsWithoutAJump) {
   const double blend = 0.2;
   TaskPhaseTracker tracker(0.02, blend);
   const Vector3d p(0.51, 0.0, 0.065);  // near bolt 1 (grasped) and bolt 2
-  tracker.update(dt, false, p, *set);
+  tracker.update(dt, false, false, p, *set);
   const Vector3d before = tracker.force(p, *set);
-  tracker.update(dt, true, p, *set);
+  tracker.update(dt, true, false, p, *set);
   ASSERT_EQ(tracker.state(), TaskState::holding(1));
   EXPECT_TRUE(tracker.blending());
   const Vector3d target = set->force(p, TaskState::holding(1));
@@ -188,7 +206,7 @@ TEST_F(PhaseScene, SwitchingBlendsWithoutAJump) {
   EXPECT_LT((prev - before).norm(), (target - before).norm() * 2 * dt / blend) << "first step is small";
   double largest_step = 0.0;
   for (double t = dt; t < blend + 0.01; t += dt) {
-    tracker.update(dt, true, p, *set);
+    tracker.update(dt, true, false, p, *set);
     const Vector3d f = tracker.force(p, *set);
     largest_step = std::max(largest_step, (f - prev).norm());
     prev = f;
@@ -201,13 +219,13 @@ TEST_F(PhaseScene, SwitchingBlendsWithoutAJump) {
 TEST_F(PhaseScene, ToggleMidBlendStaysContinuous) {
   TaskPhaseTracker tracker(0.02, 0.2);
   const Vector3d p(0.505, 0.0, 0.064);
-  tracker.update(dt, false, p, *set);
+  tracker.update(dt, false, false, p, *set);
   Vector3d prev = tracker.force(p, *set);
   double largest_step = 0.0;
   // Close, open after 50 ms, close again after 30 ms: every step stays small.
   for (int k = 0; k < 600; ++k) {
     const bool closed = (k >= 10 && k < 60) || k >= 90;
-    tracker.update(dt, closed, p, *set);
+    tracker.update(dt, closed, false, p, *set);
     const Vector3d f = tracker.force(p, *set);
     largest_step = std::max(largest_step, (f - prev).norm());
     prev = f;
@@ -221,8 +239,8 @@ TEST_F(PhaseScene, ToggleMidBlendStaysContinuous) {
 TEST_F(PhaseScene, ZeroBlendTimeSwitchesAtOnce) {
   TaskPhaseTracker tracker(0.02, 0.0);
   const Vector3d p(0.505, 0.0, 0.064);
-  tracker.update(dt, false, p, *set);
-  tracker.update(dt, true, p, *set);
+  tracker.update(dt, false, false, p, *set);
+  tracker.update(dt, true, false, p, *set);
   EXPECT_FALSE(tracker.blending());
   EXPECT_LT((tracker.force(p, *set) - set->force(p, TaskState::holding(1))).norm(), 1e-12);
 }

@@ -272,6 +272,7 @@ void SimWorld::step() noexcept {
     s.state.stamp_s = d->time;
     s.state.T_base_tool = s.tcp_pose();
     s.state.F_ext_base_N = F_filtered_;
+    s.state.gripper_holds_object = grasped_ >= 0;
     s.state.valid = true;
   }
 }

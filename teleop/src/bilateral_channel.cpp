@@ -23,10 +23,13 @@ SlaveStateMessage SlaveSide::cycle(const SlaveCommandMessage* arrived) noexcept 
   if (out.state.valid && has_desired_) {
     const Eigen::Vector3d v = has_last_ ? Eigen::Vector3d((x - last_x_) / config_.dt_s) : Eigen::Vector3d::Zero();
     const double K = config_.stiffness_N_m, D = config_.damping_Ns_m;
-    // The spring is paid from the tank; the damper always acts and its dissipation fills it.
-    const Eigen::Vector3d F = tank_.limit(K * (desired_.translation() - x), -D * v);
+    // The spring is paid from the tank; the damper's dissipation fills it. The arm's own damper
+    // always acts, so the set-point offsets whatever of it the tank did not allow: the arm then
+    // applies K (x_cmd - x) - D v = the tank's applied force.
+    const Eigen::Vector3d arm_damper = -D * v;
+    tank_.limit(K * (desired_.translation() - x), arm_damper);
     Eigen::Isometry3d command = desired_;
-    command.translation() = x + F / K;  // the arm then applies K (x_cmd - x) - D v = F - D v
+    command.translation() = x + (tank_.applied_force() - arm_damper) / K;
     arm_.command(command);
   }
   if (out.state.valid) {

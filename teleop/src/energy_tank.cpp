@@ -9,7 +9,8 @@ namespace vfix::teleop {
 
 void TankConfig::validate() const {
   auto fail = [](const std::string& m) { throw std::invalid_argument("energy tank: " + m); };
-  for (const double v : {initial_J, min_J, desired_J, max_J, beta, max_force_N, transfer_threshold_J, level_aware_rate}) {
+  for (const double v : {initial_J, min_J, desired_J, max_J, beta, max_force_N, transfer_threshold_J, level_aware_rate,
+                         max_acceleration_m_s2, cycle_s}) {
     if (!std::isfinite(v)) fail("every parameter must be finite");
   }
   if (!(min_J >= 0 && min_J < desired_J && desired_J <= max_J)) fail("need 0 <= min_J < desired_J <= max_J");
@@ -18,6 +19,8 @@ void TankConfig::validate() const {
   if (!(transfer_threshold_J >= min_J && transfer_threshold_J <= max_J)) fail("need min_J <= transfer_threshold_J <= max_J");
   if (!(level_aware_rate >= 0 && level_aware_rate <= 1)) fail("level_aware_rate must be in [0, 1]");
   if (!(max_force_N > 0)) fail("max_force_N must be > 0");
+  if (!(max_acceleration_m_s2 > 0)) fail("max_acceleration_m_s2 must be > 0");
+  if (!(cycle_s > 0)) fail("cycle_s must be > 0");
 }
 
 EnergyTank::EnergyTank(const TankConfig& config) : config_(config), level_(config.initial_J) { config_.validate(); }
@@ -40,6 +43,7 @@ void EnergyTank::exchange(const Eigen::Vector3d& x) noexcept {
     level_ -= to_operator;
     if (to_operator > 0) delivered_ += to_operator;
     else absorbed_ -= to_operator;
+    if (to_operator > allowed_J_ + 1e-12) ++overdrawn_;
     last_dx_ = dx;
     clamp_top();
   }
@@ -52,29 +56,34 @@ Eigen::Vector3d EnergyTank::limit(const Eigen::Vector3d& F_desired) noexcept {
 }
 
 Eigen::Vector3d EnergyTank::limit(const Eigen::Vector3d& F_active, const Eigen::Vector3d& F_dissipative) noexcept {
-  const Eigen::Vector3d D = F_dissipative.allFinite() ? F_dissipative : Eigen::Vector3d::Zero();
+  Eigen::Vector3d D = F_dissipative.allFinite() ? F_dissipative : Eigen::Vector3d::Zero();
   Eigen::Vector3d F = F_active.allFinite() ? F_active : Eigen::Vector3d::Zero();
   const double n = F.norm();
   if (n > config_.max_force_N) F *= config_.max_force_N / n;
-  // The most this force can deliver next cycle if the device moves about as far as it just did, in
-  // any direction: 50 % and 5 micrometres of room for the change of motion between cycles. A
-  // damper's force is applied a cycle late under zero-order hold, so if the motion turns it too
-  // can deliver a little: the payment covers both, and only the active part is cut back; an empty
-  // tank applies no active force (even one the operator pushed against could deliver if the
-  // motion turns).
-  const double reach = 1.5 * last_dx_.norm() + 5e-6;
+  // Worst case over the next cycle: the device moves as it just did, give or take e in any
+  // direction. A damper's force is applied a cycle late under zero-order hold, so if the motion
+  // reverses within e it too can deliver a little: it is kept in full while the budget covers
+  // that, and cut back beyond (slow motion next to H_min); the active force goes first.
+  const double e = config_.max_acceleration_m_s2 * config_.cycle_s * config_.cycle_s;
   const double budget = level_ - config_.min_J;
-  const double room = budget / reach - D.norm();  // force magnitude the budget leaves for F
-  if (budget <= 0 || room <= 0) {
+  const double worst_F = F.dot(last_dx_) + F.norm() * e;
+  const double worst_D = D.dot(last_dx_) + D.norm() * e;
+  if (budget <= 0 || worst_D >= budget) {
     if (n > 0) ++limited_;
     F.setZero();
-  } else if (F.norm() > room) {
-    F *= room / F.norm();
+    if (worst_D > 0) D *= std::max(0.0, budget) / worst_D;
+  } else if (worst_F > budget - worst_D) {
+    F *= (budget - worst_D) / worst_F;
     ++limited_;
   }
   applied_ = F + D;
   const double total = applied_.norm();
-  if (total > config_.max_force_N) applied_ *= config_.max_force_N / total;
+  if (total > config_.max_force_N) {  // scales the worst case down with it
+    const double s = config_.max_force_N / total;
+    applied_ *= s;
+    F *= s;
+  }
+  allowed_J_ = std::max(0.0, applied_.dot(last_dx_) + applied_.norm() * e);
   return F;
 }
 

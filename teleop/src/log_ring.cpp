@@ -27,7 +27,8 @@ void CsvLogger::drain() {
     while (ring_->pop(&r)) {
       any = true;
       out_ << r.t << ',';
-      if (r.held_part < 0) out_ << "free";
+      if (r.held_part == LogRecord::kFree) out_ << "free";
+      else if (r.held_part < 0) out_ << "holding:unseen";
       else out_ << "holding:" << r.held_part;
       write3(r.x_m);
       write3(r.v_m);

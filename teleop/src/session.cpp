@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace vfix::teleop {
 
@@ -10,6 +11,8 @@ Session::Session(drivers::HapticDevice& master, drivers::SlaveRobot& slave,
                  EnergyLink* energy)
     : master_(master), slave_(slave), fixtures_(fixtures.subscribe()), config_(config), loop_(config.loop), energy_(energy) {
   config_.master_tank.validate();
+  if (!(config_.implausible_force_N > config_.master_tank.max_force_N))
+    throw std::invalid_argument("session: implausible_force_N must exceed the master tank's max_force_N");
 }
 
 SessionStats Session::run(const Controller& controller, const World& world) {
@@ -41,7 +44,8 @@ SessionStats Session::run(const Controller& controller, const World& world) {
     s.guidance_weight = fixtures ? std::clamp(1.0 - (age - config_.fixture_timeout_s) / config_.fixture_fade_s, 0.0, 1.0) : 0.0;
     const Eigen::Vector3d p_tool = s.slave.T_base_tool.translation();
     if (fixtures && s.slave_fresh) {
-      phase.update(dt, s.master.gripper_closure >= config_.gripper_closed_above, p_tool, *fixtures);
+      phase.update(dt, s.master.gripper_closure >= config_.gripper_closed_above, s.slave.gripper_holds_object, p_tool,
+                   *fixtures);
       s.F_vf_base_N = s.guidance_weight * phase.force(p_tool, *fixtures);
     } else {
       s.F_vf_base_N.setZero();
@@ -54,6 +58,10 @@ SessionStats Session::run(const Controller& controller, const World& world) {
       F.setZero();
       F_damping.setZero();
       ++stats.nonfinite_commands;
+    } else if (F.norm() > config_.implausible_force_N || F_damping.norm() > config_.implausible_force_N) {
+      F.setZero();
+      F_damping.setZero();
+      ++stats.implausible_commands;
     }
     if (!s.slave_fresh || !s.master.valid) {
       F.setZero();
@@ -78,6 +86,7 @@ SessionStats Session::run(const Controller& controller, const World& world) {
   });
   stats.delivered_J = tank.delivered_J();
   stats.absorbed_J = tank.absorbed_J();
+  stats.tank_overdrawn_cycles = tank.overdrawn_cycles();
   return stats;
 }
 

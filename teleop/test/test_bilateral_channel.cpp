@@ -71,6 +71,24 @@ TEST(SlaveSide, TheDamperRefillsTheTankAndNeverGoesBelowHmin) {
   EXPECT_GE(slave.tank().level_J() - config.tank.min_J, 19 * 138.0 * 0.2 * 0.0002 - 1e-9);
 }
 
+TEST(SlaveSide, TheArmAppliesExactlyWhatTheTankBooked) {
+  RecordingArm arm;
+  const SlaveSideConfig config = empty_tank();
+  SlaveSide slave(arm, config);
+  const SlaveCommandMessage m = go_to(Vector3d(0.0, 0, 0));
+  // Drifting slowly away from the set-point next to an empty tank: the arm's own damper is partly
+  // cancelled by the set-point so that the force it applies is the one the tank could afford.
+  for (int k = 0; k <= 3; ++k) {
+    arm.state.T_base_tool.translation().x() = 0.00002 * k;
+    slave.cycle(k == 0 ? &m : nullptr);
+  }
+  const double K = config.stiffness_N_m, D = config.damping_Ns_m;
+  const double x = arm.state.T_base_tool.translation().x(), v = 0.00002 / config.dt_s;
+  const double arm_force = K * (arm.last_command.translation().x() - x) - D * v;
+  EXPECT_NEAR(arm_force, slave.tank().applied_force().x(), 1e-9);
+  EXPECT_GT(arm_force, -D * v) << "the damper was cut back";
+}
+
 TEST(InProcessChannel, DelaysCommandsAndStatesByTheSameCyclesEachWay) {
   RecordingArm arm;
   SlaveSide slave(arm, SlaveSideConfig{});

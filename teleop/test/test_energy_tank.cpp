@@ -69,8 +69,9 @@ TEST(EnergyTank, AnActiveFieldCannotDeliverMoreThanTheTankHolds) {
     lowest = std::min(lowest, tank.level_J());
   }
   EXPECT_GT(unlimited.net, 5.0) << "the field is active: it would pump energy without the tank";
-  EXPECT_LE(ledger.net, config.initial_J - config.min_J + 1e-3);
-  EXPECT_GE(lowest, config.min_J - 1e-3);
+  EXPECT_LE(ledger.net, config.initial_J - config.min_J + 1e-12);
+  EXPECT_GE(lowest, config.min_J - 1e-12) << "exact while the hand keeps to the acceleration bound";
+  EXPECT_EQ(tank.overdrawn_cycles(), 1) << "only the first cycle, from rest to 0.13 m/s at once";
   EXPECT_NEAR(ledger.net, tank.delivered_J() - tank.absorbed_J(), 1e-9) << "the tank's books agree with the log";
   EXPECT_GT(tank.limited_cycles(), 0);
 }
@@ -152,9 +153,39 @@ TEST(EnergyTank, TheLoopStaysPassiveUnderDelayAndLoss) {
     slave_ledger.step(xs, slave.limit(hand.pushing_along(k + 37, 6.0)));
   }
   EXPECT_LE(received, sent + 1e-12) << "the channel only loses energy";
-  EXPECT_LE(master_ledger.net + slave_ledger.net, 2 * config.initial_J + 2e-3);
-  EXPECT_GE(master.level_J(), config.min_J - 1e-3);
-  EXPECT_GE(slave.level_J(), config.min_J - 1e-3);
+  EXPECT_LE(master_ledger.net + slave_ledger.net, 2 * config.initial_J - 2 * config.min_J + 1e-12);
+  EXPECT_GE(master.level_J(), config.min_J - 1e-12);
+  EXPECT_GE(slave.level_J(), config.min_J - 1e-12);
+}
+
+TEST(EnergyTank, ADeviceThatJumpsFasterThanTheBoundIsCountedAsOverdrawn) {
+  TankConfig config;
+  config.initial_J = config.min_J + 1e-3;  // 1 mJ above H_min
+  EnergyTank tank(config);
+  tank.exchange(Vector3d::Zero());
+  const Vector3d F = tank.limit(Vector3d(12, 0, 0));  // at rest: 12 N x 0.1 mm = 1.2 mJ worst case
+  EXPECT_NEAR(F.x(), 1e-3 / 1e-4, 1e-9) << "cut to what the budget covers";
+  tank.exchange(Vector3d(5e-5, 0, 0));  // within the bound: fine
+  EXPECT_GE(tank.level_J(), config.min_J - 1e-12);
+  EXPECT_EQ(tank.overdrawn_cycles(), 0);
+  tank.limit(Vector3d(12, 0, 0));
+  tank.exchange(Vector3d(5e-5 + 1e-3, 0, 0));  // 1 mm in 1 ms after 0.05: 950 m/s^2
+  EXPECT_EQ(tank.overdrawn_cycles(), 1);
+}
+
+TEST(EnergyTank, TheDamperIsCutOnlyWhereAReversalCouldOverdrawTheBudget) {
+  TankConfig config;
+  config.initial_J = config.min_J;  // empty
+  EnergyTank tank(config);
+  tank.exchange(Vector3d::Zero());
+  tank.exchange(Vector3d(2e-4, 0, 0));  // 0.2 m/s: faster than a reversal within a cycle allows
+  tank.limit(Vector3d::Zero(), Vector3d(-1.0, 0, 0));
+  EXPECT_NEAR(tank.applied_force().x(), -1.0, 1e-12);
+  tank.exchange(Vector3d(2e-4 + 2e-5, 0, 0));  // slowed to 0.02 m/s: a reversal could deliver
+  EXPECT_GT(tank.level_J(), config.min_J);     // the damper harvested 0.02 mJ first
+  tank.limit(Vector3d::Zero(), Vector3d(-10.0, 0, 0));
+  EXPECT_LT(std::abs(tank.applied_force().x()), 10.0);
+  EXPECT_GT(std::abs(tank.applied_force().x()), 0.0);
 }
 
 }  // namespace

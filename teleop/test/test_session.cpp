@@ -120,6 +120,30 @@ TEST(Session, NonFiniteForcesBecomeZeroAndAreCounted) {
   EXPECT_LE(stats.nonfinite_commands, 11);
 }
 
+TEST(Session, AHugeFiniteForceBecomesZeroAndIsCountedWhileAStrongOneIsSaturated) {
+  Rig rig;
+  Session session(rig.master, rig.slave, rig.fixtures, rig.config);
+  double during_huge = -1, during_strong = -1;
+  const SessionStats stats = session.run(
+      [&](const LoopState& s, double) {
+        if (s.t_s > 1.05 && s.t_s < 1.06) return follow(s, Vector3d(1e6, 0, 0));  // a broken sensor
+        if (s.t_s > 1.15 && s.t_s < 1.16) return follow(s, Vector3d(30, 0, 0));   // above 12 N
+        return follow(s, Vector3d(1, 0, 0));
+      },
+      [&](std::int64_t k, double dt) {
+        rig.master.step(dt);
+        rig.slave.step(dt);
+        if (k == 1056) during_huge = session.last_master_force().norm();
+        if (k == 1156) during_strong = session.last_master_force().norm();
+        return k < 1200;
+      });
+  EXPECT_EQ(during_huge, 0.0);
+  EXPECT_NEAR(during_strong, rig.config.master_tank.max_force_N, 1e-9);
+  EXPECT_GE(stats.implausible_commands, 9);
+  EXPECT_LE(stats.implausible_commands, 11);
+  EXPECT_EQ(stats.nonfinite_commands, 0);
+}
+
 TEST(Session, GuidanceFadesWhenPerceptionStopsWithoutAJump) {
   Rig rig;
   Session session(rig.master, rig.slave, rig.fixtures, rig.config);

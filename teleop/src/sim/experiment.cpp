@@ -181,7 +181,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
       const LoopState& s = session.last_state();
       LogRecord r;
       r.t = s.t_s;
-      r.held_part = s.phase.phase == constraints::TaskState::Phase::kHolding ? s.phase.held_track_id : -1;
+      r.held_part = s.phase.phase == constraints::TaskState::Phase::kHolding ? s.phase.held_track_id : LogRecord::kFree;
       const Vector3d& F_cmd = session.last_master_force();
       const Vector3d x_s = s.slave.T_base_tool.translation();
       for (int k = 0; k < 3; ++k) {
@@ -296,7 +296,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
     else summary.absorbed_from_operator_J -= work;
     running += work;
     summary.max_net_to_operator_J = std::max(summary.max_net_to_operator_J, running);
-    if (b.held_part >= 0) {
+    if (b.held_part != LogRecord::kFree) {
       summary.max_F_vf_holding_N = std::max(summary.max_F_vf_holding_N, Eigen::Map<const Vector3d>(b.f_vf).norm());
       ext_holding.push_back(Eigen::Map<const Vector3d>(b.f_ext).norm());
     }
@@ -308,6 +308,9 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   summary.channel_received_J = channel.received_energy_J();
   summary.overruns = static_cast<long>(stats.loop.overruns);
   summary.nonfinite_commands = static_cast<long>(stats.nonfinite_commands);
+  summary.implausible_commands = static_cast<long>(stats.implausible_commands);
+  summary.tank_master_overdrawn_cycles = static_cast<long>(stats.tank_overdrawn_cycles);
+  summary.tank_slave_overdrawn_cycles = slave.tank().overdrawn_cycles();
   summary.stale_slave_cycles = static_cast<long>(stats.slave_stale_cycles);
 
   nlohmann::ordered_json j;
@@ -349,6 +352,8 @@ TrialSummary run_trial(const ExperimentConfig& c) {
                  {"channel_received_J", summary.channel_received_J}};
   j["deadline_overruns"] = summary.overruns;
   j["nonfinite_commands"] = summary.nonfinite_commands;
+  j["implausible_commands"] = summary.implausible_commands;
+  j["tank_overdrawn_cycles"] = {{"master", summary.tank_master_overdrawn_cycles}, {"slave", summary.tank_slave_overdrawn_cycles}};
   j["stale_slave_cycles"] = summary.stale_slave_cycles;
   j["loop"] = {{"realtime_granted", stats.loop.realtime_granted},
                {"lateness_p99_s", stats.loop.lateness_p99},

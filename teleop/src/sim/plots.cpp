@@ -183,7 +183,7 @@ void write_plots(const PlotInput& in, const std::string& dir) {
     std::vector<Series> s{sampled(r, "master tank", kZ, [](const LogRecord& x) { return x.tank_master; }),
                           sampled(r, "slave tank", kX, [](const LogRecord& x) { return x.tank_slave; }),
                           sampled(r, "H_min", cv::Scalar(150, 150, 150), [&](const LogRecord&) { return in.tank_min_J; }),
-                          sampled(r, "holding (1)", kY, [](const LogRecord& x) { return x.held_part >= 0 ? 1.0 : 0.0; })};
+                          sampled(r, "holding (1)", kY, [](const LogRecord& x) { return x.held_part != LogRecord::kFree ? 1.0 : 0.0; })};
     panel(canvas, {0, 0, 1100, 420}, "energy tanks [J] and the task phase", "t [s]", "J", s);
     save(canvas, (d / "tanks.png").string());
   }

@@ -22,10 +22,13 @@ namespace vfix::constraints {
 struct TaskState {
   enum class Phase : unsigned char { kFree, kHolding };
   Phase phase = Phase::kFree;
-  int held_track_id = -1;  ///< Valid in kHolding only.
+  int held_track_id = -1;  ///< Valid in kHolding only: a track id, or kUnseenPart.
 
+  /// Holding something vision has no track for: every part takes its holding role.
+  static constexpr int kUnseenPart = -2;
   static TaskState free() noexcept { return {}; }
   static TaskState holding(int track_id) noexcept { return {Phase::kHolding, track_id}; }
+  static TaskState holding_unseen() noexcept { return {Phase::kHolding, kUnseenPart}; }
   bool operator==(const TaskState& o) const noexcept {
     return phase == o.phase && (phase == Phase::kFree || held_track_id == o.held_track_id);
   }

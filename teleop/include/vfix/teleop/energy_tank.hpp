@@ -24,8 +24,17 @@ struct TankConfig {
   bool level_aware_transfer = false;
   double level_aware_rate = 0.01;
   double max_force_N = 12.0; ///< Absolute limit on the force to the device (Omega 7: 12 N).
+  /// The bound that makes H_min hold exactly: the device's velocity changes by at most this much
+  /// acceleration from one cycle to the next, so its next displacement lies within
+  /// max_acceleration * cycle^2 (0.1 mm at 1 kHz) of its last one. 100 m/s^2 is twice what the
+  /// Omega 7's 12 N does to its 0.22 kg handle and 20 times what the paper's impedance (2500 N/m)
+  /// does to the arm at 0.1 m/s of error; a larger bound costs transparency only within
+  /// |F| max_acceleration cycle^2 of H_min. overdrawn_cycles() counts the cycles that broke it.
+  double max_acceleration_m_s2 = 100.0;
+  double cycle_s = 0.001;    ///< The control period the tank is used at.
   /// Throws std::invalid_argument naming the field unless 0 <= min < desired <= max, min <= initial
-  /// <= max, min <= transfer_threshold <= max, 0 <= beta <= 1 and max_force > 0, all finite.
+  /// <= max, min <= transfer_threshold <= max, 0 <= beta <= 1, max_force > 0, max_acceleration > 0
+  /// and cycle > 0, all finite.
   void validate() const;
 };
 
@@ -33,11 +42,13 @@ struct TankConfig {
 ///   1. exchange(x): books the energy the device exchanged during the last cycle under zero-order
 ///      hold, dH = -F(k-1) . (x(k) - x(k-1)) (energy delivered to the operator leaves the tank);
 ///   2. receive(E) for each energy packet that arrived; send() for the one to send;
-///   3. limit(F_desired): the force actually applied, paid for in advance so the level stays
-///      above H_min, saturated at max_force, zero for non-finite input and for an empty tank.
-/// The advance payment bounds the next cycle's work by |F| (1.5 |dx(k-1)| + 5 um), whatever the
-/// direction, so the level stays above H_min unless the displacement grows by more than 50 % and 5
-/// micrometres from one millisecond to the next.
+///   3. limit(F_desired): the force actually applied, scaled so that the most it can deliver
+///      next cycle leaves the level at or above H_min; saturated at max_force, zero for
+///      non-finite input and for an empty tank.
+/// The most a force F can deliver next cycle is F . dx(k-1) + |F| e, with e = max_acceleration *
+/// cycle^2 the most the displacement can change between cycles: exact as long as the device
+/// respects that bound (counted by overdrawn_cycles()). Far from H_min the constraint is slack; it
+/// binds only within |F| e (1.2 mJ for 12 N) of H_min.
 class EnergyTank {
  public:
   explicit EnergyTank(const TankConfig& config);
@@ -50,8 +61,9 @@ class EnergyTank {
   /// deliver over the next cycle leaves the tank at or above H_min; remembered as F(k) for the
   /// next exchange().
   Eigen::Vector3d limit(const Eigen::Vector3d& F_desired_N) noexcept;
-  /// As limit(F_active), plus a force that can only take energy from the device (a damper's
-  /// -D v): it is applied in full, not paid for in advance, and booked with the rest by the next
+  /// As limit(F_active), plus a damper's force (-D v, from the last cycle's velocity): it is
+  /// applied in full unless only a reversal of the motion within one cycle could make it deliver
+  /// more than the budget (slow motion next to H_min), and booked with the rest by the next
   /// exchange(), so the energy it dissipates fills the tank (Franken et al.: the controller's
   /// damping is harvested). Returns the active part as applied; applied_force() is the sum.
   /// Non-finite input counts as zero.
@@ -76,6 +88,9 @@ class EnergyTank {
   double dissipated_J() const noexcept { return dissipated_; }
   /// Cycles in which the desired force was cut back to protect H_min.
   long limited_cycles() const noexcept { return limited_; }
+  /// Cycles whose booked work exceeded what limit() allowed for (the device broke the
+  /// max_acceleration bound): the only way the level can fall below H_min.
+  long overdrawn_cycles() const noexcept { return overdrawn_; }
 
  private:
   void clamp_top() noexcept;
@@ -83,7 +98,8 @@ class EnergyTank {
   TankConfig config_;
   double level_;
   double delivered_ = 0, absorbed_ = 0, dissipated_ = 0;
-  long limited_ = 0;
+  long limited_ = 0, overdrawn_ = 0;
+  double allowed_J_ = 0;   ///< The most the force applied last cycle was allowed to deliver.
   bool has_position_ = false;
   Eigen::Vector3d last_x_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d last_dx_ = Eigen::Vector3d::Zero();

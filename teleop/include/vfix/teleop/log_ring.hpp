@@ -16,7 +16,8 @@ namespace vfix::teleop {
 /// One cycle of the session log, SI units (the columns of DIR/log.csv).
 struct LogRecord {
   double t = 0;
-  int held_part = -1;  ///< -1: phase free; otherwise holding:<id>
+  static constexpr int kFree = -1;
+  int held_part = kFree;  ///< kFree: phase free; TaskState::kUnseenPart: holding:unseen; otherwise holding:<id>
   double x_m[3] = {0, 0, 0}, v_m[3] = {0, 0, 0}, x_s[3] = {0, 0, 0};
   double f_vf[3] = {0, 0, 0}, f_fb[3] = {0, 0, 0}, f_cmd[3] = {0, 0, 0}, f_ext[3] = {0, 0, 0};
   double tank_master = 0, tank_slave = 0, gripper = 0;

@@ -5,7 +5,8 @@
 // controller (the transparency layer: mapping and feedback), then passes the master force through
 // the master's energy tank and writes both commands. The controller is pure computation.
 //
-// Safety, whatever the controller returns: a non-finite force becomes zero (and is counted); the
+// Safety, whatever the controller returns: a non-finite or implausibly large force becomes zero
+// (and is counted); the
 // master force is zero while the slave's state is older than slave_timeout; guidance fades out
 // linearly once perception has not published for fixture_timeout (gone fixture_fade later).
 
@@ -35,6 +36,9 @@ struct SessionConfig {
   double capture_radius_m = 0.02;   ///< Task phase (see constraints::TaskPhaseTracker).
   double blend_time_s = 0.2;
   double force_ramp_s = 1.0;        ///< The master force is ramped in from zero over this time at start.
+  /// A desired master force above this is a fault (a broken sensor reading, a bad gain), not a
+  /// strong wish: zeroed and counted. Forces between the tank's max_force and this are saturated.
+  double implausible_force_N = 100.0;
 };
 
 /// What the controller sees each cycle.
@@ -60,6 +64,8 @@ struct LoopCommand {
 struct SessionStats {
   LoopStats loop;
   std::int64_t nonfinite_commands = 0;   ///< Cycles whose controller force was not finite (zeroed).
+  std::int64_t implausible_commands = 0; ///< Cycles whose controller force exceeded implausible_force (zeroed).
+  std::int64_t tank_overdrawn_cycles = 0;  ///< Master tank: cycles the handle broke the acceleration bound.
   std::int64_t slave_stale_cycles = 0;   ///< Cycles with the master force held at zero.
   double tank_min_J = 0;
   double delivered_J = 0, absorbed_J = 0;   ///< Master port, from the tank's books.

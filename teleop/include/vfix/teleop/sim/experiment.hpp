@@ -54,7 +54,8 @@ struct TrialSummary {
   bool passive = false;
   double channel_sent_J = 0, channel_received_J = 0;
   long overruns = 0;
-  long nonfinite_commands = 0, stale_slave_cycles = 0;
+  long nonfinite_commands = 0, implausible_commands = 0, stale_slave_cycles = 0;
+  long tank_master_overdrawn_cycles = 0, tank_slave_overdrawn_cycles = 0;  ///< Acceleration bound broken.
   long perception_frames = 0;
   double perception_ms_median = 0, render_ms_median = 0;
   std::string scheme;
