@@ -1,5 +1,6 @@
 # vfix::teleop: the bilateral loop. Today: the real-time loop clock, the energy-tank passivity
-# layer and the delayed master-slave channel (mapping, session and simulated world to come).
+# layer, the master-slave channel, mapping, transparency layer and session. Links only the device
+# interfaces (vfix::drivers), never the simulator or perception.
 add_library(vfix_teleop src/bilateral_channel.cpp src/energy_tank.cpp src/log_ring.cpp src/mapping.cpp src/realtime_loop.cpp src/session.cpp
   src/transparency.cpp)
 add_library(vfix::teleop ALIAS vfix_teleop)
@@ -9,7 +10,7 @@ vfix_warnings(vfix_teleop)
 
 vfix_test(test_teleop
   SOURCES test/test_bilateral_channel.cpp test/test_energy_tank.cpp test/test_mapping.cpp test/test_realtime_loop.cpp test/test_session.cpp
-  LIBS vfix::teleop vfix::drivers Threads::Threads)
+  LIBS vfix::teleop vfix::drivers_sim Threads::Threads)
 
 # The log ring alone (std only), so the ThreadSanitizer tree (scripts/test.sh) builds just this.
 vfix_test(test_log_ring
@@ -19,7 +20,7 @@ target_include_directories(test_log_ring PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/inc
 
 # A tool that prints the loop's figures (a real-time run, not a Google Benchmark).
 add_executable(vfix_bench_loop bench/bench_loop.cpp)
-target_link_libraries(vfix_bench_loop PRIVATE vfix::teleop vfix::constraints vfix::drivers)
+target_link_libraries(vfix_bench_loop PRIVATE vfix::teleop vfix::constraints vfix::drivers_sim)
 vfix_warnings(vfix_bench_loop)
 
 # vfix::teleop_sim: the simulated experiment around the loop (world, operators, the perception
@@ -28,6 +29,6 @@ vfix_warnings(vfix_bench_loop)
 add_library(vfix_teleop_sim src/sim/experiment.cpp src/sim/operator.cpp src/sim/perception_worker.cpp src/sim/plots.cpp)
 add_library(vfix::teleop_sim ALIAS vfix_teleop_sim)
 target_link_libraries(vfix_teleop_sim
-  PUBLIC vfix::teleop vfix::drivers
+  PUBLIC vfix::teleop vfix::drivers_sim
   PRIVATE vfix::perception vfix::constraints nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs Threads::Threads)
 vfix_warnings(vfix_teleop_sim)
