@@ -8,7 +8,8 @@ add_library(vfix_drivers
   src/force_dimension.cpp
   src/fri/fri_arm.cpp
   src/fri/sim_krc.cpp
-  src/net/udp_socket.cpp)
+  src/net/udp_socket.cpp
+  src/netft.cpp)
 add_library(vfix::drivers ALIAS vfix_drivers)
 target_include_directories(vfix_drivers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(vfix_drivers PUBLIC Eigen3::Eigen PRIVATE Threads::Threads ${CMAKE_DL_LIBS})
@@ -31,7 +32,7 @@ vfix_test(test_drivers_sim
 
 # The real devices against their protocol peers (also built in the ThreadSanitizer tree).
 vfix_test(test_devices
-  SOURCES test/test_force_dimension.cpp test/test_fri.cpp
+  SOURCES test/test_force_dimension.cpp test/test_fri.cpp test/test_netft.cpp
   LIBS vfix::drivers ${CMAKE_DL_LIBS})
 # A stand-in for Force Dimension's SDK (libdhd.so), for the Omega 7 driver's tests.
 add_library(fake_dhd SHARED test/fake_dhd.cpp)

@@ -1,0 +1,296 @@
+#include "vfix/drivers/netft.hpp"
+
+#include <arpa/inet.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <mutex>
+#include <random>
+#include <stdexcept>
+#include <thread>
+
+#include "net/udp_socket.hpp"
+#include "vfix/drivers/latest_value.hpp"
+
+namespace vfix::drivers {
+
+using Eigen::Vector3d;
+
+namespace rdt {
+namespace {
+void put16(unsigned char* p, std::uint16_t v) {
+  v = htons(v);
+  std::memcpy(p, &v, 2);
+}
+void put32(unsigned char* p, std::uint32_t v) {
+  v = htonl(v);
+  std::memcpy(p, &v, 4);
+}
+std::uint16_t get16(const unsigned char* p) {
+  std::uint16_t v;
+  std::memcpy(&v, p, 2);
+  return ntohs(v);
+}
+std::uint32_t get32(const unsigned char* p) {
+  std::uint32_t v;
+  std::memcpy(&v, p, 4);
+  return ntohl(v);
+}
+}  // namespace
+
+void encode(const Request& r, unsigned char (&out)[kRequestSize]) noexcept {
+  put16(out, kHeader);
+  put16(out + 2, r.command);
+  put32(out + 4, r.sample_count);
+}
+
+bool decode(const unsigned char* b, std::size_t size, Request* out) noexcept {
+  if (size != kRequestSize || get16(b) != kHeader) return false;
+  out->command = get16(b + 2);
+  out->sample_count = get32(b + 4);
+  return true;
+}
+
+void encode(const Record& r, unsigned char (&out)[kRecordSize]) noexcept {
+  put32(out, r.rdt_sequence);
+  put32(out + 4, r.ft_sequence);
+  put32(out + 8, r.status);
+  for (int i = 0; i < 6; ++i) put32(out + 12 + 4 * i, static_cast<std::uint32_t>(r.counts[i]));
+}
+
+bool decode(const unsigned char* b, std::size_t size, Record* out) noexcept {
+  if (size != kRecordSize) return false;
+  out->rdt_sequence = get32(b);
+  out->ft_sequence = get32(b + 4);
+  out->status = get32(b + 8);
+  for (int i = 0; i < 6; ++i) out->counts[i] = static_cast<std::int32_t>(get32(b + 12 + 4 * i));
+  return true;
+}
+}  // namespace rdt
+
+LowPass::LowPass(double cutoff_hz, double sample_period_s) noexcept
+    : alpha(sample_period_s / (sample_period_s + 1.0 / (2.0 * M_PI * cutoff_hz))) {}
+
+void NetFtConfig::validate() const {
+  auto fail = [](const std::string& m) { throw std::invalid_argument("net f/t: " + m); };
+  if (!(counts_per_force > 0 && counts_per_torque > 0)) fail("counts_per_force and counts_per_torque must be > 0");
+  if (!(sample_rate_hz > 0 && sample_rate_hz <= 7000)) fail("sample_rate_hz must be in (0, 7000]");
+  if (!(cutoff_hz > 0 && cutoff_hz < sample_rate_hz / 2)) fail("cutoff_hz must be in (0, sample_rate_hz / 2)");
+  if (!(timeout_s > 0)) fail("timeout_s must be > 0");
+}
+
+namespace {
+struct WrenchSample {
+  double stamp_s;
+  double f[6];
+  std::uint32_t status;
+};
+}  // namespace
+
+struct NetFtSensor::Impl {
+  explicit Impl(const NetFtConfig& c)
+      : config(c), socket("0.0.0.0", 0, "net f/t " + c.host), sensor(net::ipv4(c.host, c.port, "net f/t host")) {}
+  NetFtConfig config;
+  net::UdpSocket socket;
+  sockaddr_in sensor;
+  LatestValue<WrenchSample> box;
+  WrenchSample last{};
+  bool has_last = false;
+  std::atomic<bool> running{true};
+  PublishedFigures<NetFtFigures> figures;
+  std::thread thread;
+
+  void request(std::uint16_t command) {
+    unsigned char bytes[rdt::kRequestSize];
+    rdt::encode(rdt::Request{command, 0}, bytes);
+    socket.send_to(bytes, sizeof bytes, sensor);
+  }
+
+  void run() noexcept {
+    const LowPass filter(config.cutoff_hz, 1.0 / config.sample_rate_hz);
+    NetFtFigures fig;
+    double y[6] = {0, 0, 0, 0, 0, 0};
+    bool started = false, has_seq = false;
+    std::uint32_t last_seq = 0;
+    double last_request = net::now_s();
+    unsigned char buffer[512];
+    while (running.load(std::memory_order_relaxed)) {
+      const long n = socket.receive(buffer, sizeof buffer, 0.05);
+      const double t = net::now_s();
+      if (n < 0) {
+        if (t - last_request > 0.5) {  // the sensor restarted or missed the request: ask again
+          request(rdt::kStartRealtime);
+          last_request = t;
+        }
+        continue;
+      }
+      rdt::Record r;
+      if (!rdt::decode(buffer, static_cast<std::size_t>(n), &r)) {
+        ++fig.rejected;
+        figures.publish(fig);
+        continue;
+      }
+      if (has_seq && r.rdt_sequence != last_seq + 1) fig.lost += r.rdt_sequence - last_seq - 1;
+      last_seq = r.rdt_sequence;
+      has_seq = true;
+      ++fig.records;
+      if (r.status != 0) ++fig.bad_status;
+      for (int i = 0; i < 6; ++i) {
+        const double x = r.counts[i] / (i < 3 ? config.counts_per_force : config.counts_per_torque);
+        y[i] = started ? y[i] + filter.alpha * (x - y[i]) : x;  // no ramp from zero at start
+      }
+      started = true;
+      last_request = t;
+      WrenchSample s{};
+      s.stamp_s = t;
+      std::copy(y, y + 6, s.f);
+      s.status = r.status;
+      box.write(s);
+      figures.publish(fig);
+    }
+  }
+};
+
+NetFtSensor::NetFtSensor(const NetFtConfig& config) {
+  config.validate();
+  impl_ = std::make_unique<Impl>(config);
+  impl_->request(rdt::kStartRealtime);
+  impl_->thread = std::thread([this] { impl_->run(); });
+}
+
+NetFtSensor::~NetFtSensor() {
+  impl_->running = false;
+  impl_->thread.join();
+  impl_->request(rdt::kStop);
+}
+
+Wrench NetFtSensor::read() noexcept {
+  Impl& s = *impl_;
+  if (s.box.read(s.last)) s.has_last = true;
+  Wrench w;
+  if (!s.has_last) return w;
+  w.stamp_s = s.last.stamp_s;
+  w.force_N = Vector3d(s.last.f[0], s.last.f[1], s.last.f[2]);
+  w.torque_Nm = Vector3d(s.last.f[3], s.last.f[4], s.last.f[5]);
+  w.status = s.last.status;
+  w.valid = s.last.status == 0 && net::now_s() - s.last.stamp_s <= s.config.timeout_s;
+  return w;
+}
+
+void NetFtSensor::tare() { impl_->request(rdt::kSetBias); }
+
+NetFtFigures NetFtSensor::figures() const { return impl_->figures.get(); }
+
+SlaveState ArmWithWristSensor::read() noexcept {
+  SlaveState s = arm_.read();
+  const Wrench w = sensor_.read();
+  s.F_ext_base_N = s.T_base_tool.linear() * (R_tool_sensor_ * w.force_N);
+  s.valid = s.valid && w.valid;
+  return s;
+}
+
+// The simulated sensor.
+struct SimNetFt::Impl {
+  Impl(double rate, double cpf, double cpt) : socket("127.0.0.1", 0, "simulated net f/t"), rate_hz(rate), cpf(cpf), cpt(cpt) {}
+  net::UdpSocket socket;
+  double rate_hz, cpf, cpt;
+  std::atomic<bool> running{true};
+  std::thread thread;
+  mutable std::mutex mutex;
+  Vector3d force = Vector3d::Zero(), torque = Vector3d::Zero();
+  double bias[6] = {0, 0, 0, 0, 0, 0};
+  double drop = 0;
+  bool silent = false, streaming = false, has_client = false;
+  std::uint32_t status = 0;
+  sockaddr_in client{};
+  std::uint64_t sent = 0;
+
+  void run() {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> uniform(0.0, 1.0);
+    std::uint32_t rdt_seq = 0, ft_seq = 0;
+    const double period = 1.0 / rate_hz;
+    double next = net::now_s();
+    unsigned char buffer[64];
+    while (running.load(std::memory_order_relaxed)) {
+      next += period;
+      // Requests until the next record is due.
+      for (;;) {
+        sockaddr_in from{};
+        const double left = next - net::now_s();
+        const long n = socket.receive(buffer, sizeof buffer, std::max(0.0, left), &from);
+        if (n < 0) {
+          if (left <= 0) break;
+          continue;
+        }
+        rdt::Request r;
+        if (!rdt::decode(buffer, static_cast<std::size_t>(n), &r)) continue;
+        std::lock_guard<std::mutex> lock(mutex);
+        if (r.command == rdt::kStartRealtime) {
+          streaming = true;
+          client = from;
+          has_client = true;
+        } else if (r.command == rdt::kStop) {
+          streaming = false;
+        } else if (r.command == rdt::kSetBias) {
+          for (int i = 0; i < 3; ++i) bias[i] = force[i];
+          for (int i = 0; i < 3; ++i) bias[3 + i] = torque[i];
+        }
+      }
+      if (next < net::now_s() - period) next = net::now_s();
+      std::lock_guard<std::mutex> lock(mutex);
+      ++ft_seq;
+      if (!streaming || !has_client || silent) continue;
+      ++rdt_seq;
+      if (uniform(rng) < drop) continue;
+      rdt::Record rec;
+      rec.rdt_sequence = rdt_seq;
+      rec.ft_sequence = ft_seq;
+      rec.status = status;
+      for (int i = 0; i < 3; ++i) {
+        rec.counts[i] = static_cast<std::int32_t>(std::lround((force[i] - bias[i]) * cpf));
+        rec.counts[3 + i] = static_cast<std::int32_t>(std::lround((torque[i] - bias[3 + i]) * cpt));
+      }
+      unsigned char bytes[rdt::kRecordSize];
+      rdt::encode(rec, bytes);
+      if (socket.send_to(bytes, sizeof bytes, client)) ++sent;
+    }
+  }
+};
+
+SimNetFt::SimNetFt(double rate_hz, double cpf, double cpt) : impl_(std::make_unique<Impl>(rate_hz, cpf, cpt)) {
+  impl_->thread = std::thread([this] { impl_->run(); });
+}
+SimNetFt::~SimNetFt() {
+  impl_->running = false;
+  impl_->thread.join();
+}
+std::uint16_t SimNetFt::port() const noexcept { return impl_->socket.port(); }
+void SimNetFt::set_wrench(const Vector3d& f, const Vector3d& t) {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  impl_->force = f;
+  impl_->torque = t;
+}
+void SimNetFt::set_drop_probability(double p) {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  impl_->drop = p;
+}
+void SimNetFt::set_silent(bool silent) {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  impl_->silent = silent;
+}
+void SimNetFt::set_status(std::uint32_t status) {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  impl_->status = status;
+}
+bool SimNetFt::streaming() const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  return impl_->streaming;
+}
+std::uint64_t SimNetFt::records_sent() const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  return impl_->sent;
+}
+
+}  // namespace vfix::drivers
