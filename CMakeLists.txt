@@ -36,6 +36,7 @@ find_package(mujoco REQUIRED)
 find_package(PCL 1.13 REQUIRED COMPONENTS common filters search kdtree sample_consensus segmentation io features registration)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMesa REQUIRED IMPORTED_TARGET osmesa)
+pkg_check_modules(Modbus REQUIRED IMPORTED_TARGET libmodbus)
 
 set(VFIX_OPENCV_DATA "/usr/share/doc/opencv-doc/examples/data" CACHE PATH
     "opencv-doc's example data (Aloe stereo pair, chessboard pairs) used by the accuracy tests")

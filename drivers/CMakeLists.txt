@@ -1,7 +1,8 @@
 # Two libraries, so that the 1 kHz loop links no simulator and no perception:
 #  - vfix::drivers: the device interfaces the loop sees, the real devices (the KUKA LWR4+ over
-#    FRI 1.0, the Omega 7 through Force Dimension's SDK loaded at run time) and the protocol
-#    peers that stand in for them (the simulated KRC). Eigen, threads and dlopen only.
+#    FRI 1.0, the Omega 7 through Force Dimension's SDK loaded at run time, the ATI Net F/T over
+#    RDT, the Robotiq 2F-85 over Modbus) and the protocol peers that stand in for them. Eigen,
+#    threads, dlopen and libmodbus only.
 #  - vfix::drivers_sim: the simulated world (MuJoCo, rendered offscreen through Mesa's OSMesa),
 #    its stereo camera and the simulated haptic master.
 add_library(vfix_drivers
@@ -9,10 +10,11 @@ add_library(vfix_drivers
   src/fri/fri_arm.cpp
   src/fri/sim_krc.cpp
   src/net/udp_socket.cpp
-  src/netft.cpp)
+  src/netft.cpp
+  src/robotiq.cpp)
 add_library(vfix::drivers ALIAS vfix_drivers)
 target_include_directories(vfix_drivers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(vfix_drivers PUBLIC Eigen3::Eigen PRIVATE Threads::Threads ${CMAKE_DL_LIBS})
+target_link_libraries(vfix_drivers PUBLIC Eigen3::Eigen PRIVATE PkgConfig::Modbus Threads::Threads ${CMAKE_DL_LIBS})
 vfix_warnings(vfix_drivers)
 
 add_library(vfix_drivers_sim
@@ -32,7 +34,7 @@ vfix_test(test_drivers_sim
 
 # The real devices against their protocol peers (also built in the ThreadSanitizer tree).
 vfix_test(test_devices
-  SOURCES test/test_force_dimension.cpp test/test_fri.cpp test/test_netft.cpp
+  SOURCES test/test_force_dimension.cpp test/test_fri.cpp test/test_netft.cpp test/test_robotiq.cpp
   LIBS vfix::drivers ${CMAKE_DL_LIBS})
 # A stand-in for Force Dimension's SDK (libdhd.so), for the Omega 7 driver's tests.
 add_library(fake_dhd SHARED test/fake_dhd.cpp)

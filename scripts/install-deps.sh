@@ -16,6 +16,7 @@ packages=(
   libyaml-cpp-dev         # task files
   libcli11-dev            # the vfix command line
   nlohmann-json3-dev      # summary.json of a teleoperation session
+  libmodbus-dev           # the Robotiq gripper over Modbus TCP/RTU (drivers)
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 

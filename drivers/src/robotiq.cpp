@@ -1,0 +1,325 @@
+#include "vfix/drivers/robotiq.hpp"
+
+#include <modbus.h>
+#include <sys/select.h>
+#include <sys/socket.h>
+#include <netinet/in.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+
+#include "net/udp_socket.hpp"
+#include "vfix/drivers/latest_value.hpp"
+
+namespace vfix::drivers {
+
+namespace robotiq {
+
+void encode_command(bool activate, bool go, int position, int speed, int force, std::uint16_t (&r)[3]) noexcept {
+  const auto byte = [](int v) { return static_cast<std::uint16_t>(std::clamp(v, 0, 255)); };
+  const std::uint16_t action = (activate ? 0x01 : 0x00) | (go ? 0x08 : 0x00);
+  r[0] = static_cast<std::uint16_t>(action << 8);                       // action request, reserved
+  r[1] = byte(position);                                                  // reserved, position request
+  r[2] = static_cast<std::uint16_t>((byte(speed) << 8) | byte(force));    // speed, force
+}
+
+Status decode_status(const std::uint16_t (&r)[3]) noexcept {
+  Status s;
+  const int status = r[0] >> 8;
+  const int sta = (status >> 4) & 3;
+  s.activated = (status & 1) && sta == 3;
+  s.activating = sta == 1;
+  s.object = (status >> 6) & 3;
+  s.fault = r[1] >> 8;
+  s.position_request = r[1] & 0xFF;
+  s.position = r[2] >> 8;
+  s.current = r[2] & 0xFF;
+  return s;
+}
+
+}  // namespace robotiq
+
+void RobotiqConfig::validate() const {
+  auto fail = [](const std::string& m) { throw std::invalid_argument("robotiq: " + m); };
+  if (transport != "tcp" && transport != "rtu") fail("transport must be tcp or rtu, not '" + transport + "'");
+  if (transport == "tcp" && (port <= 0 || port > 65535)) fail("port must be in 1..65535");
+  if (transport == "rtu" && (device.empty() || baud <= 0)) fail("rtu needs a device and a baud rate");
+  if (slave_id < 1 || slave_id > 247) fail("slave_id must be in 1..247");
+  if (!(speed >= 0 && speed <= 1 && force >= 0 && force <= 1)) fail("speed and force must be in [0, 1]");
+  if (!(poll_hz >= 1 && poll_hz <= 500)) fail("poll_hz must be in [1, 500]");
+  if (!(activation_timeout_s > 0)) fail("activation_timeout_s must be > 0");
+}
+
+namespace {
+
+struct GripperCommand {
+  double closure;
+};
+
+std::string where(const RobotiqConfig& c) {
+  return c.transport == "tcp" ? "tcp " + c.host + ":" + std::to_string(c.port) : "rtu " + c.device;
+}
+
+}  // namespace
+
+struct RobotiqGripper::Impl {
+  RobotiqConfig config;
+  modbus_t* ctx = nullptr;
+  LatestValue<GripperCommand> command_box;
+  LatestValue<GripperState> state_box;
+  GripperState last{};
+  bool has_last = false;
+  std::atomic<bool> running{true};
+  PublishedFigures<RobotiqFigures> figures;
+  std::thread thread;
+
+  int to_byte(double x) const { return static_cast<int>(std::lround(std::clamp(x, 0.0, 1.0) * 255.0)); }
+
+  bool write(bool activate, bool go, int position) {
+    std::uint16_t r[3];
+    robotiq::encode_command(activate, go, position, to_byte(config.speed), to_byte(config.force), r);
+    return modbus_write_registers(ctx, robotiq::kCommandRegister, 3, r) == 3;
+  }
+  bool status(robotiq::Status* s) {
+    std::uint16_t r[3];
+    if (modbus_read_registers(ctx, robotiq::kStatusRegister, 3, r) != 3) return false;
+    *s = robotiq::decode_status(r);
+    return true;
+  }
+
+  void run() noexcept {
+    RobotiqFigures fig;
+    const double period = 1.0 / config.poll_hz;
+    double next = net::now_s();
+    int sent_position = -1, errors_in_a_row = 0;
+    GripperCommand cmd{0.0};
+    bool has_cmd = false;
+    while (running.load(std::memory_order_relaxed)) {
+      next += period;
+      if (next < net::now_s() - period) next = net::now_s();
+      net::sleep_until_s(next);
+      if (command_box.read(cmd)) has_cmd = true;
+      const int position = to_byte(cmd.closure);
+      if (has_cmd && position != sent_position) {
+        if (write(true, true, position)) {
+          sent_position = position;
+          ++fig.commands;
+        } else {
+          ++fig.errors;
+        }
+      }
+      robotiq::Status s;
+      const bool ok = status(&s);
+      ++fig.polls;
+      GripperState g{};
+      g.stamp_s = net::now_s();
+      if (ok) {
+        errors_in_a_row = 0;
+        g.closure = s.position / 255.0;
+        g.requested = s.position_request / 255.0;
+        g.object_detected = s.object == 2;
+        g.moving = s.object == 0;
+        g.fault = s.fault;
+        g.valid = s.activated && s.fault == 0;
+        state_box.write(g);
+      } else {
+        ++fig.errors;
+        if (++errors_in_a_row >= 3) state_box.write(g);  // invalid
+      }
+      figures.publish(fig);
+    }
+  }
+};
+
+RobotiqGripper::RobotiqGripper(const RobotiqConfig& config) : impl_(std::make_unique<Impl>()) {
+  config.validate();
+  Impl& s = *impl_;
+  s.config = config;
+  s.ctx = config.transport == "tcp" ? modbus_new_tcp(config.host.c_str(), config.port)
+                                    : modbus_new_rtu(config.device.c_str(), config.baud, 'N', 8, 1);
+  if (!s.ctx) throw std::runtime_error("robotiq: cannot set up Modbus for " + where(config) + ": " + modbus_strerror(errno));
+  const auto fail = [&](const std::string& what) {
+    const std::string reason = modbus_strerror(errno);
+    modbus_close(s.ctx);
+    modbus_free(s.ctx);
+    throw std::runtime_error("robotiq at " + where(config) + ": " + what + " (" + reason + ")");
+  };
+  modbus_set_slave(s.ctx, config.slave_id);
+  modbus_set_response_timeout(s.ctx, 0, 100000);
+  if (modbus_connect(s.ctx) != 0) fail("cannot connect");
+  // Activation: reset, then rACT, then wait for gSTA = 3.
+  if (!s.write(false, false, 0) || !s.write(true, false, 0)) fail("the activation request was not accepted");
+  const double until = net::now_s() + config.activation_timeout_s;
+  robotiq::Status st;
+  bool activated = false;
+  while (net::now_s() < until) {
+    if (s.status(&st) && st.activated) {
+      activated = true;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (!activated) fail("not activated within " + std::to_string(config.activation_timeout_s) + " s");
+  s.thread = std::thread([this] { impl_->run(); });
+}
+
+RobotiqGripper::~RobotiqGripper() {
+  impl_->running = false;
+  impl_->thread.join();
+  modbus_close(impl_->ctx);
+  modbus_free(impl_->ctx);
+}
+
+void RobotiqGripper::command(double closure) noexcept {
+  if (std::isfinite(closure)) impl_->command_box.write(GripperCommand{closure});
+}
+
+GripperState RobotiqGripper::read() noexcept {
+  Impl& s = *impl_;
+  if (s.state_box.read(s.last)) s.has_last = true;
+  GripperState g = s.has_last ? s.last : GripperState{};
+  g.valid = g.valid && net::now_s() - g.stamp_s <= 3.0 / s.config.poll_hz + 0.05;
+  return g;
+}
+
+RobotiqFigures RobotiqGripper::figures() const { return impl_->figures.get(); }
+
+// The simulated gripper behind a Modbus TCP server.
+struct SimRobotiq::Impl {
+  modbus_t* ctx = nullptr;
+  modbus_mapping_t* map = nullptr;
+  int server = -1, port = 0;
+  std::atomic<bool> running{true};
+  std::thread thread;
+  mutable std::mutex mutex;
+  double closure = 0, object_at = -1, activation_started = -1, last_step = -1;
+  bool activated = false, silent = false, stopped_by_object = false;
+
+  std::uint16_t& reg(int address) { return map->tab_registers[address - robotiq::kCommandRegister]; }
+
+  void step(double t) {
+    std::lock_guard<std::mutex> lock(mutex);
+    const double dt = last_step < 0 ? 0.0 : t - last_step;
+    last_step = t;
+    const int action = reg(robotiq::kCommandRegister) >> 8;
+    const bool act = action & 0x01, go = action & 0x08;
+    const double target = (reg(robotiq::kCommandRegister + 1) & 0xFF) / 255.0;
+    const double speed = std::max(1, reg(robotiq::kCommandRegister + 2) >> 8) / 255.0;
+    if (!act) {
+      activated = false;
+      activation_started = -1;
+    } else if (!activated) {
+      if (activation_started < 0) activation_started = t;
+      if (t - activation_started >= 0.1) activated = true;
+    }
+    int object = 0;
+    if (activated && go) {
+      const double stroke = speed * dt / 0.5;
+      const bool closing = target > closure;
+      double next = closing ? std::min(target, closure + stroke) : std::max(target, closure - stroke);
+      stopped_by_object = false;
+      if (closing && object_at >= 0 && closure <= object_at && next >= object_at) {
+        next = object_at;
+        stopped_by_object = true;
+      }
+      if (closing && object_at >= 0 && std::abs(closure - object_at) < 1e-9 && target > object_at) stopped_by_object = true;
+      closure = next;
+      object = stopped_by_object ? 2 : std::abs(closure - target) < 1e-9 ? 3 : 0;
+    }
+    const int sta = activated ? 3 : (act ? 1 : 0);
+    const int status = (act ? 1 : 0) | (go ? 0x08 : 0) | (sta << 4) | (object << 6);
+    const int position = static_cast<int>(std::lround(closure * 255.0));
+    reg(robotiq::kStatusRegister) = static_cast<std::uint16_t>(status << 8);
+    reg(robotiq::kStatusRegister + 1) = static_cast<std::uint16_t>(reg(robotiq::kCommandRegister + 1) & 0xFF);
+    reg(robotiq::kStatusRegister + 2) = static_cast<std::uint16_t>((position << 8) | (stopped_by_object ? 60 : 0));
+  }
+
+  void run() {
+    std::uint8_t query[MODBUS_TCP_MAX_ADU_LENGTH];
+    int client = -1;
+    while (running.load(std::memory_order_relaxed)) {
+      fd_set fds;
+      FD_ZERO(&fds);
+      FD_SET(server, &fds);
+      if (client >= 0) FD_SET(client, &fds);
+      timeval tv{0, 20000};
+      const int n = select(std::max(server, client) + 1, &fds, nullptr, nullptr, &tv);
+      step(net::now_s());
+      if (n <= 0) continue;
+      if (FD_ISSET(server, &fds)) {
+        if (client >= 0) close(client);
+        client = modbus_tcp_accept(ctx, &server);
+        continue;
+      }
+      if (client >= 0 && FD_ISSET(client, &fds)) {
+        modbus_set_socket(ctx, client);
+        const int rc = modbus_receive(ctx, query);
+        if (rc < 0) {
+          close(client);
+          client = -1;
+          continue;
+        }
+        bool quiet;
+        {
+          std::lock_guard<std::mutex> lock(mutex);
+          quiet = silent;
+        }
+        if (rc > 0 && !quiet) {
+          std::lock_guard<std::mutex> lock(mutex);
+          modbus_reply(ctx, query, rc, map);
+        }
+      }
+    }
+    if (client >= 0) close(client);
+  }
+};
+
+SimRobotiq::SimRobotiq() : impl_(std::make_unique<Impl>()) {
+  Impl& s = *impl_;
+  s.ctx = modbus_new_tcp("127.0.0.1", 0);
+  s.map = modbus_mapping_new_start_address(0, 0, 0, 0, robotiq::kCommandRegister,
+                                           robotiq::kStatusRegister + robotiq::kRegisters - robotiq::kCommandRegister, 0, 0);
+  if (!s.ctx || !s.map) throw std::runtime_error("simulated robotiq: cannot set up the Modbus server");
+  s.server = modbus_tcp_listen(s.ctx, 1);
+  if (s.server < 0) throw std::runtime_error(std::string("simulated robotiq: cannot listen: ") + modbus_strerror(errno));
+  sockaddr_in a{};
+  socklen_t len = sizeof a;
+  getsockname(s.server, reinterpret_cast<sockaddr*>(&a), &len);
+  s.port = ntohs(a.sin_port);
+  s.thread = std::thread([this] { impl_->run(); });
+}
+
+SimRobotiq::~SimRobotiq() {
+  impl_->running = false;
+  impl_->thread.join();
+  close(impl_->server);
+  modbus_mapping_free(impl_->map);
+  modbus_free(impl_->ctx);
+}
+
+int SimRobotiq::port() const noexcept { return impl_->port; }
+void SimRobotiq::place_object(double at) {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  impl_->object_at = at;
+}
+double SimRobotiq::closure() const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  return impl_->closure;
+}
+bool SimRobotiq::activated() const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  return impl_->activated;
+}
+void SimRobotiq::set_silent(bool silent) {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  impl_->silent = silent;
+}
+
+}  // namespace vfix::drivers
