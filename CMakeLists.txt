@@ -30,13 +30,14 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(Threads REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d videoio)
 find_package(mujoco REQUIRED)
 # Only the components perception links; PCL_LIBRARIES would drag in VTK, Qt and OpenNI.
 find_package(PCL 1.13 REQUIRED COMPONENTS common filters search kdtree sample_consensus segmentation io features registration)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMesa REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(Modbus REQUIRED IMPORTED_TARGET libmodbus)
+pkg_check_modules(Aravis REQUIRED IMPORTED_TARGET aravis-0.8)
 
 set(VFIX_OPENCV_DATA "/usr/share/doc/opencv-doc/examples/data" CACHE PATH
     "opencv-doc's example data (Aloe stereo pair, chessboard pairs) used by the accuracy tests")

@@ -28,6 +28,19 @@ target_link_libraries(vfix_drivers_sim
   PRIVATE vfix::constraints mujoco::mujoco PkgConfig::OSMesa opencv_imgproc opencv_imgcodecs)
 vfix_warnings(vfix_drivers_sim)
 
+# Stereo image sources for the perception thread: Aravis GigE Vision cameras, OpenCV
+# VideoCapture devices, the dataset player.
+add_library(vfix_cameras src/aravis_stereo.cpp src/stereo_source.cpp)
+add_library(vfix::cameras ALIAS vfix_cameras)
+target_include_directories(vfix_cameras PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(vfix_cameras
+  PUBLIC opencv_core
+  PRIVATE vfix::drivers vfix::perception PkgConfig::Aravis opencv_imgproc opencv_imgcodecs opencv_videoio)
+vfix_warnings(vfix_cameras)
+
+vfix_test(test_cameras SOURCES test/test_stereo_source.cpp LIBS vfix::cameras)
+target_compile_definitions(test_cameras PRIVATE VFIX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 vfix_test(test_drivers_sim
   SOURCES test/test_sim_camera.cpp test/test_sim_haptic_master.cpp test/test_sim_world.cpp
   LIBS vfix::drivers_sim vfix::perception opencv_imgproc opencv_calib3d)

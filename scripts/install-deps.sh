@@ -17,6 +17,7 @@ packages=(
   libcli11-dev            # the vfix command line
   nlohmann-json3-dev      # summary.json of a teleoperation session
   libmodbus-dev           # the Robotiq gripper over Modbus TCP/RTU (drivers)
+  libaravis-dev           # GigE Vision stereo cameras (drivers)
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 
