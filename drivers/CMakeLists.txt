@@ -38,7 +38,8 @@ target_link_libraries(vfix_cameras
   PRIVATE vfix::drivers vfix::perception PkgConfig::Aravis opencv_imgproc opencv_imgcodecs opencv_videoio)
 vfix_warnings(vfix_cameras)
 
-vfix_test(test_cameras SOURCES test/test_stereo_source.cpp LIBS vfix::cameras)
+# One GigE Vision fake per address (GVCP port 3956): these tests never run two at once.
+vfix_test(test_cameras SOURCES test/test_stereo_source.cpp LIBS vfix::cameras PROPERTIES RESOURCE_LOCK gige_loopback)
 target_compile_definitions(test_cameras PRIVATE VFIX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 vfix_test(test_drivers_sim

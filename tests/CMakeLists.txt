@@ -7,3 +7,14 @@ target_compile_definitions(test_cli PRIVATE VFIX_BINARY="$<TARGET_FILE:vfix>"
                                             VFIX_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
                                             VFIX_OPENCV_DATA="${VFIX_OPENCV_DATA}")
 add_dependencies(test_cli vfix)
+
+# The live session against every protocol peer at once (the hardware-in-the-loop dry run). It serves
+# a GigE Vision fake camera on the loopback interface, one at a time with the camera tests.
+vfix_test(test_cli_live
+  SOURCES test_cli_live.cpp
+  LIBS vfix_test_support nlohmann_json::nlohmann_json
+  PROPERTIES RESOURCE_LOCK gige_loopback)
+target_compile_definitions(test_cli_live PRIVATE VFIX_BINARY="$<TARGET_FILE:vfix>"
+                                                 VFIX_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+                                                 VFIX_FAKE_DHD="$<TARGET_FILE:fake_dhd>")
+add_dependencies(test_cli_live vfix fake_dhd)

@@ -11,6 +11,7 @@
 
 #include "commands.hpp"
 #include "vfix/constraints/fixture_set.hpp"
+#include "vfix/teleop/live/live_session.hpp"
 #include "vfix/teleop/sim/experiment.hpp"
 
 namespace vfix::tools {
@@ -21,6 +22,7 @@ struct Options {
   bool sim = false, lockstep = false, no_fixtures = false, no_plots = false, quiet = false;
   std::string scenario = "pick-and-place", out, task = VFIX_SOURCE_DIR "/data/tasks/pick_and_place.yaml";
   std::string operator_trajectory, scheme = "position-force", config, transfer = "threshold";
+  double duration_s = -1;
   unsigned seed = 1;
   int trials = 0;
   double delay_ms = 0, loss = 0, camera_hz = 30, max_duration_s = 40, force_scale = 1.0, position_scale = 4.5;
@@ -138,7 +140,8 @@ std::function<int()> add_teleop_command(CLI::App& app) {
       "each with and without fixtures, one folder per trial, a table on stdout and DIR/trials.csv; exit status\n"
       "2 when a trial with fixtures failed or a trial was not passive.");
   cmd->add_flag("--sim", o->sim, "Simulated devices and world");
-  cmd->add_option("--config", o->config, "live.yaml: real devices (not available yet)");
+  cmd->add_option("--config", o->config, "live.yaml: the live session on devices (README: The live session)")->check(CLI::ExistingFile);
+  cmd->add_option("--duration", o->duration_s, "Live session: seconds to run (default: live.yaml's duration_s; 0 until Ctrl-C)");
   cmd->add_option("--scenario", o->scenario, "Scenario")->capture_default_str()->check(CLI::IsMember({"pick-and-place"}));
   cmd->add_option("--seed", o->seed, "Seed of the scene, the operator's choice and noise")->capture_default_str();
   cmd->add_flag("--lockstep", o->lockstep, "Lock-stepped: as fast as the machine allows (default: 1 kHz wall clock)");
@@ -160,8 +163,16 @@ std::function<int()> add_teleop_command(CLI::App& app) {
   cmd->add_flag("--no-plots", o->no_plots, "Skip the PNG plots");
   cmd->add_option("--out", o->out, "Output folder")->required();
   return [o]() {
-    if (!o->config.empty()) throw std::runtime_error("teleop --config: the live session needs the real drivers (not built yet); use --sim");
-    if (!o->sim) throw std::runtime_error("teleop: choose --sim (the live session with --config is not built yet)");
+    if (!o->config.empty() && o->sim) throw std::runtime_error("teleop: --sim and --config exclude each other");
+    if (!o->config.empty()) {
+      const teleop::live::LiveConfig config = teleop::live::load_live_config(o->config);
+      teleop::live::LiveOptions lo;
+      lo.out_dir = o->out;
+      lo.duration_s = o->duration_s;
+      lo.progress = [](const std::string& m) { std::fprintf(stderr, "teleop: %s\n", m.c_str()); };
+      return teleop::live::run_live_session(config, lo);
+    }
+    if (!o->sim) throw std::runtime_error("teleop: choose --sim (the simulated session) or --config live.yaml (devices)");
     if (o->trials > 0) return run_trials(*o);
     std::fprintf(stderr, "teleop: seed %u, %s%s, %s, delay %.0f ms, loss %.2f\n", o->seed, o->lockstep ? "lock-stepped" : "real time",
                  o->no_fixtures ? ", no fixtures" : "", o->scheme.c_str(), o->delay_ms, o->loss);

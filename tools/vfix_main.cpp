@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
       {"detect", vfix::tools::add_detect_command(app)},
       {"export-models", vfix::tools::add_export_models_command(app)},
       {"teleop", vfix::tools::add_teleop_command(app)},
+      {"devices", vfix::tools::add_devices_command(app)},
   };
   CLI11_PARSE(app, argc, argv);
   try {

@@ -134,6 +134,7 @@ struct ForceDimensionMaster::Impl {
 
 void ForceDimensionMaster::Impl::run() noexcept {
   ForceDimensionStats stats;
+  stats.realtime = net::try_realtime(75);
   const double period = 1.0 / config.haptic_rate_hz;
   double next = net::now_s();
   int errors_in_a_row = 0;

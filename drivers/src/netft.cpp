@@ -108,6 +108,7 @@ struct NetFtSensor::Impl {
   }
 
   void run() noexcept {
+    net::try_realtime(65);  // 1 kHz records: a starved receiver would let the socket buffer age them
     const LowPass filter(config.cutoff_hz, 1.0 / config.sample_rate_hz);
     NetFtFigures fig;
     double y[6] = {0, 0, 0, 0, 0, 0};

@@ -75,6 +75,7 @@ struct FriArm::Impl {
 void FriArm::Impl::run() noexcept {
   alignas(8) unsigned char buffer[2048];
   FriLink link;
+  link.realtime = net::try_realtime(70);  // must answer within the KRC's cycle
   std::uint16_t own_seq = 0, last_seq = 0;
   bool has_seq = false, has_command = false, holding = false;
   ArmCommand command{};

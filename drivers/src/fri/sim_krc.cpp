@@ -83,6 +83,7 @@ struct SimKrc::Impl {
 };
 
 void SimKrc::Impl::run() {
+  net::try_realtime(70);  // the KRC is a real-time controller; on a shared machine it needs the priority
   Window window;
   Vector3d x = config.T_base_tool_start.translation(), v = Vector3d::Zero();
   Eigen::Matrix3d R = config.T_base_tool_start.linear();

@@ -13,6 +13,10 @@ namespace vfix::drivers::net {
 double now_s() noexcept;
 /// Sleeps until the monotonic time t_s [s] (absolute, so a periodic thread does not drift).
 void sleep_until_s(double t_s) noexcept;
+/// Puts the calling thread under SCHED_FIFO at `priority` (the 1 kHz loop runs at 80; device I/O
+/// threads just below it, so that a perception thread cannot starve them). False when refused
+/// (no CAP_SYS_NICE or rtprio limit): the thread then runs at normal priority.
+bool try_realtime(int priority) noexcept;
 
 /// An IPv4 address; throws std::invalid_argument naming `what` when `host` is not a dotted quad.
 sockaddr_in ipv4(const std::string& host, std::uint16_t port, const std::string& what);

@@ -18,7 +18,7 @@
 #include "vfix/teleop/sim/operator.hpp"
 #include "vfix/teleop/sim/perception_worker.hpp"
 #include "vfix/teleop/sim/plots.hpp"
-#include "median.hpp"
+#include "vfix/teleop/log_figures.hpp"
 
 namespace vfix::teleop::sim {
 
@@ -179,23 +179,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
     const double t = static_cast<double>(cycle) * dt;
     if (cycle > 0) {  // the previous cycle, as the loop saw and commanded it
       const LoopState& s = session.last_state();
-      LogRecord r;
-      r.t = s.t_s;
-      r.held_part = s.phase.phase == constraints::TaskState::Phase::kHolding ? s.phase.held_track_id : LogRecord::kFree;
-      const Vector3d& F_cmd = session.last_master_force();
-      const Vector3d x_s = s.slave.T_base_tool.translation();
-      for (int k = 0; k < 3; ++k) {
-        r.x_m[k] = s.master.p_m[k];
-        r.v_m[k] = s.master.v_m_s[k];
-        r.x_s[k] = x_s[k];
-        r.f_vf[k] = transparency.guidance_master_N()[k];
-        r.f_fb[k] = transparency.feedback_master_N()[k];
-        r.f_cmd[k] = F_cmd[k];
-        r.f_ext[k] = s.slave.F_ext_base_N[k];
-      }
-      r.tank_master = session.master_tank_J();
-      r.tank_slave = slave.tank().level_J();
-      r.gripper = s.master.gripper_closure;
+      const LogRecord r = log_record(s, session.last_master_force(), transparency, session.master_tank_J(), slave.tank().level_J());
       logger->log(r);
       if (records.size() < records.capacity()) records.push_back(r);
       summary.tank_master_min_J = std::min(summary.tank_master_min_J, r.tank_master);
@@ -285,23 +269,12 @@ TrialSummary run_trial(const ExperimentConfig& c) {
     summary.success = world.grasped_bolt() < 0 && off_axis < f.hole_radius_m &&
                       T_bolt.translation().z() < f.top_centre_base().z() - 0.005 && T_bolt.linear()(2, 2) > 0.95;
   }
-  std::vector<double> ext_holding;
-  double running = 0;
-  for (std::size_t k = 1; k < records.size(); ++k) {
-    const LogRecord& a = records[k - 1];
-    const LogRecord& b = records[k];
-    double work = 0;
-    for (int i = 0; i < 3; ++i) work += a.f_cmd[i] * (b.x_m[i] - a.x_m[i]);
-    if (work > 0) summary.delivered_to_operator_J += work;
-    else summary.absorbed_from_operator_J -= work;
-    running += work;
-    summary.max_net_to_operator_J = std::max(summary.max_net_to_operator_J, running);
-    if (b.held_part != LogRecord::kFree) {
-      summary.max_F_vf_holding_N = std::max(summary.max_F_vf_holding_N, Eigen::Map<const Vector3d>(b.f_vf).norm());
-      ext_holding.push_back(Eigen::Map<const Vector3d>(b.f_ext).norm());
-    }
-  }
-  summary.median_F_ext_holding_N = median(ext_holding);
+  const LogFigures figures = log_figures(records);
+  summary.delivered_to_operator_J = figures.delivered_J;
+  summary.absorbed_from_operator_J = figures.absorbed_J;
+  summary.max_net_to_operator_J = figures.max_net_J;
+  summary.max_F_vf_holding_N = figures.max_F_vf_holding_N;
+  summary.median_F_ext_holding_N = figures.median_F_ext_holding_N;
   summary.vf_ext_ratio = summary.median_F_ext_holding_N > 0 ? summary.max_F_vf_holding_N / summary.median_F_ext_holding_N : 0;
   summary.passive = summary.max_net_to_operator_J <= summary.initial_tanks_J + 1e-9;
   summary.channel_sent_J = channel.sent_energy_J();

@@ -7,9 +7,8 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "vfix/drivers/sim_stereo_camera.hpp"
-#include "vfix/perception/part_detector.hpp"
-#include "vfix/perception/part_tracker.hpp"
-#include "median.hpp"
+#include "vfix/teleop/fixture_pipeline.hpp"
+#include "vfix/teleop/log_figures.hpp"
 
 namespace vfix::teleop::sim {
 
@@ -30,10 +29,9 @@ PerceptionWorker::PerceptionWorker(const drivers::SimWorld& world, const drivers
       detector_config_(detector),
       task_(task),
       out_(out),
-      fixtures_csv_(fixtures_csv),
+      fixtures_csv_path_(fixtures_csv),
       first_frame_png_(first_frame_png) {
-  if (!fixtures_csv_) throw std::runtime_error(fixtures_csv + ": cannot write");
-  fixtures_csv_ << "stamp,version,track_id,class,x,y,z,role_free,role_holding\n";
+  if (!std::ofstream(fixtures_csv)) throw std::runtime_error(fixtures_csv + ": cannot write");
   world.copy_joint_positions(&slot_.qpos);  // sizes the slot once: offer() then copies in place
   render_ms_.reserve(4096);
   detect_ms_.reserve(4096);
@@ -85,9 +83,7 @@ void PerceptionWorker::run() {
   try {
     // The OpenGL context belongs to this thread: made here, used only here.
     drivers::SimStereoCamera camera(mjcf_, rig_);
-    perception::PartDetector detector(rig_.calibration(), detector_config_);
-    perception::PartTracker tracker;
-    constraints::FixtureSetBuilder builder(task_);
+    FixturePipeline pipeline(rig_.calibration(), detector_config_, task_, out_, fixtures_csv_path_);
     Frame frame;
     frame.qpos.reserve(slot_.qpos.size());
     cv::Mat left, right;
@@ -108,21 +104,9 @@ void PerceptionWorker::run() {
       render_ms_.push_back(ms_since(t0));
       if (frames_ == 0 && !first_frame_png_.empty()) cv::imwrite(first_frame_png_, left);
       t0 = std::chrono::steady_clock::now();
-      const perception::FrameResult result = detector.detect(left, right, frame.T_base_camera);
-      const Eigen::Isometry3d T = frame.T_base_camera;
-      // A bolt's head, or the fixture block: the extent that must be in view for a detection.
-      tracker.update(result.detections, [&](const perception::Track& t) {
-        return detector.expects_to_see(t.p_base, T, t.class_name == detector_config_.fixture_class ? 0.045 : 0.015);
-      });
-      const std::shared_ptr<const constraints::FixtureSet> fixtures = builder.build(tracker.confirmed_parts(frame.stamp_s));
+      pipeline.process(frame.stamp_s, left, right, frame.T_base_camera);
       detect_ms_.push_back(ms_since(t0));
       ++frames_;
-      out_.publish(fixtures);
-      for (const constraints::Fixture& f : fixtures->fixtures()) {
-        fixtures_csv_ << fixtures->stamp_s() << "," << fixtures->version() << "," << f.track_id << ","
-                      << f.class_name << "," << f.p_base.x() << "," << f.p_base.y() << "," << f.p_base.z() << ","
-                      << constraints::to_string(f.role_free) << "," << constraints::to_string(f.role_holding) << "\n";
-      }
       processed_stamp_.store(frame.stamp_s, std::memory_order_release);
     }
   } catch (const std::exception& e) {

@@ -46,6 +46,7 @@ struct ForceDimensionStats {
   std::uint64_t timeguard = 0;    ///< Warning 1.
   std::uint64_t saturated = 0;    ///< Warning 2.
   std::uint64_t stale_forces = 0; ///< Iterations that sent zero because the loop's force was stale.
+  bool realtime = false;          ///< The haptic thread got SCHED_FIFO (priority 75).
 };
 
 class ForceDimensionMaster final : public HapticDevice {

@@ -59,6 +59,7 @@ struct FriLink {
   std::uint64_t rejected = 0;        ///< Datagrams of the wrong size or id.
   std::uint64_t stale_commands = 0;  ///< Answers that held the pose because the loop's set-point was stale.
   double answer_time_max_s = 0;      ///< Receive to send on this side, largest.
+  bool realtime = false;             ///< The network thread got SCHED_FIFO (priority 70).
 };
 
 class FriArm final : public SlaveRobot {

@@ -67,7 +67,7 @@ class PerceptionWorker {
   perception::DetectorConfig detector_config_;
   constraints::TaskConfig task_;
   constraints::SnapshotChannel<constraints::FixtureSet>& out_;
-  std::ofstream fixtures_csv_;
+  std::string fixtures_csv_path_;  // written by the worker thread's pipeline
   std::string first_frame_png_;  // the left image of the first frame, for the record
   Frame slot_;
   std::atomic<int> mailbox_{kEmpty};

@@ -1,0 +1,40 @@
+#pragma once
+// From a stereo pair to published virtual fixtures, on the perception thread: detect the parts,
+// track them (misses counted only for parts that should have been in full view), build the
+// FixtureSet of the confirmed tracks, publish it and append it to fixtures.csv. Shared by the
+// simulated and the live session; never called from the 1 kHz loop.
+
+#include <Eigen/Geometry>
+#include <fstream>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "vfix/constraints/fixture_set.hpp"
+#include "vfix/constraints/snapshot_channel.hpp"
+#include "vfix/constraints/task_config.hpp"
+#include "vfix/perception/detector_config.hpp"
+#include "vfix/perception/stereo_calibration.hpp"
+
+namespace vfix::teleop {
+
+class FixturePipeline {
+ public:
+  /// Writes fixtures.csv's header (stamp,version,track_id,class,x,y,z,role_free,role_holding);
+  /// throws std::runtime_error naming the file when it cannot be written.
+  FixturePipeline(const perception::StereoCalibration& calibration, const perception::DetectorConfig& detector,
+                  const constraints::TaskConfig& task, constraints::SnapshotChannel<constraints::FixtureSet>& out,
+                  const std::string& fixtures_csv);
+  ~FixturePipeline();
+
+  /// One frame: raw stereo images captured at stamp_s with the left optical frame at
+  /// T_base_camera. Publishes and returns the new FixtureSet.
+  std::shared_ptr<const constraints::FixtureSet> process(double stamp_s, const cv::Mat& left, const cv::Mat& right,
+                                                         const Eigen::Isometry3d& T_base_camera);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace vfix::teleop

@@ -1,0 +1,50 @@
+#include "vfix/teleop/fixture_pipeline.hpp"
+
+#include <stdexcept>
+
+#include "vfix/perception/part_detector.hpp"
+#include "vfix/perception/part_tracker.hpp"
+
+namespace vfix::teleop {
+
+struct FixturePipeline::Impl {
+  Impl(const perception::StereoCalibration& calibration, const perception::DetectorConfig& d, const constraints::TaskConfig& task,
+       constraints::SnapshotChannel<constraints::FixtureSet>& o, const std::string& csv_path)
+      : config(d), detector(calibration, d), builder(task), out(o), csv(csv_path) {}
+  perception::DetectorConfig config;
+  perception::PartDetector detector;
+  perception::PartTracker tracker;
+  constraints::FixtureSetBuilder builder;
+  constraints::SnapshotChannel<constraints::FixtureSet>& out;
+  std::ofstream csv;
+};
+
+FixturePipeline::FixturePipeline(const perception::StereoCalibration& calibration, const perception::DetectorConfig& detector,
+                                 const constraints::TaskConfig& task,
+                                 constraints::SnapshotChannel<constraints::FixtureSet>& out, const std::string& fixtures_csv)
+    : impl_(std::make_unique<Impl>(calibration, detector, task, out, fixtures_csv)) {
+  if (!impl_->csv) throw std::runtime_error(fixtures_csv + ": cannot write");
+  impl_->csv << "stamp,version,track_id,class,x,y,z,role_free,role_holding\n";
+}
+
+FixturePipeline::~FixturePipeline() = default;
+
+std::shared_ptr<const constraints::FixtureSet> FixturePipeline::process(double stamp_s, const cv::Mat& left, const cv::Mat& right,
+                                                                        const Eigen::Isometry3d& T) {
+  Impl& s = *impl_;
+  const perception::FrameResult result = s.detector.detect(left, right, T);
+  // A bolt's head, or the fixture block: the extent that must be in view for a detection.
+  s.tracker.update(result.detections, [&](const perception::Track& t) {
+    return s.detector.expects_to_see(t.p_base, T, t.class_name == s.config.fixture_class ? 0.045 : 0.015);
+  });
+  std::shared_ptr<const constraints::FixtureSet> fixtures = s.builder.build(s.tracker.confirmed_parts(stamp_s));
+  s.out.publish(fixtures);
+  for (const constraints::Fixture& f : fixtures->fixtures()) {
+    s.csv << fixtures->stamp_s() << "," << fixtures->version() << "," << f.track_id << "," << f.class_name << ","
+          << f.p_base.x() << "," << f.p_base.y() << "," << f.p_base.z() << "," << constraints::to_string(f.role_free) << ","
+          << constraints::to_string(f.role_holding) << "\n";
+  }
+  return fixtures;
+}
+
+}  // namespace vfix::teleop
