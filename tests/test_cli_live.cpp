@@ -3,7 +3,13 @@
 // a simulated Robotiq behind Modbus TCP, a GigE Vision fake camera on loopback with Aravis's
 // Fake_1. vfix devices probes them; vfix teleop --config runs 5 s of the real-time loop on them.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <thread>
 
 #include <cmath>
 #include <filesystem>
@@ -103,6 +109,45 @@ TEST(CliLive, FiveSecondsOnAllProtocolPeersLogAndSummariseLikeTheSimulatedSessio
   EXPECT_GT(s["perception_frames"].get<long>(), 20);
   EXPECT_TRUE(fs::exists(out / "fixtures.csv"));
   fs::remove_all(out);
+}
+
+// Ctrl-C in the middle of a session: the loop stops, and what the master was last told is zero
+// with forces disabled (read from the fake libdhd's record of every force set).
+TEST(CliLive, CtrlCEndsTheSessionAtZeroForce) {
+  const std::string config = write_temp_file("live_ctrl_c.yaml", dry_run_yaml());
+  const fs::path out = fs::temp_directory_path() / ("vfix_live_int_" + std::to_string(::getpid()));
+  const std::string force_file = (fs::temp_directory_path() / ("vfix_live_force_" + std::to_string(::getpid()))).string();
+  fs::remove_all(out);
+  const pid_t child = fork();
+  if (child == 0) {
+    setenv("VFIX_FAKE_DHD_FORCE_FILE", force_file.c_str(), 1);
+    const std::string o = out.string();
+    execl(VFIX_BINARY, VFIX_BINARY, "teleop", "--config", config.c_str(), "--duration", "0", "--out", o.c_str(), nullptr);
+    _exit(127);
+  }
+  // The devices open within a few seconds; then the wrist's 8.8 N of gripper weight is fed back.
+  bool running = false;
+  for (int i = 0; i < 200 && !running; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    running = fs::exists(out / "log.csv");
+  }
+  ASSERT_TRUE(running) << "the session did not start";
+  std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+  kill(child, SIGINT);
+  int status = 0;
+  waitpid(child, &status, 0);
+  EXPECT_TRUE(WIFEXITED(status)) << "ended by its own hand, not killed";
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  double record[5] = {1, 1, 1, 0, 1};  // last force x y z, largest so far, enabled
+  std::ifstream(force_file, std::ios::binary).read(reinterpret_cast<char*>(record), sizeof record);
+  EXPECT_GT(record[3], 5.0) << "the master did feel the gripper's weight";
+  EXPECT_EQ(record[0] * record[0] + record[1] * record[1] + record[2] * record[2], 0.0);
+  EXPECT_EQ(record[4], 0.0) << "forces disabled";
+  std::ifstream in(out / "summary.json");
+  ASSERT_TRUE(in.good());
+  EXPECT_EQ(nlohmann::json::parse(in)["stop"], "stopped by a signal (Ctrl-C)");
+  fs::remove_all(out);
+  std::remove(force_file.c_str());
 }
 
 TEST(CliLive, RefusesInconsistentLimitsAndNamesTheField) {
