@@ -7,13 +7,15 @@ namespace {
 
 // The outer contour of the largest region of the task's colour in `bgr`, in the coordinates of
 // the image `bgr` was cut from (offset); empty when there is none.
-std::vector<cv::Point> largest_region(const cv::Mat& bgr, const DetectorConfig& c, const cv::Point& offset) {
+std::vector<cv::Point> largest_region(const cv::Mat& bgr, const DetectorConfig& c, const cv::Point& offset,
+                                      cv::Mat* mask_out = nullptr) {
   cv::Mat hsv, mask;
   cv::cvtColor(bgr, hsv, cv::COLOR_BGR2HSV);
   cv::inRange(hsv, cv::Scalar(c.hue_min, c.saturation_min, c.value_min), cv::Scalar(c.hue_max, 255, 255), mask);
   const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5));
   cv::morphologyEx(mask, mask, cv::MORPH_OPEN, kernel);
   cv::morphologyEx(mask, mask, cv::MORPH_CLOSE, kernel);
+  if (mask_out) *mask_out = mask.clone();
   std::vector<std::vector<cv::Point>> contours;
   cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE, offset);
   std::vector<cv::Point> best;
@@ -30,13 +32,16 @@ std::vector<cv::Point> largest_region(const cv::Mat& bgr, const DetectorConfig& 
 
 }  // namespace
 
-std::optional<ColourBlob> find_colour_blob(const cv::Mat& full_bgr, const DetectorConfig& c) {
+std::optional<ColourBlob> find_colour_blob(const cv::Mat& full_bgr, const DetectorConfig& c, cv::Mat* colour_half) {
+  if (colour_half) colour_half->release();
   if (full_bgr.channels() != 3) return std::nullopt;  // a grey camera sees no colour marks
   // The blob is found on a half-size image (a quarter of the work); its outline is then traced
   // again at full resolution inside its box, where the footprint's accuracy comes from.
   cv::Mat small;
   cv::resize(full_bgr, small, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
-  const std::vector<cv::Point> coarse = largest_region(small, c, cv::Point(0, 0));
+  const std::vector<cv::Point> coarse = largest_region(small, c, cv::Point(0, 0), colour_half);
+  if (colour_half && !colour_half->empty())  // a margin for the colour's soft edge
+    cv::dilate(*colour_half, *colour_half, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(7, 7)));
   if (coarse.empty() || 4.0 * cv::contourArea(coarse) < c.fixture_min_area_px) return std::nullopt;
   // A blob cut by the image border is not the whole silhouette: its footprint would be wrong.
   const cv::Rect small_box = cv::boundingRect(coarse);

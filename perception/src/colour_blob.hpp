@@ -26,6 +26,8 @@ struct ColourBlob {
 
 /// HSV threshold, opening and closing, largest outer contour with its holes filled; none when
 /// no blob reaches fixture_min_area_px or the blob touches the image border (partly out of view).
-std::optional<ColourBlob> find_colour_blob(const cv::Mat& bgr, const DetectorConfig& config);
+/// colour_half (optional) receives every pixel of the task's colour at half resolution, dilated
+/// by 3 px, whether or not a blob was accepted: a fixture cut by the image border is still no bolt.
+std::optional<ColourBlob> find_colour_blob(const cv::Mat& bgr, const DetectorConfig& config, cv::Mat* colour_half = nullptr);
 
 }  // namespace vfix::perception

@@ -401,8 +401,8 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
 
   // The colour-marked fixture, first: its pixels are kept out of the clusters. Its footprint is
   // where the blob's rays meet both the plane of its top and the table (see colour_blob.hpp).
-  cv::Mat fixture_mask;
-  const std::optional<ColourBlob> blob = images ? find_colour_blob(*images->left_rect, cfg) : std::nullopt;
+  cv::Mat fixture_mask, colour_half;
+  const std::optional<ColourBlob> blob = images ? find_colour_blob(*images->left_rect, cfg, &colour_half) : std::nullopt;
   if (blob) {
     cv::dilate(blob->mask, fixture_mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(15, 15)));
     std::vector<cv::Point2f> on_top, on_table;
@@ -449,6 +449,9 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
       out.cut_points_base.emplace_back(p.x, p.y, p.z);
       const int u = static_cast<int>(full_pixel(static_cast<int>(c))), v = static_cast<int>(full_pixel(static_cast<int>(r)));
       if (!fixture_mask.empty() && fixture_mask.at<uchar>(v, u)) continue;
+      // Any pixel of the fixture's colour, also of a fixture partly out of view (no blob then).
+      if (!colour_half.empty() && colour_half.at<uchar>(std::min(v / 2, colour_half.rows - 1), std::min(u / 2, colour_half.cols - 1)))
+        continue;
       cut->push_back(pcl::PointXYZ(p.x, p.y, p.z));
     }
   const pcl::PointCloud<pcl::PointXYZ>::Ptr voxels = voxelized(cut, cfg.voxel_m);

@@ -367,6 +367,10 @@ int run_live_session(const LiveConfig& c, const LiveOptions& o) {
   auto logger = std::make_unique<CsvLogger>((out / "log.csv").string());
   std::string stop_reason = "duration reached";
   int stop_code = 0;
+  // A device that stays silent is a fault that ends the session (its force is already zero: the
+  // session zeroes the master force within the slave timeout).
+  constexpr int kSilentCyclesToStop = 500;
+  int arm_silent = 0, master_silent = 0;
   report(duration > 0 ? "running for " + std::to_string(duration) + " s (Ctrl-C ends it)" : "running until Ctrl-C");
 
   const SessionStats stats = session.run([&](const LoopState& s, double dt) { return transparency(s, dt); },
@@ -381,6 +385,14 @@ int run_live_session(const LiveConfig& c, const LiveOptions& o) {
       Eigen::Map<Eigen::Matrix4d>(p.T) = s.slave.T_base_tool.matrix();
       if (s.slave.valid) tool_pose.write(p);
       d.gripper->command(s.master.gripper_closure);  // a mailbox write: the gripper's thread sends it
+      arm_silent = s.slave_fresh ? 0 : arm_silent + 1;
+      master_silent = s.master.valid ? 0 : master_silent + 1;
+      if (arm_silent > kSilentCyclesToStop || master_silent > kSilentCyclesToStop) {
+        stop_reason = arm_silent > kSilentCyclesToStop ? "fault: the arm (or its wrist sensor) stopped answering for 0.5 s"
+                                                       : "fault: the master stopped answering for 0.5 s";
+        stop_code = 1;
+        return false;
+      }
     }
     channel.cycle();
     if (g_stop_requested.load()) {
