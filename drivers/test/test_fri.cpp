@@ -168,6 +168,23 @@ TEST(FriArm, AStaleSetPointHoldsTheArmAndAFarOneIsBounded) {
   EXPECT_NEAR(link.krc->T_base_tool().translation().x(), settled, 2e-4) << "holding still";
 }
 
+TEST(FriArm, AFarRotationIsBoundedToMaxRotation) {
+  Link link;
+  ASSERT_TRUE(link.arm->wait_for_mode(fri::Mode::kCommand, 3.0));
+  const Eigen::Isometry3d start = link.arm->read().T_base_tool;
+  Eigen::Isometry3d turned = start;
+  turned.linear() = start.linear() * Eigen::AngleAxisd(1.0, Vector3d::UnitZ()).toRotationMatrix();  // 300 Nm if passed on
+  for (int i = 0; i < 30; ++i) {
+    link.arm->command(turned);
+    sleep_s(0.001);
+  }
+  const Eigen::AngleAxisd offset(link.krc->pose_when_commanded().linear().transpose() * link.krc->commanded_pose().linear());
+  EXPECT_NEAR(offset.angle(), 0.1, 1e-4) << "each answer turns at most 0.1 rad past the measured pose";
+  const Eigen::AngleAxisd moved(start.linear().transpose() * link.krc->T_base_tool().linear());
+  EXPECT_GT(moved.angle(), 0.01) << "and the arm does turn towards the target";
+  EXPECT_LT(moved.angle(), 0.5);
+}
+
 TEST(FriArm, CountsDroppedPacketsAndTheKrcSeesTheMisses) {
   Link link;
   sleep_s(0.6);

@@ -37,6 +37,7 @@ void FriArmConfig::validate() const {
     if (!(cart_damping[i] >= 0 && cart_damping[i] <= 1)) fail("cart_damping[" + std::to_string(i) + "] must be in [0, 1]");
   }
   if (!(max_offset_m > 0 && std::isfinite(max_offset_m))) fail("max_offset_m must be > 0");
+  if (!(max_rotation_rad > 0 && max_rotation_rad <= M_PI)) fail("max_rotation_rad must be in (0, pi]");
   if (!(command_timeout_s > 0 && std::isfinite(command_timeout_s))) fail("command_timeout_s must be > 0");
   if (!(state_timeout_s > 0 && std::isfinite(state_timeout_s))) fail("state_timeout_s must be > 0");
 }
@@ -122,6 +123,9 @@ void FriArm::Impl::run() noexcept {
     }
     const Vector3d offset = T_cmd.translation() - T_msr.translation();
     if (offset.norm() > config.max_offset_m) T_cmd.translation() = T_msr.translation() + offset * (config.max_offset_m / offset.norm());
+    const Eigen::AngleAxisd turn(T_msr.linear().transpose() * T_cmd.linear());
+    if (turn.angle() > config.max_rotation_rad)
+      T_cmd.linear() = T_msr.linear() * Eigen::AngleAxisd(config.max_rotation_rad, turn.axis()).toRotationMatrix();
 
     fri::CommandPacket out{};
     out.header = {++own_seq, seq, static_cast<std::uint16_t>(sizeof(fri::CommandPacket)), fri::kCommandId};

@@ -77,6 +77,7 @@ struct SimKrc::Impl {
   double answer_rate = 0;
   Eigen::Isometry3d T_tool = Eigen::Isometry3d::Identity();
   Eigen::Matrix<double, 6, 1> stiffness = Eigen::Matrix<double, 6, 1>::Zero();
+  Eigen::Isometry3d commanded = Eigen::Isometry3d::Identity(), commanded_at = Eigen::Isometry3d::Identity();
   SimKrcCounters counters;
 
   void run();
@@ -125,7 +126,8 @@ void SimKrc::Impl::run() {
         v += h * F / config.mass_kg;
         x += h * v;
       }
-      R = T_cmd.linear();
+      const Eigen::AngleAxisd turn(R.transpose() * T_cmd.linear());
+      R = R * Eigen::AngleAxisd(turn.angle() * (1.0 - std::exp(-config.cycle_s / 0.05)), turn.axis()).toRotationMatrix();
     } else {
       v.setZero();
     }
@@ -185,6 +187,8 @@ void SimKrc::Impl::run() {
       latency = net::now_s() - sent_at;
       command = c->command;
       has_command = true;
+      commanded = from_fri_frame(c->command.cart_pos);
+      commanded_at = T;
       remote_asks_command = (c->krl.bools & 1u) != 0;
       for (int i = 0; i < 6; ++i) stiffness[i] = c->command.cart_stiffness[i];
     }
@@ -257,6 +261,14 @@ Eigen::Isometry3d SimKrc::T_base_tool() const {
 Eigen::Matrix<double, 6, 1> SimKrc::commanded_stiffness() const {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   return impl_->stiffness;
+}
+Eigen::Isometry3d SimKrc::commanded_pose() const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  return impl_->commanded;
+}
+Eigen::Isometry3d SimKrc::pose_when_commanded() const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  return impl_->commanded_at;
 }
 SimKrcCounters SimKrc::counters() const {
   std::lock_guard<std::mutex> lock(impl_->mutex);

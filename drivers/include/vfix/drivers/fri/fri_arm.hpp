@@ -11,8 +11,8 @@
 // PERFECT, and friStop() when the bool is cleared. In monitor mode the command mirrors the
 // measured pose (the switch is bumpless).
 //
-// Safety: the commanded position is kept within max_offset of the measured one (the spring force
-// stays under stiffness * max_offset); when the loop's set-point is older than command_timeout
+// Safety: the commanded pose is kept within max_offset and max_rotation of the measured one (the
+// spring's force and torque stay under stiffness times those); when the loop's set-point is older than command_timeout
 // the arm holds the pose measured at that moment; read() is invalid once no measurement arrived
 // for state_timeout.
 
@@ -37,6 +37,7 @@ struct FriArmConfig {
   std::array<double, 6> cart_stiffness{2500, 2500, 2500, 300, 300, 300};
   std::array<double, 6> cart_damping{0.7, 0.7, 0.7, 0.7, 0.7, 0.7};  ///< Damping ratios.
   double max_offset_m = 0.02;       ///< |commanded - measured| position bound [m].
+  double max_rotation_rad = 0.1;    ///< ... and rotation bound [rad] (30 Nm at 300 Nm/rad).
   double command_timeout_s = 0.02;  ///< An older set-point is stale: hold.
   double state_timeout_s = 0.05;    ///< No measurement for this long: read() is invalid.
   bool request_command_mode = true; ///< KRL bool 1.

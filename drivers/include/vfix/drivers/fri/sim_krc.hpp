@@ -6,8 +6,9 @@
 //
 // The arm: the TCP as a point mass under the KRC's Cartesian impedance law,
 //   m a = K (x_FRI - x) + F_FRI + F_ext - D v,  D = 2 zeta sqrt(K m)   (per axis),
-// integrated in 1 ms steps; the orientation follows the commanded one; in monitor mode the KRC's
-// position controller holds the arm still.
+// integrated in 1 ms steps; the orientation turns towards the commanded one with a 50 ms time
+// constant (the rotational impedance, not modelled further); in monitor mode the KRC's position
+// controller holds the arm still.
 //
 // Quality (this simulator's rule, from the answer rate over the last 100 packets): PERFECT at
 // >= 99 % once 100 packets were sent, OK at >= 90 %, BAD at >= 50 %, UNACCEPTABLE below.
@@ -67,6 +68,9 @@ class SimKrc {
   Eigen::Isometry3d T_base_tool() const;
   /// The last command packet's Cartesian stiffness [x y z Rz Ry Rx].
   Eigen::Matrix<double, 6, 1> commanded_stiffness() const;
+  /// The last command packet's cartPos, and the measured pose it answered.
+  Eigen::Isometry3d commanded_pose() const;
+  Eigen::Isometry3d pose_when_commanded() const;
   SimKrcCounters counters() const;
 
  private:
