@@ -28,8 +28,12 @@ vfix_warnings(vfix_bench_loop)
 add_library(vfix_teleop_vision src/fixture_pipeline.cpp)
 add_library(vfix::teleop_vision ALIAS vfix_teleop_vision)
 target_include_directories(vfix_teleop_vision PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(vfix_teleop_vision PUBLIC vfix::perception vfix::constraints opencv_core)
+target_link_libraries(vfix_teleop_vision PUBLIC vfix::perception vfix::constraints opencv_core PRIVATE octomap)
+target_include_directories(vfix_teleop_vision SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 vfix_warnings(vfix_teleop_vision)
+vfix_test(test_fixture_pipeline SOURCES test/test_fixture_pipeline.cpp LIBS vfix::teleop_vision octomap opencv_imgcodecs)
+target_include_directories(test_fixture_pipeline SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+target_compile_definitions(test_fixture_pipeline PRIVATE VFIX_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 
 # vfix::teleop_sim: the simulated experiment around the loop (world, operators, the perception
 # thread on rendered images, logs, summary, plots). A library of its own so that the loop's

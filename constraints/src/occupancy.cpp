@@ -15,6 +15,13 @@ std::unique_ptr<octomap::OcTree> build_occupancy_tree(const std::vector<Vector3d
   if (!(resolution_m > 0.0)) throw std::invalid_argument("build_occupancy_tree: resolution must be > 0");
   if (!sensor_origin_base.allFinite()) throw std::invalid_argument("build_occupancy_tree: sensor origin not finite");
   auto tree = std::make_unique<octomap::OcTree>(resolution_m);
+  insert_into_occupancy_tree(*tree, points_base, sensor_origin_base, max_range_m);
+  return tree;
+}
+
+void insert_into_occupancy_tree(octomap::OcTree& tree, const std::vector<Vector3d>& points_base, const Vector3d& sensor_origin_base,
+                                double max_range_m) {
+  if (!sensor_origin_base.allFinite()) throw std::invalid_argument("insert_into_occupancy_tree: sensor origin not finite");
   octomap::Pointcloud cloud;
   cloud.reserve(points_base.size());
   for (const Vector3d& p : points_base) {
@@ -22,8 +29,7 @@ std::unique_ptr<octomap::OcTree> build_occupancy_tree(const std::vector<Vector3d
   }
   const octomap::point3d origin(static_cast<float>(sensor_origin_base.x()), static_cast<float>(sensor_origin_base.y()),
                                 static_cast<float>(sensor_origin_base.z()));
-  tree->insertPointCloud(cloud, origin, max_range_m);
-  return tree;
+  tree.insertPointCloud(cloud, origin, max_range_m);
 }
 
 std::vector<Vector3d> occupied_voxel_centres(const octomap::OcTree& tree) {

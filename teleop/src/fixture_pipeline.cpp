@@ -1,6 +1,10 @@
 #include "vfix/teleop/fixture_pipeline.hpp"
 
+#include <octomap/OcTree.h>
+
 #include <stdexcept>
+
+#include "vfix/constraints/occupancy.hpp"
 
 #include "vfix/perception/part_detector.hpp"
 #include "vfix/perception/part_tracker.hpp"
@@ -10,13 +14,18 @@ namespace vfix::teleop {
 struct FixturePipeline::Impl {
   Impl(const perception::StereoCalibration& calibration, const perception::DetectorConfig& d, const constraints::TaskConfig& task,
        constraints::SnapshotChannel<constraints::FixtureSet>& o, const std::string& csv_path)
-      : config(d), detector(calibration, d), builder(task), out(o), csv(csv_path) {}
+      : config(d), detector(calibration, d), builder(task), out(o), csv(csv_path) {
+    // Voxels of half the distance grid's cell: the grid interpolates between them.
+    if (task.occupancy.enabled) tree = std::make_unique<octomap::OcTree>(0.5 * task.occupancy.cell_m);
+  }
   perception::DetectorConfig config;
   perception::PartDetector detector;
   perception::PartTracker tracker;
   constraints::FixtureSetBuilder builder;
   constraints::SnapshotChannel<constraints::FixtureSet>& out;
   std::ofstream csv;
+  std::unique_ptr<octomap::OcTree> tree;
+  std::vector<Eigen::Vector3d> cut;
 };
 
 FixturePipeline::FixturePipeline(const perception::StereoCalibration& calibration, const perception::DetectorConfig& detector,
@@ -37,7 +46,12 @@ std::shared_ptr<const constraints::FixtureSet> FixturePipeline::process(double s
   s.tracker.update(result.detections, [&](const perception::Track& t) {
     return s.detector.expects_to_see(t.p_base, T, t.class_name == s.config.fixture_class ? 0.045 : 0.015);
   });
-  std::shared_ptr<const constraints::FixtureSet> fixtures = s.builder.build(s.tracker.confirmed_parts(stamp_s));
+  if (s.tree) {
+    s.cut.clear();
+    for (const Eigen::Vector3f& p : result.cut_points_base) s.cut.push_back(p.cast<double>());
+    constraints::insert_into_occupancy_tree(*s.tree, s.cut, T.translation(), 2.0);
+  }
+  std::shared_ptr<const constraints::FixtureSet> fixtures = s.builder.build(s.tracker.confirmed_parts(stamp_s), s.tree.get());
   s.out.publish(fixtures);
   for (const constraints::Fixture& f : fixtures->fixtures()) {
     s.csv << fixtures->stamp_s() << "," << fixtures->version() << "," << f.track_id << "," << f.class_name << ","
@@ -46,5 +60,7 @@ std::shared_ptr<const constraints::FixtureSet> FixturePipeline::process(double s
   }
   return fixtures;
 }
+
+const octomap::OcTree* FixturePipeline::scene_octree() const noexcept { return impl_->tree.get(); }
 
 }  // namespace vfix::teleop

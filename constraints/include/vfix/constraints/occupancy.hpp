@@ -21,6 +21,11 @@ std::unique_ptr<octomap::OcTree> build_occupancy_tree(const std::vector<Eigen::V
                                                       const Eigen::Vector3d& sensor_origin_base, double resolution_m,
                                                       double max_range_m = -1.0);
 
+/// Adds the points of one more view to `tree` (the same rays: a part that moved is cleared from
+/// where it stood as the new view sees through it).
+void insert_into_occupancy_tree(octomap::OcTree& tree, const std::vector<Eigen::Vector3d>& points_base,
+                                const Eigen::Vector3d& sensor_origin_base, double max_range_m = -1.0);
+
 /// Centres of the occupied voxels at the tree's finest resolution (pruned leaves are expanded).
 std::vector<Eigen::Vector3d> occupied_voxel_centres(const octomap::OcTree& tree);
 

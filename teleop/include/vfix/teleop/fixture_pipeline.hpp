@@ -1,8 +1,11 @@
 #pragma once
 // From a stereo pair to published virtual fixtures, on the perception thread: detect the parts,
 // track them (misses counted only for parts that should have been in full view), build the
-// FixtureSet of the confirmed tracks, publish it and append it to fixtures.csv. Shared by the
-// simulated and the live session; never called from the 1 kHz loop.
+// FixtureSet of the confirmed tracks, publish it and append it to fixtures.csv. When the task
+// enables the occupancy fixture, every frame's height-cut cloud is also inserted into one octree
+// of the scene above the table (rays from the camera clear what moved), and the FixtureSet carries
+// its distance grid, known parts cut out. Shared by the simulated and the live session; never
+// called from the 1 kHz loop.
 
 #include <Eigen/Geometry>
 #include <fstream>
@@ -15,6 +18,10 @@
 #include "vfix/constraints/task_config.hpp"
 #include "vfix/perception/detector_config.hpp"
 #include "vfix/perception/stereo_calibration.hpp"
+
+namespace octomap {
+class OcTree;
+}
 
 namespace vfix::teleop {
 
@@ -31,6 +38,8 @@ class FixturePipeline {
   /// T_base_camera. Publishes and returns the new FixtureSet.
   std::shared_ptr<const constraints::FixtureSet> process(double stamp_s, const cv::Mat& left, const cv::Mat& right,
                                                          const Eigen::Isometry3d& T_base_camera);
+  /// The scene octree so far; null without the occupancy fixture. Same thread as process().
+  const octomap::OcTree* scene_octree() const noexcept;
 
  private:
   struct Impl;
