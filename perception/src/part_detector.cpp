@@ -2,7 +2,6 @@
 // segmentation headers: keep it that way (they cost seconds to compile).
 #include "vfix/perception/part_detector.hpp"
 
-#include <pcl/console/print.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
@@ -224,11 +223,7 @@ struct PartDetector::Impl {
 };
 
 PartDetector::PartDetector(const StereoCalibration& calibration, const DetectorConfig& config)
-    : impl_(std::make_unique<Impl>(calibration, config)) {
-  // RANSAC on a frame without a plane (an empty view, a test pattern) is not an error here: the
-  // detector reports no table; PCL's console warning for it would only flood the session's log.
-  pcl::console::setVerbosityLevel(pcl::console::L_ERROR);
-}
+    : impl_(std::make_unique<Impl>(calibration, config)) {}
 PartDetector::~PartDetector() = default;
 const DetectorConfig& PartDetector::config() const { return impl_->cfg; }
 bool PartDetector::expects_to_see(const Eigen::Vector3d& p_base, const Eigen::Isometry3d& T_base_camera,
