@@ -250,6 +250,10 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
   out.disparity_band_px = {band[0], band[1] - band[0]};
   {
     DisparityConfig c = cfg.disparity;
+    // The speckle filter's window is an area in full-resolution pixels: at 1/k of the resolution
+    // it covers k^2 times less. Unscaled, a far bolt head (10 px across at half size, 2-3 px of
+    // disparity above the table) was removed as a speckle.
+    c.speckle_window = cfg.disparity.speckle_window / (k * k);
     c.min_disparity = band[0] / k;
     const int needed_span = (band[1] + k - 1) / k - c.min_disparity;
     c.num_disparities = round_up_16(needed_span);
