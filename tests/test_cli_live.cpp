@@ -31,7 +31,7 @@ std::string dry_run_yaml(const std::string& limits_extra = "", const std::string
   y << "task: " << VFIX_DATA_DIR << "/tasks/pick_and_place.yaml\n"
     << "calibration: " << VFIX_DATA_DIR << "/datasets/table_a/calib\n"
     << "duration_s: 5\n"
-    << "frames:\n  T_tool_camera: {translation_m: [0.06, 0.0, 0.20], rpy_deg: [0, 200, 90]}\n"
+    << "frames:\n  T_tool_camera: {translation_m: [0.06, 0.0, -0.20], rpy_deg: [0, 0, 90]}\n"
     << "limits:\n  workspace_lo_base_m: [0.25, -0.35, 0.02]\n  workspace_hi_base_m: [0.75, 0.35, 0.45]\n" << limits_extra
     << "devices:\n"
     << "  arm: " << arm << "\n"

@@ -8,8 +8,8 @@ calibration: ../datasets/table_a/calib      # 1292x964, the simulated stereo rig
 duration_s: 5
 frames:
   T_tool_camera:                            # left optical frame in the tool frame (hand-eye)
-    translation_m: [0.06, 0.0, 0.20]
-    rpy_deg: [0, 200, 90]
+    translation_m: [0.06, 0.0, -0.20]        # tool z points down from the flange: 20 cm above the TCP, 6 cm ahead
+    rpy_deg: [0, 0, 90]                      # looking along the tool z, image up = tool x
   R_tool_sensor: {rpy_deg: [0, 0, 0]}
 limits:
   position_scale: 4.5

@@ -8,8 +8,8 @@ calibration: /etc/vfix/stereo_calib          # left.yaml + right.yaml (ROS), or 
 duration_s: 0                                # 0: until Ctrl-C
 frames:
   T_tool_camera:                             # the left camera's optical frame in the tool frame (hand-eye calibration)
-    translation_m: [0.06, 0.0, 0.20]
-    rpy_deg: [0, 200, 90]                    # or matrix: [[..], [..], [..]]
+    translation_m: [0.06, 0.0, -0.20]        # tool z points down from the flange: 20 cm above the TCP, 6 cm ahead
+    rpy_deg: [0, 0, 90]                    # or matrix: [[..], [..], [..]]
   R_tool_sensor: {rpy_deg: [0, 0, 0]}        # the Net F/T's frame in the tool frame
 limits:
   position_scale: 4.5                        # tool motion per handle motion

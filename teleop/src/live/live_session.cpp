@@ -131,7 +131,11 @@ void open_wrist(const LiveConfig& c, Devices& d) {
   n.counts_per_torque = c.wrist.counts_per_torque;
   if (c.wrist.driver == "sim-netft") {
     d.netft_peer = std::make_unique<drivers::SimNetFt>(1000.0, n.counts_per_force, n.counts_per_torque);
-    d.netft_peer->set_wrench(Vector3d(0, 0, -8.8), Vector3d::Zero());  // the untared gripper's weight
+    // The untared gripper's weight, 8.8 N down in the base frame, as the wrist sees it.
+    // (Probed alone, without the arm: the sensor frame taken as the base frame.)
+    const Eigen::Matrix3d R_base_tool = d.arm ? Eigen::Matrix3d(d.arm->read().T_base_tool.linear()) : Eigen::Matrix3d::Identity();
+    const Eigen::Matrix3d R_base_sensor = R_base_tool * c.R_tool_sensor;
+    d.netft_peer->set_wrench(R_base_sensor.transpose() * Vector3d(0, 0, -8.8), Vector3d::Zero());
     n.host = "127.0.0.1";
     n.port = d.netft_peer->port();
   } else {
@@ -365,7 +369,7 @@ int run_live_session(const LiveConfig& c, const LiveOptions& o) {
   std::vector<LogRecord> records;
   records.reserve(kept);
   auto logger = std::make_unique<CsvLogger>((out / "log.csv").string());
-  std::string stop_reason = "duration reached";
+  const char* stop_reason = "duration reached";  // set inside the loop: a pointer, no allocation
   int stop_code = 0;
   // A device that stays silent is a fault that ends the session (its force is already zero: the
   // session zeroes the master force within the slave timeout).
@@ -453,7 +457,7 @@ int run_live_session(const LiveConfig& c, const LiveOptions& o) {
                              {"max_skew_s", cam.max_skew_s}};
   std::ofstream(out / "summary.json") << j.dump(2) << "\n";
   if (perception_failed) throw std::runtime_error("teleop: " + perception_error);
-  report(stop_reason + "; outputs in " + o.out_dir + " (log.csv, fixtures.csv, summary.json)");
+  report(std::string(stop_reason) + "; outputs in " + o.out_dir + " (log.csv, fixtures.csv, summary.json)");
   return stop_code;
 }
 
