@@ -123,8 +123,6 @@ struct ForceDimensionMaster::Impl {
   OpenDevice* registered = nullptr;
   LatestValue<HandleSample> state_box;   // haptic thread -> loop
   LatestValue<ForceCommand> force_box;   // loop -> haptic thread
-  HandleSample last{};
-  bool has_last = false;
   std::atomic<bool> running{true};
   PublishedFigures<ForceDimensionStats> figures;
   std::thread thread;
@@ -138,8 +136,6 @@ void ForceDimensionMaster::Impl::run() noexcept {
   const double period = 1.0 / config.haptic_rate_hz;
   double next = net::now_s();
   int errors_in_a_row = 0;
-  ForceCommand force{};
-  bool has_force = false;
   const auto book = [&](int r) {
     if (r < 0) ++stats.errors;
     else if (r == 1) ++stats.timeguard;
@@ -165,11 +161,11 @@ void ForceDimensionMaster::Impl::run() noexcept {
     s.valid = ok;
     if (ok || errors_in_a_row >= config.error_limit) state_box.write(s);
 
-    if (force_box.read(force)) has_force = true;
-    const bool fresh = has_force && t - force.stamp_s <= config.command_timeout_s;
+    const ForceCommand* force = force_box.latest();
+    const bool fresh = force && t - force->stamp_s <= config.command_timeout_s;
     if (!fresh) ++stats.stale_forces;
     const bool apply = fresh && ok;
-    book(sdk.set_force_and_gripper_force(apply ? force.F[0] : 0.0, apply ? force.F[1] : 0.0, apply ? force.F[2] : 0.0, 0.0, id));
+    book(sdk.set_force_and_gripper_force(apply ? force->F[0] : 0.0, apply ? force->F[1] : 0.0, apply ? force->F[2] : 0.0, 0.0, id));
 
     if (++stats.cycles % 256 == 1) stats.com_freq_khz = sdk.get_com_freq(id);
     figures.publish(stats);
@@ -242,16 +238,15 @@ ForceDimensionMaster::~ForceDimensionMaster() {
 }
 
 HapticState ForceDimensionMaster::read() noexcept {
-  Impl& s = *impl_;
-  if (s.state_box.read(s.last)) s.has_last = true;
   HapticState out;
-  if (!s.has_last) return out;
-  out.stamp_s = s.last.stamp_s;
-  out.p_m = Vector3d(s.last.p[0], s.last.p[1], s.last.p[2]);
-  out.v_m_s = Vector3d(s.last.v[0], s.last.v[1], s.last.v[2]);
-  out.gripper_closure = s.last.closure;
+  const HandleSample* s = impl_->state_box.latest();
+  if (!s) return out;
+  out.stamp_s = s->stamp_s;
+  out.p_m = Vector3d(s->p[0], s->p[1], s->p[2]);
+  out.v_m_s = Vector3d(s->v[0], s->v[1], s->v[2]);
+  out.gripper_closure = s->closure;
   // A haptic thread that stopped delivering is as good as a lost device.
-  out.valid = s.last.valid && net::now_s() - s.last.stamp_s <= 10.0 / s.config.haptic_rate_hz + 0.005;
+  out.valid = s->valid && net::now_s() - s->stamp_s <= 10.0 / impl_->config.haptic_rate_hz + 0.005;
   return out;
 }
 

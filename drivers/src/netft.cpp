@@ -95,8 +95,6 @@ struct NetFtSensor::Impl {
   net::UdpSocket socket;
   sockaddr_in sensor;
   LatestValue<WrenchSample> box;
-  WrenchSample last{};
-  bool has_last = false;
   std::atomic<bool> running{true};
   PublishedFigures<NetFtFigures> figures;
   std::thread thread;
@@ -167,15 +165,14 @@ NetFtSensor::~NetFtSensor() {
 }
 
 Wrench NetFtSensor::read() noexcept {
-  Impl& s = *impl_;
-  if (s.box.read(s.last)) s.has_last = true;
   Wrench w;
-  if (!s.has_last) return w;
-  w.stamp_s = s.last.stamp_s;
-  w.force_N = Vector3d(s.last.f[0], s.last.f[1], s.last.f[2]);
-  w.torque_Nm = Vector3d(s.last.f[3], s.last.f[4], s.last.f[5]);
-  w.status = s.last.status;
-  w.valid = s.last.status == 0 && net::now_s() - s.last.stamp_s <= s.config.timeout_s;
+  const WrenchSample* s = impl_->box.latest();
+  if (!s) return w;
+  w.stamp_s = s->stamp_s;
+  w.force_N = Vector3d(s->f[0], s->f[1], s->f[2]);
+  w.torque_Nm = Vector3d(s->f[3], s->f[4], s->f[5]);
+  w.status = s->status;
+  w.valid = s->status == 0 && net::now_s() - s->stamp_s <= impl_->config.timeout_s;
   return w;
 }
 

@@ -74,8 +74,6 @@ struct RobotiqGripper::Impl {
   modbus_t* ctx = nullptr;
   LatestValue<GripperCommand> command_box;
   LatestValue<GripperState> state_box;
-  GripperState last{};
-  bool has_last = false;
   std::atomic<bool> running{true};
   PublishedFigures<RobotiqFigures> figures;
   std::thread thread;
@@ -99,15 +97,13 @@ struct RobotiqGripper::Impl {
     const double period = 1.0 / config.poll_hz;
     double next = net::now_s();
     int sent_position = -1, errors_in_a_row = 0;
-    GripperCommand cmd{0.0};
-    bool has_cmd = false;
     while (running.load(std::memory_order_relaxed)) {
       next += period;
       if (next < net::now_s() - period) next = net::now_s();
       net::sleep_until_s(next);
-      if (command_box.read(cmd)) has_cmd = true;
-      const int position = to_byte(cmd.closure);
-      if (has_cmd && position != sent_position) {
+      const GripperCommand* cmd = command_box.latest();
+      const int position = cmd ? to_byte(cmd->closure) : sent_position;
+      if (cmd && position != sent_position) {
         if (write(true, true, position)) {
           sent_position = position;
           ++fig.commands;
@@ -183,8 +179,8 @@ void RobotiqGripper::command(double closure) noexcept {
 
 GripperState RobotiqGripper::read() noexcept {
   Impl& s = *impl_;
-  if (s.state_box.read(s.last)) s.has_last = true;
-  GripperState g = s.has_last ? s.last : GripperState{};
+  const GripperState* last = s.state_box.latest();
+  GripperState g = last ? *last : GripperState{};
   g.valid = g.valid && net::now_s() - g.stamp_s <= 3.0 / s.config.poll_hz + 0.05;
   return g;
 }

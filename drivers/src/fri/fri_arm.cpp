@@ -64,8 +64,6 @@ struct FriArm::Impl {
   net::UdpSocket socket;
   LatestValue<ArmSample> state_box;     // network thread -> loop
   LatestValue<ArmCommand> command_box;  // loop -> network thread
-  ArmSample last_sample{};
-  bool has_sample = false;
   std::atomic<bool> running{true};
   PublishedFigures<FriLink> figures;
   std::thread thread;
@@ -78,8 +76,7 @@ void FriArm::Impl::run() noexcept {
   FriLink link;
   link.realtime = net::try_realtime(70);  // must answer within the KRC's cycle
   std::uint16_t own_seq = 0, last_seq = 0;
-  bool has_seq = false, has_command = false, holding = false;
-  ArmCommand command{};
+  bool has_seq = false, holding = false;
   Eigen::Isometry3d hold = Eigen::Isometry3d::Identity();
   const auto publish = [&] { figures.publish(link); };
   while (running.load(std::memory_order_relaxed)) {
@@ -105,13 +102,13 @@ void FriArm::Impl::run() noexcept {
     std::copy(std::begin(m->data.est_ext_tcp_ft), std::end(m->data.est_ext_tcp_ft), sample.tcp_ft);
     state_box.write(sample);
 
-    if (command_box.read(command)) has_command = true;
-    const bool fresh = has_command && t - command.stamp_s <= config.command_timeout_s;
+    const ArmCommand* command = command_box.latest();
+    const bool fresh = command && t - command->stamp_s <= config.command_timeout_s;
     const Eigen::Isometry3d T_msr = from_fri_frame(m->data.msr_cart_pos);
     const auto mode = static_cast<fri::Mode>(m->interface.state);
     Eigen::Isometry3d T_cmd = T_msr;  // monitor mode: mirror, so that the switch is bumpless
     if (mode == fri::Mode::kCommand && fresh) {
-      T_cmd.matrix() = Eigen::Map<const Eigen::Matrix4d>(command.T);
+      T_cmd.matrix() = Eigen::Map<const Eigen::Matrix4d>(command->T);
       holding = false;
     } else if (mode == fri::Mode::kCommand) {
       if (!holding) hold = T_msr;
@@ -166,15 +163,14 @@ FriArm::~FriArm() {
 std::uint16_t FriArm::port() const noexcept { return impl_->socket.port(); }
 
 SlaveState FriArm::read() noexcept {
-  Impl& s = *impl_;
-  if (s.state_box.read(s.last_sample)) s.has_sample = true;
   SlaveState out;
-  if (!s.has_sample) return out;
-  out.stamp_s = s.last_sample.stamp_s;
-  out.T_base_tool = from_fri_frame(s.last_sample.frame);
-  const Vector3d f_tool(s.last_sample.tcp_ft[0], s.last_sample.tcp_ft[1], s.last_sample.tcp_ft[2]);
+  const ArmSample* s = impl_->state_box.latest();
+  if (!s) return out;
+  out.stamp_s = s->stamp_s;
+  out.T_base_tool = from_fri_frame(s->frame);
+  const Vector3d f_tool(s->tcp_ft[0], s->tcp_ft[1], s->tcp_ft[2]);
   out.F_ext_base_N = out.T_base_tool.linear() * f_tool;
-  out.valid = net::now_s() - s.last_sample.stamp_s <= s.config.state_timeout_s;
+  out.valid = net::now_s() - s->stamp_s <= impl_->config.state_timeout_s;
   return out;
 }
 

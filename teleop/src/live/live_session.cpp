@@ -339,12 +339,11 @@ int run_live_session(const LiveConfig& c, const LiveOptions& o) {
     try {
       FixturePipeline pipeline(calib, detector, task, fixtures, (out / "fixtures.csv").string());
       drivers::StereoFrame f;
-      ToolPose p{};
       while (perceiving.load()) {
         if (!d.cameras->next(f, c.camera_timeout_s)) throw std::runtime_error(describe("cameras", c.cameras) + ": no pair within the camera timeout");
-        tool_pose.read(p);
+        const ToolPose* p = tool_pose.latest();  // written once before this thread starts: never null
         Eigen::Isometry3d T_base_tool;
-        T_base_tool.matrix() = Eigen::Map<const Eigen::Matrix4d>(p.T);
+        T_base_tool.matrix() = Eigen::Map<const Eigen::Matrix4d>(p->T);
         pipeline.process(f.stamp_s, f.left, f.right, T_base_tool * c.T_tool_camera);
         frames.fetch_add(1);
       }

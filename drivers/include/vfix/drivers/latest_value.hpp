@@ -19,15 +19,14 @@ class LatestValue {
     slots_[back_] = value;
     back_ = middle_.exchange(back_ | kFresh, std::memory_order_acq_rel) & kIndexMask;
   }
-  /// Reader thread only: the newest value written, or false before the first write.
-  bool read(T& out) noexcept {
+  /// Reader thread only: the newest value written, or null before the first write. The value
+  /// stays valid (and unchanged) until this thread's next latest() call.
+  const T* latest() noexcept {
     if (middle_.load(std::memory_order_acquire) & kFresh) {
       front_ = middle_.exchange(front_, std::memory_order_acq_rel) & kIndexMask;
       has_value_ = true;
     }
-    if (!has_value_) return false;
-    out = slots_[front_];
-    return true;
+    return has_value_ ? &slots_[front_] : nullptr;
   }
 
  private:
