@@ -49,7 +49,7 @@ TEST(AravisStereo, StreamsPairedFramesAtCameraRateAndFullSize) {
   EXPECT_LT(fps, 33.0);
 }
 
-TEST(AravisStereo, ASoftwareTriggerGivesOneFramePerTrigger) {
+TEST(AravisStereo, ASoftwareTriggerPairsTheFirstFrameOfEachCameraAfterIt) {
   FakeGigECamera gige("VFIX_T2");
   AravisStereoConfig c = gige_and_fake(gige);
   c.width = 640;
@@ -60,8 +60,9 @@ TEST(AravisStereo, ASoftwareTriggerGivesOneFramePerTrigger) {
   StereoFrame f;
   int pairs = 0;
   for (int i = 0; i < 30; ++i) pairs += source->next(f, 0.5) ? 1 : 0;
-  // The GigE fake honours the trigger; Aravis's Fake_1 ignores it and free-runs at 25 Hz, so its
-  // frames between two triggers are dropped as stale.
+  // Aravis's Fake_1 ignores the trigger and free-runs at 25 Hz: its frames from before a trigger
+  // are dropped as stale. (That the GigE fake honours the trigger was checked by hand, 5 frames
+  // for 5 triggers, not here: a StereoSource does not expose one camera's frames.)
   EXPECT_GE(pairs, 28) << source->describe();
   EXPECT_GT(source->figures().unpaired, 0u);
 }

@@ -142,8 +142,6 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   summary.scheme = to_string(c.transparency.scheme);
   summary.tank_min_allowed_J = session_config.master_tank.min_J;
   summary.initial_tanks_J = session_config.master_tank.initial_J + slave_config.tank.initial_J;
-  summary.tank_master_min_J = session_config.master_tank.initial_J;
-  summary.tank_slave_min_J = slave_config.tank.initial_J;
 
   std::vector<LogRecord> records;
   records.reserve(static_cast<std::size_t>(c.max_duration_s * 1000) + 10);
@@ -182,8 +180,6 @@ TrialSummary run_trial(const ExperimentConfig& c) {
       const LogRecord r = log_record(s, session.last_master_force(), transparency, session.master_tank_J(), slave.tank().level_J());
       logger->log(r);
       if (records.size() < records.capacity()) records.push_back(r);
-      summary.tank_master_min_J = std::min(summary.tank_master_min_J, r.tank_master);
-      summary.tank_slave_min_J = std::min(summary.tank_slave_min_J, r.tank_slave);
       if (s.phase.phase == constraints::TaskState::Phase::kHolding && summary.holding_phase_at_s < 0) {
         summary.holding_phase_at_s = s.t_s;
         summary.held_track_id = s.phase.held_track_id;
@@ -275,6 +271,8 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   summary.max_net_to_operator_J = figures.max_net_J;
   summary.max_F_vf_holding_N = figures.max_F_vf_holding_N;
   summary.median_F_ext_holding_N = figures.median_F_ext_holding_N;
+  summary.tank_master_min_J = figures.tank_master_min_J;
+  summary.tank_slave_min_J = figures.tank_slave_min_J;
   summary.vf_ext_ratio = summary.median_F_ext_holding_N > 0 ? summary.max_F_vf_holding_N / summary.median_F_ext_holding_N : 0;
   summary.passive = summary.max_net_to_operator_J <= summary.initial_tanks_J + 1e-9;
   summary.channel_sent_J = channel.sent_energy_J();
