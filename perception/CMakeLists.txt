@@ -36,9 +36,13 @@ vfix_test(test_perception
     test/test_cad_matcher.cpp
     test/test_cloud_stages.cpp
     test/test_part_tracker.cpp
+    test/test_geometry.cpp
+    test/test_colour_part.cpp
   LIBS vfix::perception vfix_test_support opencv_imgproc opencv_imgcodecs opencv_calib3d)
+target_include_directories(test_perception PRIVATE src)  # the internal geometry has its own test
 # Real images shipped by Debian's opencv-doc (installed by scripts/install-deps.sh).
-target_compile_definitions(test_perception PRIVATE VFIX_OPENCV_DATA="${VFIX_OPENCV_DATA}")
+target_compile_definitions(test_perception PRIVATE VFIX_OPENCV_DATA="${VFIX_OPENCV_DATA}"
+                                                  VFIX_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 
 vfix_benchmark(vfix_bench_perception
   SOURCES bench/bench_perception.cpp

@@ -166,8 +166,13 @@ TEST(CliDetectCad, BoltsGetAnUprightPoseFromTheirModel) {
   std::string row;
   std::getline(poses, row);
   EXPECT_EQ(row, "stamp,track_id,class,tx,ty,tz,qx,qy,qz,qw,rmse_mm,inlier_ratio");
-  int rows = 0;
+  int rows = 0, fixture_rows = 0;
   while (std::getline(poses, row)) {
+    if (row.find(",fixture,") != std::string::npos) {  // posed from its footprint, not registered
+      EXPECT_EQ(row.substr(row.size() - 2), ",,") << row;
+      ++fixture_rows;
+      continue;
+    }
     std::istringstream in(row);
     std::vector<double> v;
     std::string field;
@@ -180,7 +185,9 @@ TEST(CliDetectCad, BoltsGetAnUprightPoseFromTheirModel) {
     EXPECT_LT(v[9], 4.0) << "rmse [mm]: " << row;
     ++rows;
   }
-  EXPECT_EQ(rows, 4 * static_cast<int>(vfix::perception::load_dataset(dataset).frames.size())) << "4 bolts in every frame";
+  const int frames = static_cast<int>(vfix::perception::load_dataset(dataset).frames.size());
+  EXPECT_EQ(rows, 4 * frames) << "4 bolts in every frame";
+  EXPECT_EQ(fixture_rows, frames);
   const auto bad = vfix::test::run_vfix("detect " + dataset + " --task " +
                                         vfix::test::write_temp_file("bad_cad.yaml", "perception:\n  cad_models:\n    bolt: {file: nope.stl}\n") +
                                         " --out " + out.string());

@@ -87,7 +87,9 @@ std::function<int()> add_detect_command(CLI::App& app) {
   cmd->footer(
       "Writes DIR/parts.csv (stamp,track_id,class,x,y,z; base frame, metres; one row per part detected in each frame),\n"
       "DIR/timing.csv (per-stage milliseconds), DIR/overlay/NNNNNN.png and DIR/disparity/NNNNNN.png; prints a summary.\n"
-      "With CAD models in the task file (perception: cad_models:), also DIR/poses.csv (6-DoF pose, RMSE, inliers).\n"
+      "DIR/poses.csv: the 6-DoF pose of every part that has one (stamp,track_id,class,tx,ty,tz,qx,qy,qz,qw,rmse_mm,\n"
+      "inlier_ratio): the fixture's from its footprint, a bolt's when the task gives a CAD model (perception: cad_models:);\n"
+      "rmse_mm and inlier_ratio (of the registration) are empty for a pose that no registration made.\n"
       "The dataset layout is documented in data/README.md; the task file's perception: section in README.");
   cmd->add_option("DATASET", o->dataset, "Dataset folder")->required()->check(CLI::ExistingDirectory);
   cmd->add_option("--task", o->task, "Task YAML file (its perception: section)")->check(CLI::ExistingFile);
@@ -120,12 +122,9 @@ std::function<int()> add_detect_command(CLI::App& app) {
     std::ofstream parts((out / "parts.csv").string()), timing((out / "timing.csv").string());
     parts << "stamp,track_id,class,x,y,z\n";
     timing << "stamp,rectify_ms,disparity_ms,cloud_ms,plane_ms,colour_ms,cut_ms,clusters_ms,refine_ms,cad_ms,tracking_ms,total_ms\n";
-    std::ofstream poses;
-    if (!config.cad_models.empty()) {
-      poses.open((out / "poses.csv").string());
-      poses << "stamp,track_id,class,tx,ty,tz,qx,qy,qz,qw,rmse_mm,inlier_ratio\n";
-      poses.precision(9);
-    }
+    std::ofstream poses((out / "poses.csv").string());
+    poses << "stamp,track_id,class,tx,ty,tz,qx,qy,qz,qw,rmse_mm,inlier_ratio\n";
+    poses.precision(9);
     parts.precision(9);
     std::vector<perception::ReportedPart> reported;
     std::map<std::string, std::vector<double>> stage_ms;
@@ -149,12 +148,15 @@ std::function<int()> add_detect_command(CLI::App& app) {
         parts << frame.stamp_s << "," << ids[i] << "," << r.detections[i].class_name << "," << p.x() << "," << p.y()
               << "," << p.z() << "\n";
         reported.push_back({frame.stamp_s, ids[i], r.detections[i].class_name, p});
-        if (poses.is_open() && r.detections[i].T_base_part) {
-          const Eigen::Isometry3d& T = *r.detections[i].T_base_part;
+        if (const auto& d = r.detections[i]; d.T_base_part) {
+          const Eigen::Isometry3d& T = *d.T_base_part;
           const Eigen::Quaterniond q(T.linear());
-          poses << frame.stamp_s << "," << ids[i] << "," << r.detections[i].class_name << "," << T.translation().x() << ","
+          poses << frame.stamp_s << "," << ids[i] << "," << d.class_name << "," << T.translation().x() << ","
                 << T.translation().y() << "," << T.translation().z() << "," << q.x() << "," << q.y() << "," << q.z() << ","
-                << q.w() << "," << r.detections[i].cad_rmse_m * 1000 << "," << r.detections[i].cad_inlier_ratio << "\n";
+                << q.w() << ",";
+          if (d.registered) poses << d.cad_rmse_m * 1000 << "," << d.cad_inlier_ratio;
+          else poses << ",";
+          poses << "\n";
         }
         ++found[r.detections[i].class_name];
       }

@@ -43,11 +43,7 @@ std::optional<ColourBlob> find_colour_blob(const cv::Mat& full_bgr, const Detect
   if (colour_half && !colour_half->empty())  // a margin for the colour's soft edge
     cv::dilate(*colour_half, *colour_half, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(7, 7)));
   if (coarse.empty() || 4.0 * cv::contourArea(coarse) < c.fixture_min_area_px) return std::nullopt;
-  // A blob cut by the image border is not the whole silhouette: its footprint would be wrong.
   const cv::Rect small_box = cv::boundingRect(coarse);
-  if (small_box.x <= 1 || small_box.y <= 1 || small_box.br().x >= small.cols - 1 || small_box.br().y >= small.rows - 1) {
-    return std::nullopt;
-  }
   const cv::Rect box = cv::Rect(2 * small_box.x - 4, 2 * small_box.y - 4, 2 * small_box.width + 8, 2 * small_box.height + 8) &
                        cv::Rect(0, 0, full_bgr.cols, full_bgr.rows);
   std::vector<cv::Point> outline = largest_region(full_bgr(box), c, box.tl());
@@ -59,6 +55,7 @@ std::optional<ColourBlob> find_colour_blob(const cv::Mat& full_bgr, const Detect
   blob.box = cv::boundingRect(outline);
   blob.oriented_box = cv::minAreaRect(outline);
   blob.area_px = cv::countNonZero(blob.mask(blob.box));
+  blob.touches_border = blob.box.x <= 2 || blob.box.y <= 2 || blob.box.br().x >= full_bgr.cols - 2 || blob.box.br().y >= full_bgr.rows - 2;
   return blob;
 }
 

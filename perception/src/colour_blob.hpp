@@ -22,10 +22,11 @@ struct ColourBlob {
   cv::Rect box;
   cv::RotatedRect oriented_box;  ///< Minimum-area rectangle of the outline.
   int area_px = 0;
+  bool touches_border = false;  ///< Partly out of view: the outline there is the image's edge.
 };
 
 /// HSV threshold, opening and closing, largest outer contour with its holes filled; none when
-/// no blob reaches fixture_min_area_px or the blob touches the image border (partly out of view).
+/// no blob reaches fixture_min_area_px.
 /// colour_half (optional) receives every pixel of the task's colour at half resolution, dilated
 /// by 3 px, whether or not a blob was accepted: a fixture cut by the image border is still no bolt.
 std::optional<ColourBlob> find_colour_blob(const cv::Mat& bgr, const DetectorConfig& config, cv::Mat* colour_half = nullptr);

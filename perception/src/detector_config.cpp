@@ -23,9 +23,12 @@ void DetectorConfig::validate() const {
   if (!(bolt_min_height_m > 0 && bolt_min_height_m < bolt_max_height_m)) fail("need 0 < bolt_min_height_m < bolt_max_height_m");
   if (!(bolt_min_head_m > 0 && bolt_min_head_m < bolt_max_head_m)) fail("need 0 < bolt_min_head_m < bolt_max_head_m");
   if (!(bolt_top_slab_m > 0 && bolt_shoulder_depth_m > bolt_top_slab_m)) fail("need 0 < bolt_top_slab_m < bolt_shoulder_depth_m");
+  if (!(bolt_min_top_fill >= 0 && bolt_min_top_fill <= 1)) fail("bolt_min_top_fill must be in [0, 1]");
+  if (!(bolt_max_shoulder_ratio >= 1.0)) fail("bolt_max_shoulder_ratio must be >= 1 (the shoulder includes the top)");
   if (hue_min < 0 || hue_max > 180 || hue_min > hue_max) fail("need 0 <= hue_min <= hue_max <= 180");
   if (saturation_min < 0 || saturation_min > 255 || value_min < 0 || value_min > 255) fail("saturation_min, value_min: 0..255");
   if (!(fixture_height_m > 0)) fail("fixture_height_m must be > 0");
+  if (!(fixture_width_m > 0 && fixture_width_m <= fixture_length_m)) fail("need 0 < fixture_width_m <= fixture_length_m");
   if (bolt_class.empty() || fixture_class.empty()) fail("class names must not be empty");
 }
 
@@ -68,7 +71,9 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
       "min_depth_m", "max_depth_m", "coarse_scale", "plane_voxel_m", "plane_threshold_m", "max_table_tilt_deg",
       "cut_min_m", "cut_max_m", "voxel_m", "cluster_tolerance_m", "min_cluster_points", "bolt_class",
       "bolt_min_height_m", "bolt_max_height_m", "bolt_min_head_m", "bolt_max_head_m", "bolt_top_slab_m", "bolt_shoulder_depth_m",
-      "fixture_class", "hue_min", "hue_max", "saturation_min", "value_min", "fixture_height_m", "fixture_min_area_px",
+      "bolt_max_shoulder_ratio", "bolt_min_top_fill",
+      "fixture_class", "hue_min", "hue_max", "saturation_min", "value_min", "fixture_height_m", "fixture_length_m",
+      "fixture_width_m", "fixture_min_area_px",
       "cad_models", "self_filter_camera_m"};
   for (const auto& kv : p) {
     const auto key = kv.first.as<std::string>();
@@ -104,12 +109,16 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
   r.get(p, "bolt_max_head_m", &c.bolt_max_head_m);
   r.get(p, "bolt_top_slab_m", &c.bolt_top_slab_m);
   r.get(p, "bolt_shoulder_depth_m", &c.bolt_shoulder_depth_m);
+  r.get(p, "bolt_max_shoulder_ratio", &c.bolt_max_shoulder_ratio);
+  r.get(p, "bolt_min_top_fill", &c.bolt_min_top_fill);
   r.get(p, "fixture_class", &c.fixture_class);
   r.get(p, "hue_min", &c.hue_min);
   r.get(p, "hue_max", &c.hue_max);
   r.get(p, "saturation_min", &c.saturation_min);
   r.get(p, "value_min", &c.value_min);
   r.get(p, "fixture_height_m", &c.fixture_height_m);
+  r.get(p, "fixture_length_m", &c.fixture_length_m);
+  r.get(p, "fixture_width_m", &c.fixture_width_m);
   r.get(p, "fixture_min_area_px", &c.fixture_min_area_px);
   if (const YAML::Node box = p["self_filter_camera_m"]) {
     const char* expected = "perception.self_filter_camera_m: expected {min: [x, y, z], max: [x, y, z]} (left optical frame, m)";

@@ -56,14 +56,23 @@ std::optional<TopFace> measure_top_face(const std::vector<Vector3d>& points, con
     f.height = percentile(near_top, 0.5);
   }
   Vector3d sum = Vector3d::Zero();
+  std::vector<double> along_e1, along_e2;
   for (std::size_t k = 0; k < points.size(); ++k) {
     if (std::abs(heights[k] - f.height) > cfg.bolt_top_slab_m) continue;
     sum += points[k];
+    along_e1.push_back(points[k].dot(table.e1));
+    along_e2.push_back(points[k].dot(table.e2));
     ++f.support;
   }
   if (f.support < 4) return std::nullopt;
   const Vector3d centroid = sum / f.support;
-  f.centre = centroid + (f.height - table.height(centroid)) * table.n;
+  // The centre is midway between the face's edges (a head is centrally symmetric), not its
+  // centroid: in a tilted view the top of the head's near side falls inside the slab too and
+  // would pull a centroid towards the camera.
+  constexpr double kEdge = 0.03;
+  const Eigen::Vector2d mid(0.5 * (percentile(along_e1, kEdge) + percentile(along_e1, 1 - kEdge)),
+                            0.5 * (percentile(along_e2, kEdge) + percentile(along_e2, 1 - kEdge)));
+  f.centre = table.point(mid, f.height);
   // Sizes as twice the 95th percentile of the distance from the centre: a few stray matches at a
   // silhouette do not make a head look wider.
   const Eigen::Vector2d c2 = table.coords(centroid);
@@ -78,9 +87,83 @@ std::optional<TopFace> measure_top_face(const std::vector<Vector3d>& points, con
   return f;
 }
 
-bool looks_like_bolt(const TopFace& t, const DetectorConfig& c, double slack) {
+std::optional<Rectangle2d> fit_known_rectangle(const std::vector<FootprintEdge>& polygon, double length_m,
+                                               double width_m, double tolerance_m) {
+  // The orientation: the silhouette edges' directions averaged modulo a quarter turn (angles
+  // times four), weighted by length.
+  double s4 = 0, c4 = 0;
+  for (const FootprintEdge& e : polygon) {
+    if (!e.silhouette) continue;
+    const Eigen::Vector2d d = e.b - e.a;
+    const double a = 4.0 * std::atan2(d.y(), d.x());
+    s4 += d.norm() * std::sin(a);
+    c4 += d.norm() * std::cos(a);
+  }
+  if (std::hypot(s4, c4) < 2.0 * tolerance_m) return std::nullopt;  // too little outline to orient
+  const double theta = 0.25 * std::atan2(s4, c4);
+  const Eigen::Vector2d axis[2] = {{std::cos(theta), std::sin(theta)}, {-std::sin(theta), std::cos(theta)}};
+
+  // Per axis: the polygon's extent, and whether a silhouette edge across the axis bounds each end.
+  struct Span {
+    double lo = 1e9, hi = -1e9;
+    bool lo_seen = false, hi_seen = false;
+  } span[2];
+  for (const FootprintEdge& e : polygon)
+    for (int i = 0; i < 2; ++i) {
+      span[i].lo = std::min({span[i].lo, e.a.dot(axis[i]), e.b.dot(axis[i])});
+      span[i].hi = std::max({span[i].hi, e.a.dot(axis[i]), e.b.dot(axis[i])});
+    }
+  const double across = std::sin(15.0 * M_PI / 180.0);
+  for (const FootprintEdge& e : polygon) {
+    const Eigen::Vector2d d = e.b - e.a;
+    if (!e.silhouette || d.norm() < tolerance_m) continue;
+    for (int i = 0; i < 2; ++i) {
+      if (std::abs(d.normalized().dot(axis[i])) > across) continue;  // not across axis i
+      const double at = 0.5 * (e.a + e.b).dot(axis[i]);
+      span[i].lo_seen |= std::abs(at - span[i].lo) <= tolerance_m;
+      span[i].hi_seen |= std::abs(at - span[i].hi) <= tolerance_m;
+    }
+  }
+  // Try the long side along either axis; keep the fits the polygon agrees with.
+  std::vector<Rectangle2d> fits;
+  for (int long_axis = 0; long_axis < 2; ++long_axis) {
+    Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+    bool fits_here = true;
+    for (int i = 0; i < 2; ++i) {
+      const double size = i == long_axis ? length_m : width_m, extent = span[i].hi - span[i].lo;
+      double c = 0;
+      if (extent > size + tolerance_m) {
+        fits_here = false;
+      } else if (span[i].lo_seen && span[i].hi_seen) {
+        fits_here &= std::abs(extent - size) <= tolerance_m;
+        c = 0.5 * (span[i].lo + span[i].hi);
+      } else if (span[i].lo_seen) {
+        c = span[i].lo + 0.5 * size;
+      } else if (span[i].hi_seen) {
+        c = span[i].hi - 0.5 * size;
+      } else {
+        fits_here = false;  // both ends cut off: nowhere to anchor the size
+      }
+      centre += c * axis[i];
+    }
+    if (!fits_here) continue;
+    double yaw = theta + (long_axis == 1 ? 0.5 * M_PI : 0.0);
+    while (yaw > 0.5 * M_PI) yaw -= M_PI;
+    while (yaw <= -0.5 * M_PI) yaw += M_PI;
+    fits.push_back({centre, yaw});
+  }
+  if (fits.empty()) return std::nullopt;
+  if (fits.size() == 2 && (fits[0].centre - fits[1].centre).norm() > tolerance_m) return std::nullopt;
+  return fits[0];
+}
+
+bool has_bolt_size(const TopFace& t, const DetectorConfig& c, double slack) {
   return t.height >= c.bolt_min_height_m && t.height <= c.bolt_max_height_m && t.extent >= c.bolt_min_head_m / slack &&
          t.extent <= c.bolt_max_head_m * slack && t.shoulder <= c.bolt_max_head_m * slack;
+}
+
+bool looks_like_bolt(const TopFace& t, const DetectorConfig& c) {
+  return has_bolt_size(t, c) && t.shoulder <= c.bolt_max_shoulder_ratio * t.extent;
 }
 
 }  // namespace vfix::perception

@@ -25,6 +25,28 @@ struct TablePlane {
   std::optional<Eigen::Vector3d> intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& dir, double h) const;
 };
 
+/// One edge of a part's footprint polygon on the table (plane coordinates [m]); `silhouette`
+/// when it comes from the part's outline in the image, not from the edge of the view.
+struct FootprintEdge {
+  Eigen::Vector2d a, b;
+  bool silhouette = true;
+};
+
+/// A rectangle of known size on the table: centre (plane coordinates [m]) and the direction of
+/// its long side (radians, in (-pi/2, pi/2]: a rectangle is the same turned by half a turn).
+struct Rectangle2d {
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  double yaw = 0;
+};
+
+/// The length x width rectangle that a convex footprint polygon is the visible part of: its
+/// silhouette edges give the orientation and, side by side, where the rectangle ends; sides the
+/// view cut off are completed from the known size. None when the silhouette edges do not fix it
+/// (no edge across an axis, or the long and short sides could be swapped and would move the
+/// centre by more than `tolerance_m`) or when the polygon does not fit the size within it.
+std::optional<Rectangle2d> fit_known_rectangle(const std::vector<FootprintEdge>& polygon, double length_m, double width_m,
+                                               double tolerance_m);
+
 /// What the points of one standing part say about its top (heights along the table normal).
 struct TopFace {
   double height = 0;           ///< Robust height of the top face [m].
@@ -42,9 +64,14 @@ struct TopFace {
 std::optional<TopFace> measure_top_face(const std::vector<Eigen::Vector3d>& points, const TablePlane& table,
                                         const DetectorConfig& config);
 
-/// The shape test of a bolt: top height, head size, and no wider than a head just below it (a
-/// ball or a dome has a small flat-looking cap but widens quickly below it). `slack` widens the
-/// size limits, for the coarse grid whose edges are blurred by matching at reduced resolution.
-bool looks_like_bolt(const TopFace& top, const DetectorConfig& config, double slack = 1.0);
+/// The size test of a bolt: top height, head size, and no wider than a head just below it.
+/// `slack` widens the size limits, for the coarse grid whose edges are blurred by matching at
+/// reduced resolution.
+bool has_bolt_size(const TopFace& top, const DetectorConfig& config, double slack = 1.0);
+
+/// The whole shape test of a bolt on a sharp measurement: its size, and no much wider just below
+/// its top than the top itself (a ball or a dome has a small flat-looking cap but widens quickly
+/// below it; on the coarse grid a head's small top face can look as narrow).
+bool looks_like_bolt(const TopFace& top, const DetectorConfig& config);
 
 }  // namespace vfix::perception

@@ -81,6 +81,7 @@ struct PartDetector::Impl {
   std::optional<Eigen::Vector4d> last_table;  // base frame, from the previous frame
   pcl::PointCloud<pcl::PointXYZRGB> last_cloud;
   cv::Mat self_mask;  // full resolution, 255 where the self filter's box hides the scene (empty: none)
+  cv::Mat self_mask_grown;  // the same, grown by a few pixels: where a part's outline may be the mask's
 
   static constexpr double kBandBelowTable = 0.02, kBandAboveCut = 0.01;
   static constexpr int kBandMarginPx = 6;
@@ -120,7 +121,10 @@ struct PartDetector::Impl {
       e.height_m = e.mesh->max_corner().z();
       cad.emplace(cls, std::move(e));
     }
-    if (cfg.has_self_filter()) self_mask = self_filter_mask();
+    if (cfg.has_self_filter()) {
+      self_mask = self_filter_mask();
+      cv::dilate(self_mask, self_mask_grown, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(9, 9)));
+    }
     const double fb = c.focal_px() * c.baseline_m();
     full_band = cfg.disparity;
     full_band.min_disparity = std::max(0, static_cast<int>(std::floor(fb / cfg.max_depth_m)));
@@ -219,6 +223,92 @@ struct PartDetector::Impl {
     const int first = std::max(roi.x, x0);  // image column of the first region column computed
     d.colRange(first - x0, d.cols).copyTo(out.colRange(first - roi.x, out.cols));
     return out;
+  }
+
+  // Whether a disk of this radius around p_camera lies inside both rectified images.
+  bool whole_in_both_images(const Vector3d& p_camera, double radius_m) const {
+    if (!(p_camera.z() > 0)) return false;
+    const double f = calib.focal_px(), r = f * radius_m / p_camera.z(), disparity = fb() / p_camera.z();
+    const double u = f * p_camera.x() / p_camera.z() + calib.left.P(0, 2), v = f * p_camera.y() / p_camera.z() + calib.left.P(1, 2);
+    const cv::Size size = calib.left.image_size;
+    return u - disparity - r >= 0 && u + r <= size.width - 1 && v - r >= 0 && v + r <= size.height - 1;
+  }
+
+  // The pixel a base-frame point projects to in the rectified left image.
+  cv::Point2d project(const Eigen::Isometry3d& T, const Vector3d& p_base) const {
+    const Vector3d p = T.inverse() * p_base;
+    const double f = calib.focal_px();
+    return {f * p.x() / p.z() + calib.left.P(0, 2), f * p.y() / p.z() + calib.left.P(1, 2)};
+  }
+
+  // Whether the image there is the edge of what the camera sees of the scene: near the image's
+  // border or the self filter's region.
+  bool at_edge_of_view(const cv::Point2d& px) const {
+    constexpr double kMarginPx = 4;
+    const cv::Size size = calib.left.image_size;
+    if (!(px.x >= kMarginPx && px.y >= kMarginPx && px.x < size.width - kMarginPx && px.y < size.height - kMarginPx)) return true;
+    return !self_mask_grown.empty() && self_mask_grown.at<uchar>(cvRound(px.y), cvRound(px.x));
+  }
+
+  // The colour-marked part seen as `blob`: the footprint (the rays of its outline meet the plane
+  // of its top and the table in two regions that overlap exactly in it), its centroid lifted to
+  // the top, and the pose of the known rectangle that fits it (x along the long side, on the
+  // table). A blob the view cuts off is completed from the known size when its outline fixes it.
+  std::optional<Detection> fixture_from_blob(const ColourBlob& blob, const cv::Mat& grown_mask, const Eigen::Isometry3d& T,
+                                             const TablePlane& table) const {
+    std::vector<cv::Point2f> on_top, on_table;
+    for (const cv::Point& px : blob.hull) {
+      Vector3d o, dir;
+      pixel_ray(T, px.x, px.y, &o, &dir);
+      const auto top = table.intersect(o, dir, cfg.fixture_height_m), bottom = table.intersect(o, dir, 0.0);
+      if (!top || !bottom) continue;
+      // Plane coordinates in millimetres keep OpenCV's float geometry well conditioned.
+      const Eigen::Vector2d a = 1000.0 * table.coords(*top), b = 1000.0 * table.coords(*bottom);
+      on_top.emplace_back(static_cast<float>(a.x()), static_cast<float>(a.y()));
+      on_table.emplace_back(static_cast<float>(b.x()), static_cast<float>(b.y()));
+    }
+    if (on_top.size() < 3) return std::nullopt;
+    std::vector<cv::Point2f> hull_top, hull_table, footprint;
+    cv::convexHull(on_top, hull_top);
+    cv::convexHull(on_table, hull_table);
+    cv::intersectConvexConvex(hull_top, hull_table, footprint, true);
+    const cv::Moments m = footprint.size() >= 3 ? cv::moments(footprint) : cv::Moments();
+    if (!(m.m00 > 0)) return std::nullopt;
+
+    const bool cut = blob.touches_border || (!self_mask_grown.empty() && cv::countNonZero(self_mask_grown & grown_mask) > 0);
+    std::vector<FootprintEdge> edges;
+    for (std::size_t i = 0; i < footprint.size(); ++i) {
+      const cv::Point2f& a = footprint[i];
+      const cv::Point2f& b = footprint[(i + 1) % footprint.size()];
+      FootprintEdge e{Eigen::Vector2d(a.x, a.y) / 1000.0, Eigen::Vector2d(b.x, b.y) / 1000.0, true};
+      if (cut) {  // an edge the view's border draws, at the top's height or the table's, is no outline
+        const Eigen::Vector2d mid = 0.5 * (e.a + e.b);
+        e.silhouette = !at_edge_of_view(project(T, table.point(mid, cfg.fixture_height_m))) &&
+                       !at_edge_of_view(project(T, table.point(mid, 0.0)));
+      }
+      edges.push_back(e);
+    }
+    constexpr double kSizeToleranceM = 0.004;
+    const auto rectangle = fit_known_rectangle(edges, cfg.fixture_length_m, cfg.fixture_width_m, kSizeToleranceM);
+    if (cut && !rectangle) return std::nullopt;  // part of it out of view, and its outline does not say where
+    const Eigen::Vector2d centre = cut ? rectangle->centre : Eigen::Vector2d(m.m10 / m.m00, m.m01 / m.m00) / 1000.0;
+
+    Detection det;
+    det.class_name = cfg.fixture_class;
+    det.p_base = table.point(centre, cfg.fixture_height_m);
+    if (rectangle) {
+      Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+      pose.linear().col(0) = std::cos(rectangle->yaw) * table.e1 + std::sin(rectangle->yaw) * table.e2;
+      pose.linear().col(2) = table.n;
+      pose.linear().col(1) = table.n.cross(pose.linear().col(0));
+      pose.translation() = table.point(centre, 0.0);
+      det.T_base_part = pose;
+      if (const auto model = cad.find(cfg.fixture_class); model != cad.end()) det.mesh = model->second.mesh;
+    }
+    det.image_box = blob.box;
+    det.image_oriented_box = blob.oriented_box;
+    det.support = blob.area_px;
+    return det;
   }
 };
 
@@ -404,34 +494,7 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
   const std::optional<ColourBlob> blob = images ? find_colour_blob(*images->left_rect, cfg, &colour_half) : std::nullopt;
   if (blob) {
     cv::dilate(blob->mask, fixture_mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(15, 15)));
-    std::vector<cv::Point2f> on_top, on_table;
-    for (const cv::Point& px : blob->hull) {
-      Vector3d o, dir;
-      s.pixel_ray(T, px.x, px.y, &o, &dir);
-      const auto top = table.intersect(o, dir, cfg.fixture_height_m), bottom = table.intersect(o, dir, 0.0);
-      if (!top || !bottom) continue;
-      // Plane coordinates in millimetres keep OpenCV's float geometry well conditioned.
-      const Eigen::Vector2d a = 1000.0 * table.coords(*top), b = 1000.0 * table.coords(*bottom);
-      on_top.emplace_back(static_cast<float>(a.x()), static_cast<float>(a.y()));
-      on_table.emplace_back(static_cast<float>(b.x()), static_cast<float>(b.y()));
-    }
-    std::vector<cv::Point2f> footprint;
-    if (on_top.size() >= 3) {
-      std::vector<cv::Point2f> hull_top, hull_table;
-      cv::convexHull(on_top, hull_top);
-      cv::convexHull(on_table, hull_table);
-      cv::intersectConvexConvex(hull_top, hull_table, footprint, true);
-    }
-    const cv::Moments m = footprint.size() >= 3 ? cv::moments(footprint) : cv::Moments();
-    if (m.m00 > 0) {
-      Detection det;
-      det.class_name = cfg.fixture_class;
-      det.p_base = table.point(Eigen::Vector2d(m.m10 / m.m00, m.m01 / m.m00) / 1000.0, cfg.fixture_height_m);
-      det.image_box = blob->box;
-      det.image_oriented_box = blob->oriented_box;
-      det.support = blob->area_px;
-      out.detections.push_back(det);
-    }
+    if (auto det = s.fixture_from_blob(*blob, fixture_mask, T, table)) out.detections.push_back(std::move(*det));
   }
   out.times.colour = clock.lap();
 
@@ -478,7 +541,9 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
       points.reserve(cluster.indices.size());
       for (int i : cluster.indices) points.push_back(voxels->points[i].getVector3fMap().cast<double>());
       const auto top = measure_top_face(points, table, cfg);
-      if (top && looks_like_bolt(*top, cfg, refines ? Impl::kCoarseSlack : 1.0)) candidates.push_back({*top, std::move(points)});
+      if (top && (refines ? has_bolt_size(*top, cfg, Impl::kCoarseSlack) : looks_like_bolt(*top, cfg))) {
+        candidates.push_back({*top, std::move(points)});
+      }
     }
   }
   // A bolt's shank, seen below its head in a tilted view, can come apart as a cluster of its own:
@@ -516,7 +581,8 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
     det.p_base = coarse_top.centre;
     det.support = coarse_top.support;
     det.image_box = roi;
-    bool accepted = looks_like_bolt(coarse_top, cfg);
+    bool accepted = refines ? has_bolt_size(coarse_top, cfg) : looks_like_bolt(coarse_top, cfg);
+    double top_extent_m = coarse_top.extent;
     if (images && k > 1 && roi.area() > 0) {
       const double z_top = pc.z(), z_table = z_top + coarse_top.height / std::max(0.3, std::abs(T.linear().col(2).dot(-table.n)));
       const cv::Mat fine = s.region_disparity(left_grey, right_grey, roi, static_cast<int>(s.fb() / z_table) - Impl::kBandMarginPx,
@@ -534,10 +600,18 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
         }
       const auto fine_top = measure_top_face(near_top, table, cfg);
       if (fine_top && fine_top->support >= coarse_top.support) {
-        accepted = looks_like_bolt(*fine_top, cfg);
+        // One point per pixel here: a textured flat top is nearly full, while a textureless box
+        // whose few matches happen to make a head-sized top is mostly empty.
+        const double top_px = f * fine_top->extent / (T_camera_base * fine_top->centre).z();
+        const double fill = fine_top->support / (0.25 * M_PI * top_px * top_px);
+        accepted = looks_like_bolt(*fine_top, cfg) && fill >= cfg.bolt_min_top_fill;
         det.p_base = fine_top->centre;
         det.support = fine_top->support;
+        top_extent_m = fine_top->extent;
       }
+      // A head that either camera sees only in part is measured off-centre (the matches stop at
+      // the image's edge): the part is left to a later frame.
+      accepted = accepted && s.whole_in_both_images(T_camera_base * det.p_base, 0.5 * top_extent_m);
     }
     if (accepted) out.detections.push_back(det);
   }
@@ -561,6 +635,7 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
       if (const auto m = cad->second.matcher->match(scene, guess)) {
         det.T_base_part = m->T_scene_model;
         det.mesh = cad->second.mesh;
+        det.registered = true;
         det.cad_rmse_m = m->rmse_m;
         det.cad_inlier_ratio = m->inlier_ratio;
       }

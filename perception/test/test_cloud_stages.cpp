@@ -20,10 +20,15 @@ struct Cylinder {  // vertical, from z0 to z1
 struct Box {  // axis-aligned
   Vector3d lo, hi;
 };
+struct Sphere {
+  Vector3d centre;
+  double r;
+};
 struct Scene {
   Eigen::Vector4d table{0, 0, 1, 0};  // n.x + d = 0
   std::vector<Cylinder> cylinders;
   std::vector<Box> boxes;
+  std::vector<Sphere> spheres;
   void add_bolt(double x, double y, double table_z, double height = 0.04, double shank_r = 0.005, double head_r = 0.009) {
     cylinders.push_back({{x, y}, shank_r, table_z, table_z + height - 0.0064});
     cylinders.push_back({{x, y}, head_r, table_z + height - 0.0064, table_z + height});
@@ -63,6 +68,14 @@ double hit_box(const Box& b, const Vector3d& o, const Vector3d& d) {
   return t0 <= t1 && t0 > 0 ? t0 : std::numeric_limits<double>::infinity();
 }
 
+double hit_sphere(const Sphere& s, const Vector3d& o, const Vector3d& d) {
+  const Vector3d oc = o - s.centre;
+  const double b = oc.dot(d), disc = b * b - (oc.squaredNorm() - s.r * s.r);  // d is a unit vector
+  if (disc < 0) return std::numeric_limits<double>::infinity();
+  const double t = -b - std::sqrt(disc);
+  return t > 0 ? t : std::numeric_limits<double>::infinity();
+}
+
 // A 640x480 camera (f = 700 px) at T_base_camera renders the scene into an organized cloud with
 // noise along each ray; `missing` is the share of pixels left without a point.
 OrganizedCloud render(const Scene& s, const Eigen::Isometry3d& T, double noise_m, double missing, unsigned seed = 1) {
@@ -85,6 +98,7 @@ OrganizedCloud render(const Scene& s, const Eigen::Isometry3d& T, double noise_m
       }
       for (const auto& c : s.cylinders) t = std::min(t, hit_cylinder(c, o, d));
       for (const auto& b : s.boxes) t = std::min(t, hit_box(b, o, d));
+      for (const auto& b : s.spheres) t = std::min(t, hit_sphere(b, o, d));
       if (!std::isfinite(t) || u(rng) < missing) {
         cloud.points_base.emplace_back(nan, nan, nan);
         continue;
@@ -149,6 +163,27 @@ TEST(CloudStages, FindsBoltsOnANoisyTableAndRejectsBoxesAndCans) {
   ASSERT_TRUE(r.table_found);
   EXPECT_NEAR(r.table_plane_base[2], 1.0, 1e-3);
   expect_tops(bolts(r), {{0.47, -0.04, 0.04}, {0.52, 0.03, 0.055}, {0.55, -0.05, 0.032}}, 0.0015);
+}
+
+// A 28 mm ball's top cap is head-sized (16 mm across on the 3 mm voxels) and its flanks 6 mm
+// below stay under the largest head (24 mm): only its widening below the cap tells it apart.
+TEST(CloudStages, ABallWithAHeadSizedCapIsNoBolt) {
+  Scene s;
+  s.add_bolt(0.47, -0.04, 0.0);
+  s.add_bolt(0.55, -0.05, 0.0, 0.032, 0.004, 0.0075);
+  s.spheres.push_back({{0.52, 0.03, 0.014}, 0.014});
+  const OrganizedCloud cloud = render(s, camera(), 0.0003, 0.05);
+  PartDetector detector(calibration(), DetectorConfig{});
+  expect_tops(bolts(detector.detect_in_cloud(cloud, camera())), {{0.47, -0.04, 0.04}, {0.55, -0.05, 0.032}}, 0.0015);
+
+  DetectorConfig no_ratio_test;
+  no_ratio_test.bolt_max_shoulder_ratio = 10.0;
+  PartDetector lenient(calibration(), no_ratio_test);
+  const std::vector<Detection> found = bolts(lenient.detect_in_cloud(cloud, camera()));
+  ASSERT_EQ(found.size(), 3u);
+  double nearest_to_ball = 1e9;
+  for (const Detection& d : found) nearest_to_ball = std::min(nearest_to_ball, (d.p_base - Vector3d(0.52, 0.03, 0.028)).norm());
+  EXPECT_LT(nearest_to_ball, 0.003);  // the ratio test is what rejects it
 }
 
 TEST(CloudStages, HeightsCountFromATiltedTableOfUnknownHeight) {

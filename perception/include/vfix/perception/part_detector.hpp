@@ -16,9 +16,13 @@ namespace vfix::perception {
 
 struct Detection {
   std::string class_name;
-  /// With a CAD model for the class: the model's pose and how well it fits the part's points.
+  /// The part's frame in the base frame: for a bolt with a CAD model, the registered model's
+  /// (registered, with how well it fits the part's points); for the colour-marked part, on the
+  /// table at its footprint's centre, x along the long side (up to half a turn), z up. `mesh`: the
+  /// task's model for the class, in that frame.
   std::optional<Eigen::Isometry3d> T_base_part;
   std::shared_ptr<const constraints::TriangleMesh> mesh;
+  bool registered = false;
   double cad_rmse_m = 0, cad_inlier_ratio = 0;
   Eigen::Vector3d p_base = Eigen::Vector3d::Zero();  ///< Reference point [m]: bolt head top centre, fixture top centre.
   cv::Rect image_box;                                ///< In the rectified left image.

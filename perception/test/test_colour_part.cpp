@@ -1,0 +1,96 @@
+// The colour-marked fixture on a bundled rendered frame: whole, and cut off by the image's edge
+// (the frame cropped on its right or bottom side, which keeps the rectified geometry).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <opencv2/imgcodecs.hpp>
+
+#include "vfix/perception/dataset.hpp"
+#include "vfix/perception/part_detector.hpp"
+
+namespace vfix::perception {
+namespace {
+
+using Eigen::Vector3d;
+
+struct Frame {
+  Dataset dataset;
+  cv::Mat left, right;
+  Eigen::Isometry3d T_base_camera;
+  Vector3d fixture_base;
+};
+
+Frame first_frame(const std::string& name) {
+  Frame f;
+  f.dataset = load_dataset(std::string(VFIX_DATA_DIR) + "/datasets/" + name);
+  f.left = cv::imread(f.dataset.frames[0].left_path, cv::IMREAD_COLOR);
+  f.right = cv::imread(f.dataset.frames[0].right_path, cv::IMREAD_COLOR);
+  f.T_base_camera = *f.dataset.frames[0].T_base_camera;
+  for (const auto& g : f.dataset.ground_truth)
+    if (g.class_name == "fixture" && g.stamp_s == f.dataset.frames[0].stamp_s) f.fixture_base = g.p_base;
+  return f;
+}
+
+// The fixture detections of the frame with both images cut to `size` (from the top left corner).
+std::vector<Detection> fixtures_in(const Frame& f, const cv::Size& size) {
+  StereoCalibration calibration = f.dataset.calibration;
+  calibration.left.image_size = calibration.right.image_size = size;
+  PartDetector detector(calibration, DetectorConfig{});
+  const cv::Rect crop(cv::Point(0, 0), size);
+  std::vector<Detection> out;
+  for (const Detection& d : detector.detect(f.left(crop).clone(), f.right(crop).clone(), f.T_base_camera).detections)
+    if (d.class_name == "fixture") out.push_back(d);
+  return out;
+}
+
+cv::Point2d pixel_of(const Frame& f, const Vector3d& p_base) {
+  const Vector3d p = f.T_base_camera.inverse() * p_base;
+  const auto& P = f.dataset.calibration.left.P;
+  return {P(0, 0) * p.x() / p.z() + P(0, 2), P(1, 1) * p.y() / p.z() + P(1, 2)};
+}
+
+TEST(ColourPart, AWholeFixtureGetsItsTopCentreAndAnUprightPose) {
+  const Frame f = first_frame("table_a");
+  const auto found = fixtures_in(f, f.left.size());
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_LT((found[0].p_base - f.fixture_base).norm(), 0.001);
+  ASSERT_TRUE(found[0].T_base_part);
+  const Eigen::Isometry3d& T = *found[0].T_base_part;
+  EXPECT_GT(T.linear().col(2).z(), std::cos(2.0 * M_PI / 180.0));  // the table is level in table_a
+  EXPECT_LT((T * Vector3d(0, 0, 0.03) - found[0].p_base).norm(), 1e-9);  // the top centre, in its frame
+  EXPECT_EQ(found[0].mesh, nullptr);  // no model for the fixture in the default task
+}
+
+TEST(ColourPart, AFixtureCutByTheImagesEdgeIsCompletedFromItsKnownSize) {
+  const Frame f = first_frame("table_a");
+  const Eigen::Isometry3d whole = *fixtures_in(f, f.left.size()).at(0).T_base_part;
+  const cv::Point2d centre = pixel_of(f, f.fixture_base);
+  // About a third, then half of the fixture's image cut off on the right, then at the bottom.
+  const double half_px = 0.5 * f.dataset.calibration.focal_px() * 0.045 / (f.T_base_camera.inverse() * f.fixture_base).z();
+  const std::vector<cv::Size> crops{{static_cast<int>(centre.x + 0.4 * half_px), f.left.rows},
+                                    {static_cast<int>(centre.x), f.left.rows},
+                                    {f.left.cols, static_cast<int>(centre.y + 0.4 * half_px)}};
+  for (const cv::Size& size : crops) {
+    const auto found = fixtures_in(f, size);
+    ASSERT_EQ(found.size(), 1u) << "cropped to " << size;
+    EXPECT_LT((found[0].p_base - f.fixture_base).norm(), 0.003) << "cropped to " << size;
+    ASSERT_TRUE(found[0].T_base_part);
+    // The same long side as in the whole view (a rectangle's yaw is defined up to half a turn).
+    EXPECT_GT(std::abs(found[0].T_base_part->linear().col(0).dot(whole.linear().col(0))), std::cos(3.0 * M_PI / 180.0))
+        << "cropped to " << size;
+  }
+}
+
+TEST(ColourPart, ASliverAtTheEdgeIsNotGuessed) {
+  const Frame f = first_frame("table_a");
+  const cv::Point2d centre = pixel_of(f, f.fixture_base);
+  const double half_px = 0.5 * f.dataset.calibration.focal_px() * 0.045 / (f.T_base_camera.inverse() * f.fixture_base).z();
+  // Only the corner region of the fixture in view, cut at both the right and the bottom edges.
+  const cv::Size size(static_cast<int>(centre.x - 0.6 * half_px), static_cast<int>(centre.y - 0.6 * half_px));
+  for (const Detection& d : fixtures_in(f, size)) {
+    EXPECT_LT((d.p_base - f.fixture_base).norm(), 0.003) << "a fixture reported, and not where it is";
+  }
+}
+
+}  // namespace
+}  // namespace vfix::perception

@@ -1,0 +1,86 @@
+// The detector's internal plane geometry: completing a part's footprint that the view cuts off.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "geometry.hpp"
+
+namespace vfix::perception {
+namespace {
+
+using Eigen::Vector2d;
+
+// The corners of a length x width rectangle, counter-clockwise.
+std::vector<Vector2d> rectangle(const Vector2d& centre, double yaw, double length, double width) {
+  const Vector2d u(std::cos(yaw), std::sin(yaw)), v(-std::sin(yaw), std::cos(yaw));
+  return {centre - 0.5 * length * u - 0.5 * width * v, centre + 0.5 * length * u - 0.5 * width * v,
+          centre + 0.5 * length * u + 0.5 * width * v, centre - 0.5 * length * u + 0.5 * width * v};
+}
+
+// The polygon's part on the side n.x <= offset (the view); edges the cut makes are not silhouette.
+std::vector<FootprintEdge> clipped(const std::vector<Vector2d>& corners, const Vector2d& n, double offset) {
+  std::vector<Vector2d> kept;
+  std::vector<bool> on_cut;  // whether the edge from kept[i] to kept[i+1] lies on the cut
+  for (std::size_t i = 0; i < corners.size(); ++i) {
+    const Vector2d& a = corners[i];
+    const Vector2d& b = corners[(i + 1) % corners.size()];
+    const double da = n.dot(a) - offset, db = n.dot(b) - offset;
+    if (da <= 0) {
+      kept.push_back(a);
+      on_cut.push_back(false);
+    }
+    if ((da < 0) != (db < 0) && da != db) {
+      kept.push_back(a + da / (da - db) * (b - a));
+      on_cut.push_back(da < 0);  // leaving the view: the next edge runs along the cut
+    }
+  }
+  std::vector<FootprintEdge> edges;
+  for (std::size_t i = 0; i < kept.size(); ++i) edges.push_back({kept[i], kept[(i + 1) % kept.size()], !on_cut[i]});
+  return edges;
+}
+
+constexpr double kLength = 0.06, kWidth = 0.045, kTolerance = 0.003;
+
+TEST(FitKnownRectangle, AWholeFootprintGivesItsCentreAndLongSide) {
+  const Vector2d centre(0.52, -0.03);
+  const auto fit = fit_known_rectangle(clipped(rectangle(centre, 0.4, kLength, kWidth), Vector2d(1, 0), 10.0), kLength, kWidth, kTolerance);
+  ASSERT_TRUE(fit);
+  EXPECT_LT((fit->centre - centre).norm(), 1e-9);
+  EXPECT_NEAR(fit->yaw, 0.4, 1e-9);
+}
+
+TEST(FitKnownRectangle, AFootprintHalfOutOfViewIsCompletedFromItsSize) {
+  const Vector2d centre(0.52, -0.03);
+  for (const double yaw : {-1.2, -0.3, 0.0, 0.7, 1.5}) {
+    // Cut through the middle, across the long side: the short side and its neighbours remain.
+    const auto corners = rectangle(centre, yaw, kLength, kWidth);
+    const auto fit = fit_known_rectangle(clipped(corners, Vector2d(1, 0.2).normalized(), Vector2d(1, 0.2).normalized().dot(centre) + 0.004),
+                                         kLength, kWidth, kTolerance);
+    ASSERT_TRUE(fit) << "yaw " << yaw;
+    EXPECT_LT((fit->centre - centre).norm(), 1e-6) << "yaw " << yaw;
+    EXPECT_NEAR(std::abs(std::cos(fit->yaw - yaw)), 1.0, 1e-9) << "yaw " << yaw;  // the long side, either way along it
+  }
+}
+
+TEST(FitKnownRectangle, ACornerAloneIsNotEnough) {
+  // Only a 20 x 15 mm corner in view: the long side could lie along either edge.
+  const Vector2d centre(0.0, 0.0);
+  auto edges = clipped(rectangle(centre, 0.0, kLength, kWidth), Vector2d(1, 0), -0.01);
+  std::vector<Vector2d> corner;
+  for (const auto& e : edges) corner.push_back(e.a);
+  edges = clipped(corner, Vector2d(0, 1), -0.0075);
+  EXPECT_FALSE(fit_known_rectangle(edges, kLength, kWidth, kTolerance));
+}
+
+TEST(FitKnownRectangle, APolygonLargerThanThePartIsRefused) {
+  EXPECT_FALSE(fit_known_rectangle(clipped(rectangle({0, 0}, 0.2, 0.08, kWidth), Vector2d(1, 0), 10.0), kLength, kWidth, kTolerance));
+}
+
+TEST(FitKnownRectangle, NoSilhouetteNoFit) {
+  auto edges = clipped(rectangle({0, 0}, 0.2, kLength, kWidth), Vector2d(1, 0), 10.0);
+  for (auto& e : edges) e.silhouette = false;
+  EXPECT_FALSE(fit_known_rectangle(edges, kLength, kWidth, kTolerance));
+}
+
+}  // namespace
+}  // namespace vfix::perception
