@@ -70,8 +70,9 @@ cv::Mat DisparityMatcher::compute(const cv::Mat& left_rect, const cv::Mat& right
     throw std::invalid_argument("DisparityMatcher: expected 8-bit grey or BGR images");
   }
   // OpenCV leaves the first min_disparity + num_disparities columns without a value: padding the
-  // left border gives them one where the match lies inside the right image.
-  const int pad = config_.pad_left_border ? config_.min_disparity + config_.num_disparities : 0;
+  // left border by num_disparities gives them one where a match can lie inside the right image
+  // (a column left of min_disparity has none: every match of it would lie left of the image).
+  const int pad = config_.pad_left_border ? config_.num_disparities : 0;
   if (pad > 0) {
     cv::copyMakeBorder(left, left, 0, 0, pad, 0, cv::BORDER_REPLICATE);
     cv::copyMakeBorder(right, right, 0, 0, pad, 0, cv::BORDER_REPLICATE);

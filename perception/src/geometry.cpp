@@ -45,7 +45,7 @@ std::optional<TopFace> measure_top_face(const std::vector<Vector3d>& points, con
   const double bin = cfg.bolt_top_slab_m;
   std::vector<int> counts(static_cast<std::size_t>((percentile(heights, 1.0) - lo) / bin) + 1, 0);
   for (double h : heights) ++counts[std::min(counts.size() - 1, static_cast<std::size_t>((h - lo) / bin))];
-  const int needed = std::max(4, static_cast<int>(0.05 * static_cast<double>(heights.size())));
+  const int needed = std::max(6, static_cast<int>(0.05 * static_cast<double>(heights.size())));
   std::size_t top_bin = counts.size() - 1;
   while (top_bin > 0 && counts[top_bin] < needed) --top_bin;
   f.height = lo + (top_bin + 0.5) * bin;

@@ -57,9 +57,10 @@ struct TopFace {
 };
 
 /// The top face of a cluster: from the highest slab-thick layer of heights that holds at least 5 %
-/// of the points (robust to stray points above the head), twice the median of the points near
-/// it, so the estimate sits in the middle of the flat top's noise rather than on its upper tail;
-/// the face is the points within the top slab.
+/// of the points and at least 6 (robust to a few stray matches above the head), twice the median
+/// of the points near it, so the estimate sits in the middle of the flat top's noise rather than
+/// on its upper tail; the face is the points within the top slab, its centre midway between the
+/// face's edges.
 /// None with fewer than 4 points on it.
 std::optional<TopFace> measure_top_face(const std::vector<Eigen::Vector3d>& points, const TablePlane& table,
                                         const DetectorConfig& config);

@@ -18,6 +18,8 @@
 #include <map>
 #include <optional>
 #include <chrono>
+#include <exception>
+#include <future>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -87,10 +89,18 @@ struct PartDetector::Impl {
   static constexpr int kBandMarginPx = 6;
   static constexpr double kCoarseSlack = 1.4;
 
+  // The colour blob needs only the left image: it is searched for on a second thread while this
+  // one builds the cloud and fits the table (each stage is single-threaded).
+  struct ColourSearch {
+    std::optional<ColourBlob> blob;
+    cv::Mat colour_half;  // every pixel of the task's colour, at half resolution
+    double ms = 0;
+  };
   struct Images {
     const cv::Mat* left_rect;
     const cv::Mat* left_grey;
     const cv::Mat* right_grey;
+    std::future<ColourSearch>* colour;
   };
   // Plane, fixture, height cut, clusters, bolts, refinement and CAD on last_cloud, whose grid is
   // 1/k of the full-resolution image; without images there is no colour and no refinement.
@@ -326,6 +336,7 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
   Impl& s = *impl_;
   const DetectorConfig& cfg = s.cfg;
   const Eigen::Isometry3d T = pose.value_or(Eigen::Isometry3d::Identity());
+  const auto start = std::chrono::steady_clock::now();
   FrameResult out;
   Stopwatch clock;
 
@@ -368,6 +379,13 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
   const cv::Mat coarse = s.coarse->compute(small_left, small_right);
   out.disparity = coarse * static_cast<double>(k);  // in full-resolution pixels, on the reduced grid
   out.times.disparity = clock.lap();
+  std::future<Impl::ColourSearch> colour_search = std::async(std::launch::async, [&left = out.left_rect, &cfg] {
+    Impl::ColourSearch c;
+    Stopwatch w;
+    c.blob = find_colour_blob(left, cfg, &c.colour_half);
+    c.ms = w.lap();
+    return c;
+  });
 
   // Organized cloud in the base frame: one point per reduced pixel, at the full-resolution pixel
   // it covers the centre of.
@@ -407,8 +425,9 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
   }
   out.times.cloud = clock.lap();
 
-  const Impl::Images images{&out.left_rect, &left_grey, &right_grey};
+  const Impl::Images images{&out.left_rect, &left_grey, &right_grey, &colour_search};
   s.analyse(T, pose.has_value(), k, &images, clock, out);
+  out.times.wall = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return out;
 }
 
@@ -417,6 +436,7 @@ FrameResult PartDetector::detect_in_cloud(const OrganizedCloud& input, const std
   if (input.width <= 0 || input.height <= 0 || input.points_base.size() != static_cast<std::size_t>(input.width) * input.height) {
     throw std::invalid_argument("detect_in_cloud: points_base must hold width * height points");
   }
+  const auto start = std::chrono::steady_clock::now();
   FrameResult out;
   Stopwatch clock;
   auto& cloud = s.last_cloud;
@@ -433,6 +453,7 @@ FrameResult PartDetector::detect_in_cloud(const OrganizedCloud& input, const std
   }
   out.times.cloud = clock.lap();
   s.analyse(pose.value_or(Eigen::Isometry3d::Identity()), pose.has_value(), 1, nullptr, clock, out);
+  out.times.wall = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return out;
 }
 
@@ -481,6 +502,11 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
     }
   }
   out.times.plane = clock.lap();
+  Impl::ColourSearch colour;
+  if (images) {
+    colour = images->colour->get();
+    clock.lap();  // waiting for it is in neither stage (the frame's wall time has it)
+  }
   if (!out.table_found) {
     s.last_table.reset();
     return;
@@ -490,13 +516,13 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
 
   // The colour-marked fixture, first: its pixels are kept out of the clusters. Its footprint is
   // where the blob's rays meet both the plane of its top and the table (see colour_blob.hpp).
-  cv::Mat fixture_mask, colour_half;
-  const std::optional<ColourBlob> blob = images ? find_colour_blob(*images->left_rect, cfg, &colour_half) : std::nullopt;
-  if (blob) {
-    cv::dilate(blob->mask, fixture_mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(15, 15)));
-    if (auto det = s.fixture_from_blob(*blob, fixture_mask, T, table)) out.detections.push_back(std::move(*det));
+  cv::Mat fixture_mask;
+  const cv::Mat& colour_half = colour.colour_half;
+  if (colour.blob) {
+    cv::dilate(colour.blob->mask, fixture_mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(15, 15)));
+    if (auto det = s.fixture_from_blob(*colour.blob, fixture_mask, T, table)) out.detections.push_back(std::move(*det));
   }
-  out.times.colour = clock.lap();
+  out.times.colour = colour.ms + clock.lap();
 
   // Height cut.
   out.height_cut_mask = cv::Mat::zeros(static_cast<int>(cloud.height), static_cast<int>(cloud.width), CV_8U);
@@ -565,7 +591,7 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
   const Eigen::Isometry3d T_camera_base = T.inverse();
   const double f = s.calib.focal_px(), cx = s.calib.left.P(0, 2), cy = s.calib.left.P(1, 2);
   const auto cad = s.cad.find(cfg.bolt_class);
-  for (const Candidate& candidate : bolts) {
+  auto measure = [&](const Candidate& candidate) -> std::optional<Detection> {
     const TopFace& coarse_top = candidate.top;
     const Vector3d pc = T_camera_base * coarse_top.centre;
     // The region reaches past the largest head the coarse test let through, so a wider top (a
@@ -581,7 +607,9 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
     det.p_base = coarse_top.centre;
     det.support = coarse_top.support;
     det.image_box = roi;
-    bool accepted = refines ? has_bolt_size(coarse_top, cfg) : looks_like_bolt(coarse_top, cfg);
+    // With images, the full-resolution measurement decides: a candidate it cannot measure at
+    // least as well as the coarse grid did is not taken on the coarse grid's word.
+    bool accepted = !refines && looks_like_bolt(coarse_top, cfg);
     double top_extent_m = coarse_top.extent;
     if (images && k > 1 && roi.area() > 0) {
       const double z_top = pc.z(), z_table = z_top + coarse_top.height / std::max(0.3, std::abs(T.linear().col(2).dot(-table.n)));
@@ -613,7 +641,23 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
       // the image's edge): the part is left to a later frame.
       accepted = accepted && s.whole_in_both_images(T_camera_base * det.p_base, 0.5 * top_extent_m);
     }
-    if (accepted) out.detections.push_back(det);
+    return accepted ? std::optional<Detection>(det) : std::nullopt;
+  };
+  // The candidates' regions are matched independently: both cores take a share.
+  std::vector<std::optional<Detection>> measured(bolts.size());
+  std::vector<std::exception_ptr> failures(bolts.size());
+  cv::parallel_for_(cv::Range(0, static_cast<int>(bolts.size())), [&](const cv::Range& range) {
+    for (int i = range.start; i < range.end; ++i) {
+      try {
+        measured[i] = measure(bolts[i]);
+      } catch (...) {
+        failures[i] = std::current_exception();
+      }
+    }
+  });
+  for (std::size_t i = 0; i < bolts.size(); ++i) {
+    if (failures[i]) std::rethrow_exception(failures[i]);
+    if (measured[i]) out.detections.push_back(std::move(*measured[i]));
   }
   out.times.refine = clock.lap();
 

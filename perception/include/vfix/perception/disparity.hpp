@@ -27,7 +27,7 @@ struct DisparityConfig {
   int speckle_range = 1;        ///< [px]
   int max_lr_difference = 1;    ///< left-right check [px]; < 0 disables it
   int pre_filter_cap = 63;
-  bool pad_left_border = true;  ///< Match the leftmost num_disparities columns too.
+  bool pad_left_border = true;  ///< Match the leftmost columns too (from min_disparity on; left of it nothing can match).
   /// Throws std::invalid_argument naming the field.
   void validate() const;
 };

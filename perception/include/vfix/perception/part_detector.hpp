@@ -30,10 +30,12 @@ struct Detection {
   int support = 0;                                   ///< Points (bolts) or pixels (fixture) behind it.
 };
 
-/// Wall time of each stage [ms] of one frame.
+/// Wall time of each stage [ms] of one frame, and of the whole frame: less than the stages' sum,
+/// since the colour search runs beside the cloud and the table fit.
 struct StageTimes {
   double rectify = 0, disparity = 0, cloud = 0, plane = 0, cut = 0, clusters = 0, colour = 0, refine = 0, cad = 0;
-  double total() const { return rectify + disparity + cloud + plane + cut + clusters + colour + refine + cad; }
+  double wall = 0;
+  double total() const { return wall; }
 };
 
 struct FrameResult {
