@@ -23,6 +23,9 @@ std::optional<Vector3d> TablePlane::intersect(const Vector3d& o, const Vector3d&
 
 namespace {
 
+constexpr double kUpperLayer = 0.3;  // of the top slab, below the top height
+constexpr double kMostPull = 0.0008;  // [m]: more than the near half's pull on the centre
+
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
   const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())));
@@ -56,23 +59,33 @@ std::optional<TopFace> measure_top_face(const std::vector<Vector3d>& points, con
     f.height = percentile(near_top, 0.5);
   }
   Vector3d sum = Vector3d::Zero();
-  std::vector<double> along_e1, along_e2;
+  std::vector<double> slab_e1, slab_e2, upper_e1, upper_e2;
   for (std::size_t k = 0; k < points.size(); ++k) {
     if (std::abs(heights[k] - f.height) > cfg.bolt_top_slab_m) continue;
     sum += points[k];
-    along_e1.push_back(points[k].dot(table.e1));
-    along_e2.push_back(points[k].dot(table.e2));
+    slab_e1.push_back(points[k].dot(table.e1));
+    slab_e2.push_back(points[k].dot(table.e2));
+    if (heights[k] >= f.height - kUpperLayer * cfg.bolt_top_slab_m) {
+      upper_e1.push_back(slab_e1.back());
+      upper_e2.push_back(slab_e2.back());
+    }
     ++f.support;
   }
   if (f.support < 4) return std::nullopt;
   const Vector3d centroid = sum / f.support;
   // The centre is midway between the face's edges (a head is centrally symmetric), not its
-  // centroid: in a tilted view the top of the head's near side falls inside the slab too and
-  // would pull a centroid towards the camera.
-  constexpr double kEdge = 0.03;
-  const Eigen::Vector2d mid(0.5 * (percentile(along_e1, kEdge) + percentile(along_e1, 1 - kEdge)),
-                            0.5 * (percentile(along_e2, kEdge) + percentile(along_e2, 1 - kEdge)));
-  f.centre = table.point(mid, f.height);
+  // centroid, which the near side's extra points pull towards the camera. The edges are taken
+  // from the face's upper layer: in a tilted view the chamfer and the top of the side of the
+  // head's near half fall in the slab's lower part, and not those of its far half. Fewer points
+  // make that estimate noisier, so where it strays from the whole slab's by more than any such
+  // pull, the whole slab's is kept.
+  auto midway = [](const std::vector<double>& a, const std::vector<double>& b) {
+    constexpr double kEdge = 0.03;
+    return Eigen::Vector2d(0.5 * (percentile(a, kEdge) + percentile(a, 1 - kEdge)), 0.5 * (percentile(b, kEdge) + percentile(b, 1 - kEdge)));
+  };
+  const Eigen::Vector2d slab_mid = midway(slab_e1, slab_e2);
+  const Eigen::Vector2d upper_mid = upper_e1.size() >= 4 ? midway(upper_e1, upper_e2) : slab_mid;
+  f.centre = table.point((upper_mid - slab_mid).norm() <= kMostPull ? upper_mid : slab_mid, f.height);
   // Sizes as twice the 95th percentile of the distance from the centre: a few stray matches at a
   // silhouette do not make a head look wider.
   const Eigen::Vector2d c2 = table.coords(centroid);
@@ -162,8 +175,10 @@ bool has_bolt_size(const TopFace& t, const DetectorConfig& c, double slack) {
          t.extent <= c.bolt_max_head_m * slack && t.shoulder <= c.bolt_max_head_m * slack;
 }
 
+bool widens_below_top(const TopFace& t, const DetectorConfig& c) { return t.shoulder > c.bolt_max_shoulder_ratio * t.extent; }
+
 bool looks_like_bolt(const TopFace& t, const DetectorConfig& c) {
-  return has_bolt_size(t, c) && t.shoulder <= c.bolt_max_shoulder_ratio * t.extent;
+  return has_bolt_size(t, c) && !widens_below_top(t, c);
 }
 
 }  // namespace vfix::perception

@@ -70,9 +70,13 @@ std::optional<TopFace> measure_top_face(const std::vector<Eigen::Vector3d>& poin
 /// reduced resolution.
 bool has_bolt_size(const TopFace& top, const DetectorConfig& config, double slack = 1.0);
 
-/// The whole shape test of a bolt on a sharp measurement: its size, and no much wider just below
-/// its top than the top itself (a ball or a dome has a small flat-looking cap but widens quickly
-/// below it; on the coarse grid a head's small top face can look as narrow).
+/// Whether the part is much wider just below its top than the top itself: a ball or a dome has a
+/// small flat-looking cap but widens quickly below it; a head does not. Only meaningful when the
+/// top face is measured sharp and whole (on the coarse grid, or with stereo holes in the top, a
+/// head's top looks as narrow).
+bool widens_below_top(const TopFace& top, const DetectorConfig& config);
+
+/// The whole shape test of a bolt on a sharp measurement: its size, and not widening below its top.
 bool looks_like_bolt(const TopFace& top, const DetectorConfig& config);
 
 }  // namespace vfix::perception

@@ -115,9 +115,10 @@ struct PartDetector::Impl {
 
   Impl(const StereoCalibration& c, const DetectorConfig& config) : calib(c), cfg(config), rectifier(c) {
     cfg.validate();
-    // RANSAC on a sparse strided cloud meets collinear samples now and then: PCL's warning for
-    // each is noise on the console, not news.
-    pcl::console::setVerbosityLevel(pcl::console::L_ERROR);
+    // RANSAC on a sparse strided cloud meets collinear samples now and then, and PCL 1.13 reports
+    // each at its error level: noise on the console, not news. Every PCL call here is checked by
+    // its result instead (the plane's coefficients and inliers, the cloud writer's status).
+    pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
     for (const auto& [cls, model] : cfg.cad_models) {
       CadEntry e;
       e.mesh = std::make_shared<const constraints::TriangleMesh>(constraints::load_triangle_mesh(model.file, model.scale));
@@ -629,10 +630,15 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
       const auto fine_top = measure_top_face(near_top, table, cfg);
       if (fine_top && fine_top->support >= coarse_top.support) {
         // One point per pixel here: a textured flat top is nearly full, while a textureless box
-        // whose few matches happen to make a head-sized top is mostly empty.
+        // whose few matches happen to make a head-sized top is mostly empty. A top with holes
+        // looks narrower than it is, so only a well-filled one is compared with its flanks (a
+        // ball's cap is dense: 1.0; a far M8 head matched at 0.47 measured 1.5 times narrower
+        // than its flanks).
+        constexpr double kTopWidthTrustedFill = 0.6;
         const double top_px = f * fine_top->extent / (T_camera_base * fine_top->centre).z();
         const double fill = fine_top->support / (0.25 * M_PI * top_px * top_px);
-        accepted = looks_like_bolt(*fine_top, cfg) && fill >= cfg.bolt_min_top_fill;
+        accepted = has_bolt_size(*fine_top, cfg) && fill >= cfg.bolt_min_top_fill &&
+                   (fill < kTopWidthTrustedFill || !widens_below_top(*fine_top, cfg));
         det.p_base = fine_top->centre;
         det.support = fine_top->support;
         top_extent_m = fine_top->extent;
