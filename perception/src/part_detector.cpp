@@ -170,6 +170,9 @@ struct PartDetector::Impl {
     const int radius_px = static_cast<int>(std::ceil(f * radius_m / p.z())), margin = 20 + radius_px;
     const cv::Size size = calib.left.image_size;
     if (u < margin || v < margin || u >= size.width - margin || v >= size.height - margin) return false;
+    // The right camera must see it whole too: the detector drops a head that either camera sees
+    // only in part, so such a part's absence is no miss.
+    if (u - fb() / p.z() < margin) return false;
     if (self_mask.empty()) return true;
     // Clear of the self filter: the part's square around its centre holds no masked pixel.
     const cv::Rect part(u - radius_px, v - radius_px, 2 * radius_px + 1, 2 * radius_px + 1);

@@ -78,8 +78,8 @@ class PartDetector {
   const DetectorConfig& config() const;
 
   /// Whether a part at p_base, of this radius around it [m], should show whole in the next frame
-  /// taken from T_base_camera: inside the left image (20 px from its edges), within the depth
-  /// range and clear of the self filter. A tracker counts a miss only for such parts (an
+  /// taken from T_base_camera: inside the left image (20 px from its edges) and the right one,
+  /// within the depth range and clear of the self filter. A tracker counts a miss only for such parts (an
   /// eye-in-hand camera looks away, and its gripper hides what it grasps).
   bool expects_to_see(const Eigen::Vector3d& p_base, const Eigen::Isometry3d& T_base_camera, double radius_m = 0.0) const;
 
