@@ -161,12 +161,18 @@ struct PartDetector::Impl {
     return mask;
   }
 
+  // The rectified left image's pixel of a point in the left optical frame (z > 0).
+  cv::Point2d pixel_of(const Vector3d& p_camera) const {
+    const double f = calib.focal_px();
+    return {f * p_camera.x() / p_camera.z() + calib.left.P(0, 2), f * p_camera.y() / p_camera.z() + calib.left.P(1, 2)};
+  }
+
   bool expects_to_see(const Vector3d& p_base, const Eigen::Isometry3d& T, double radius_m) const {
     const Vector3d p = T.inverse() * p_base;
     if (!(p.z() >= cfg.min_depth_m && p.z() <= cfg.max_depth_m)) return false;
     const double f = calib.focal_px();
-    const int u = static_cast<int>(std::lround(f * p.x() / p.z() + calib.left.P(0, 2)));
-    const int v = static_cast<int>(std::lround(f * p.y() / p.z() + calib.left.P(1, 2)));
+    const cv::Point2d px = pixel_of(p);
+    const int u = static_cast<int>(std::lround(px.x)), v = static_cast<int>(std::lround(px.y));
     const int radius_px = static_cast<int>(std::ceil(f * radius_m / p.z())), margin = 20 + radius_px;
     const cv::Size size = calib.left.image_size;
     if (u < margin || v < margin || u >= size.width - margin || v >= size.height - margin) return false;
@@ -242,17 +248,10 @@ struct PartDetector::Impl {
   // Whether a disk of this radius around p_camera lies inside both rectified images.
   bool whole_in_both_images(const Vector3d& p_camera, double radius_m) const {
     if (!(p_camera.z() > 0)) return false;
-    const double f = calib.focal_px(), r = f * radius_m / p_camera.z(), disparity = fb() / p_camera.z();
-    const double u = f * p_camera.x() / p_camera.z() + calib.left.P(0, 2), v = f * p_camera.y() / p_camera.z() + calib.left.P(1, 2);
+    const double r = calib.focal_px() * radius_m / p_camera.z(), disparity = fb() / p_camera.z();
+    const cv::Point2d px = pixel_of(p_camera);
     const cv::Size size = calib.left.image_size;
-    return u - disparity - r >= 0 && u + r <= size.width - 1 && v - r >= 0 && v + r <= size.height - 1;
-  }
-
-  // The pixel a base-frame point projects to in the rectified left image.
-  cv::Point2d project(const Eigen::Isometry3d& T, const Vector3d& p_base) const {
-    const Vector3d p = T.inverse() * p_base;
-    const double f = calib.focal_px();
-    return {f * p.x() / p.z() + calib.left.P(0, 2), f * p.y() / p.z() + calib.left.P(1, 2)};
+    return px.x - disparity - r >= 0 && px.x + r <= size.width - 1 && px.y - r >= 0 && px.y + r <= size.height - 1;
   }
 
   // Whether the image there is the edge of what the camera sees of the scene: near the image's
@@ -290,6 +289,7 @@ struct PartDetector::Impl {
     if (!(m.m00 > 0)) return std::nullopt;
 
     const bool cut = blob.touches_border || (!self_mask_grown.empty() && cv::countNonZero(self_mask_grown & grown_mask) > 0);
+    const Eigen::Isometry3d T_camera_base = T.inverse();
     std::vector<FootprintEdge> edges;
     for (std::size_t i = 0; i < footprint.size(); ++i) {
       const cv::Point2f& a = footprint[i];
@@ -297,8 +297,8 @@ struct PartDetector::Impl {
       FootprintEdge e{Eigen::Vector2d(a.x, a.y) / 1000.0, Eigen::Vector2d(b.x, b.y) / 1000.0, true};
       if (cut) {  // an edge the view's border draws, at the top's height or the table's, is no outline
         const Eigen::Vector2d mid = 0.5 * (e.a + e.b);
-        e.silhouette = !at_edge_of_view(project(T, table.point(mid, cfg.fixture_height_m))) &&
-                       !at_edge_of_view(project(T, table.point(mid, 0.0)));
+        e.silhouette = !at_edge_of_view(pixel_of(T_camera_base * table.point(mid, cfg.fixture_height_m))) &&
+                       !at_edge_of_view(pixel_of(T_camera_base * table.point(mid, 0.0)));
       }
       edges.push_back(e);
     }
