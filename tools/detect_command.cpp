@@ -161,7 +161,7 @@ std::function<int()> add_detect_command(CLI::App& app) {
         ++found[r.detections[i].class_name];
       }
       const auto& t = r.times;
-      const double total = t.total() + tracking_ms;
+      const double total = t.wall + tracking_ms;
       timing << frame.stamp_s << "," << t.rectify << "," << t.disparity << "," << t.cloud << "," << t.plane << ","
              << t.colour << "," << t.cut << "," << t.clusters << "," << t.refine << "," << t.cad << "," << tracking_ms << ","
              << total << "\n";

@@ -52,7 +52,7 @@ TEST(FitKnownRectangle, AWholeFootprintGivesItsCentreAndLongSide) {
 TEST(FitKnownRectangle, AFootprintHalfOutOfViewIsCompletedFromItsSize) {
   const Vector2d centre(0.52, -0.03);
   for (const double yaw : {-1.2, -0.3, 0.0, 0.7, 1.5}) {
-    // Cut through the middle, across the long side: the short side and its neighbours remain.
+    // Cut by a line 4 mm past the centre: whatever the yaw, the outline left fixes the rectangle.
     const auto corners = rectangle(centre, yaw, kLength, kWidth);
     const auto fit = fit_known_rectangle(clipped(corners, Vector2d(1, 0.2).normalized(), Vector2d(1, 0.2).normalized().dot(centre) + 0.004),
                                          kLength, kWidth, kTolerance);

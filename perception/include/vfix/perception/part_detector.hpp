@@ -35,7 +35,6 @@ struct Detection {
 struct StageTimes {
   double rectify = 0, disparity = 0, cloud = 0, plane = 0, cut = 0, clusters = 0, colour = 0, refine = 0, cad = 0;
   double wall = 0;
-  double total() const { return wall; }
 };
 
 struct FrameResult {
