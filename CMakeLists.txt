@@ -44,10 +44,16 @@ set(VFIX_OPENCV_DATA "/usr/share/doc/opencv-doc/examples/data" CACHE PATH
 
 enable_testing()
 
-add_subdirectory(tests/support)
+# In dependency order; each module's CMakeLists.txt says what it holds and what it may use.
+add_subdirectory(core)
+add_subdirectory(devices)
 add_subdirectory(constraints)
+add_subdirectory(tests/support)
 add_subdirectory(perception)
+add_subdirectory(pipeline)
 add_subdirectory(drivers)
 add_subdirectory(teleop)
+add_subdirectory(sim)
+add_subdirectory(live)
 add_subdirectory(tools)
 add_subdirectory(tests)

@@ -15,7 +15,7 @@ add_library(vfix_perception
 add_library(vfix::perception ALIAS vfix_perception)
 target_include_directories(vfix_perception PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(vfix_perception
-  PUBLIC opencv_core Eigen3::Eigen vfix::constraints
+  PUBLIC opencv_core Eigen3::Eigen vfix::constraints_types
   PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d yaml-cpp
           pcl_common pcl_filters pcl_search pcl_kdtree pcl_sample_consensus pcl_segmentation pcl_io pcl_io_ply
           pcl_features pcl_registration)
@@ -38,7 +38,8 @@ vfix_test(test_perception
     test/test_part_tracker.cpp
     test/test_geometry.cpp
     test/test_colour_part.cpp
-  LIBS vfix::perception vfix_test_support opencv_imgproc opencv_imgcodecs opencv_calib3d)
+  LIBS vfix::perception vfix::constraints vfix_test_support opencv_imgproc opencv_imgcodecs opencv_calib3d
+  LABELS unit)
 target_include_directories(test_perception PRIVATE src)  # the internal geometry has its own test
 # Real images shipped by Debian's opencv-doc (installed by scripts/install-deps.sh).
 target_compile_definitions(test_perception PRIVATE VFIX_OPENCV_DATA="${VFIX_OPENCV_DATA}"

@@ -1,7 +1,8 @@
 # End-to-end tests: the vfix program run as a user runs it.
 vfix_test(test_cli
   SOURCES test_cli_force.cpp test_cli_perception.cpp test_cli_detect.cpp test_cli_teleop.cpp
-  LIBS vfix::constraints vfix::perception vfix_test_support octomap nlohmann_json::nlohmann_json)
+  LIBS vfix::constraints vfix::perception vfix_test_support octomap nlohmann_json::nlohmann_json
+  LABELS e2e)
 target_include_directories(test_cli SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_compile_definitions(test_cli PRIVATE VFIX_BINARY="$<TARGET_FILE:vfix>"
                                             VFIX_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
@@ -13,7 +14,8 @@ add_dependencies(test_cli vfix)
 vfix_test(test_cli_live
   SOURCES test_cli_live.cpp
   LIBS vfix_test_support nlohmann_json::nlohmann_json
-  PROPERTIES RESOURCE_LOCK gige_loopback)
+  PROPERTIES RESOURCE_LOCK gige_loopback
+  LABELS e2e)
 target_compile_definitions(test_cli_live PRIVATE VFIX_BINARY="$<TARGET_FILE:vfix>"
                                                  VFIX_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
                                                  VFIX_FAKE_DHD="$<TARGET_FILE:fake_dhd>")

@@ -1,6 +1,8 @@
 // `vfix detect` end to end on the bundled datasets: the accuracy the perception issue asks for.
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -80,30 +82,88 @@ TEST_P(BundledDataset, FindsEveryPartWithinTheIssuesErrors) {
 
 // In every bundled dataset bolt 1 is moved before a later frame: its track jumps with it, the
 // other parts keep their ids over all frames.
+struct Sighting {
+  int id = 0;
+  std::string class_name;
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+};
+
+// stamp -> rows of a CSV with columns stamp,id,class,x,y,z (parts.csv and ground_truth.csv).
+std::map<double, std::vector<Sighting>> read_sightings(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  std::string row;
+  std::getline(in, row);
+  std::map<double, std::vector<Sighting>> by_stamp;
+  while (std::getline(in, row)) {
+    std::istringstream line(row);
+    std::string stamp, id, cls, x, y, z;
+    std::getline(line, stamp, ',');
+    std::getline(line, id, ',');
+    std::getline(line, cls, ',');
+    std::getline(line, x, ',');
+    std::getline(line, y, ',');
+    std::getline(line, z, ',');
+    by_stamp[std::stod(stamp)].push_back({std::stoi(id), cls, Eigen::Vector3d(std::stod(x), std::stod(y), std::stod(z))});
+  }
+  return by_stamp;
+}
+
+const Sighting* nearest(const std::vector<Sighting>& rows, const Eigen::Vector3d& p) {
+  const Sighting* best = nullptr;
+  for (const Sighting& s : rows)
+    if (!best || (s.p - p).norm() < (best->p - p).norm()) best = &s;
+  return best;
+}
+
 TEST_P(BundledDataset, TrackIdsAreStableAndFollowAMovedBolt) {
   const std::string dataset = std::string(VFIX_DATA_DIR) + "/datasets/" + GetParam();
   const auto out = std::filesystem::temp_directory_path() / ("vfix_track_" + GetParam());
   const auto r = run_vfix("detect " + dataset + " --out " + out.string() + " --no-images");
   ASSERT_EQ(r.status, 0) << r.out;
-  std::ifstream parts(out / "parts.csv");
-  std::string row;
-  std::getline(parts, row);
-  std::map<double, std::map<int, std::string>> ids_by_stamp;  // stamp -> track id -> class
-  while (std::getline(parts, row)) {
-    std::istringstream in(row);
-    std::string stamp, id, cls;
-    std::getline(in, stamp, ',');
-    std::getline(in, id, ',');
-    std::getline(in, cls, ',');
-    ids_by_stamp[std::stod(stamp)][std::stoi(id)] = cls;
+  const auto found = read_sightings(out / "parts.csv");
+  const auto truth = read_sightings(std::filesystem::path(dataset) / "ground_truth.csv");
+  ASSERT_GE(found.size(), 3u);
+  ASSERT_EQ(found.begin()->first, truth.begin()->first);
+  ASSERT_EQ(found.rbegin()->first, truth.rbegin()->first);
+
+  // The bolt the dataset moves: the ground-truth part farthest from where it started.
+  const auto& truth_first = truth.begin()->second;
+  const auto& truth_last = truth.rbegin()->second;
+  const Sighting* moved = nullptr;
+  double moved_by = 0;
+  for (const Sighting& a : truth_first)
+    for (const Sighting& b : truth_last)
+      if (a.id == b.id && (b.p - a.p).norm() > moved_by) {
+        moved_by = (b.p - a.p).norm();
+        moved = &b;
+      }
+  ASSERT_NE(moved, nullptr);
+  ASSERT_GT(moved_by, 0.01) << "the dataset moves a bolt between its first and last frame";
+  const Eigen::Vector3d moved_from = [&] {
+    for (const Sighting& a : truth_first)
+      if (a.id == moved->id) return a.p;
+    return Eigen::Vector3d(Eigen::Vector3d::Zero());
+  }();
+
+  // Every part that stayed keeps its track id from the first frame to the last.
+  const auto& first = found.begin()->second;
+  const auto& last = found.rbegin()->second;
+  for (const Sighting& a : truth_first) {
+    if (a.id == moved->id) continue;
+    const Sighting* f0 = nearest(first, a.p);
+    const Sighting* f1 = nearest(last, a.p);
+    ASSERT_TRUE(f0 && f1);
+    ASSERT_LT((f0->p - a.p).norm(), 0.003) << "part " << a.id << " not found in the first frame";
+    ASSERT_LT((f1->p - a.p).norm(), 0.003) << "part " << a.id << " not found in the last frame";
+    EXPECT_EQ(f0->id, f1->id) << "part " << a.id << " changed track id";
   }
-  ASSERT_GE(ids_by_stamp.size(), 3u);
-  const auto& first = ids_by_stamp.begin()->second;
-  const auto& second = std::next(ids_by_stamp.begin())->second;
-  EXPECT_EQ(first, second) << "the same parts under the same ids in frames 0 and 1";
-  int kept = 0;
-  for (const auto& [id, cls] : ids_by_stamp.rbegin()->second) kept += first.count(id);
-  EXPECT_GE(kept, static_cast<int>(first.size()) - 1) << "at most the moved bolt changes id";
+  // The moved bolt is tracked where it went, and nothing is left where it was.
+  const Sighting* there = nearest(last, moved->p);
+  ASSERT_NE(there, nullptr);
+  EXPECT_LT((there->p - moved->p).norm(), 0.003) << "the moved bolt is not tracked at its new place";
+  EXPECT_EQ(there->class_name, "bolt");
+  const Sighting* left_behind = nearest(last, moved_from);
+  EXPECT_GT((left_behind->p - moved_from).norm(), 0.01) << "a track stayed where the bolt was";
 }
 
 INSTANTIATE_TEST_SUITE_P(Data, BundledDataset, ::testing::Values("table_a", "close_b", "tilted_c"));

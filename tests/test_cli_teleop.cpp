@@ -113,7 +113,11 @@ TEST(CliTeleop, PickAndPlaceWithFixturesSucceedsAsInThePaper) {
 
 // The hardest channel: 100 ms delay and 10 % loss each way. Passivity is what must hold
 // (recomputed from the log); the camera runs at 10 Hz to keep the test short.
-TEST(CliTeleop, StaysPassiveUnderDelayAndLoss) {
+// Guaranteed under delay and loss: passivity from the log (the net energy delivered to the operator
+// never exceeds both tanks' initial budget), finite forces within the device limit, and a channel
+// that only loses energy. Not guaranteed: the tanks' lower bound. Under delay the tanks may end a
+// cycle below H_min by the margins asserted here (see the comment below); docs/teleop.md says so.
+TEST(CliTeleop, PassiveUnderDelayAndLossWhileTanksMayDipBelowHMinByStatedMargins) {
   const fs::path dir = out_dir("delay");
   const RunResult r =
       run_vfix("teleop --sim --lockstep --seed 2 --delay-ms 100 --loss 0.1 --camera-hz 10 --no-plots --out " + dir.string());

@@ -161,13 +161,13 @@ std::function<int()> add_detect_command(CLI::App& app) {
         ++found[r.detections[i].class_name];
       }
       const auto& t = r.times;
-      const double total = t.wall + tracking_ms;
-      timing << frame.stamp_s << "," << t.rectify << "," << t.disparity << "," << t.cloud << "," << t.plane << ","
-             << t.colour << "," << t.cut << "," << t.clusters << "," << t.refine << "," << t.cad << "," << tracking_ms << ","
+      const double total = t.wall_ms + tracking_ms;
+      timing << frame.stamp_s << "," << t.rectify_ms << "," << t.disparity_ms << "," << t.cloud_ms << "," << t.plane_ms << ","
+             << t.colour_ms << "," << t.cut_ms << "," << t.clusters_ms << "," << t.refine_ms << "," << t.cad_ms << "," << tracking_ms << ","
              << total << "\n";
       for (const auto& [name, ms] : std::initializer_list<std::pair<const char*, double>>{
-               {"rectify", t.rectify}, {"disparity", t.disparity}, {"cloud", t.cloud}, {"plane", t.plane},
-               {"colour", t.colour}, {"cut", t.cut}, {"clusters", t.clusters}, {"refine", t.refine}, {"cad", t.cad},
+               {"rectify", t.rectify_ms}, {"disparity", t.disparity_ms}, {"cloud", t.cloud_ms}, {"plane", t.plane_ms},
+               {"colour", t.colour_ms}, {"cut", t.cut_ms}, {"clusters", t.clusters_ms}, {"refine", t.refine_ms}, {"cad", t.cad_ms},
                {"tracking", tracking_ms}, {"total", total}}) {
         stage_ms[name].push_back(ms);
       }

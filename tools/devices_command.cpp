@@ -4,7 +4,7 @@
 #include <string>
 
 #include "commands.hpp"
-#include "vfix/teleop/live/live_session.hpp"
+#include "vfix/live/live_session.hpp"
 
 namespace vfix::tools {
 
@@ -17,8 +17,8 @@ std::function<int()> add_devices_command(CLI::App& app) {
       "closes it at zero force. Exit status: the number of devices that failed.");
   cmd->add_option("--config", *config, "live.yaml")->required()->check(CLI::ExistingFile);
   return [config]() {
-    const teleop::live::LiveConfig c = teleop::live::load_live_config(*config);
-    return teleop::live::probe_devices(c, std::cout);
+    const live::LiveConfig c = live::load_live_config(*config);
+    return live::probe_devices(c, std::cout);
   };
 }
 

@@ -4,7 +4,7 @@
 
 #include "commands.hpp"
 #include "vfix/constraints/mesh_shapes.hpp"
-#include "vfix/drivers/sim_scene.hpp"
+#include "vfix/sim/scene.hpp"
 
 namespace vfix::tools {
 
@@ -15,8 +15,8 @@ std::function<int()> add_export_models_command(CLI::App& app) {
   cmd->add_option("--out", *out, "Output folder")->required();
   return [out]() {
     std::filesystem::create_directories(*out);
-    const drivers::SimBolt bolt;  // M10 x 40 as the simulated world's default bolt
-    const drivers::SimFixture fixture;
+    const sim::SimBolt bolt;  // M10 x 40 as the simulated world's default bolt
+    const sim::SimFixture fixture;
     const std::string bolt_path = (std::filesystem::path(*out) / "bolt_m10x40.stl").string();
     const std::string fixture_path = (std::filesystem::path(*out) / "fixture_block.stl").string();
     constraints::save_triangle_mesh(constraints::make_hex_bolt(bolt.shank_radius_m, 0.040 - bolt.head_height_m,

@@ -9,8 +9,8 @@
 #include <stdexcept>
 
 #include "commands.hpp"
-#include "vfix/drivers/sim_scene.hpp"
-#include "vfix/drivers/sim_stereo_camera.hpp"
+#include "vfix/sim/scene.hpp"
+#include "vfix/sim/stereo_camera.hpp"
 #include "vfix/perception/dataset.hpp"
 
 namespace vfix::tools {
@@ -22,7 +22,7 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     bool keep_scene = false;
     unsigned seed = 1;
     double distance_min = 0.3, distance_max = 0.7, tilt_max_deg = 30.0, jitter_m = 0.01, jitter_deg = 2.0;
-    drivers::StereoRigSpec rig;
+    sim::StereoRigSpec rig;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("render-dataset", "Render a stereo dataset of a random table scene with ground truth");
@@ -58,12 +58,12 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     fs::create_directories(out / "images");
     std::mt19937 rng(o->seed);
     auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
-    const drivers::SceneRandomization randomization;
-    drivers::SimScene scene = drivers::random_scene(randomization, rng);
+    const sim::SceneRandomization randomization;
+    sim::SimScene scene = sim::random_scene(randomization, rng);
     // The MJCF, meshes and textures go to a scratch folder unless asked for: a dataset stays small.
     const fs::path scene_dir = o->keep_scene ? out / "scene" : fs::temp_directory_path() / ("vfix_scene_" + std::to_string(o->seed));
-    const std::string xml = drivers::write_scene_mjcf(scene, o->rig.width, o->rig.height, o->rig.fovy_deg, scene_dir.string());
-    drivers::SimStereoCamera camera(xml, o->rig);
+    const std::string xml = sim::write_scene_mjcf(scene, o->rig.width, o->rig.height, o->rig.fovy_deg, scene_dir.string());
+    sim::SimStereoCamera camera(xml, o->rig);
     const auto calib = o->rig.calibration();
     perception::write_ros_camera_info(calib.left, (out / "calib" / "left.yaml").string());
     perception::write_ros_camera_info(calib.right, (out / "calib" / "right.yaml").string());
@@ -76,8 +76,8 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     std::vector<perception::GroundTruthPart> truth;
     for (int k = 0; k < o->frames; ++k) {
       if (k == o->move_at && !scene.bolts.empty()) {
-        if (!drivers::relocate_bolt(&scene, 0, randomization, rng)) throw std::runtime_error("render-dataset: no room to move a bolt");
-        const drivers::SimBolt& b = scene.bolts[0];
+        if (!sim::relocate_bolt(&scene, 0, randomization, rng)) throw std::runtime_error("render-dataset: no room to move a bolt");
+        const sim::SimBolt& b = scene.bolts[0];
         camera.set_body_pose("bolt" + std::to_string(b.id),
                              Eigen::Translation3d(b.p_bottom_base) * Eigen::AngleAxisd(b.yaw_rad, Eigen::Vector3d::UnitZ()));
       }
@@ -85,7 +85,7 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
       const double j = k == 0 ? 0.0 : 1.0;
       const Eigen::Vector3d aim = target + j * Eigen::Vector3d(uniform(-o->jitter_m, o->jitter_m), uniform(-o->jitter_m, o->jitter_m), 0);
       const double deg = M_PI / 180.0;
-      const Eigen::Isometry3d T_base_camera = drivers::look_at_from_above(
+      const Eigen::Isometry3d T_base_camera = sim::look_at_from_above(
           aim, distance + j * uniform(-o->jitter_m, o->jitter_m),
           std::max(0.0, tilt + j * uniform(-o->jitter_deg, o->jitter_deg) * deg), yaw + j * uniform(-o->jitter_deg, o->jitter_deg) * deg);
       cv::Mat left, right;
@@ -103,7 +103,7 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
       }
       frame.T_base_camera = T_base_camera;
       frames.push_back(frame);
-      const auto seen = drivers::ground_truth_in_view(scene, o->rig, T_base_camera, frame.stamp_s);
+      const auto seen = sim::ground_truth_in_view(scene, o->rig, T_base_camera, frame.stamp_s);
       truth.insert(truth.end(), seen.begin(), seen.end());
       std::cerr << "\rrender-dataset: frame " << k + 1 << "/" << o->frames << std::flush;
     }

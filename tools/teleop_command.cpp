@@ -11,8 +11,8 @@
 
 #include "commands.hpp"
 #include "vfix/constraints/fixture_set.hpp"
-#include "vfix/teleop/live/live_session.hpp"
-#include "vfix/teleop/sim/experiment.hpp"
+#include "vfix/live/live_session.hpp"
+#include "vfix/sim/experiment.hpp"
 
 namespace vfix::tools {
 
@@ -28,8 +28,8 @@ struct Options {
   double delay_ms = 0, loss = 0, camera_hz = 30, max_duration_s = 40, force_scale = 1.0, position_scale = 4.5;
 };
 
-teleop::sim::ExperimentConfig experiment(const Options& o, unsigned seed, bool fixtures, const std::string& out) {
-  teleop::sim::ExperimentConfig c;
+sim::ExperimentConfig experiment(const Options& o, unsigned seed, bool fixtures, const std::string& out) {
+  sim::ExperimentConfig c;
   c.seed = seed;
   c.lockstep = o.lockstep;
   c.delay_s = o.delay_ms / 1000.0;
@@ -48,7 +48,7 @@ teleop::sim::ExperimentConfig experiment(const Options& o, unsigned seed, bool f
   return c;
 }
 
-void print_summary(const teleop::sim::TrialSummary& s, const std::string& out) {
+void print_summary(const sim::TrialSummary& s, const std::string& out) {
   std::printf("success: %s (bolt %d%s)\n", s.success ? "yes" : "no", s.target_bolt, s.fixtures ? "" : ", no fixtures");
   std::printf("grasp_time_s: %.2f\nplace_time_s: %.2f\nduration_s: %.2f\npath_length_m: %.3f\n", s.grasp_time_s,
               s.place_time_s, s.duration_s, s.path_length_m);
@@ -90,7 +90,7 @@ int run_trials(const Options& o) {
     const unsigned seed = o.seed + static_cast<unsigned>(i);
     for (const bool fixtures : {true, false}) {
       const std::string dir = (fs::path(o.out) / ("seed" + std::to_string(seed) + (fixtures ? "_vf" : "_novf"))).string();
-      const teleop::sim::TrialSummary s = teleop::sim::run_trial(experiment(o, seed, fixtures, dir));
+      const sim::TrialSummary s = sim::run_trial(experiment(o, seed, fixtures, dir));
       Totals& t = fixtures ? with : without;
       ++t.n;
       t.success += s.success;
@@ -165,20 +165,20 @@ std::function<int()> add_teleop_command(CLI::App& app) {
   return [o]() {
     if (!o->config.empty() && o->sim) throw std::runtime_error("teleop: --sim and --config exclude each other");
     if (!o->config.empty()) {
-      const teleop::live::LiveConfig config = teleop::live::load_live_config(o->config);
-      teleop::live::LiveOptions lo;
+      const live::LiveConfig config = live::load_live_config(o->config);
+      live::LiveOptions lo;
       lo.out_dir = o->out;
       lo.duration_s = o->duration_s;
       lo.progress = [](const std::string& m) { std::fprintf(stderr, "teleop: %s\n", m.c_str()); };
-      return teleop::live::run_live_session(config, lo);
+      return live::run_live_session(config, lo);
     }
     if (!o->sim) throw std::runtime_error("teleop: choose --sim (the simulated session) or --config live.yaml (devices)");
     if (o->trials > 0) return run_trials(*o);
     std::fprintf(stderr, "teleop: seed %u, %s%s, %s, delay %.0f ms, loss %.2f\n", o->seed, o->lockstep ? "lock-stepped" : "real time",
                  o->no_fixtures ? ", no fixtures" : "", o->scheme.c_str(), o->delay_ms, o->loss);
-    teleop::sim::ExperimentConfig c = experiment(*o, o->seed, !o->no_fixtures, o->out);
+    sim::ExperimentConfig c = experiment(*o, o->seed, !o->no_fixtures, o->out);
     c.progress = [](const std::string& m) { std::fprintf(stderr, "teleop: %s\n", m.c_str()); };
-    const teleop::sim::TrialSummary s = teleop::sim::run_trial(c);
+    const sim::TrialSummary s = sim::run_trial(c);
     print_summary(s, o->out);
     return 0;
   };

@@ -8,22 +8,56 @@
 #include <thread>
 
 #include "net/udp_socket.hpp"
-#include "vfix/drivers/stereo_source.hpp"
+#include "vfix/drivers/aravis_stereo.hpp"
 
 namespace vfix::drivers {
+
+
+namespace {
+struct PixelFormatName {
+  PixelFormat format;
+  const char* name;
+};
+constexpr PixelFormatName kPixelFormats[] = {{PixelFormat::kMono8, "Mono8"},       {PixelFormat::kBayerRG8, "BayerRG8"},
+                                             {PixelFormat::kBayerGR8, "BayerGR8"}, {PixelFormat::kBayerBG8, "BayerBG8"},
+                                             {PixelFormat::kBayerGB8, "BayerGB8"}, {PixelFormat::kRGB8, "RGB8"}};
+}  // namespace
+
+PixelFormat parse_pixel_format(const std::string& name) {
+  for (const auto& f : kPixelFormats)
+    if (name == f.name) return f.format;
+  throw std::invalid_argument("pixel_format '" + name + "' is not one of Mono8, BayerRG8, BayerGR8, BayerBG8, BayerGB8, RGB8");
+}
+
+const char* to_string(PixelFormat format) noexcept {
+  for (const auto& f : kPixelFormats)
+    if (format == f.format) return f.name;
+  return "?";
+}
+
+CameraTrigger parse_camera_trigger(const std::string& word) {
+  if (word == "none") return CameraTrigger::kNone;
+  if (word == "software") return CameraTrigger::kSoftware;
+  if (word == "hardware") return CameraTrigger::kHardware;
+  throw std::invalid_argument("trigger '" + word + "' is not one of none, software, hardware");
+}
+
+const char* to_string(CameraTrigger trigger) noexcept {
+  switch (trigger) {
+    case CameraTrigger::kNone: return "none";
+    case CameraTrigger::kSoftware: return "software";
+    case CameraTrigger::kHardware: return "hardware";
+  }
+  return "?";
+}
 
 void AravisStereoConfig::validate() const {
   auto fail = [](const std::string& m) { throw std::invalid_argument("aravis stereo: " + m); };
   if (left_id.empty() || right_id.empty()) fail("left_id and right_id must name the two cameras");
   if (left_id == right_id) fail("left_id and right_id name the same camera '" + left_id + "'");
-  static const char* formats[] = {"Mono8", "BayerRG8", "BayerGR8", "BayerBG8", "BayerGB8", "RGB8"};
-  bool known = false;
-  for (const char* f : formats) known = known || pixel_format == f;
-  if (!known) fail("pixel_format '" + pixel_format + "' is not one of Mono8, BayerRG8, BayerGR8, BayerBG8, BayerGB8, RGB8");
   if (width < 0 || height < 0) fail("width and height must be >= 0 (0: the sensor's)");
   if (!(exposure_us >= 0)) fail("exposure_us must be >= 0 (0: leave it)");
   if (!(frame_rate_hz > 0 && frame_rate_hz <= 200)) fail("frame_rate_hz must be in (0, 200]");
-  if (trigger != "none" && trigger != "software" && trigger != "hardware") fail("trigger must be none, software or hardware");
   if (!(pair_tolerance_s > 0)) fail("pair_tolerance_s must be > 0");
   if (buffers < 2) fail("buffers must be >= 2");
 }
@@ -91,18 +125,18 @@ struct Side {
       arv_camera_set_region(camera, 0, 0, c.width, c.height, &e);
       check(e, id, "cannot set the region to " + std::to_string(c.width) + "x" + std::to_string(c.height));
     }
-    arv_camera_set_pixel_format_from_string(camera, c.pixel_format.c_str(), &e);
-    check(e, id, "cannot set pixel format " + c.pixel_format);
+    arv_camera_set_pixel_format_from_string(camera, to_string(c.pixel_format), &e);
+    check(e, id, std::string("cannot set pixel format ") + to_string(c.pixel_format));
     if (c.exposure_us > 0) {
       arv_camera_set_exposure_time(camera, c.exposure_us, &e);
       check(e, id, "cannot set the exposure time");
     }
     arv_camera_set_acquisition_mode(camera, ARV_ACQUISITION_MODE_CONTINUOUS, &e);
     check(e, id, "cannot set continuous acquisition");
-    if (c.trigger == "software") {
+    if (c.trigger == CameraTrigger::kSoftware) {
       arv_camera_set_trigger(camera, "Software", &e);
       check(e, id, "cannot set a software trigger");
-    } else if (c.trigger == "hardware") {
+    } else if (c.trigger == CameraTrigger::kHardware) {
       arv_camera_set_trigger(camera, "Line1", &e);
       check(e, id, "cannot set the Line1 hardware trigger");
     } else {
@@ -120,7 +154,7 @@ struct Side {
 
   // Pops one buffer within timeout into `pending`; broken ones are counted and recycled, and so
   // are frames that arrived before `not_before_s` (a trigger's stale predecessors).
-  void fill(double timeout_s, double not_before_s, StereoSourceFigures* figures) {
+  void fill(double timeout_s, double not_before_s, devices::StereoSourceFigures* figures) {
     if (pending) return;
     ArvBuffer* b = arv_stream_timeout_pop_buffer(stream, static_cast<guint64>(std::max(0.0, timeout_s) * 1e6));
     if (!b) return;
@@ -139,7 +173,7 @@ struct Side {
   }
 };
 
-class AravisStereo final : public StereoSource {
+class AravisStereo final : public devices::StereoSource {
  public:
   explicit AravisStereo(const AravisStereoConfig& c) : config_(c) {
     left_.open(c, c.left_id);
@@ -147,9 +181,9 @@ class AravisStereo final : public StereoSource {
     next_trigger_s_ = net::now_s();
   }
 
-  bool next(StereoFrame& out, double timeout_s) override {
+  bool next(devices::StereoFrame& out, double timeout_s) override {
     const double deadline = net::now_s() + timeout_s;
-    const bool triggered = config_.trigger == "software";
+    const bool triggered = config_.trigger == CameraTrigger::kSoftware;
     double not_before_s = 0;  // system clock, as the buffers' timestamps
     if (triggered) {
       next_trigger_s_ = std::max(next_trigger_s_ + 1.0 / config_.frame_rate_hz, net::now_s());
@@ -189,44 +223,26 @@ class AravisStereo final : public StereoSource {
     return false;
   }
 
-  StereoSourceFigures figures() const override { return figures_; }
+  devices::StereoSourceFigures figures() const override { return figures_; }
   static void throw_error(GError*& e, const std::string& id) { check(e, id, "software trigger refused"); }
   std::string describe() const override {
-    return "aravis: left '" + config_.left_id + "', right '" + config_.right_id + "', " + config_.pixel_format + ", trigger " + config_.trigger;
+    return "aravis: left '" + config_.left_id + "', right '" + config_.right_id + "', " + to_string(config_.pixel_format) + ", trigger " + to_string(config_.trigger);
   }
 
  private:
   AravisStereoConfig config_;
   Side left_, right_;
-  StereoSourceFigures figures_;
+  devices::StereoSourceFigures figures_;
   double next_trigger_s_ = 0;
 };
 
 }  // namespace
 
-std::unique_ptr<StereoSource> open_aravis_stereo(const AravisStereoConfig& config) {
+std::unique_ptr<devices::StereoSource> open_aravis_stereo(const AravisStereoConfig& config) {
   config.validate();
   if (config.enable_fake_interface) arv_enable_interface("Fake");
   arv_update_device_list();
   return std::make_unique<AravisStereo>(config);
 }
-
-struct FakeGigECamera::Impl {
-  std::string serial;
-  ArvGvFakeCamera* camera = nullptr;
-};
-
-FakeGigECamera::FakeGigECamera(const std::string& serial) : impl_(std::make_unique<Impl>()) {
-  impl_->serial = serial;
-  impl_->camera = arv_gv_fake_camera_new("lo", serial.c_str());
-  if (!impl_->camera || !arv_gv_fake_camera_is_running(impl_->camera)) {
-    if (impl_->camera) g_object_unref(impl_->camera);
-    throw std::runtime_error("fake GigE camera '" + serial + "': cannot serve on the loopback interface 'lo'");
-  }
-}
-
-FakeGigECamera::~FakeGigECamera() { g_object_unref(impl_->camera); }
-
-std::string FakeGigECamera::id() const { return "Aravis-Fake-" + impl_->serial; }
 
 }  // namespace vfix::drivers

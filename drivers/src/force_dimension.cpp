@@ -14,7 +14,8 @@
 #include <thread>
 
 #include "net/udp_socket.hpp"
-#include "vfix/drivers/latest_value.hpp"
+#include "vfix/core/latest_value.hpp"
+#include "vfix/core/published_figures.hpp"
 
 namespace vfix::drivers {
 
@@ -121,10 +122,10 @@ struct ForceDimensionMaster::Impl {
   Sdk sdk;
   char id = -1;
   OpenDevice* registered = nullptr;
-  LatestValue<HandleSample> state_box;   // haptic thread -> loop
-  LatestValue<ForceCommand> force_box;   // loop -> haptic thread
+  core::LatestValue<HandleSample> state_box;   // haptic thread -> loop
+  core::LatestValue<ForceCommand> force_box;   // loop -> haptic thread
   std::atomic<bool> running{true};
-  PublishedFigures<ForceDimensionStats> figures;
+  core::PublishedFigures<ForceDimensionStats> figures;
   std::thread thread;
 
   void run() noexcept;
@@ -237,13 +238,13 @@ ForceDimensionMaster::~ForceDimensionMaster() {
   dlclose(s.library);
 }
 
-HapticState ForceDimensionMaster::read() noexcept {
-  HapticState out;
+devices::HapticState ForceDimensionMaster::read() noexcept {
+  devices::HapticState out;
   const HandleSample* s = impl_->state_box.latest();
   if (!s) return out;
   out.stamp_s = s->stamp_s;
-  out.p_m = Vector3d(s->p[0], s->p[1], s->p[2]);
-  out.v_m_s = Vector3d(s->v[0], s->v[1], s->v[2]);
+  out.p_master_handle_m = Vector3d(s->p[0], s->p[1], s->p[2]);
+  out.v_master_handle_m_s = Vector3d(s->v[0], s->v[1], s->v[2]);
   out.gripper_closure = s->closure;
   // A haptic thread that stopped delivering is as good as a lost device.
   out.valid = s->valid && net::now_s() - s->stamp_s <= 10.0 / impl_->config.haptic_rate_hz + 0.005;

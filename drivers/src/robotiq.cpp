@@ -16,7 +16,8 @@
 #include <thread>
 
 #include "net/udp_socket.hpp"
-#include "vfix/drivers/latest_value.hpp"
+#include "vfix/core/latest_value.hpp"
+#include "vfix/core/published_figures.hpp"
 
 namespace vfix::drivers {
 
@@ -46,11 +47,18 @@ Status decode_status(const std::uint16_t (&r)[3]) noexcept {
 
 }  // namespace robotiq
 
+ModbusTransport parse_modbus_transport(const std::string& word) {
+  if (word == "tcp") return ModbusTransport::kTcp;
+  if (word == "rtu") return ModbusTransport::kRtu;
+  throw std::invalid_argument("transport must be tcp or rtu, not '" + word + "'");
+}
+
+const char* to_string(ModbusTransport transport) noexcept { return transport == ModbusTransport::kTcp ? "tcp" : "rtu"; }
+
 void RobotiqConfig::validate() const {
   auto fail = [](const std::string& m) { throw std::invalid_argument("robotiq: " + m); };
-  if (transport != "tcp" && transport != "rtu") fail("transport must be tcp or rtu, not '" + transport + "'");
-  if (transport == "tcp" && (port <= 0 || port > 65535)) fail("port must be in 1..65535");
-  if (transport == "rtu" && (device.empty() || baud <= 0)) fail("rtu needs a device and a baud rate");
+  if (transport == ModbusTransport::kTcp && (port <= 0 || port > 65535)) fail("port must be in 1..65535");
+  if (transport == ModbusTransport::kRtu && (device.empty() || baud <= 0)) fail("rtu needs a device and a baud rate");
   if (slave_id < 1 || slave_id > 247) fail("slave_id must be in 1..247");
   if (!(speed >= 0 && speed <= 1 && force >= 0 && force <= 1)) fail("speed and force must be in [0, 1]");
   if (!(poll_hz >= 1 && poll_hz <= 500)) fail("poll_hz must be in [1, 500]");
@@ -64,7 +72,7 @@ struct GripperCommand {
 };
 
 std::string where(const RobotiqConfig& c) {
-  return c.transport == "tcp" ? "tcp " + c.host + ":" + std::to_string(c.port) : "rtu " + c.device;
+  return c.transport == ModbusTransport::kTcp ? "tcp " + c.host + ":" + std::to_string(c.port) : "rtu " + c.device;
 }
 
 }  // namespace
@@ -72,10 +80,10 @@ std::string where(const RobotiqConfig& c) {
 struct RobotiqGripper::Impl {
   RobotiqConfig config;
   modbus_t* ctx = nullptr;
-  LatestValue<GripperCommand> command_box;
-  LatestValue<GripperState> state_box;
+  core::LatestValue<GripperCommand> command_box;
+  core::LatestValue<GripperState> state_box;
   std::atomic<bool> running{true};
-  PublishedFigures<RobotiqFigures> figures;
+  core::PublishedFigures<RobotiqFigures> figures;
   std::thread thread;
 
   int to_byte(double x) const { return static_cast<int>(std::lround(std::clamp(x, 0.0, 1.0) * 255.0)); }
@@ -138,7 +146,7 @@ RobotiqGripper::RobotiqGripper(const RobotiqConfig& config) : impl_(std::make_un
   config.validate();
   Impl& s = *impl_;
   s.config = config;
-  s.ctx = config.transport == "tcp" ? modbus_new_tcp(config.host.c_str(), config.port)
+  s.ctx = config.transport == ModbusTransport::kTcp ? modbus_new_tcp(config.host.c_str(), config.port)
                                     : modbus_new_rtu(config.device.c_str(), config.baud, 'N', 8, 1);
   if (!s.ctx) throw std::runtime_error("robotiq: cannot set up Modbus for " + where(config) + ": " + modbus_strerror(errno));
   const auto fail = [&](const std::string& what) {
@@ -186,136 +194,5 @@ GripperState RobotiqGripper::read() noexcept {
 }
 
 RobotiqFigures RobotiqGripper::figures() const { return impl_->figures.get(); }
-
-// The simulated gripper behind a Modbus TCP server.
-struct SimRobotiq::Impl {
-  modbus_t* ctx = nullptr;
-  modbus_mapping_t* map = nullptr;
-  int server = -1, port = 0;
-  std::atomic<bool> running{true};
-  std::thread thread;
-  mutable std::mutex mutex;
-  double closure = 0, object_at = -1, activation_started = -1, last_step = -1;
-  bool activated = false, silent = false, stopped_by_object = false;
-
-  std::uint16_t& reg(int address) { return map->tab_registers[address - robotiq::kCommandRegister]; }
-
-  void step(double t) {
-    std::lock_guard<std::mutex> lock(mutex);
-    const double dt = last_step < 0 ? 0.0 : t - last_step;
-    last_step = t;
-    const int action = reg(robotiq::kCommandRegister) >> 8;
-    const bool act = action & 0x01, go = action & 0x08;
-    const double target = (reg(robotiq::kCommandRegister + 1) & 0xFF) / 255.0;
-    const double speed = std::max(1, reg(robotiq::kCommandRegister + 2) >> 8) / 255.0;
-    if (!act) {
-      activated = false;
-      activation_started = -1;
-    } else if (!activated) {
-      if (activation_started < 0) activation_started = t;
-      if (t - activation_started >= 0.1) activated = true;
-    }
-    int object = 0;
-    if (activated && go) {
-      const double stroke = speed * dt / 0.5;
-      const bool closing = target > closure;
-      double next = closing ? std::min(target, closure + stroke) : std::max(target, closure - stroke);
-      stopped_by_object = false;
-      if (closing && object_at >= 0 && closure <= object_at && next >= object_at) {
-        next = object_at;
-        stopped_by_object = true;
-      }
-      if (closing && object_at >= 0 && std::abs(closure - object_at) < 1e-9 && target > object_at) stopped_by_object = true;
-      closure = next;
-      object = stopped_by_object ? 2 : std::abs(closure - target) < 1e-9 ? 3 : 0;
-    }
-    const int sta = activated ? 3 : (act ? 1 : 0);
-    const int status = (act ? 1 : 0) | (go ? 0x08 : 0) | (sta << 4) | (object << 6);
-    const int position = static_cast<int>(std::lround(closure * 255.0));
-    reg(robotiq::kStatusRegister) = static_cast<std::uint16_t>(status << 8);
-    reg(robotiq::kStatusRegister + 1) = static_cast<std::uint16_t>(reg(robotiq::kCommandRegister + 1) & 0xFF);
-    reg(robotiq::kStatusRegister + 2) = static_cast<std::uint16_t>((position << 8) | (stopped_by_object ? 60 : 0));
-  }
-
-  void run() {
-    std::uint8_t query[MODBUS_TCP_MAX_ADU_LENGTH];
-    int client = -1;
-    while (running.load(std::memory_order_relaxed)) {
-      fd_set fds;
-      FD_ZERO(&fds);
-      FD_SET(server, &fds);
-      if (client >= 0) FD_SET(client, &fds);
-      timeval tv{0, 20000};
-      const int n = select(std::max(server, client) + 1, &fds, nullptr, nullptr, &tv);
-      step(net::now_s());
-      if (n <= 0) continue;
-      if (FD_ISSET(server, &fds)) {
-        if (client >= 0) close(client);
-        client = modbus_tcp_accept(ctx, &server);
-        continue;
-      }
-      if (client >= 0 && FD_ISSET(client, &fds)) {
-        modbus_set_socket(ctx, client);
-        const int rc = modbus_receive(ctx, query);
-        if (rc < 0) {
-          close(client);
-          client = -1;
-          continue;
-        }
-        bool quiet;
-        {
-          std::lock_guard<std::mutex> lock(mutex);
-          quiet = silent;
-        }
-        if (rc > 0 && !quiet) {
-          std::lock_guard<std::mutex> lock(mutex);
-          modbus_reply(ctx, query, rc, map);
-        }
-      }
-    }
-    if (client >= 0) close(client);
-  }
-};
-
-SimRobotiq::SimRobotiq() : impl_(std::make_unique<Impl>()) {
-  Impl& s = *impl_;
-  s.ctx = modbus_new_tcp("127.0.0.1", 0);
-  s.map = modbus_mapping_new_start_address(0, 0, 0, 0, robotiq::kCommandRegister,
-                                           robotiq::kStatusRegister + robotiq::kRegisters - robotiq::kCommandRegister, 0, 0);
-  if (!s.ctx || !s.map) throw std::runtime_error("simulated robotiq: cannot set up the Modbus server");
-  s.server = modbus_tcp_listen(s.ctx, 1);
-  if (s.server < 0) throw std::runtime_error(std::string("simulated robotiq: cannot listen: ") + modbus_strerror(errno));
-  sockaddr_in a{};
-  socklen_t len = sizeof a;
-  getsockname(s.server, reinterpret_cast<sockaddr*>(&a), &len);
-  s.port = ntohs(a.sin_port);
-  s.thread = std::thread([this] { impl_->run(); });
-}
-
-SimRobotiq::~SimRobotiq() {
-  impl_->running = false;
-  impl_->thread.join();
-  close(impl_->server);
-  modbus_mapping_free(impl_->map);
-  modbus_free(impl_->ctx);
-}
-
-int SimRobotiq::port() const noexcept { return impl_->port; }
-void SimRobotiq::place_object(double at) {
-  std::lock_guard<std::mutex> lock(impl_->mutex);
-  impl_->object_at = at;
-}
-double SimRobotiq::closure() const {
-  std::lock_guard<std::mutex> lock(impl_->mutex);
-  return impl_->closure;
-}
-bool SimRobotiq::activated() const {
-  std::lock_guard<std::mutex> lock(impl_->mutex);
-  return impl_->activated;
-}
-void SimRobotiq::set_silent(bool silent) {
-  std::lock_guard<std::mutex> lock(impl_->mutex);
-  impl_->silent = silent;
-}
 
 }  // namespace vfix::drivers

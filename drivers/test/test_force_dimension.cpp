@@ -52,9 +52,9 @@ ForceDimensionConfig fake_config() {
   return c;
 }
 
-HapticState wait_valid(ForceDimensionMaster& d) {
+devices::HapticState wait_valid(ForceDimensionMaster& d) {
   for (int i = 0; i < 500; ++i) {
-    const HapticState s = d.read();
+    const devices::HapticState s = d.read();
     if (s.valid) return s;
     sleep_s(0.001);
   }
@@ -65,9 +65,9 @@ TEST(ForceDimension, ReadsTheHandleAndAppliesTheSaturatedForce) {
   Fake fake;
   fake.place(0.01, -0.02, 0.03, 0.05);
   ForceDimensionMaster device(fake_config());
-  const HapticState s = wait_valid(device);
+  const devices::HapticState s = wait_valid(device);
   ASSERT_TRUE(s.valid);
-  EXPECT_NEAR((s.p_m - Vector3d(0.01, -0.02, 0.03)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((s.p_master_handle_m - Vector3d(0.01, -0.02, 0.03)).norm(), 0.0, 1e-12);
   EXPECT_NEAR(s.gripper_closure, 1.0, 1e-9) << "0.05 rad is closed";
   for (int i = 0; i < 20; ++i) {
     device.command_force(Vector3d(3, 0, -4));

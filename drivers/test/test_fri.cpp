@@ -111,13 +111,13 @@ TEST(FriArm, AnswersEveryPacketInTimeReflectingTheSequenceAcrossItsWrap) {
 
 TEST(FriArm, AsksForCommandModeThenTheArmFollowsTheSetPointBumplessly) {
   Link link;
-  const SlaveState s0 = [&] {
+  const devices::SlaveState s0 = [&] {
     for (int i = 0; i < 200; ++i) {
-      const SlaveState s = link.arm->read();
+      const devices::SlaveState s = link.arm->read();
       if (s.valid) return s;
       sleep_s(0.005);
     }
-    return SlaveState{};
+    return devices::SlaveState{};
   }();
   ASSERT_TRUE(s0.valid);
   EXPECT_NEAR((s0.T_base_tool.translation() - Vector3d(0.5, 0, 0.3)).norm(), 0.0, 1e-6);
@@ -152,17 +152,18 @@ TEST(FriArm, ReportsTheExternalForceInTheBaseFrame) {
 TEST(FriArm, AStaleSetPointHoldsTheArmAndAFarOneIsBounded) {
   Link link;
   ASSERT_TRUE(link.arm->wait_for_mode(fri::Mode::kCommand, 3.0));
+  const double x_start = link.arm->read().T_base_tool.translation().x();
   Eigen::Isometry3d far = link.arm->read().T_base_tool;
   far.translation() += Vector3d(0.5, 0, 0);  // 1250 N of spring if passed on
   link.arm->command(far);
   sleep_s(0.015);
-  // Within the bound the arm moved at most max_offset's spring force's worth; then the set-point
-  // went stale (no new command) and the arm holds where it was.
+  // Within the bound the arm moved at most max_offset (2 cm) towards it; then the set-point went
+  // stale (no new command) and the arm is commanded to hold where it is measured.
   EXPECT_GT(link.arm->link().stale_commands, 0u);
-  const double x_hold = link.krc->T_base_tool().translation().x();
   sleep_s(0.3);
-  EXPECT_LT(link.krc->T_base_tool().translation().x() - 0.5, 0.02 + 1e-3) << "never beyond max_offset";
-  EXPECT_NEAR(link.krc->T_base_tool().translation().x(), x_hold, 0.02);
+  EXPECT_LT(link.krc->T_base_tool().translation().x() - x_start, 0.02 + 1e-3) << "never beyond max_offset";
+  EXPECT_LT((link.krc->commanded_pose().translation() - link.krc->T_base_tool().translation()).norm(), 1e-3)
+      << "a stale set-point commands the measured pose, not the far one";
   const double settled = link.krc->T_base_tool().translation().x();
   sleep_s(0.2);
   EXPECT_NEAR(link.krc->T_base_tool().translation().x(), settled, 2e-4) << "holding still";

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "vfix/drivers/netft.hpp"
+#include "vfix/drivers/sim_netft.hpp"
 
 namespace vfix::drivers {
 namespace {
@@ -130,9 +131,9 @@ TEST(NetFtSensor, StopsTheStreamWhenClosed) {
 }
 
 // An arm that stands still with its tool turned 90 degrees about z.
-struct TurnedArm final : SlaveRobot {
-  SlaveState read() noexcept override {
-    SlaveState s;
+struct TurnedArm final : devices::SlaveRobot {
+  devices::SlaveState read() noexcept override {
+    devices::SlaveState s;
     s.valid = true;
     s.T_base_tool.linear() = Eigen::AngleAxisd(M_PI / 2, Vector3d::UnitZ()).toRotationMatrix();
     return s;
@@ -146,7 +147,7 @@ TEST(ArmWithWristSensor, RotatesTheSensorsForceIntoTheBaseFrame) {
   sleep_s(0.1);
   TurnedArm arm;
   ArmWithWristSensor wrist(arm, *rig.sensor, Eigen::Matrix3d::Identity());
-  const SlaveState s = wrist.read();
+  const devices::SlaveState s = wrist.read();
   ASSERT_TRUE(s.valid);
   EXPECT_NEAR((s.F_ext_base_N - Vector3d(0, 2.0, 0)).norm(), 0.0, 1e-4);
   rig.peer.set_silent(true);

@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "vfix/drivers/robotiq.hpp"
+#include "vfix/drivers/sim_robotiq.hpp"
 
 namespace vfix::drivers {
 namespace {
@@ -58,9 +59,9 @@ TEST(RobotiqGripper, ActivatesClosesOnAPartAndReportsIt) {
   EXPECT_NEAR(s.closure, 0.6, 0.01);
   EXPECT_NEAR(s.requested, 1.0, 0.01);
 
-  struct Still final : SlaveRobot {
-    SlaveState read() noexcept override {
-      SlaveState st;
+  struct Still final : devices::SlaveRobot {
+    devices::SlaveState read() noexcept override {
+      devices::SlaveState st;
       st.valid = true;
       return st;
     }
@@ -105,7 +106,10 @@ TEST(RobotiqGripper, NamesTheAddressItCannotReach) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("127.0.0.1:1"), std::string::npos) << e.what();
   }
-  c.transport = "usb";
+  EXPECT_THROW(parse_modbus_transport("usb"), std::invalid_argument);
+  EXPECT_EQ(parse_modbus_transport(to_string(ModbusTransport::kRtu)), ModbusTransport::kRtu);
+  c.transport = ModbusTransport::kRtu;
+  c.device.clear();
   EXPECT_THROW(RobotiqGripper{c}, std::invalid_argument);
 }
 

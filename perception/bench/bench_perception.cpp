@@ -40,7 +40,7 @@ void BM_DetectFrame(benchmark::State& state) {
   for (auto _ : state) {
     const FrameResult r = detector.detect(frame().left, frame().right, dataset().frames[1].T_base_camera);
     parts = r.detections.size();
-    state.counters["disparity_ms"] = r.times.disparity;
+    state.counters["disparity_ms"] = r.times.disparity_ms;
     state.counters["band_px"] = r.disparity_band_px[1];
   }
   state.counters["parts"] = static_cast<double>(parts);

@@ -347,7 +347,7 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
   cv::Mat right_rect;
   s.rectifier.rectify(left_raw, right_raw, &out.left_rect, &right_rect);
   const cv::Mat left_grey = grey(out.left_rect), right_grey = grey(right_rect);
-  out.times.rectify = clock.lap();
+  out.times.rectify_ms = clock.lap();
 
   // Coarse disparity: a reduced image over the work volume's band.
   const int k = cfg.coarse_scale;
@@ -382,7 +382,7 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
   }
   const cv::Mat coarse = s.coarse->compute(small_left, small_right);
   out.disparity = coarse * static_cast<double>(k);  // in full-resolution pixels, on the reduced grid
-  out.times.disparity = clock.lap();
+  out.times.disparity_ms = clock.lap();
   std::future<Impl::ColourSearch> colour_search = std::async(std::launch::async, [&left = out.left_rect, &cfg] {
     Impl::ColourSearch c;
     Stopwatch w;
@@ -427,11 +427,11 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
       }
     }
   }
-  out.times.cloud = clock.lap();
+  out.times.cloud_ms = clock.lap();
 
   const Impl::Images images{&out.left_rect, &left_grey, &right_grey, &colour_search};
   s.analyse(T, pose.has_value(), k, &images, clock, out);
-  out.times.wall = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  out.times.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return out;
 }
 
@@ -455,9 +455,9 @@ FrameResult PartDetector::detect_in_cloud(const OrganizedCloud& input, const std
     cloud.points[i].z = p.z();
     cloud.points[i].r = cloud.points[i].g = cloud.points[i].b = 128;
   }
-  out.times.cloud = clock.lap();
+  out.times.cloud_ms = clock.lap();
   s.analyse(pose.value_or(Eigen::Isometry3d::Identity()), pose.has_value(), 1, nullptr, clock, out);
-  out.times.wall = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  out.times.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return out;
 }
 
@@ -505,7 +505,7 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
       }
     }
   }
-  out.times.plane = clock.lap();
+  out.times.plane_ms = clock.lap();
   Impl::ColourSearch colour;
   if (images) {
     colour = images->colour->get();
@@ -526,7 +526,7 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
     cv::dilate(colour.blob->mask, fixture_mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(15, 15)));
     if (auto det = s.fixture_from_blob(*colour.blob, fixture_mask, T, table)) out.detections.push_back(std::move(*det));
   }
-  out.times.colour = colour.ms + clock.lap();
+  out.times.colour_ms = colour.ms + clock.lap();
 
   // Height cut.
   out.height_cut_mask = cv::Mat::zeros(static_cast<int>(cloud.height), static_cast<int>(cloud.width), CV_8U);
@@ -547,7 +547,7 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
       cut->push_back(pcl::PointXYZ(p.x, p.y, p.z));
     }
   const pcl::PointCloud<pcl::PointXYZ>::Ptr voxels = voxelized(cut, cfg.voxel_m);
-  out.times.cut = clock.lap();
+  out.times.cut_ms = clock.lap();
 
   // Clusters, and which of them are bolts (on the coarse cloud).
   struct Candidate {
@@ -587,7 +587,7 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
     }
     if (!under_another) bolts.push_back(std::move(c));
   }
-  out.times.clusters = clock.lap();
+  out.times.clusters_ms = clock.lap();
 
   // Each candidate's top again at full resolution, in a small region around its head with a band
   // from the table to just above the head: the coarse grid finds, the fine one measures and
@@ -668,7 +668,7 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
     if (failures[i]) std::rethrow_exception(failures[i]);
     if (measured[i]) out.detections.push_back(std::move(*measured[i]));
   }
-  out.times.refine = clock.lap();
+  out.times.refine_ms = clock.lap();
 
   // CAD registration of the bolts, when the task gives a model: ICP from the model standing
   // upright (its z along the table normal) with its top on the measured top.
@@ -694,7 +694,7 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
       }
     }
   }
-  out.times.cad = clock.lap();
+  out.times.cad_ms = clock.lap();
 }
 
 

@@ -247,17 +247,22 @@ void write_opencv_stereo(const StereoCalibration& s, const std::string& intrinsi
      << cv::Mat(s.right.R) << "P1" << cv::Mat(s.left.P) << "P2" << cv::Mat(s.right.P) << "Q" << cv::Mat(s.Q());
 }
 
-StereoCalibration load_dataset_calibration(const std::string& dir) {
+StereoCalibration load_stereo_calibration(const std::string& dir) {
   namespace fs = std::filesystem;
-  const fs::path calib = fs::path(dir) / "calib";
-  if (fs::exists(calib / "left.yaml") || fs::exists(calib / "right.yaml")) {
-    return load_ros_stereo((calib / "left.yaml").string(), (calib / "right.yaml").string());
+  const fs::path p(dir);
+  if (fs::exists(p / "left.yaml") || fs::exists(p / "right.yaml")) {
+    return load_ros_stereo((p / "left.yaml").string(), (p / "right.yaml").string());
   }
-  if (fs::exists(calib / "intrinsics.yml") || fs::exists(calib / "extrinsics.yml")) {
-    return load_opencv_stereo((calib / "intrinsics.yml").string(), (calib / "extrinsics.yml").string());
+  if (fs::exists(p / "intrinsics.yml") || fs::exists(p / "extrinsics.yml")) {
+    return load_opencv_stereo((p / "intrinsics.yml").string(), (p / "extrinsics.yml").string());
   }
-  throw std::runtime_error(dir + ": no calibration: expected calib/left.yaml + calib/right.yaml (ROS camera_info) or "
-                                 "calib/intrinsics.yml + calib/extrinsics.yml (OpenCV)");
+  throw std::runtime_error(dir + ": no stereo calibration: expected " + (p / "left.yaml").string() + " + " +
+                           (p / "right.yaml").string() + " (ROS camera_info) or " + (p / "intrinsics.yml").string() + " + " +
+                           (p / "extrinsics.yml").string() + " (OpenCV)");
+}
+
+StereoCalibration load_dataset_calibration(const std::string& dir) {
+  return load_stereo_calibration((std::filesystem::path(dir) / "calib").string());
 }
 
 }  // namespace vfix::perception

@@ -193,15 +193,17 @@ TEST(CloudStages, HeightsCountFromATiltedTableOfUnknownHeight) {
   s.table = Eigen::Vector4d(n.x(), n.y(), n.z(), -n.dot(Vector3d(0.5, 0, z0)));
   // Upright bolts on a tilted table stand along its normal: modelled as boxes would be overkill;
   // a small tilt keeps the vertical cylinders close enough to the table's normal.
+  std::vector<Vector3d> tops;
   for (const Eigen::Vector2d& xy : {Eigen::Vector2d(0.48, -0.03), Eigen::Vector2d(0.53, 0.04)}) {
     const double table_z = -(n.x() * xy.x() + n.y() * xy.y() + s.table[3]) / n.z();
     s.add_bolt(xy.x(), xy.y(), table_z - 0.002);
+    tops.emplace_back(xy.x(), xy.y(), table_z - 0.002 + 0.04);
   }
   PartDetector detector(calibration(), DetectorConfig{});
   const FrameResult r = detector.detect_in_cloud(render(s, camera(z0), 0.0005, 0.0), camera(z0));
   ASSERT_TRUE(r.table_found);
   EXPECT_NEAR(std::acos(r.table_plane_base[2]), 0.15, 0.01) << "the tilt was found";
-  EXPECT_EQ(bolts(r).size(), 2u);
+  expect_tops(bolts(r), tops, 0.002);
 }
 
 TEST(CloudStages, PartsCloseTogetherStaySeparate) {

@@ -87,9 +87,9 @@ TEST(ColourPart, ASliverAtTheEdgeIsNotGuessed) {
   const double half_px = 0.5 * f.dataset.calibration.focal_px() * 0.045 / (f.T_base_camera.inverse() * f.fixture_base).z();
   // Only the corner region of the fixture in view, cut at both the right and the bottom edges.
   const cv::Size size(static_cast<int>(centre.x - 0.6 * half_px), static_cast<int>(centre.y - 0.6 * half_px));
-  for (const Detection& d : fixtures_in(f, size)) {
-    EXPECT_LT((d.p_base - f.fixture_base).norm(), 0.003) << "a fixture reported, and not where it is";
-  }
+  const std::vector<Detection> found = fixtures_in(f, size);
+  EXPECT_TRUE(found.empty()) << found.size() << " fixture(s) guessed from a corner, the first "
+                             << (found.empty() ? 0.0 : (found[0].p_base - f.fixture_base).norm()) << " m from the truth";
 }
 
 }  // namespace

@@ -11,7 +11,8 @@
 #include <cstdlib>
 
 #include "vfix/constraints/mesh_shapes.hpp"
-#include "vfix/drivers/sim_haptic_master.hpp"
+#include "vfix/sim/haptic_master.hpp"
+#include "vfix/sim/kinematic_slave.hpp"
 #include "vfix/teleop/bilateral_channel.hpp"
 #include "vfix/teleop/session.hpp"
 #include "vfix/teleop/transparency.hpp"
@@ -47,11 +48,11 @@ int main(int argc, char** argv) {
     parts.parts.push_back(p);
   }
   constraints::FixtureSetBuilder builder(task);
-  constraints::SnapshotChannel<constraints::FixtureSet> fixtures;
+  core::SnapshotChannel<constraints::FixtureSet> fixtures;
   fixtures.publish(builder.build(parts));
 
-  drivers::SimHapticMaster master{drivers::SimMasterConfig{}};
-  drivers::KinematicSlave slave;
+  sim::SimHapticMaster master{sim::SimMasterConfig{}};
+  sim::KinematicSlave slave;
   const Vector3d origin(0.48, 0.0, 0.06);
   slave.place(Eigen::Isometry3d(Eigen::Translation3d(origin)));
   teleop::SlaveSide slave_side(slave, teleop::SlaveSideConfig{});
@@ -70,7 +71,7 @@ int main(int argc, char** argv) {
       [&](std::int64_t k, double dt) {
         if (k % 2000 == 0) {
           const double a = 0.37 * static_cast<double>(k / 2000);
-          master.reach({master.read().p_m, Vector3d(0.03 * std::cos(a), 0.03 * std::sin(a), 0.01 * std::sin(2 * a)), master.time_s(), 1.5});
+          master.reach({master.read().p_master_handle_m, Vector3d(0.03 * std::cos(a), 0.03 * std::sin(a), 0.01 * std::sin(2 * a)), master.time_s(), 1.5});
         }
         master.step(dt);
         channel.cycle();
@@ -81,10 +82,10 @@ int main(int argc, char** argv) {
   std::printf("vfix_bench_loop: %lld cycles at 1 kHz, %lld overruns, real-time priority and locked memory: %s%s\n",
               static_cast<long long>(s.cycles), static_cast<long long>(s.overruns), s.realtime_granted ? "granted" : "not granted: ",
               s.warning.c_str());
-  std::printf("  wake-up lateness [us]: p50 %.1f  p99 %.1f  p99.9 %.1f  max %.1f\n", s.lateness_p50 * 1e6, s.lateness_p99 * 1e6,
-              s.lateness_p999 * 1e6, s.lateness_max * 1e6);
-  std::printf("  body compute time [us]: p50 %.2f  p99 %.2f  p99.9 %.2f  max %.2f  (target p99 <= 100)\n", s.body_p50 * 1e6,
-              s.body_p99 * 1e6, s.body_p999 * 1e6, s.body_max * 1e6);
+  std::printf("  wake-up lateness [us]: p50 %.1f  p99 %.1f  p99.9 %.1f  max %.1f\n", s.lateness_p50_s * 1e6, s.lateness_p99_s * 1e6,
+              s.lateness_p999_s * 1e6, s.lateness_max_s * 1e6);
+  std::printf("  body compute time [us]: p50 %.2f  p99 %.2f  p99.9 %.2f  max %.2f  (target p99 <= 100)\n", s.body_p50_s * 1e6,
+              s.body_p99_s * 1e6, s.body_p999_s * 1e6, s.body_max_s * 1e6);
   std::printf("  master tank: min %.3f J, delivered %.3f J, absorbed %.3f J; non-finite commands %lld, stale cycles %lld\n",
               stats.tank_min_J, stats.delivered_J, stats.absorbed_J, static_cast<long long>(stats.nonfinite_commands),
               static_cast<long long>(stats.slave_stale_cycles));

@@ -2,7 +2,7 @@
 
 namespace vfix::teleop {
 
-SlaveSide::SlaveSide(drivers::SlaveRobot& arm, const SlaveSideConfig& config)
+SlaveSide::SlaveSide(devices::SlaveRobot& arm, const SlaveSideConfig& config)
     : arm_(arm), config_(config), tank_(config.tank), master_level_J_(config.tank.initial_J) {
   config_.tank.validate();
 }

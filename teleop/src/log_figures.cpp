@@ -14,47 +14,47 @@ double median(std::vector<double> v) {
 LogRecord log_record(const LoopState& s, const Eigen::Vector3d& F_cmd, const TransparencyLayer& transparency,
                      double tank_master_J, double tank_slave_J) noexcept {
   LogRecord r;
-  r.t = s.t_s;
+  r.t_s = s.t_s;
   r.held_part = s.phase.phase == constraints::TaskState::Phase::kHolding ? s.phase.held_track_id : LogRecord::kFree;
   const Eigen::Vector3d x_s = s.slave.T_base_tool.translation();
   for (int k = 0; k < 3; ++k) {
-    r.x_m[k] = s.master.p_m[k];
-    r.v_m[k] = s.master.v_m_s[k];
-    r.x_s[k] = x_s[k];
-    r.f_vf[k] = transparency.guidance_master_N()[k];
-    r.f_fb[k] = transparency.feedback_master_N()[k];
-    r.f_cmd[k] = F_cmd[k];
-    r.f_ext[k] = s.slave.F_ext_base_N[k];
+    r.master_p_m[k] = s.master.p_master_handle_m[k];
+    r.master_v_m_s[k] = s.master.v_master_handle_m_s[k];
+    r.slave_p_base_m[k] = x_s[k];
+    r.F_vf_master_N[k] = transparency.guidance_master_N()[k];
+    r.F_fb_master_N[k] = transparency.feedback_master_N()[k];
+    r.F_cmd_master_N[k] = F_cmd[k];
+    r.F_ext_base_N[k] = s.slave.F_ext_base_N[k];
   }
-  r.tank_master = tank_master_J;
-  r.tank_slave = tank_slave_J;
-  r.gripper = s.master.gripper_closure;
+  r.master_tank_J = tank_master_J;
+  r.slave_tank_J = tank_slave_J;
+  r.gripper_closure = s.master.gripper_closure;
   return r;
 }
 
 LogFigures log_figures(const std::vector<LogRecord>& records) {
   LogFigures f;
   if (records.empty()) return f;
-  f.tank_master_min_J = records.front().tank_master;
-  f.tank_slave_min_J = records.front().tank_slave;
-  f.duration_s = records.back().t;
+  f.tank_master_min_J = records.front().master_tank_J;
+  f.tank_slave_min_J = records.front().slave_tank_J;
+  f.duration_s = records.back().t_s;
   std::vector<double> ext_holding;
   double running = 0;
   for (std::size_t k = 0; k < records.size(); ++k) {
     const LogRecord& b = records[k];
-    f.tank_master_min_J = std::min(f.tank_master_min_J, b.tank_master);
-    f.tank_slave_min_J = std::min(f.tank_slave_min_J, b.tank_slave);
+    f.tank_master_min_J = std::min(f.tank_master_min_J, b.master_tank_J);
+    f.tank_slave_min_J = std::min(f.tank_slave_min_J, b.slave_tank_J);
     if (k == 0) continue;
     const LogRecord& a = records[k - 1];
     double work = 0;
-    for (int i = 0; i < 3; ++i) work += a.f_cmd[i] * (b.x_m[i] - a.x_m[i]);
+    for (int i = 0; i < 3; ++i) work += a.F_cmd_master_N[i] * (b.master_p_m[i] - a.master_p_m[i]);
     if (work > 0) f.delivered_J += work;
     else f.absorbed_J -= work;
     running += work;
     f.max_net_J = std::max(f.max_net_J, running);
     if (b.held_part != LogRecord::kFree) {
-      f.max_F_vf_holding_N = std::max(f.max_F_vf_holding_N, Eigen::Map<const Eigen::Vector3d>(b.f_vf).norm());
-      ext_holding.push_back(Eigen::Map<const Eigen::Vector3d>(b.f_ext).norm());
+      f.max_F_vf_holding_N = std::max(f.max_F_vf_holding_N, Eigen::Map<const Eigen::Vector3d>(b.F_vf_master_N).norm());
+      ext_holding.push_back(Eigen::Map<const Eigen::Vector3d>(b.F_ext_base_N).norm());
     }
   }
   f.median_F_ext_holding_N = median(ext_holding);

@@ -26,18 +26,18 @@ void CsvLogger::drain() {
     bool any = false;
     while (ring_->pop(&r)) {
       any = true;
-      out_ << r.t << ',';
+      out_ << r.t_s << ',';
       if (r.held_part == LogRecord::kFree) out_ << "free";
       else if (r.held_part < 0) out_ << "holding:unseen";
       else out_ << "holding:" << r.held_part;
-      write3(r.x_m);
-      write3(r.v_m);
-      write3(r.x_s);
-      write3(r.f_vf);
-      write3(r.f_fb);
-      write3(r.f_cmd);
-      write3(r.f_ext);
-      out_ << ',' << r.tank_master << ',' << r.tank_slave << ',' << r.gripper << '\n';
+      write3(r.master_p_m);
+      write3(r.master_v_m_s);
+      write3(r.slave_p_base_m);
+      write3(r.F_vf_master_N);
+      write3(r.F_fb_master_N);
+      write3(r.F_cmd_master_N);
+      write3(r.F_ext_base_N);
+      out_ << ',' << r.master_tank_J << ',' << r.slave_tank_J << ',' << r.gripper_closure << '\n';
       written_.fetch_add(1);
     }
     if (stopping) break;  // everything pushed before stop() has been written

@@ -84,8 +84,8 @@ LoopStats RealtimeLoop::run(const Body& body) {
     if (stats.realtime_granted) munlockall();
   });
   worker.join();
-  percentiles(lateness_, &stats.lateness_p50, &stats.lateness_p99, &stats.lateness_p999, &stats.lateness_max);
-  percentiles(body_, &stats.body_p50, &stats.body_p99, &stats.body_p999, &stats.body_max);
+  percentiles(lateness_, &stats.lateness_p50_s, &stats.lateness_p99_s, &stats.lateness_p999_s, &stats.lateness_max_s);
+  percentiles(body_, &stats.body_p50_s, &stats.body_p99_s, &stats.body_p999_s, &stats.body_max_s);
   return stats;
 }
 

@@ -6,8 +6,8 @@
 
 namespace vfix::teleop {
 
-Session::Session(drivers::HapticDevice& master, drivers::SlaveRobot& slave,
-                 constraints::SnapshotChannel<constraints::FixtureSet>& fixtures, const SessionConfig& config,
+Session::Session(devices::HapticDevice& master, devices::SlaveRobot& slave,
+                 core::SnapshotChannel<constraints::FixtureSet>& fixtures, const SessionConfig& config,
                  EnergyLink* energy)
     : master_(master), slave_(slave), fixtures_(fixtures.subscribe()), config_(config), loop_(config.loop), energy_(energy) {
   config_.master_tank.validate();
@@ -70,7 +70,7 @@ SessionStats Session::run(const Controller& controller, const World& world) {
     }
     // No force step at start: the operator's hand has not yet taken up the load.
     if (config_.force_ramp_s > 0 && s.t_s < config_.force_ramp_s) F *= s.t_s / config_.force_ramp_s;
-    tank.exchange(s.master.p_m);
+    tank.exchange(s.master.p_master_handle_m);
     if (energy_) {
       tank.receive(energy_->receive_energy());
       energy_->send_energy(tank.send_to(energy_->peer_level_J()));

@@ -26,16 +26,16 @@ TransparencyLayer::TransparencyLayer(const TransparencyConfig& config, const Mas
 LoopCommand TransparencyLayer::operator()(const LoopState& s, double) noexcept {
   LoopCommand cmd;
   cmd.T_base_tool_desired.linear() = R_base_tool_;
-  cmd.T_base_tool_desired.translation() = mapping_.tool_position(s.master.p_m);
+  cmd.T_base_tool_desired.translation() = mapping_.tool_position(s.master.p_master_handle_m);
   if (config_.scheme == BilateralScheme::kPositionForce) {
     F_fb_ = config_.force_scale * mapping_.to_master(s.slave.F_ext_base_N);
   } else {
     const Eigen::Vector3d lag_base = s.slave.T_base_tool.translation() - cmd.T_base_tool_desired.translation();
-    F_fb_ = config_.position_stiffness_N_m * mapping_.to_master(lag_base) / scale_ - config_.position_damping_Ns_m * s.master.v_m_s;
+    F_fb_ = config_.position_stiffness_N_m * mapping_.to_master(lag_base) / scale_ - config_.position_damping_Ns_m * s.master.v_master_handle_m_s;
   }
   F_vf_ = mapping_.to_master(s.F_vf_base_N);
   cmd.F_master_N = F_fb_ + F_vf_;
-  cmd.F_master_damping_N = -config_.master_damping_Ns_m * s.master.v_m_s;
+  cmd.F_master_damping_N = -config_.master_damping_Ns_m * s.master.v_master_handle_m_s;
   return cmd;
 }
 

@@ -9,12 +9,12 @@ namespace {
 using Eigen::Vector3d;
 
 // An arm that stays where it is told to be placed and records the set-points it receives.
-struct RecordingArm final : drivers::SlaveRobot {
-  drivers::SlaveState state;
+struct RecordingArm final : devices::SlaveRobot {
+  devices::SlaveState state;
   Eigen::Isometry3d last_command = Eigen::Isometry3d::Identity();
   int commands = 0;
   RecordingArm() { state.valid = true; }
-  drivers::SlaveState read() noexcept override { return state; }
+  devices::SlaveState read() noexcept override { return state; }
   void command(const Eigen::Isometry3d& T) noexcept override {
     last_command = T;
     ++commands;
@@ -131,9 +131,13 @@ TEST(InProcessChannel, EnergyIsConservedWithoutLossAndOnlyLostWithIt) {
     } else {
       EXPECT_LT(channel.received_energy_J(), channel.sent_energy_J() - 0.1);
     }
-    // The slave tank's level rose by what reached it, less what it sent back.
     EXPECT_LE(slave.tank().level_J(), SlaveSideConfig{}.tank.max_J + 1e-12);
-    EXPECT_GE(received_at_master, 0.0);
+    // What reached the master is what the slave sent back (all of it without loss), never more.
+    const double sent_by_slave = channel.sent_energy_J() - 1.0;
+    EXPECT_LE(received_at_master, sent_by_slave + 1e-9);
+    if (loss == 0.0) {
+      EXPECT_NEAR(received_at_master, sent_by_slave, 1e-9);
+    }
   }
 }
 

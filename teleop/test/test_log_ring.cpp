@@ -11,43 +11,15 @@
 namespace vfix::teleop {
 namespace {
 
-TEST(SpscRing, KeepsOrderUnderConcurrencyAndCountsDrops) {
-  auto ring = std::make_unique<SpscRing<std::uint64_t, 1024>>();
-  constexpr std::uint64_t kCount = 200000;
-  std::atomic<std::uint64_t> accepted{0};
-  std::atomic<bool> done{false};
-  std::thread producer([&] {
-    std::uint64_t n = 0;
-    for (std::uint64_t i = 0; i < kCount; ++i) n += ring->push(i);
-    accepted.store(n);
-    done.store(true);
-  });
-  std::uint64_t received = 0, last = 0, v = 0;
-  bool ordered = true;
-  for (;;) {
-    const bool finished = done.load();
-    while (ring->pop(&v)) {
-      ordered = ordered && (received == 0 || v > last);
-      last = v;
-      ++received;
-    }
-    if (finished) break;
-  }
-  producer.join();
-  EXPECT_TRUE(ordered);
-  EXPECT_EQ(received, accepted.load());
-  EXPECT_EQ(accepted.load() + ring->dropped(), kCount);
-}
-
 TEST(CsvLogger, WritesEveryRecordWithTheIssuesColumns) {
   const auto path = (std::filesystem::temp_directory_path() / ("vfix_log_" + std::to_string(::getpid()) + ".csv")).string();
   {
     CsvLogger logger(path);
     for (int k = 0; k < 3000; ++k) {
       LogRecord r;
-      r.t = k * 0.001;
+      r.t_s = k * 0.001;
       r.held_part = k < 1500 ? -1 : 3;
-      r.f_cmd[2] = -1.0;
+      r.F_cmd_master_N[2] = -1.0;
       ASSERT_TRUE(logger.log(r));
     }
   }

@@ -1,4 +1,6 @@
 #include <gtest/gtest.h>
+#include <pthread.h>
+#include <sched.h>
 
 #include <chrono>
 #include <thread>
@@ -67,11 +69,46 @@ TEST(RealtimeLoop, StopsFromAnotherThread) {
   EXPECT_THROW(RealtimeLoop(LoopConfig{0.0}), std::invalid_argument);
 }
 
-TEST(RealtimeLoop, ReportsWhetherRealTimeWasGranted) {
+// What the body's own thread runs under, asked of the kernel from inside the loop.
+struct Policy {
+  int policy = -1, priority = -1;
+};
+Policy policy_of_this_thread() {
+  Policy p;
+  sched_param param{};
+  if (pthread_getschedparam(pthread_self(), &p.policy, &param) == 0) p.priority = param.sched_priority;
+  return p;
+}
+
+TEST(RealtimeLoop, ReportsTheSchedulingTheBodyActuallyRunsUnder) {
   LoopConfig config;
+  config.priority = 42;
   RealtimeLoop loop(config);
-  const LoopStats stats = loop.run([](std::int64_t cycle, double) { return cycle < 9; });
-  EXPECT_TRUE(stats.realtime_granted || !stats.warning.empty()) << "either granted, or a warning says why not";
+  Policy seen;
+  const LoopStats stats = loop.run([&](std::int64_t cycle, double) {
+    seen = policy_of_this_thread();
+    return cycle < 9;
+  });
+  const bool fifo = seen.policy == SCHED_FIFO && seen.priority == 42;
+  if (stats.realtime_granted) {
+    EXPECT_TRUE(fifo) << "granted, but the body ran under policy " << seen.policy << " priority " << seen.priority;
+    EXPECT_TRUE(stats.warning.empty()) << stats.warning;
+  } else {
+    EXPECT_FALSE(stats.warning.empty()) << "refused without saying why";
+    // Refused by mlockall alone, the thread may still be FIFO; refused SCHED_FIFO, it is not.
+    if (stats.warning.find("SCHED_FIFO refused") != std::string::npos) {
+      EXPECT_FALSE(fifo);
+    }
+  }
+
+  config.lockstep = true;  // lock-stepped runs never ask for real time
+  RealtimeLoop lockstepped(config);
+  const LoopStats l = lockstepped.run([&](std::int64_t cycle, double) {
+    seen = policy_of_this_thread();
+    return cycle < 9;
+  });
+  EXPECT_FALSE(l.realtime_granted);
+  EXPECT_NE(seen.policy, SCHED_FIFO);
 }
 
 }  // namespace

@@ -4,7 +4,8 @@
 #include <cmath>
 #include <limits>
 
-#include "vfix/drivers/sim_haptic_master.hpp"
+#include "vfix/sim/haptic_master.hpp"
+#include "vfix/sim/kinematic_slave.hpp"
 #include "vfix/teleop/session.hpp"
 
 namespace vfix::teleop {
@@ -13,9 +14,9 @@ namespace {
 using Eigen::Vector3d;
 
 struct Rig {
-  drivers::SimHapticMaster master{drivers::SimMasterConfig{}};
-  drivers::KinematicSlave slave;
-  constraints::SnapshotChannel<constraints::FixtureSet> fixtures;
+  sim::SimHapticMaster master{sim::SimMasterConfig{}};
+  sim::KinematicSlave slave;
+  core::SnapshotChannel<constraints::FixtureSet> fixtures;
   constraints::FixtureSetBuilder builder{constraints::TaskConfig::defaults()};
   SessionConfig config;
   Rig() {
@@ -38,7 +39,7 @@ struct Rig {
 // the operator feels the guidance force (master and base axes aligned here).
 LoopCommand follow(const LoopState& s, const Vector3d& extra = Vector3d::Zero()) {
   LoopCommand c;
-  c.T_base_tool_desired = Eigen::Isometry3d(Eigen::Translation3d(Vector3d(0.5, 0.0, 0.1) + s.master.p_m));
+  c.T_base_tool_desired = Eigen::Isometry3d(Eigen::Translation3d(Vector3d(0.5, 0.0, 0.1) + s.master.p_master_handle_m));
   c.F_master_N = s.F_vf_base_N + extra;
   return c;
 }
@@ -179,19 +180,19 @@ TEST(Session, AnActiveControllerIsHeldPassive) {
   Vector3d last_p = Vector3d::Zero(), last_wanted = Vector3d::Zero();
   auto push_along = [](const Vector3d& v) { return v.norm() > 1e-6 ? Vector3d(10.0 * v.normalized()) : Vector3d::Zero(); };
   const SessionStats stats = session.run(
-      [&](const LoopState& s, double) { return follow(s, push_along(s.master.v_m_s)); },
+      [&](const LoopState& s, double) { return follow(s, push_along(s.master.v_master_handle_m_s)); },
       [&](std::int64_t k, double dt) {
         if (k % 1000 == 0) {  // strokes of 5 cm back and forth
-          const Vector3d from = rig.master.read().p_m, to = (k / 1000) % 2 == 0 ? Vector3d(0.05, 0, 0) : Vector3d::Zero();
+          const Vector3d from = rig.master.read().p_master_handle_m, to = (k / 1000) % 2 == 0 ? Vector3d(0.05, 0, 0) : Vector3d::Zero();
           rig.master.reach({from, to, rig.master.time_s(), 0.8});
         }
         rig.master.step(dt);  // moves the handle under the force the session commanded last cycle
         rig.slave.step(dt);
-        const Vector3d p = rig.master.read().p_m;
+        const Vector3d p = rig.master.read().p_master_handle_m;
         net += rig.master.applied_force().dot(p - last_p);
         wanted += last_wanted.dot(p - last_p);
         last_p = p;
-        last_wanted = push_along(rig.master.read().v_m_s);
+        last_wanted = push_along(rig.master.read().v_master_handle_m_s);
         return k < 8000;
       });
   EXPECT_GT(wanted, 2.0) << "the controller asks for more energy than the tank holds";

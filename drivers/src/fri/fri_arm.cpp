@@ -7,6 +7,8 @@
 #include <string>
 
 #include "net/udp_socket.hpp"
+#include "vfix/core/latest_value.hpp"
+#include "vfix/core/published_figures.hpp"
 
 namespace vfix::drivers {
 
@@ -62,10 +64,10 @@ struct FriArm::Impl {
 
   FriArmConfig config;
   net::UdpSocket socket;
-  LatestValue<ArmSample> state_box;     // network thread -> loop
-  LatestValue<ArmCommand> command_box;  // loop -> network thread
+  core::LatestValue<ArmSample> state_box;     // network thread -> loop
+  core::LatestValue<ArmCommand> command_box;  // loop -> network thread
   std::atomic<bool> running{true};
-  PublishedFigures<FriLink> figures;
+  core::PublishedFigures<FriLink> figures;
   std::thread thread;
 
   void run() noexcept;
@@ -162,8 +164,8 @@ FriArm::~FriArm() {
 
 std::uint16_t FriArm::port() const noexcept { return impl_->socket.port(); }
 
-SlaveState FriArm::read() noexcept {
-  SlaveState out;
+devices::SlaveState FriArm::read() noexcept {
+  devices::SlaveState out;
   const ArmSample* s = impl_->state_box.latest();
   if (!s) return out;
   out.stamp_s = s->stamp_s;

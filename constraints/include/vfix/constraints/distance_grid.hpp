@@ -37,7 +37,7 @@ class DistanceGrid {
   /// The distance is interpolated; the direction points from the interpolated closest surface
   /// point to p, which stays accurate around convex edges where interpolated gradients turn.
   /// Allocation-free and constant-time.
-  bool sample(const Eigen::Vector3d& p_m, GridSample* out) const noexcept;
+  bool sample(const Eigen::Vector3d& p_master_handle_m, GridSample* out) const noexcept;
 
   /// The stored distance at node (i, j, k) [m]; precondition: indices inside dims().
   double node_distance_m(int i, int j, int k) const noexcept { return nodes_[index(i, j, k)].distance; }

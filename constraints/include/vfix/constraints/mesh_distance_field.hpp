@@ -25,7 +25,7 @@ class MeshDistanceField {
       : MeshDistanceField(mesh, reach_m, contact_m, Options{}) {}
 
   /// Signed distance and direction at p (mesh frame) [m]; false beyond reach. Constant time.
-  bool sample(const Eigen::Vector3d& p_m, GridSample* out) const noexcept;
+  bool sample(const Eigen::Vector3d& p_master_handle_m, GridSample* out) const noexcept;
 
   const DistanceGrid& fine() const noexcept { return fine_; }
   const DistanceGrid& coarse() const noexcept { return coarse_; }

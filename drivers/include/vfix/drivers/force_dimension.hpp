@@ -19,7 +19,7 @@
 #include <memory>
 #include <string>
 
-#include "vfix/drivers/haptic_device.hpp"
+#include "vfix/devices/haptic_device.hpp"
 
 namespace vfix::drivers {
 
@@ -49,7 +49,7 @@ struct ForceDimensionStats {
   bool realtime = false;          ///< The haptic thread got SCHED_FIFO (priority 75).
 };
 
-class ForceDimensionMaster final : public HapticDevice {
+class ForceDimensionMaster final : public devices::HapticDevice {
  public:
   /// Loads the SDK, opens the device, enables forces and starts the haptic thread. Throws
   /// std::runtime_error naming the library (not found, or a missing function) or the SDK call
@@ -58,7 +58,7 @@ class ForceDimensionMaster final : public HapticDevice {
   /// Zero force, forces disabled, device closed.
   ~ForceDimensionMaster() override;
 
-  HapticState read() noexcept override;
+  devices::HapticState read() noexcept override;
   void command_force(const Eigen::Vector3d& F_N) noexcept override;
 
   ForceDimensionStats stats() const;

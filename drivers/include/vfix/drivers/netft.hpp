@@ -15,7 +15,7 @@
 #include <memory>
 #include <string>
 
-#include "vfix/drivers/slave_robot.hpp"
+#include "vfix/devices/slave_robot.hpp"
 
 namespace vfix::drivers {
 
@@ -97,38 +97,17 @@ class NetFtSensor {
 /// The arm with the wrist sensor's force: the arm's state with F_ext_base_N replaced by the
 /// sensor's force, rotated from the sensor frame into the base frame through the tool. Invalid
 /// when either is.
-class ArmWithWristSensor final : public SlaveRobot {
+class ArmWithWristSensor final : public devices::SlaveRobot {
  public:
-  ArmWithWristSensor(SlaveRobot& arm, NetFtSensor& sensor, const Eigen::Matrix3d& R_tool_sensor)
+  ArmWithWristSensor(devices::SlaveRobot& arm, NetFtSensor& sensor, const Eigen::Matrix3d& R_tool_sensor)
       : arm_(arm), sensor_(sensor), R_tool_sensor_(R_tool_sensor) {}
-  SlaveState read() noexcept override;
+  devices::SlaveState read() noexcept override;
   void command(const Eigen::Isometry3d& T_base_tool_desired) noexcept override { arm_.command(T_base_tool_desired); }
 
  private:
-  SlaveRobot& arm_;
+  devices::SlaveRobot& arm_;
   NetFtSensor& sensor_;
   Eigen::Matrix3d R_tool_sensor_;
-};
-
-/// A simulated Net F/T on 127.0.0.1 for tests and dry runs: answers RDT requests from whoever
-/// sends them, streams records at rate_hz while started, applies set-bias, and drops records
-/// or falls silent on demand.
-class SimNetFt {
- public:
-  explicit SimNetFt(double rate_hz = 1000.0, double counts_per_force = 1e6, double counts_per_torque = 1e6);
-  ~SimNetFt();
-  std::uint16_t port() const noexcept;
-  /// The wrench the sensor feels, sensor frame.
-  void set_wrench(const Eigen::Vector3d& force_N, const Eigen::Vector3d& torque_Nm);
-  void set_drop_probability(double p);
-  void set_silent(bool silent);
-  void set_status(std::uint32_t status);
-  bool streaming() const;
-  std::uint64_t records_sent() const;
-
- private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
 };
 
 }  // namespace vfix::drivers

@@ -16,7 +16,7 @@
 #include <memory>
 #include <string>
 
-#include "vfix/drivers/slave_robot.hpp"
+#include "vfix/devices/slave_robot.hpp"
 
 namespace vfix::drivers {
 
@@ -35,8 +35,15 @@ struct Status {
 Status decode_status(const std::uint16_t (&registers)[3]) noexcept;
 }  // namespace robotiq
 
+/// How the gripper is reached: Modbus TCP (through Robotiq's Ethernet adapter or a gateway) or
+/// Modbus RTU over RS-485 (the 2F-85's own interface).
+enum class ModbusTransport { kTcp, kRtu };
+/// "tcp" or "rtu"; throws std::invalid_argument naming the valid words.
+ModbusTransport parse_modbus_transport(const std::string& word);
+const char* to_string(ModbusTransport transport) noexcept;
+
 struct RobotiqConfig {
-  std::string transport = "tcp";     ///< "tcp" or "rtu".
+  ModbusTransport transport = ModbusTransport::kTcp;
   std::string host = "192.168.1.11"; ///< Modbus TCP.
   int port = 502;
   std::string device = "/dev/ttyUSB0";  ///< Modbus RTU: 115200 8N1, as Robotiq ship it.
@@ -83,11 +90,11 @@ class RobotiqGripper {
 };
 
 /// The arm whose state reports the gripper's object detection (which drives the task phase).
-class ArmWithGripper final : public SlaveRobot {
+class ArmWithGripper final : public devices::SlaveRobot {
  public:
-  ArmWithGripper(SlaveRobot& arm, RobotiqGripper& gripper) : arm_(arm), gripper_(gripper) {}
-  SlaveState read() noexcept override {
-    SlaveState s = arm_.read();
+  ArmWithGripper(devices::SlaveRobot& arm, RobotiqGripper& gripper) : arm_(arm), gripper_(gripper) {}
+  devices::SlaveState read() noexcept override {
+    devices::SlaveState s = arm_.read();
     const GripperState g = gripper_.read();
     s.gripper_holds_object = g.valid && g.object_detected;
     return s;
@@ -95,28 +102,8 @@ class ArmWithGripper final : public SlaveRobot {
   void command(const Eigen::Isometry3d& T_base_tool_desired) noexcept override { arm_.command(T_base_tool_desired); }
 
  private:
-  SlaveRobot& arm_;
+  devices::SlaveRobot& arm_;
   RobotiqGripper& gripper_;
-};
-
-/// A simulated 2F-85 behind a Modbus TCP server on 127.0.0.1 (any free port): activation takes
-/// 0.1 s, the fingers travel at the commanded speed (full stroke in 0.5 s at full speed), and a
-/// part placed between them stops a closing motion with gOBJ = 2.
-class SimRobotiq {
- public:
-  SimRobotiq();
-  ~SimRobotiq();
-  int port() const noexcept;
-  /// A part that stops the fingers at this closure (0..1); negative: nothing between them.
-  void place_object(double at_closure);
-  double closure() const;
-  bool activated() const;
-  /// Stops answering (the connection stays open, requests time out).
-  void set_silent(bool silent);
-
- private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
 };
 
 }  // namespace vfix::drivers

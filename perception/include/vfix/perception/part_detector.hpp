@@ -32,9 +32,12 @@ struct Detection {
 
 /// Wall time of each stage [ms] of one frame, and of the whole frame: less than the stages' sum,
 /// since the colour search runs beside the cloud and the table fit.
+/// Each stage's compute time for one frame [ms]; wall_ms is the frame's elapsed time (stages
+/// overlap on two threads, so they add up to more).
 struct StageTimes {
-  double rectify = 0, disparity = 0, cloud = 0, plane = 0, cut = 0, clusters = 0, colour = 0, refine = 0, cad = 0;
-  double wall = 0;
+  double rectify_ms = 0, disparity_ms = 0, cloud_ms = 0, plane_ms = 0, cut_ms = 0, clusters_ms = 0, colour_ms = 0,
+         refine_ms = 0, cad_ms = 0;
+  double wall_ms = 0;
 };
 
 struct FrameResult {

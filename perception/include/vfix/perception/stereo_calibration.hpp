@@ -50,8 +50,11 @@ StereoCalibration load_opencv_stereo(const std::string& intrinsics_yml, const st
 void write_opencv_stereo(const StereoCalibration& calib, const std::string& intrinsics_yml,
                          const std::string& extrinsics_yml);
 
-/// A dataset's calibration: DIR/calib/left.yaml + right.yaml, else DIR/calib/intrinsics.yml +
-/// extrinsics.yml; an error lists what was looked for.
+/// A calibration folder: DIR/left.yaml + right.yaml (ROS camera_info), else DIR/intrinsics.yml +
+/// extrinsics.yml (OpenCV); an error lists what was looked for.
+StereoCalibration load_stereo_calibration(const std::string& dir);
+
+/// A dataset's calibration: load_stereo_calibration(DIR/calib).
 StereoCalibration load_dataset_calibration(const std::string& dataset_dir);
 
 }  // namespace vfix::perception

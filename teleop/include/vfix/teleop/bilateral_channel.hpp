@@ -1,7 +1,7 @@
 #pragma once
 // The master-slave channel and the slave side's passivity layer.
 //
-// The master side (Session) sees the slave through the channel as a drivers::SlaveRobot: the
+// The master side (Session) sees the slave through the channel as a devices::SlaveRobot: the
 // latest slave state that arrived, and a command that leaves with the next message. Energy packets
 // of the two tanks travel in the same messages (subtracted at the sender, added at the receiver:
 // delay or loss can only lose energy).
@@ -18,7 +18,7 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 
-#include "vfix/drivers/slave_robot.hpp"
+#include "vfix/devices/slave_robot.hpp"
 #include "vfix/teleop/delayed_channel.hpp"
 #include "vfix/teleop/energy_tank.hpp"
 
@@ -44,7 +44,7 @@ struct SlaveCommandMessage {
 };
 
 struct SlaveStateMessage {
-  drivers::SlaveState state;
+  devices::SlaveState state;
   double energy_J = 0;
   double level_J = 0;  ///< The slave tank's level when sent.
 };
@@ -62,7 +62,7 @@ struct SlaveSideConfig {
 
 class SlaveSide {
  public:
-  SlaveSide(drivers::SlaveRobot& arm, const SlaveSideConfig& config);
+  SlaveSide(devices::SlaveRobot& arm, const SlaveSideConfig& config);
 
   /// One slave cycle: books the energy the arm exchanged, takes the command and energy that
   /// arrived (if any), commands the arm with the set-point its tank can pay for, and returns the
@@ -74,7 +74,7 @@ class SlaveSide {
   long limited_cycles() const noexcept { return tank_.limited_cycles(); }
 
  private:
-  drivers::SlaveRobot& arm_;
+  devices::SlaveRobot& arm_;
   SlaveSideConfig config_;
   EnergyTank tank_;
   Eigen::Isometry3d desired_ = Eigen::Isometry3d::Identity();
@@ -86,7 +86,7 @@ class SlaveSide {
 
 /// The in-process channel: a fixed delay (cycles) and random loss each way, and the slave side
 /// run at the same rate. cycle() once per control cycle, before the master reads.
-class InProcessChannel final : public drivers::SlaveRobot, public EnergyLink {
+class InProcessChannel final : public devices::SlaveRobot, public EnergyLink {
  public:
   InProcessChannel(SlaveSide& slave, int delay_cycles, double loss, std::uint32_t seed = 1);
 
@@ -94,7 +94,7 @@ class InProcessChannel final : public drivers::SlaveRobot, public EnergyLink {
   void cycle() noexcept;
 
   // The master's side.
-  drivers::SlaveState read() noexcept override { return latest_state_; }
+  devices::SlaveState read() noexcept override { return latest_state_; }
   void command(const Eigen::Isometry3d& T_base_tool_desired) noexcept override {
     outgoing_.T_base_tool_desired = T_base_tool_desired;
     outgoing_.has_command = true;
@@ -118,7 +118,7 @@ class InProcessChannel final : public drivers::SlaveRobot, public EnergyLink {
   DelayedChannel<SlaveCommandMessage> to_slave_;
   DelayedChannel<SlaveStateMessage> to_master_;
   SlaveCommandMessage outgoing_;
-  drivers::SlaveState latest_state_;
+  devices::SlaveState latest_state_;
   double arrived_energy_J_ = 0;
   double slave_level_J_;
   double sent_J_ = 0, received_J_ = 0;

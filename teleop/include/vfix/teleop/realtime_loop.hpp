@@ -30,8 +30,8 @@ struct LoopStats {
   bool realtime_granted = false;      ///< SCHED_FIFO and locked memory were both granted.
   std::string warning;                ///< Why not, when not.
   /// Wake-up lateness against the deadline and the body's compute time [s]: p50, p99, p99.9, max.
-  double lateness_p50 = 0, lateness_p99 = 0, lateness_p999 = 0, lateness_max = 0;
-  double body_p50 = 0, body_p99 = 0, body_p999 = 0, body_max = 0;
+  double lateness_p50_s = 0, lateness_p99_s = 0, lateness_p999_s = 0, lateness_max_s = 0;
+  double body_p50_s = 0, body_p99_s = 0, body_p999_s = 0, body_max_s = 0;
 };
 
 class RealtimeLoop {

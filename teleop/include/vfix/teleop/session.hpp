@@ -16,10 +16,10 @@
 #include <memory>
 
 #include "vfix/constraints/fixture_set.hpp"
-#include "vfix/constraints/snapshot_channel.hpp"
+#include "vfix/core/snapshot_channel.hpp"
 #include "vfix/constraints/task_phase.hpp"
-#include "vfix/drivers/haptic_device.hpp"
-#include "vfix/drivers/slave_robot.hpp"
+#include "vfix/devices/haptic_device.hpp"
+#include "vfix/devices/slave_robot.hpp"
 #include "vfix/teleop/bilateral_channel.hpp"
 #include "vfix/teleop/energy_tank.hpp"
 #include "vfix/teleop/realtime_loop.hpp"
@@ -44,8 +44,8 @@ struct SessionConfig {
 /// What the controller sees each cycle.
 struct LoopState {
   double t_s = 0;
-  drivers::HapticState master;
-  drivers::SlaveState slave;
+  devices::HapticState master;
+  devices::SlaveState slave;
   bool slave_fresh = false;
   constraints::TaskState phase;
   Eigen::Vector3d F_vf_base_N = Eigen::Vector3d::Zero();  ///< Guidance at the slave tool, base frame.
@@ -80,8 +80,8 @@ class Session {
   /// Subscribes to `fixtures` (not real-time safe: construct before running). With `energy`, the
   /// master tank exchanges energy packets with the slave side's tank every cycle (usually the
   /// same object as `slave`, an InProcessChannel); without it, the master tank stands alone.
-  Session(drivers::HapticDevice& master, drivers::SlaveRobot& slave,
-          constraints::SnapshotChannel<constraints::FixtureSet>& fixtures, const SessionConfig& config,
+  Session(devices::HapticDevice& master, devices::SlaveRobot& slave,
+          core::SnapshotChannel<constraints::FixtureSet>& fixtures, const SessionConfig& config,
           EnergyLink* energy = nullptr);
 
   /// Runs until the world or stop() ends it. After the controller, each cycle: the applied
@@ -94,9 +94,9 @@ class Session {
   double master_tank_J() const noexcept { return tank_level_J_; }
 
  private:
-  drivers::HapticDevice& master_;
-  drivers::SlaveRobot& slave_;
-  std::shared_ptr<constraints::SnapshotChannel<constraints::FixtureSet>::Reader> fixtures_;
+  devices::HapticDevice& master_;
+  devices::SlaveRobot& slave_;
+  std::shared_ptr<core::SnapshotChannel<constraints::FixtureSet>::Reader> fixtures_;
   SessionConfig config_;
   RealtimeLoop loop_;
   LoopState state_;

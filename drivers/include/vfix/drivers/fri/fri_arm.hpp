@@ -1,5 +1,5 @@
 #pragma once
-// The KUKA LWR4+ over FRI 1.0: the remote (PC) side, as a SlaveRobot in Cartesian impedance mode.
+// The KUKA LWR4+ over FRI 1.0: the remote (PC) side, as a devices::SlaveRobot in Cartesian impedance mode.
 //
 // A network thread owns the UDP socket. Each measurement packet from the KRC is answered at once
 // with the latest set-point the control loop wrote (cartPos, cartStiffness, cartDamping,
@@ -25,8 +25,8 @@
 #include <thread>
 
 #include "vfix/drivers/fri/packets.hpp"
-#include "vfix/drivers/latest_value.hpp"
-#include "vfix/drivers/slave_robot.hpp"
+#include "vfix/core/latest_value.hpp"
+#include "vfix/devices/slave_robot.hpp"
 
 namespace vfix::drivers {
 
@@ -63,7 +63,7 @@ struct FriLink {
   bool realtime = false;             ///< The network thread got SCHED_FIFO (priority 70).
 };
 
-class FriArm final : public SlaveRobot {
+class FriArm final : public devices::SlaveRobot {
  public:
   /// Binds the UDP socket and starts the network thread. Throws std::runtime_error naming the
   /// address and port when the socket cannot be bound.
@@ -73,7 +73,7 @@ class FriArm final : public SlaveRobot {
   std::uint16_t port() const noexcept;
   /// The latest measurement (tool pose from msrCartPos, the KRC's estimated external force
   /// rotated into the base frame). Real-time safe.
-  SlaveState read() noexcept override;
+  devices::SlaveState read() noexcept override;
   /// The desired tool pose in the robot base frame. Real-time safe.
   void command(const Eigen::Isometry3d& T_base_tool_desired) noexcept override;
 

@@ -1,0 +1,31 @@
+#pragma once
+// The protocol peer of NetFtSensor: a simulated ATI Net F/T speaking RDT on the loopback interface.
+#include <cstdint>
+#include <memory>
+
+#include "vfix/drivers/netft.hpp"
+
+namespace vfix::drivers {
+
+/// A simulated Net F/T on 127.0.0.1 for tests and dry runs: answers RDT requests from whoever
+/// sends them, streams records at rate_hz while started, applies set-bias, and drops records
+/// or falls silent on demand.
+class SimNetFt {
+ public:
+  explicit SimNetFt(double rate_hz = 1000.0, double counts_per_force = 1e6, double counts_per_torque = 1e6);
+  ~SimNetFt();
+  std::uint16_t port() const noexcept;
+  /// The wrench the sensor feels, sensor frame.
+  void set_wrench(const Eigen::Vector3d& force_N, const Eigen::Vector3d& torque_Nm);
+  void set_drop_probability(double p);
+  void set_silent(bool silent);
+  void set_status(std::uint32_t status);
+  bool streaming() const;
+  std::uint64_t records_sent() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace vfix::drivers

@@ -1,0 +1,446 @@
+#include "vfix/live/live_session.hpp"
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <nlohmann/json.hpp>
+
+#include "vfix/teleop/session_summary.hpp"
+#include <ostream>
+#include <stdexcept>
+#include <thread>
+
+#include "vfix/core/snapshot_channel.hpp"
+#include "vfix/constraints/task_config.hpp"
+#include "vfix/drivers/force_dimension.hpp"
+#include "vfix/drivers/fri/fri_arm.hpp"
+#include "vfix/drivers/fri/sim_krc.hpp"
+#include "vfix/core/latest_value.hpp"
+#include "vfix/drivers/netft.hpp"
+#include "vfix/drivers/robotiq.hpp"
+#include "vfix/drivers/aravis_stereo.hpp"
+#include "vfix/drivers/fake_gige_camera.hpp"
+#include "vfix/drivers/sim_netft.hpp"
+#include "vfix/drivers/sim_robotiq.hpp"
+#include "vfix/drivers/video_capture_stereo.hpp"
+#include "vfix/pipeline/dataset_stereo_source.hpp"
+#include "vfix/perception/detector_config.hpp"
+#include "vfix/perception/stereo_calibration.hpp"
+#include "vfix/teleop/bilateral_channel.hpp"
+#include "vfix/pipeline/fixture_pipeline.hpp"
+#include "vfix/teleop/log_figures.hpp"
+#include "vfix/teleop/log_ring.hpp"
+#include "vfix/teleop/mapping.hpp"
+#include "vfix/teleop/session.hpp"
+#include "vfix/teleop/transparency.hpp"
+
+namespace vfix::live {
+
+using Eigen::Vector3d;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::atomic<bool> g_stop_requested{false};
+void on_stop_signal(int) { g_stop_requested.store(true); }
+
+double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+template <class F>
+bool wait_until(double timeout_s, F&& done) {
+  const double until = now_s() + timeout_s;
+  while (now_s() < until) {
+    if (done()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return done();
+}
+
+std::string describe(const std::string& name, const DeviceConfig& d) {
+  std::string s = "device '" + name + "' (" + d.driver;
+  if (!d.host.empty()) s += " " + d.host + (d.port ? ":" + std::to_string(d.port) : "");
+  else if (d.port) s += " port " + std::to_string(d.port);
+  return s + ")";
+}
+
+template <class F>
+auto named(const std::string& name, const DeviceConfig& d, F&& open) -> decltype(open()) {
+  try {
+    return open();
+  } catch (const std::exception& e) {
+    throw std::runtime_error(describe(name, d) + ": " + e.what());
+  }
+}
+
+// Every device, in the order they are opened; simulated peers first, so that they outlive the
+// drivers that talk to them.
+struct Devices {
+  std::unique_ptr<drivers::SimNetFt> netft_peer;
+  std::unique_ptr<drivers::SimRobotiq> robotiq_peer;
+  std::unique_ptr<drivers::FakeGigECamera> gige_peer;
+  std::unique_ptr<drivers::FriArm> arm;
+  std::unique_ptr<drivers::SimKrc> krc_peer;  // after the arm: it sends to the arm's port
+  std::unique_ptr<drivers::NetFtSensor> wrist;
+  std::unique_ptr<drivers::RobotiqGripper> gripper;
+  std::unique_ptr<devices::StereoSource> cameras;
+  std::unique_ptr<drivers::ArmWithWristSensor> arm_with_wrist;
+  std::unique_ptr<drivers::ArmWithGripper> slave;
+  std::unique_ptr<drivers::ForceDimensionMaster> master;  // last: destroyed first, at zero force
+};
+
+void open_arm(const LiveConfig& c, Devices& d) {
+  d.arm = named("arm", c.arm, [&] {
+    drivers::FriArmConfig a;
+    if (c.arm.driver == "sim-krc") {
+      a.bind_address = "127.0.0.1";
+      a.port = 0;
+    } else {
+      a.port = static_cast<std::uint16_t>(c.arm.port ? c.arm.port : drivers::fri::kDefaultPort);
+    }
+    return std::make_unique<drivers::FriArm>(a);
+  });
+  if (c.arm.driver == "sim-krc") {
+    drivers::SimKrcConfig k;
+    k.remote_port = d.arm->port();
+    k.cycle_s = c.arm.cycle_s;
+    // The tool in the middle of the workspace, pointing down.
+    k.T_base_tool_start.translation() = 0.5 * (c.workspace_lo_base_m + c.workspace_hi_base_m);
+    k.T_base_tool_start.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
+    d.krc_peer = std::make_unique<drivers::SimKrc>(k);
+  }
+  if (!wait_until(1.0, [&] { return d.arm->read().valid; }))
+    throw std::runtime_error(describe("arm", c.arm) + ": no measurement packet within 1 s (is the KRL program running friOpen?)");
+  if (!d.arm->wait_for_mode(drivers::fri::Mode::kCommand, 5.0)) {
+    const drivers::FriLink l = d.arm->link();
+    throw std::runtime_error(describe("arm", c.arm) + ": not in command mode within 5 s (quality " +
+                             std::to_string(static_cast<int>(l.quality)) + ", answer rate " + std::to_string(l.answer_rate) + ")");
+  }
+  const double measured = d.arm->link().sample_time_s;
+  if (std::abs(measured - c.arm.cycle_s) > 1e-4)
+    throw std::runtime_error(describe("arm", c.arm) + ": the KRC runs a " + std::to_string(1000 * measured) + " ms cycle, live.yaml says " +
+                             std::to_string(1000 * c.arm.cycle_s) + " ms (cycle_ms)");
+}
+
+void open_wrist(const LiveConfig& c, Devices& d) {
+  drivers::NetFtConfig n;
+  n.counts_per_force = c.wrist.counts_per_force;
+  n.counts_per_torque = c.wrist.counts_per_torque;
+  if (c.wrist.driver == "sim-netft") {
+    d.netft_peer = std::make_unique<drivers::SimNetFt>(1000.0, n.counts_per_force, n.counts_per_torque);
+    // The untared gripper's weight, 8.8 N down in the base frame, as the wrist sees it.
+    // (Probed alone, without the arm: the sensor frame taken as the base frame.)
+    const Eigen::Matrix3d R_base_tool = d.arm ? Eigen::Matrix3d(d.arm->read().T_base_tool.linear()) : Eigen::Matrix3d::Identity();
+    const Eigen::Matrix3d R_base_sensor = R_base_tool * c.R_tool_sensor;
+    d.netft_peer->set_wrench(R_base_sensor.transpose() * Vector3d(0, 0, -8.8), Vector3d::Zero());
+    n.host = "127.0.0.1";
+    n.port = d.netft_peer->port();
+  } else {
+    n.host = c.wrist.host;
+    if (c.wrist.port) n.port = static_cast<std::uint16_t>(c.wrist.port);
+  }
+  d.wrist = named("wrist", c.wrist, [&] { return std::make_unique<drivers::NetFtSensor>(n); });
+  if (!wait_until(1.0, [&] { return d.wrist->read().valid; }))
+    throw std::runtime_error(describe("wrist", c.wrist) + ": no healthy record within 1 s");
+}
+
+void open_gripper(const LiveConfig& c, Devices& d) {
+  drivers::RobotiqConfig g;
+  if (c.gripper.driver == "sim-robotiq") {
+    d.robotiq_peer = std::make_unique<drivers::SimRobotiq>();
+    g.host = "127.0.0.1";
+    g.port = d.robotiq_peer->port();
+  } else {
+    g.transport = c.gripper.transport;
+    g.host = c.gripper.host;
+    g.port = c.gripper.port ? c.gripper.port : 502;
+    g.device = c.gripper.device;
+    g.baud = c.gripper.baud;
+    g.slave_id = c.gripper.slave_id;
+  }
+  d.gripper = named("gripper", c.gripper, [&] { return std::make_unique<drivers::RobotiqGripper>(g); });
+}
+
+void open_cameras(const LiveConfig& c, const perception::StereoCalibration& calib, Devices& d) {
+  const cv::Size size = calib.left.image_size;
+  d.cameras = named("cameras", c.cameras, [&]() -> std::unique_ptr<devices::StereoSource> {
+    if (c.cameras.driver == "dataset") return pipeline::open_dataset_stereo(c.cameras.path, true);
+    if (c.cameras.driver == "video") return drivers::open_video_capture_stereo(c.cameras.left_id, c.cameras.right_id);
+    drivers::AravisStereoConfig a;
+    a.pixel_format = c.cameras.pixel_format;
+    a.exposure_us = c.cameras.exposure_us;
+    a.frame_rate_hz = c.cameras.frame_rate_hz;
+    a.width = c.cameras.width ? c.cameras.width : size.width;
+    a.height = c.cameras.height ? c.cameras.height : size.height;
+    if (c.cameras.driver == "sim-gige") {
+      d.gige_peer = std::make_unique<drivers::FakeGigECamera>("VFIX_LIVE");
+      a.left_id = d.gige_peer->id();
+      a.right_id = "Fake_1";
+      a.enable_fake_interface = true;
+      a.trigger = drivers::CameraTrigger::kNone;
+      a.pair_tolerance_s = 0.6 / a.frame_rate_hz;  // two free-running fakes: more than half a period
+    } else {
+      a.left_id = c.cameras.left_id;
+      a.right_id = c.cameras.right_id;
+      a.trigger = c.cameras.trigger;
+    }
+    return drivers::open_aravis_stereo(a);
+  });
+  devices::StereoFrame f;
+  if (!d.cameras->next(f, 2.0)) throw std::runtime_error(describe("cameras", c.cameras) + ": no stereo pair within 2 s");
+  if (f.left.size() != size)
+    throw std::runtime_error(describe("cameras", c.cameras) + ": delivers " + std::to_string(f.left.cols) + "x" + std::to_string(f.left.rows) +
+                             " images, the calibration (" + c.calibration_dir + ") is for " + std::to_string(size.width) + "x" +
+                             std::to_string(size.height));
+}
+
+void open_master(const LiveConfig& c, Devices& d) {
+  drivers::ForceDimensionConfig m;
+  m.library = c.master.library;
+  m.device_id = c.master.device_id;
+  m.max_force_N = c.max_master_force_N;
+  d.master = named("master", c.master, [&] { return std::make_unique<drivers::ForceDimensionMaster>(m); });
+  if (!wait_until(1.0, [&] { return d.master->read().valid; })) throw std::runtime_error(describe("master", c.master) + ": no valid state within 1 s");
+}
+
+void open_all(const LiveConfig& c, const perception::StereoCalibration& calib, Devices& d) {
+  open_arm(c, d);
+  open_wrist(c, d);
+  open_gripper(c, d);
+  open_cameras(c, calib, d);
+  d.arm_with_wrist = std::make_unique<drivers::ArmWithWristSensor>(*d.arm, *d.wrist, c.R_tool_sensor);
+  d.slave = std::make_unique<drivers::ArmWithGripper>(*d.arm_with_wrist, *d.gripper);
+  open_master(c, d);
+  const Vector3d p = d.slave->read().T_base_tool.translation();
+  if (!((p.array() >= c.workspace_lo_base_m.array()).all() && (p.array() <= c.workspace_hi_base_m.array()).all())) {
+    std::ostringstream os;
+    os << "the tool starts at (" << p.transpose() << ") m, outside limits.workspace_lo/hi_base_m of " << c.file;
+    throw std::runtime_error(os.str());
+  }
+}
+
+std::string vec(const Vector3d& v) {
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(4) << "(" << v.x() << ", " << v.y() << ", " << v.z() << ")";
+  return os.str();
+}
+
+struct ToolPose {
+  double T[16];
+};
+
+}  // namespace
+
+int probe_devices(const LiveConfig& c, std::ostream& out) {
+  int failed = 0;
+  const auto probe = [&](const std::string& name, const DeviceConfig& dc, const std::function<std::string()>& f) {
+    try {
+      out << name << ": " << dc.driver << ": " << f() << "\n";
+    } catch (const std::exception& e) {
+      out << name << ": FAILED: " << e.what() << "\n";
+      ++failed;
+    }
+  };
+  perception::StereoCalibration calib;
+  try {
+    calib = perception::load_stereo_calibration(c.calibration_dir);
+  } catch (const std::exception& e) {
+    out << "calibration: FAILED: " << e.what() << "\n";
+    ++failed;
+  }
+  probe("arm", c.arm, [&] {
+    Devices d;
+    open_arm(c, d);
+    const drivers::FriLink l = d.arm->link();
+    std::ostringstream os;
+    os << "command mode, quality " << static_cast<int>(l.quality) << " (3 = perfect), cycle " << 1000 * l.sample_time_s
+       << " ms, answer rate " << l.answer_rate << ", latency " << 1000 * l.latency_s << " ms, tool at "
+       << vec(d.arm->read().T_base_tool.translation()) << " m";
+    return os.str();
+  });
+  probe("master", c.master, [&] {
+    Devices d;
+    open_master(c, d);
+    const devices::HapticState s = d.master->read();
+    std::ostringstream os;
+    os << "handle at " << vec(s.p_master_handle_m) << " m, gripper closure " << s.gripper_closure << ", SDK refresh "
+       << d.master->stats().com_freq_khz << " kHz";
+    return os.str();
+  });
+  probe("wrist", c.wrist, [&] {
+    Devices d;
+    open_wrist(c, d);
+    const drivers::Wrench w = d.wrist->read();
+    return "force " + vec(w.force_N) + " N, torque " + vec(w.torque_Nm) + " Nm, " + std::to_string(d.wrist->figures().records) + " records";
+  });
+  probe("gripper", c.gripper, [&] {
+    Devices d;
+    open_gripper(c, d);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    const drivers::GripperState g = d.gripper->read();
+    return std::string("activated, closure ") + std::to_string(g.closure) + (g.object_detected ? ", holding an object" : ", empty");
+  });
+  probe("cameras", c.cameras, [&] {
+    Devices d;
+    open_cameras(c, calib, d);
+    return d.cameras->describe() + ", " + std::to_string(calib.left.image_size.width) + "x" + std::to_string(calib.left.image_size.height) + " pairs";
+  });
+  return failed;
+}
+
+int run_live_session(const LiveConfig& c, const LiveOptions& o) {
+  if (o.out_dir.empty()) throw std::runtime_error("teleop: an output folder is required (--out)");
+  fs::create_directories(o.out_dir);
+  const fs::path out(o.out_dir);
+  const double duration = o.duration_s >= 0 ? o.duration_s : c.duration_s;
+  const constraints::TaskConfig task = constraints::load_task_config(c.task_path);
+  const perception::DetectorConfig detector = perception::load_detector_config(c.task_path);
+  const perception::StereoCalibration calib = perception::load_stereo_calibration(c.calibration_dir);
+
+  // Ctrl-C ends the loop; the drivers' own handlers (the master's) zero the force first.
+  g_stop_requested = false;
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+  const auto report = [&](const std::string& m) {
+    if (o.progress) o.progress(m);
+  };
+
+  Devices d;
+  report("opening the devices");
+  open_all(c, calib, d);
+  report("all devices answer: arm in command mode, master, wrist, gripper and cameras");
+
+  const Eigen::Isometry3d T_base_tool_start = d.slave->read().T_base_tool;
+  teleop::MappingConfig mapping_config;
+  mapping_config.position_scale = c.position_scale;
+  mapping_config.workspace_lo_base_m = c.workspace_lo_base_m;
+  mapping_config.workspace_hi_base_m = c.workspace_hi_base_m;
+  teleop::MasterSlaveMapping mapping(mapping_config, d.master->read().p_master_handle_m, T_base_tool_start.translation(),
+                             (T_base_tool_start * c.T_tool_camera).linear());
+  teleop::SlaveSideConfig slave_config;  // the paper's impedance, as FriArm commands it
+  teleop::SlaveSide slave_side(*d.slave, slave_config);
+  teleop::InProcessChannel channel(slave_side, 0, 0.0, 1);
+
+  // Perception on its own thread: pairs from the cameras, the tool pose from the loop.
+  core::SnapshotChannel<constraints::FixtureSet> fixtures;
+  core::LatestValue<ToolPose> tool_pose;
+  {
+    ToolPose p{};
+    Eigen::Map<Eigen::Matrix4d>(p.T) = T_base_tool_start.matrix();
+    tool_pose.write(p);
+  }
+  std::atomic<bool> perceiving{true}, perception_failed{false};
+  std::atomic<long> frames{0};
+  std::string perception_error;
+  std::thread perception([&] {
+    try {
+      pipeline::FixturePipeline fixture_pipeline(calib, detector, task, fixtures, (out / "fixtures.csv").string());
+      devices::StereoFrame f;
+      while (perceiving.load()) {
+        if (!d.cameras->next(f, c.camera_timeout_s)) throw std::runtime_error(describe("cameras", c.cameras) + ": no pair within the camera timeout");
+        const ToolPose* p = tool_pose.latest();  // written once before this thread starts: never null
+        Eigen::Isometry3d T_base_tool;
+        T_base_tool.matrix() = Eigen::Map<const Eigen::Matrix4d>(p->T);
+        fixture_pipeline.process(f.stamp_s, f.left, f.right, T_base_tool * c.T_tool_camera);
+        frames.fetch_add(1);
+      }
+    } catch (const std::exception& e) {
+      perception_error = e.what();
+      perception_failed = true;
+    }
+  });
+
+  teleop::SessionConfig session_config;
+  session_config.loop.lockstep = false;
+  session_config.loop.realtime_priority = true;
+  const std::size_t kept = static_cast<std::size_t>(std::min(duration > 0 ? duration : 600.0, 600.0) * 1000) + 100;
+  session_config.loop.recorded_cycles = kept;
+  session_config.slave_timeout_s = c.slave_timeout_s;
+  session_config.capture_radius_m = task.capture_radius_m;
+  session_config.blend_time_s = task.blend_time_s;
+  session_config.master_tank.max_force_N = c.max_master_force_N;
+  teleop::Session session(*d.master, channel, fixtures, session_config, &channel);
+  teleop::TransparencyLayer transparency(teleop::TransparencyConfig{}, mapping, T_base_tool_start.linear(), c.position_scale);
+
+  std::vector<teleop::LogRecord> records;
+  records.reserve(kept);
+  auto logger = std::make_unique<teleop::CsvLogger>((out / "log.csv").string());
+  const char* stop_reason = "duration reached";  // set inside the loop: a pointer, no allocation
+  int stop_code = 0;
+  // A device that stays silent is a fault that ends the session (its force is already zero: the
+  // session zeroes the master force within the slave timeout).
+  constexpr int kSilentCyclesToStop = 500;
+  int arm_silent = 0, master_silent = 0;
+  report(duration > 0 ? "running for " + std::to_string(duration) + " s (Ctrl-C ends it)" : "running until Ctrl-C");
+
+  const teleop::SessionStats stats = session.run([&](const teleop::LoopState& s, double dt) { return transparency(s, dt); },
+                                         [&](std::int64_t cycle, double dt) {
+    const double t = static_cast<double>(cycle) * dt;
+    if (cycle > 0) {
+      const teleop::LoopState& s = session.last_state();
+      const teleop::LogRecord r = log_record(s, session.last_master_force(), transparency, session.master_tank_J(), slave_side.tank().level_J());
+      logger->log(r);
+      if (records.size() < records.capacity()) records.push_back(r);
+      ToolPose p{};
+      Eigen::Map<Eigen::Matrix4d>(p.T) = s.slave.T_base_tool.matrix();
+      if (s.slave.valid) tool_pose.write(p);
+      d.gripper->command(s.master.gripper_closure);  // a mailbox write: the gripper's thread sends it
+      arm_silent = s.slave_fresh ? 0 : arm_silent + 1;
+      master_silent = s.master.valid ? 0 : master_silent + 1;
+      if (arm_silent > kSilentCyclesToStop || master_silent > kSilentCyclesToStop) {
+        stop_reason = arm_silent > kSilentCyclesToStop ? "fault: the arm (or its wrist sensor) stopped answering for 0.5 s"
+                                                       : "fault: the master stopped answering for 0.5 s";
+        stop_code = 1;
+        return false;
+      }
+    }
+    channel.cycle();
+    if (g_stop_requested.load()) {
+      stop_reason = "stopped by a signal (Ctrl-C)";
+      return false;
+    }
+    if (perception_failed.load()) {
+      stop_reason = "perception failed";
+      stop_code = 1;
+      return false;
+    }
+    return duration <= 0 || t < duration;
+  });
+  logger.reset();
+  perceiving = false;
+  perception.join();
+  d.master->command_force(Vector3d::Zero());
+
+  const teleop::LogFigures figures = teleop::log_figures(records);
+  const double initial = session_config.master_tank.initial_J + slave_config.tank.initial_J;
+  nlohmann::ordered_json j;
+  j["config"] = c.file;
+  j["stop"] = stop_reason;
+  if (perception_failed) j["perception_error"] = perception_error;
+  j["duration_s"] = figures.duration_s;
+  j["perception_frames"] = frames.load();
+  teleop::add_session_figures(j, teleop::SessionRecord{stats, figures, slave_side, channel, initial, session_config.master_tank.min_J});
+  const drivers::FriLink l = d.arm->link();
+  j["devices"]["arm"] = {{"driver", c.arm.driver}, {"mode", static_cast<int>(l.mode)}, {"quality", static_cast<int>(l.quality)},
+                         {"answer_rate", l.answer_rate}, {"latency_s", l.latency_s}, {"jitter_s", l.jitter_s},
+                         {"miss_rate", l.miss_rate}, {"received", l.received}, {"answered", l.answered},
+                         {"sequence_gaps", l.sequence_gaps}, {"stale_commands", l.stale_commands}};
+  const drivers::ForceDimensionStats m = d.master->stats();
+  j["devices"]["master"] = {{"driver", c.master.driver}, {"cycles", m.cycles}, {"errors", m.errors}, {"stale_forces", m.stale_forces},
+                            {"com_freq_khz", m.com_freq_khz}};
+  const drivers::NetFtFigures w = d.wrist->figures();
+  j["devices"]["wrist"] = {{"driver", c.wrist.driver}, {"records", w.records}, {"lost", w.lost}, {"bad_status", w.bad_status}};
+  const drivers::RobotiqFigures g = d.gripper->figures();
+  j["devices"]["gripper"] = {{"driver", c.gripper.driver}, {"polls", g.polls}, {"errors", g.errors}, {"commands", g.commands}};
+  const devices::StereoSourceFigures cam = d.cameras->figures();
+  j["devices"]["cameras"] = {{"driver", c.cameras.driver}, {"pairs", cam.pairs}, {"unpaired", cam.unpaired}, {"failed", cam.failed},
+                             {"max_skew_s", cam.max_skew_s}};
+  teleop::write_summary_json(j, (out / "summary.json").string());
+  if (perception_failed) throw std::runtime_error("teleop: " + perception_error);
+  report(std::string(stop_reason) + "; outputs in " + o.out_dir + " (log.csv, fixtures.csv, summary.json)");
+  return stop_code;
+}
+
+}  // namespace vfix::live

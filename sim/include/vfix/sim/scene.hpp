@@ -1,0 +1,86 @@
+#pragma once
+// The task's table scene for the simulated world: drawn at random, written as MuJoCo MJCF, with
+// its ground truth. Base frame: REP 103 (x forward, y left, z up), metres.
+
+#include <Eigen/Geometry>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace vfix::sim {
+
+struct SimBolt {
+  int id = 0;
+  Eigen::Vector3d p_bottom_base = Eigen::Vector3d::Zero();  ///< Centre of the shank's end on the table.
+  double yaw_rad = 0;
+  double shank_radius_m = 0.005, shank_length_m = 0.04, head_across_flats_m = 0.017, head_height_m = 0.0064;
+  double height_m() const { return shank_length_m + head_height_m; }
+  /// The bolt's reference point: the centre of the top of its head.
+  Eigen::Vector3d top_centre_base() const { return p_bottom_base + Eigen::Vector3d(0, 0, height_m()); }
+};
+
+/// The shiny blue fixture block with a blind hole in the centre of its top face.
+struct SimFixture {
+  int id = 0;
+  Eigen::Vector3d p_bottom_base = Eigen::Vector3d::Zero();  ///< Centre of its bottom face.
+  double yaw_rad = 0;
+  double size_x_m = 0.06, size_y_m = 0.045, size_z_m = 0.03, hole_radius_m = 0.0075, hole_depth_m = 0.02;
+  Eigen::Vector3d top_centre_base() const { return p_bottom_base + Eigen::Vector3d(0, 0, size_z_m); }
+};
+
+/// Objects that are neither bolts nor the fixture (a tall box, a can, a ball...).
+struct SimDistractor {
+  enum class Shape { kBox, kCylinder, kSphere } shape = Shape::kBox;
+  Eigen::Vector3d p_bottom_base = Eigen::Vector3d::Zero();
+  double yaw_rad = 0;
+  Eigen::Vector3d size_m = Eigen::Vector3d::Constant(0.03);  ///< Box: full sizes; cylinder: (2r, 2r, h); sphere: (2r, ., .).
+  Eigen::Vector4d rgba = Eigen::Vector4d(0.8, 0.2, 0.2, 1);
+};
+
+struct SimScene {
+  double table_height_m = 0.0;  ///< z of the table top in the base frame.
+  Eigen::Vector2d table_centre_xy = Eigen::Vector2d(0.5, 0.0);
+  std::vector<SimBolt> bolts;
+  SimFixture fixture;
+  std::vector<SimDistractor> distractors;
+  Eigen::Vector3d light_dir = Eigen::Vector3d(0.2, 0.1, -1.0);
+  double light_intensity = 0.7;
+  unsigned texture_seed = 1;
+};
+
+struct SceneRandomization {
+  int min_bolts = 3, max_bolts = 5;
+  int min_distractors = 1, max_distractors = 2;
+  double min_table_height_m = -0.05, max_table_height_m = 0.10;
+  double layout_half_x_m = 0.07, layout_half_y_m = 0.09;  ///< Parts stand in this rectangle around the centre.
+};
+
+/// A scene with M8-M12 bolts 30-60 mm tall, the fixture and distractors, none overlapping.
+SimScene random_scene(const SceneRandomization& options, std::mt19937& rng);
+
+/// Moves bolt `index` to another free spot of the layout (yaw redrawn); false when none is found.
+bool relocate_bolt(SimScene* scene, std::size_t index, const SceneRandomization& options, std::mt19937& rng);
+
+/// What a physics world adds to the rendered scene (see SimWorld).
+struct MjcfExtras {
+  /// Bolts become free bodies with collision shapes (steel density), the fixture gets collision
+  /// boxes around its hole; collision shapes sit in geom group 3, which the cameras do not draw.
+  bool dynamic_parts = false;
+  std::string worldbody_xml;  ///< Inserted at the end of <worldbody>.
+  std::string model_xml;      ///< Inserted after </worldbody> (actuators, sensors, equalities).
+  std::string option_xml;     ///< Inserted before <asset> (e.g. <option timestep=.../>).
+};
+
+/// Writes DIR/scene.xml (and the meshes and texture it uses) for an offscreen stereo camera of
+/// the given image size and vertical field of view; returns the XML's path. The parts are bodies
+/// named after them ("bolt<id>", "fixture"); without dynamic parts they are mocap bodies, so a
+/// frame can move them without a reload.
+std::string write_scene_mjcf(const SimScene& scene, int image_width, int image_height, double fovy_deg,
+                             const std::string& dir, const MjcfExtras& extras = {});
+
+/// The pose of a camera optical frame (z forward, x right, y down) at `distance_m` from
+/// `target_base`, its optical axis tilted `tilt_rad` from straight down, seen from azimuth `yaw_rad`.
+Eigen::Isometry3d look_at_from_above(const Eigen::Vector3d& target_base, double distance_m, double tilt_rad,
+                                     double yaw_rad);
+
+}  // namespace vfix::sim

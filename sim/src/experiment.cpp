@@ -1,0 +1,328 @@
+#include "vfix/sim/experiment.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "vfix/teleop/session_summary.hpp"
+#include <sstream>
+#include <stdexcept>
+
+#include "vfix/constraints/task_config.hpp"
+#include "vfix/sim/haptic_master.hpp"
+#include "vfix/sim/world.hpp"
+#include "vfix/perception/detector_config.hpp"
+#include "vfix/teleop/bilateral_channel.hpp"
+#include "vfix/teleop/log_ring.hpp"
+#include "vfix/teleop/session.hpp"
+#include "vfix/sim/operator.hpp"
+#include "vfix/sim/perception_worker.hpp"
+#include "vfix/sim/plots.hpp"
+#include "vfix/teleop/log_figures.hpp"
+
+namespace vfix::sim {
+
+using Eigen::Vector3d;
+namespace fs = std::filesystem;
+
+namespace {
+
+// The gripper's bounding box (tool frame) seen from the camera: the camera-frame box around its
+// eight corners, for the detector's self filter; none when the gripper is out of view.
+void set_self_filter(const sim::SimWorldConfig& w, const sim::StereoRigSpec& rig, perception::DetectorConfig* d) {
+  const Vector3d lo(-0.03, -0.5 * w.gripper_open_gap_m - 0.012, -0.02), hi(0.03, 0.5 * w.gripper_open_gap_m + 0.012, 0.16);
+  const Eigen::Isometry3d T_camera_tool = w.T_tool_camera.inverse();
+  // Out of view: every corner below the image's lower edge (or behind the camera).
+  const double tan_half = std::tan(0.5 * rig.fovy_deg * M_PI / 180.0);
+  Vector3d mn = Vector3d::Constant(1e9), mx = Vector3d::Constant(-1e9);
+  bool in_view = false;
+  for (int i = 0; i < 8; ++i) {
+    const Vector3d p = T_camera_tool * Vector3d((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(), (i & 4) ? hi.z() : lo.z());
+    mn = mn.cwiseMin(p);
+    mx = mx.cwiseMax(p);
+    in_view = in_view || (p.z() > 0 && p.y() < tan_half * p.z());
+  }
+  if (!in_view) return;
+  d->self_filter_min_camera_m = mn;
+  d->self_filter_max_camera_m = mx;
+}
+
+}  // namespace
+
+TrialSummary run_trial(const ExperimentConfig& c) {
+  if (c.out_dir.empty()) throw std::runtime_error("teleop: an output folder is required");
+  if (c.task_path.empty()) throw std::runtime_error("teleop: a task file is required");
+  if (!(c.delay_s >= 0) || !(c.loss >= 0 && c.loss < 1) || !(c.camera_hz > 0) || !(c.max_duration_s > 0)) {
+    throw std::runtime_error("teleop: need delay >= 0, 0 <= loss < 1, camera rate > 0 and a positive duration");
+  }
+  fs::create_directories(c.out_dir);
+  const fs::path out(c.out_dir);
+  const constraints::TaskConfig task = constraints::load_task_config(c.task_path);
+  perception::DetectorConfig detector = perception::load_detector_config(c.task_path);
+
+  // The world: a seeded table scene, the tool 15 cm above the table and 16 cm behind the middle of
+  // the layout, which the camera then sees ahead.
+  std::mt19937 rng(c.seed);
+  const sim::SimScene scene = sim::random_scene(sim::SceneRandomization{}, rng);
+  const sim::StereoRigSpec rig;
+  const sim::SimWorldConfig world_config;
+  Eigen::Isometry3d T_start = Eigen::Isometry3d::Identity();
+  T_start.translation() = Vector3d(scene.table_centre_xy.x() - 0.16, scene.table_centre_xy.y(), scene.table_height_m + 0.15);
+  sim::SimWorld world(scene, rig, world_config, T_start, (out / "world").string());
+  {
+    // Ground truth, for evaluation only: nothing in the loop reads it.
+    std::ofstream truth(out / "scene.csv");
+    truth << "id,class,x,y,z\n";
+    for (const sim::SimBolt& b : scene.bolts) {
+      const Vector3d p = b.top_centre_base();
+      truth << b.id << ",bolt," << p.x() << "," << p.y() << "," << p.z() << "\n";
+    }
+    const Vector3d f = scene.fixture.top_centre_base();
+    truth << scene.fixture.id << ",fixture," << f.x() << "," << f.y() << "," << f.z() << "\n";
+  }
+  if (!detector.has_self_filter()) set_self_filter(world_config, rig, &detector);
+
+  sim::SimMasterConfig master_config;
+  master_config.seed = c.seed;
+  sim::SimHapticMaster master(master_config);
+
+  teleop::MappingConfig mapping_config;
+  mapping_config.position_scale = c.position_scale;
+  const Vector3d centre(scene.table_centre_xy.x(), scene.table_centre_xy.y(), scene.table_height_m);
+  mapping_config.workspace_lo_base_m = centre + Vector3d(-0.25, -0.25, 0.01);
+  mapping_config.workspace_hi_base_m = centre + Vector3d(0.25, 0.25, 0.35);
+  teleop::MasterSlaveMapping mapping(mapping_config, master.read().p_master_handle_m, world.T_base_tool().translation(), world.T_base_camera().linear());
+
+  teleop::SlaveSideConfig slave_config;
+  slave_config.stiffness_N_m = world_config.stiffness_N_m;
+  slave_config.damping_Ns_m =
+      2 * world_config.damping_ratio * std::sqrt(world_config.stiffness_N_m * (world_config.arm_mass_kg + world_config.gripper_mass_kg));
+  slave_config.tank.level_aware_transfer = c.level_aware_transfer;
+  teleop::SlaveSide slave(world.arm(), slave_config);
+  teleop::InProcessChannel channel(slave, static_cast<int>(std::lround(c.delay_s / 0.001)), c.loss, c.seed);
+
+  core::SnapshotChannel<constraints::FixtureSet> fixtures;
+  std::unique_ptr<PerceptionWorker> worker;
+  if (c.fixtures) {
+    worker = std::make_unique<PerceptionWorker>(world, rig, detector, task, fixtures, (out / "fixtures.csv").string(),
+                                                (out / "camera_start.png").string());
+  } else {
+    std::ofstream(out / "fixtures.csv") << "stamp,version,track_id,class,x,y,z,role_free,role_holding\n";
+  }
+  auto roles_reader = fixtures.subscribe();
+
+  std::unique_ptr<Operator> op;
+  PickAndPlaceOperator* scripted = nullptr;
+  if (c.operator_trajectory.empty()) {
+    PickAndPlaceConfig pc;
+    pc.seed = c.seed;
+    pc.settle_s = 0.1 + 2 * c.delay_s;  // the operator knows the round trip and waits it out
+    auto p = std::make_unique<PickAndPlaceOperator>(scene, mapping, c.position_scale, pc);
+    scripted = p.get();
+    op = std::move(p);
+  } else {
+    op = std::make_unique<TrajectoryOperator>(c.operator_trajectory);
+  }
+  const int target = scripted ? scripted->target_bolt_id() : -1;
+
+  teleop::SessionConfig session_config;
+  session_config.loop.lockstep = c.lockstep;
+  session_config.loop.realtime_priority = !c.lockstep;
+  session_config.loop.recorded_cycles = static_cast<std::size_t>(c.max_duration_s * 1000) + 100;
+  session_config.capture_radius_m = task.capture_radius_m;
+  session_config.blend_time_s = task.blend_time_s;
+  session_config.master_tank.level_aware_transfer = c.level_aware_transfer;
+  teleop::Session session(master, channel, fixtures, session_config, &channel);
+  teleop::TransparencyLayer transparency(c.transparency, mapping, world.T_base_tool().linear(), c.position_scale);
+
+  TrialSummary summary;
+  summary.seed = c.seed;
+  summary.fixtures = c.fixtures;
+  summary.target_bolt = target;
+  summary.scheme = to_string(c.transparency.scheme);
+  summary.tank_min_allowed_J = session_config.master_tank.min_J;
+  summary.initial_tanks_J = session_config.master_tank.initial_J + slave_config.tank.initial_J;
+
+  std::vector<teleop::LogRecord> records;
+  records.reserve(static_cast<std::size_t>(c.max_duration_s * 1000) + 10);
+  std::vector<Vector3d> tool_path;
+  tool_path.reserve(records.capacity());
+  auto logger = std::make_unique<teleop::CsvLogger>((out / "log.csv").string());
+
+  const double camera_period = 1.0 / c.camera_hz;
+  double next_camera_t = 0, pending_frame = -1, done_at = -1, next_progress = 1.0;
+  bool checked_free_roles = false, checked_holding_roles = false, perception_failed = false;
+  Vector3d last_tool = world.T_base_tool().translation();
+
+  const auto check_roles = [&](const constraints::TaskState& state) {
+    const constraints::FixtureSet* f = roles_reader->latest();
+    if (!f) return false;
+    int bolts = 0;
+    bool ok = true, fixture_seen = false;
+    for (const constraints::Fixture& fx : f->fixtures()) {
+      const constraints::Role role = fx.role(state);
+      if (fx.class_name == detector.bolt_class) {
+        ++bolts;
+        if (state.phase == constraints::TaskState::Phase::kFree) ok = ok && role == constraints::Role::kAttract;
+        else ok = ok && (fx.track_id == state.held_track_id ? role == constraints::Role::kNone : role == constraints::Role::kRepel);
+      } else if (fx.class_name == detector.fixture_class) {
+        fixture_seen = true;
+        ok = ok && role == (state.phase == constraints::TaskState::Phase::kFree ? constraints::Role::kNone : constraints::Role::kAttract);
+      }
+    }
+    return ok && bolts > 0 && (state.phase == constraints::TaskState::Phase::kFree || fixture_seen);
+  };
+
+  const auto world_step = [&](std::int64_t cycle, double dt) {
+    const double t = static_cast<double>(cycle) * dt;
+    if (cycle > 0) {  // the previous cycle, as the loop saw and commanded it
+      const teleop::LoopState& s = session.last_state();
+      const teleop::LogRecord r = log_record(s, session.last_master_force(), transparency, session.master_tank_J(), slave.tank().level_J());
+      logger->log(r);
+      if (records.size() < records.capacity()) records.push_back(r);
+      if (s.phase.phase == constraints::TaskState::Phase::kHolding && summary.holding_phase_at_s < 0) {
+        summary.holding_phase_at_s = s.t_s;
+        summary.held_track_id = s.phase.held_track_id;
+      }
+      if (!checked_free_roles && s.t_s >= 0.45 && s.phase.phase == constraints::TaskState::Phase::kFree) {
+        summary.roles_free_ok = check_roles(s.phase);
+        checked_free_roles = true;
+      }
+      if (!checked_holding_roles && s.phase.phase == constraints::TaskState::Phase::kHolding) {
+        summary.roles_holding_ok = check_roles(s.phase);
+        checked_holding_roles = true;
+      }
+    }
+
+    OperatorView view;
+    view.t_s = t;
+    view.p_tool_base = world.T_base_tool().translation();
+    view.grasped_bolt = world.grasped_bolt();
+    if (view.grasped_bolt >= 0) view.p_held_bolt_end_base = world.T_base_bolt(view.grasped_bolt).translation();
+    op->act(view, master);
+    master.step(dt);
+    world.set_gripper(master.read().gripper_closure);  // the gripper command bypasses the channel
+    channel.cycle();
+    world.step();
+
+    const Vector3d tool = world.T_base_tool().translation();
+    summary.path_length_m += (tool - last_tool).norm();
+    last_tool = tool;
+    if (tool_path.size() < tool_path.capacity()) tool_path.push_back(tool);
+    for (const sim::SimBolt& b : scene.bolts) {
+      if (b.id != target) summary.closest_other_bolt_m = std::min(summary.closest_other_bolt_m, (tool - b.top_centre_base()).norm());
+    }
+    const int held = world.grasped_bolt();
+    if (held >= 0 && held == target && summary.grasp_time_s < 0) summary.grasp_time_s = t;
+    if (held < 0 && summary.grasp_time_s >= 0 && summary.place_time_s < 0) summary.place_time_s = t;
+
+    if (worker) {
+      if (t + 1e-9 >= next_camera_t) {
+        worker->offer(t, world);
+        pending_frame = t;
+        next_camera_t += camera_period;
+      }
+      if (c.lockstep && pending_frame >= 0 && t + 1e-9 >= pending_frame + c.perception_latency_s) {
+        worker->wait_processed(pending_frame);
+        pending_frame = -1;
+      }
+      if (worker->failed()) {
+        perception_failed = true;
+        return false;
+      }
+    }
+    // Progress is I/O: only lock-stepped, where the body is not held to a deadline.
+    if (c.progress && c.lockstep && t >= next_progress) {
+      next_progress += 1.0;
+      std::ostringstream m;
+      m.precision(3);
+      m << "t = " << t << " s: " << op->activity();
+      c.progress(m.str());
+    }
+    if (op->done() && done_at < 0) done_at = t;
+    if (done_at >= 0 && t >= done_at + 0.5) return false;
+    return t < c.max_duration_s;
+  };
+
+  const teleop::SessionStats stats =
+      session.run([&](const teleop::LoopState& s, double dt) { return transparency(s, dt); }, world_step);
+  logger.reset();  // drains log.csv
+  if (worker) {
+    worker->stop();
+    if (perception_failed) throw std::runtime_error("teleop: the perception thread failed: " + worker->error());
+    const PerceptionStats ps = worker->stats();
+    summary.perception_frames = ps.frames;
+    summary.perception_ms_median = ps.detect_ms_median;
+    summary.render_ms_median = ps.render_ms_median;
+  }
+
+  // Outcome (ground truth) and the log's figures.
+  summary.duration_s = records.empty() ? 0 : records.back().t_s;
+  if (target >= 0) {
+    const Eigen::Isometry3d T_bolt = world.T_base_bolt(target);
+    const sim::SimFixture& f = scene.fixture;
+    const double off_axis = (T_bolt.translation().head<2>() - f.top_centre_base().head<2>()).norm();
+    summary.success = world.grasped_bolt() < 0 && off_axis < f.hole_radius_m &&
+                      T_bolt.translation().z() < f.top_centre_base().z() - 0.005 && T_bolt.linear()(2, 2) > 0.95;
+  }
+  const teleop::LogFigures figures = teleop::log_figures(records);
+  summary.delivered_to_operator_J = figures.delivered_J;
+  summary.absorbed_from_operator_J = figures.absorbed_J;
+  summary.max_net_to_operator_J = figures.max_net_J;
+  summary.max_F_vf_holding_N = figures.max_F_vf_holding_N;
+  summary.median_F_ext_holding_N = figures.median_F_ext_holding_N;
+  summary.tank_master_min_J = figures.tank_master_min_J;
+  summary.tank_slave_min_J = figures.tank_slave_min_J;
+  summary.vf_ext_ratio = summary.median_F_ext_holding_N > 0 ? summary.max_F_vf_holding_N / summary.median_F_ext_holding_N : 0;
+  const teleop::SessionRecord record{stats, figures, slave, channel, summary.initial_tanks_J, summary.tank_min_allowed_J};
+  summary.passive = teleop::passive(record);
+  summary.channel_sent_J = channel.sent_energy_J();
+  summary.channel_received_J = channel.received_energy_J();
+  summary.overruns = static_cast<long>(stats.loop.overruns);
+  summary.nonfinite_commands = static_cast<long>(stats.nonfinite_commands);
+  summary.implausible_commands = static_cast<long>(stats.implausible_commands);
+  summary.tank_master_overdrawn_cycles = static_cast<long>(stats.tank_overdrawn_cycles);
+  summary.tank_slave_overdrawn_cycles = slave.tank().overdrawn_cycles();
+  summary.stale_slave_cycles = static_cast<long>(stats.slave_stale_cycles);
+
+  nlohmann::ordered_json j;
+  j["seed"] = summary.seed;
+  j["fixtures"] = summary.fixtures;
+  j["scheme"] = summary.scheme;
+  j["delay_s"] = c.delay_s;
+  j["loss"] = c.loss;
+  j["transfer"] = c.level_aware_transfer ? "level-aware" : "threshold";
+  j["lockstep"] = c.lockstep;
+  j["target_bolt"] = summary.target_bolt;
+  j["success"] = summary.success;
+  j["grasp_time_s"] = summary.grasp_time_s;
+  j["holding_phase_at_s"] = summary.holding_phase_at_s;
+  j["held_track_id"] = summary.held_track_id;
+  j["place_time_s"] = summary.place_time_s;
+  j["duration_s"] = summary.duration_s;
+  j["path_length_m"] = summary.path_length_m;
+  j["closest_approach_other_bolts_m"] = summary.closest_other_bolt_m;
+  j["vf_to_ext_ratio"] = summary.vf_ext_ratio;
+  j["roles_free_ok"] = summary.roles_free_ok;
+  j["roles_holding_ok"] = summary.roles_holding_ok;
+  teleop::add_session_figures(j, record);
+  j["perception"] = {{"frames", summary.perception_frames},
+                     {"detect_ms_median", summary.perception_ms_median},
+                     {"render_ms_median", summary.render_ms_median}};
+  teleop::write_summary_json(j, (out / "summary.json").string());
+
+  if (c.write_plots) {
+    PlotInput in;
+    in.records = &records;
+    in.tool_path_base = &tool_path;
+    in.scene = &scene;
+    in.target_bolt = target;
+    in.tank_min_J = summary.tank_min_allowed_J;
+    write_plots(in, (out / "plots").string());
+  }
+  return summary;
+}
+
+}  // namespace vfix::sim

@@ -1,0 +1,155 @@
+// The simulated camera renders what its calibration says: checked through stereo and colour.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <opencv2/imgproc.hpp>
+#include <unistd.h>
+
+#include "vfix/sim/scene.hpp"
+#include "vfix/sim/stereo_camera.hpp"
+#include "vfix/perception/disparity.hpp"
+
+namespace vfix::sim {
+namespace {
+
+struct Rendered {
+  SimScene scene;
+  StereoRigSpec rig;
+  Eigen::Isometry3d T_base_camera;
+  cv::Mat left, right;
+};
+
+const Rendered& rendered() {
+  static const Rendered r = [] {
+    Rendered out;
+    std::mt19937 rng(3);
+    out.scene = random_scene(SceneRandomization{}, rng);
+    out.rig.width = 640;
+    out.rig.height = 480;
+    // Per process: CTest runs each test of this file in a process of its own, in parallel.
+    const auto dir = std::filesystem::temp_directory_path() / ("vfix_test_sim_scene_" + std::to_string(::getpid()));
+    const std::string xml = write_scene_mjcf(out.scene, out.rig.width, out.rig.height, out.rig.fovy_deg, dir.string());
+    SimStereoCamera camera(xml, out.rig);
+    const Eigen::Vector3d target(out.scene.table_centre_xy.x(), out.scene.table_centre_xy.y(), out.scene.table_height_m);
+    out.T_base_camera = look_at_from_above(target, 0.5, 0.3, 0.2);
+    camera.render(out.T_base_camera, &out.left, &out.right);
+    return out;
+  }();
+  return r;
+}
+
+Eigen::Vector2d project(const perception::StereoCalibration& c, const Eigen::Isometry3d& T_base_camera,
+                        const Eigen::Vector3d& p_base, double* depth) {
+  const Eigen::Vector3d p = T_base_camera.inverse() * p_base;
+  *depth = p.z();
+  return {c.left.P(0, 0) * p.x() / p.z() + c.left.P(0, 2), c.left.P(1, 1) * p.y() / p.z() + c.left.P(1, 2)};
+}
+
+TEST(SimStereoCamera, RendersBothImagesAtTheRigsSize) {
+  const Rendered& r = rendered();
+  ASSERT_EQ(r.left.size(), cv::Size(640, 480));
+  ASSERT_EQ(r.right.size(), cv::Size(640, 480));
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(r.left, mean, stddev);
+  EXPECT_GT(stddev[1], 10.0) << "a textured table, not a blank image";
+  EXPECT_GT(cv::norm(r.left, r.right, cv::NORM_L1), 0.0) << "the two cameras see different images";
+}
+
+TEST(SimStereoCamera, DisparityOfTheTableMatchesTheCalibration) {
+  const Rendered& r = rendered();
+  const perception::StereoCalibration calib = r.rig.calibration();
+  perception::DisparityConfig config;
+  config.num_disparities = 256;
+  perception::DisparityMatcher matcher(config);
+  const cv::Mat disparity = matcher.compute(r.left, r.right);
+  // Table points between the parts: the predicted disparity f * B / Z against the measured one.
+  std::vector<double> errors;
+  for (double dx = -0.12; dx <= 0.12; dx += 0.02)
+    for (double dy = -0.12; dy <= 0.12; dy += 0.02) {
+      const Eigen::Vector3d p(r.scene.table_centre_xy.x() + dx, r.scene.table_centre_xy.y() + dy, r.scene.table_height_m);
+      bool near_object = false;
+      for (const auto& b : r.scene.bolts) near_object |= (b.p_bottom_base - p).head<2>().norm() < 0.04;
+      near_object |= (r.scene.fixture.p_bottom_base - p).head<2>().norm() < 0.07;
+      for (const auto& d : r.scene.distractors) near_object |= (d.p_bottom_base - p).head<2>().norm() < 0.08;
+      if (near_object) continue;
+      double z = 0;
+      const Eigen::Vector2d uv = project(calib, r.T_base_camera, p, &z);
+      if (uv.x() < 5 || uv.y() < 5 || uv.x() > 635 || uv.y() > 475) continue;
+      const float d = disparity.at<float>(static_cast<int>(std::lround(uv.y())), static_cast<int>(std::lround(uv.x())));
+      if (!std::isfinite(d)) continue;
+      errors.push_back(std::abs(d - calib.focal_px() * calib.baseline_m() / z));
+    }
+  ASSERT_GT(errors.size(), 20u);
+  std::sort(errors.begin(), errors.end());
+  EXPECT_LT(errors[errors.size() / 2], 0.3) << "median disparity error [px]";
+}
+
+TEST(SimStereoCamera, TheFixtureIsBlueWhereItProjects) {
+  const Rendered& r = rendered();
+  double z = 0;
+  const Eigen::Vector2d uv = project(r.rig.calibration(), r.T_base_camera,
+                                     r.scene.fixture.top_centre_base() + Eigen::Vector3d(0.015, 0, 0), &z);
+  const cv::Vec3b bgr = r.left.at<cv::Vec3b>(static_cast<int>(uv.y()), static_cast<int>(uv.x()));
+  EXPECT_GT(bgr[0], bgr[2] + 40) << "blue over red at the fixture's top face";
+}
+
+TEST(SimStereoCamera, GroundTruthListsWhatTheCamerasSee) {
+  const Rendered& r = rendered();
+  const auto all = ground_truth_in_view(r.scene, r.rig, r.T_base_camera, 0.5);
+  ASSERT_FALSE(all.empty());
+  for (const auto& g : all) EXPECT_EQ(g.stamp_s, 0.5);
+  // Looking away from the table, nothing is seen.
+  const Eigen::Isometry3d away = r.T_base_camera * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX());
+  EXPECT_TRUE(ground_truth_in_view(r.scene, r.rig, away, 0.5).empty());
+  // Aimed at one bolt, that bolt is seen.
+  const SimBolt& b = r.scene.bolts.front();
+  const auto close = ground_truth_in_view(r.scene, r.rig, look_at_from_above(b.top_centre_base(), 0.3, 0.0, 0.0), 0.5);
+  bool has_bolt = false;
+  for (const auto& g : close) has_bolt |= g.class_name == "bolt" && g.id == b.id;
+  EXPECT_TRUE(has_bolt);
+}
+
+// Every number a random scene draws, in order: equal for equal seeds, different otherwise.
+std::vector<double> drawn(const SimScene& s) {
+  std::vector<double> v{s.table_height_m, s.table_centre_xy.x(), s.table_centre_xy.y(), s.light_dir.x(), s.light_dir.y(),
+                        s.light_dir.z(), s.light_intensity, static_cast<double>(s.texture_seed)};
+  for (const SimBolt& b : s.bolts) {
+    v.insert(v.end(), {b.p_bottom_base.x(), b.p_bottom_base.y(), b.yaw_rad, b.shank_radius_m, b.shank_length_m,
+                       b.head_across_flats_m, b.head_height_m});
+  }
+  v.insert(v.end(), {s.fixture.p_bottom_base.x(), s.fixture.p_bottom_base.y(), s.fixture.yaw_rad});
+  for (const SimDistractor& d : s.distractors) {
+    v.insert(v.end(), {static_cast<double>(d.shape), d.p_bottom_base.x(), d.p_bottom_base.y(), d.yaw_rad, d.size_m.x(),
+                       d.size_m.y(), d.size_m.z()});
+  }
+  return v;
+}
+
+TEST(SimScene, RandomScenesAreValidAndSeeded) {
+  std::mt19937 a(9), b(9), c(10);
+  const SimScene s1 = random_scene(SceneRandomization{}, a), s2 = random_scene(SceneRandomization{}, b);
+  const SimScene s3 = random_scene(SceneRandomization{}, c);
+  EXPECT_EQ(drawn(s1), drawn(s2)) << "the same seed draws the same scene";
+  EXPECT_NE(drawn(s1), drawn(s3)) << "another seed draws another scene";
+  EXPECT_GE(s1.bolts.size(), 3u);
+  for (const auto& bolt : s1.bolts) {
+    EXPECT_GE(bolt.height_m(), 0.030 - 1e-9);
+    EXPECT_LE(bolt.height_m(), 0.060 + 1e-9);
+    EXPECT_DOUBLE_EQ(bolt.p_bottom_base.z(), s1.table_height_m);
+  }
+}
+
+TEST(SimScene, LookAtPutsTheTargetOnTheOpticalAxis) {
+  const Eigen::Vector3d target(0.5, 0.1, 0.02);
+  const Eigen::Isometry3d T = look_at_from_above(target, 0.4, 0.5, 1.0);
+  const Eigen::Vector3d p = T.inverse() * target;
+  EXPECT_NEAR(p.x(), 0.0, 1e-12);
+  EXPECT_NEAR(p.y(), 0.0, 1e-12);
+  EXPECT_NEAR(p.z(), 0.4, 1e-12);
+  EXPECT_NEAR(T.linear().determinant(), 1.0, 1e-12);
+  EXPECT_NEAR(T.translation().z() - target.z(), 0.4 * std::cos(0.5), 1e-12) << "tilted 0.5 rad from vertical";
+}
+
+}  // namespace
+}  // namespace vfix::sim

@@ -1,0 +1,111 @@
+// The simulated slave world: impedance tracking, the untared wrist sensor, grasping a bolt and
+// dropping it into the fixture's hole.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <unistd.h>
+
+#include "vfix/sim/world.hpp"
+
+namespace vfix::sim {
+namespace {
+
+using Eigen::Vector3d;
+
+struct WorldFixture : ::testing::Test {
+  void SetUp() override {
+    std::mt19937 rng(11);
+    scene = random_scene(SceneRandomization{}, rng);
+    rig.width = 320;
+    rig.height = 240;
+    dir = std::filesystem::temp_directory_path() / ("vfix_test_sim_world_" + std::to_string(::getpid()));
+    Eigen::Isometry3d start = Eigen::Isometry3d::Identity();
+    start.translation() = Vector3d(scene.table_centre_xy.x(), scene.table_centre_xy.y(), scene.table_height_m + 0.15);
+    world = std::make_unique<SimWorld>(scene, rig, SimWorldConfig{}, start, dir.string());
+  }
+  void TearDown() override { std::filesystem::remove_all(dir); }
+
+  // Moves the set-point to p along a straight line over `seconds`, then holds for `settle`.
+  void move_to(const Vector3d& p, double seconds, double settle = 0.3) {
+    const Vector3d from = world->arm().read().T_base_tool.translation();
+    const int n = static_cast<int>(seconds / 0.001), m = static_cast<int>(settle / 0.001);
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    for (int k = 1; k <= n + m; ++k) {
+      T.translation() = from + std::min(1.0, static_cast<double>(k) / n) * (p - from);
+      world->arm().command(T);
+      world->step();
+    }
+  }
+
+  SimScene scene;
+  StereoRigSpec rig;
+  std::filesystem::path dir;
+  std::unique_ptr<SimWorld> world;
+};
+
+TEST_F(WorldFixture, HangingGripperLoadsTheUntaredSensorWithItsWeight) {
+  move_to(world->arm().read().T_base_tool.translation(), 0.0, 0.5);
+  const Vector3d F = world->arm().read().F_ext_base_N;
+  EXPECT_NEAR(F.z(), -0.9 * 9.81, 0.15);
+  EXPECT_LT(F.head<2>().norm(), 0.05);
+}
+
+TEST_F(WorldFixture, ImpedanceTracksTheSetPointAndHasTheConfiguredStiffness) {
+  const Vector3d p0 = world->arm().read().T_base_tool.translation();
+  move_to(p0 + Vector3d(0.05, -0.03, 0.02), 0.5, 0.5);
+  EXPECT_LT((world->arm().read().T_base_tool.translation() - (p0 + Vector3d(0.05, -0.03, 0.02))).norm(), 0.0005);
+  // A 0.05 m step: damped at 0.7, the overshoot of a second-order system is about 4.6 %.
+  const Vector3d p1 = world->arm().read().T_base_tool.translation();
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = p1 + Vector3d(0.05, 0, 0);
+  double peak = 0;
+  for (int k = 0; k < 800; ++k) {
+    world->arm().command(T);
+    world->step();
+    peak = std::max(peak, world->arm().read().T_base_tool.translation().x() - p1.x());
+  }
+  EXPECT_GT(peak, 0.05 * 1.02);
+  EXPECT_LT(peak, 0.05 * 1.08);
+}
+
+TEST_F(WorldFixture, GraspsABoltCarriesItAndDropsItIntoTheHole) {
+  const SimBolt& bolt = scene.bolts.front();
+  const Vector3d head = bolt.top_centre_base() - Vector3d(0, 0, 0.5 * bolt.head_height_m);
+  move_to(head + Vector3d(0, 0, 0.06), 1.0);
+  move_to(head, 0.8);
+  const double before = world->arm().read().F_ext_base_N.z();
+  world->set_gripper(1.0);
+  move_to(head, 0.0, 0.5);
+  ASSERT_EQ(world->grasped_bolt(), bolt.id);
+  EXPECT_NEAR(world->gripper_gap_m(), bolt.head_across_flats_m, 0.002);
+  move_to(head + Vector3d(0, 0, 0.08), 1.0);
+  // The bolt's weight now hangs on the sensor too (steel, its two cylinders).
+  const double bolt_mass = 7850 * M_PI * (std::pow(bolt.shank_radius_m, 2) * bolt.shank_length_m +
+                                          std::pow(0.5 * bolt.head_across_flats_m, 2) * bolt.head_height_m);
+  EXPECT_NEAR(world->arm().read().F_ext_base_N.z() - before, -bolt_mass * 9.81, 0.05);
+  EXPECT_GT(world->T_base_bolt(bolt.id).translation().z(), scene.table_height_m + 0.07);
+
+  // Over the hole, bolt bottom 5 mm into it, release.
+  const SimFixture& f = scene.fixture;
+  const Vector3d tcp_over_hole = f.top_centre_base() + Vector3d(0, 0, bolt.shank_length_m + 0.5 * bolt.head_height_m);
+  move_to(tcp_over_hole + Vector3d(0, 0, 0.03), 1.5);
+  move_to(tcp_over_hole - Vector3d(0, 0, 0.005), 0.8);
+  world->set_gripper(0.0);
+  move_to(tcp_over_hole - Vector3d(0, 0, 0.005), 0.0, 0.5);
+  EXPECT_EQ(world->grasped_bolt(), -1);
+  move_to(tcp_over_hole + Vector3d(0, 0, 0.05), 0.8, 0.5);
+  const Vector3d bottom = world->T_base_bolt(bolt.id).translation();
+  EXPECT_LT((bottom.head<2>() - f.top_centre_base().head<2>()).norm(), f.hole_radius_m);
+  EXPECT_NEAR(bottom.z(), f.top_centre_base().z() - f.hole_depth_m, 0.002);
+}
+
+TEST_F(WorldFixture, ASilentArmStopsUpdatingItsState) {
+  move_to(world->arm().read().T_base_tool.translation(), 0.0, 0.01);
+  const double stamp = world->arm().read().stamp_s;
+  world->set_arm_answering(false);
+  move_to(world->arm().read().T_base_tool.translation(), 0.0, 0.05);
+  EXPECT_EQ(world->arm().read().stamp_s, stamp);
+}
+
+}  // namespace
+}  // namespace vfix::sim

@@ -1,0 +1,58 @@
+#include "vfix/teleop/session_summary.hpp"
+
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+namespace vfix::teleop {
+
+bool passive(const SessionRecord& r) noexcept { return r.log.max_net_J <= r.initial_tanks_J + 1e-9; }
+
+void add_session_figures(nlohmann::ordered_json& j, const SessionRecord& r) {
+  j["tank_master_min_J"] = r.log.tank_master_min_J;
+  j["tank_slave_min_J"] = r.log.tank_slave_min_J;
+  j["tank_H_min_J"] = r.tank_H_min_J;
+  j["tank_overdrawn_cycles"] = {{"master", r.stats.tank_overdrawn_cycles}, {"slave", r.slave.tank().overdrawn_cycles()}};
+  j["energy"] = {{"initial_tanks_J", r.initial_tanks_J},
+                 {"delivered_to_operator_J", r.log.delivered_J},
+                 {"absorbed_from_operator_J", r.log.absorbed_J},
+                 {"max_net_to_operator_J", r.log.max_net_J},
+                 {"passive", passive(r)},
+                 {"master_tank_delivered_J", r.stats.delivered_J},
+                 {"master_tank_absorbed_J", r.stats.absorbed_J},
+                 {"slave_tank_delivered_J", r.slave.tank().delivered_J()},
+                 {"slave_tank_absorbed_J", r.slave.tank().absorbed_J()},
+                 {"slave_tank_dissipated_J", r.slave.tank().dissipated_J()},
+                 {"channel_sent_J", r.channel.sent_energy_J()},
+                 {"channel_received_J", r.channel.received_energy_J()}};
+  j["max_F_vf_holding_N"] = r.log.max_F_vf_holding_N;
+  j["median_F_ext_holding_N"] = r.log.median_F_ext_holding_N;
+  j["deadline_overruns"] = r.stats.loop.overruns;
+  j["nonfinite_commands"] = r.stats.nonfinite_commands;
+  j["implausible_commands"] = r.stats.implausible_commands;
+  j["stale_slave_cycles"] = r.stats.slave_stale_cycles;
+  j["loop"] = {{"realtime_granted", r.stats.loop.realtime_granted},
+               {"warning", r.stats.loop.warning},
+               {"lateness_p99_s", r.stats.loop.lateness_p99_s},
+               {"body_p99_s", r.stats.loop.body_p99_s}};
+}
+
+void write_summary_json(const nlohmann::ordered_json& summary, const std::string& path) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << summary.dump(2) << "\n";
+    out.close();
+    if (!out) {
+      std::remove(tmp.c_str());
+      throw std::runtime_error(path + ": cannot write the session summary");
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error(path + ": cannot write the session summary (rename from " + tmp + " failed)");
+  }
+}
+
+}  // namespace vfix::teleop
