@@ -1,11 +1,11 @@
 #pragma once
 // Runs the vfix program as a user would and captures what it prints.
 
+#include <sys/wait.h>
 #include <array>
 #include <cstdio>
 #include <limits>
 #include <string>
-#include <sys/wait.h>
 
 namespace vfix::test {
 

@@ -103,7 +103,8 @@ std::map<double, std::vector<Sighting>> read_sightings(const std::filesystem::pa
     std::getline(line, x, ',');
     std::getline(line, y, ',');
     std::getline(line, z, ',');
-    by_stamp[std::stod(stamp)].push_back({std::stoi(id), cls, Eigen::Vector3d(std::stod(x), std::stod(y), std::stod(z))});
+    by_stamp[std::stod(stamp)].push_back(
+        {std::stoi(id), cls, Eigen::Vector3d(std::stod(x), std::stod(y), std::stod(z))});
   }
   return by_stamp;
 }
@@ -203,7 +204,9 @@ TEST(CliDetectOctree, WritesTheSceneAboveTheTable) {
   for (const auto& part : parts.parts) {
     const Eigen::Vector3d above = part.p_base + Eigen::Vector3d(0, 0, 0.012);
     EXPECT_LT((with_tree->force(above, vfix::constraints::TaskState::free()) -
-               without->force(above, vfix::constraints::TaskState::free())).norm(), 0.05)
+               without->force(above, vfix::constraints::TaskState::free()))
+                  .norm(),
+              0.05)
         << "no occupancy push right above part " << part.track_id;
   }
 }
@@ -216,11 +219,13 @@ namespace {
 // measured top, written to poses.csv.
 TEST(CliDetectCad, BoltsGetAnUprightPoseFromTheirModel) {
   const std::string task = vfix::test::write_temp_file(
-      "cad_task.yaml", "perception:\n  cad_models:\n    bolt: {file: " + std::string(VFIX_DATA_DIR) + "/models/bolt_m10x40.stl}\n");
+      "cad_task.yaml",
+      "perception:\n  cad_models:\n    bolt: {file: " + std::string(VFIX_DATA_DIR) + "/models/bolt_m10x40.stl}\n");
   const std::string dataset = std::string(VFIX_DATA_DIR) + "/datasets/table_a";
   const auto out = std::filesystem::temp_directory_path() / "vfix_detect_cad";
   std::filesystem::remove_all(out);
-  const auto r = vfix::test::run_vfix("detect " + dataset + " --task " + task + " --out " + out.string() + " --no-images");
+  const auto r =
+      vfix::test::run_vfix("detect " + dataset + " --task " + task + " --out " + out.string() + " --no-images");
   ASSERT_EQ(r.status, 0) << r.out;
   std::ifstream poses(out / "poses.csv");
   std::string row;
@@ -248,9 +253,10 @@ TEST(CliDetectCad, BoltsGetAnUprightPoseFromTheirModel) {
   const int frames = static_cast<int>(vfix::perception::load_dataset(dataset).frames.size());
   EXPECT_EQ(rows, 4 * frames) << "4 bolts in every frame";
   EXPECT_EQ(fixture_rows, frames);
-  const auto bad = vfix::test::run_vfix("detect " + dataset + " --task " +
-                                        vfix::test::write_temp_file("bad_cad.yaml", "perception:\n  cad_models:\n    bolt: {file: nope.stl}\n") +
-                                        " --out " + out.string());
+  const auto bad = vfix::test::run_vfix(
+      "detect " + dataset + " --task " +
+      vfix::test::write_temp_file("bad_cad.yaml", "perception:\n  cad_models:\n    bolt: {file: nope.stl}\n") +
+      " --out " + out.string());
   EXPECT_NE(bad.status, 0);
   EXPECT_NE(bad.out.find("nope.stl does not exist"), std::string::npos) << bad.out;
 }

@@ -19,7 +19,9 @@ using namespace vfix;
 using test::RunResult;
 RunResult run(const std::string& args) { return test::run_vfix(args); }
 
-std::string write_file(const std::string& name, const std::string& text) { return vfix::test::write_temp_file(name, text); }
+std::string write_file(const std::string& name, const std::string& text) {
+  return vfix::test::write_temp_file(name, text);
+}
 
 const std::string kParts = std::string(VFIX_DATA_DIR) + "/demo/parts.csv";
 

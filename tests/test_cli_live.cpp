@@ -26,14 +26,15 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string dry_run_yaml(const std::string& limits_extra = "", const std::string& arm = "{driver: sim-krc, cycle_ms: 5}") {
+std::string dry_run_yaml(const std::string& limits_extra = "",
+                         const std::string& arm = "{driver: sim-krc, cycle_ms: 5}") {
   std::ostringstream y;
   y << "task: " << VFIX_DATA_DIR << "/tasks/pick_and_place.yaml\n"
     << "calibration: " << VFIX_DATA_DIR << "/datasets/table_a/calib\n"
     << "duration_s: 5\n"
     << "frames:\n  T_tool_camera: {translation_m: [0.06, 0.0, -0.20], rpy_deg: [0, 0, 90]}\n"
-    << "limits:\n  workspace_lo_base_m: [0.25, -0.35, 0.02]\n  workspace_hi_base_m: [0.75, 0.35, 0.45]\n" << limits_extra
-    << "devices:\n"
+    << "limits:\n  workspace_lo_base_m: [0.25, -0.35, 0.02]\n  workspace_hi_base_m: [0.75, 0.35, 0.45]\n"
+    << limits_extra << "devices:\n"
     << "  arm: " << arm << "\n"
     << "  master: {driver: force-dimension, library: " << VFIX_FAKE_DHD << "}\n"
     << "  wrist: {driver: sim-netft}\n"
@@ -46,8 +47,9 @@ TEST(CliLive, DevicesProbesEveryPeerThroughItsDriver) {
   const std::string config = write_temp_file("live_probe.yaml", dry_run_yaml());
   const RunResult r = run_vfix("devices --config " + config);
   EXPECT_EQ(r.status, 0) << r.out;
-  for (const char* device : {"arm: sim-krc: command mode", "master: force-dimension: handle at", "wrist: sim-netft: force",
-                             "gripper: sim-robotiq: activated", "cameras: sim-gige: aravis"}) {
+  for (const char* device :
+       {"arm: sim-krc: command mode", "master: force-dimension: handle at", "wrist: sim-netft: force",
+        "gripper: sim-robotiq: activated", "cameras: sim-gige: aravis"}) {
     EXPECT_NE(r.out.find(device), std::string::npos) << device << "\n" << r.out;
   }
   EXPECT_EQ(r.out.find("FAILED"), std::string::npos) << r.out;
@@ -116,13 +118,15 @@ TEST(CliLive, FiveSecondsOnAllProtocolPeersLogAndSummariseLikeTheSimulatedSessio
 TEST(CliLive, CtrlCEndsTheSessionAtZeroForce) {
   const std::string config = write_temp_file("live_ctrl_c.yaml", dry_run_yaml());
   const fs::path out = fs::temp_directory_path() / ("vfix_live_int_" + std::to_string(::getpid()));
-  const std::string force_file = (fs::temp_directory_path() / ("vfix_live_force_" + std::to_string(::getpid()))).string();
+  const std::string force_file =
+      (fs::temp_directory_path() / ("vfix_live_force_" + std::to_string(::getpid()))).string();
   fs::remove_all(out);
   const pid_t child = fork();
   if (child == 0) {
     setenv("VFIX_FAKE_DHD_FORCE_FILE", force_file.c_str(), 1);
     const std::string o = out.string();
-    execl(VFIX_BINARY, VFIX_BINARY, "teleop", "--config", config.c_str(), "--duration", "0", "--out", o.c_str(), nullptr);
+    execl(VFIX_BINARY, VFIX_BINARY, "teleop", "--config", config.c_str(), "--duration", "0", "--out", o.c_str(),
+          nullptr);
     _exit(127);
   }
   // The devices open within a few seconds; then the wrist's 8.8 N of gripper weight is fed back.
@@ -166,7 +170,8 @@ TEST(CliLive, RefusesInconsistentLimitsAndNamesTheField) {
     const std::string config = write_temp_file("live_bad_" + std::to_string(i) + ".yaml", cases[i].yaml);
     const RunResult r = run_vfix("teleop --config " + config + " --out /tmp/vfix_live_never");
     EXPECT_NE(r.status, 0) << cases[i].expected;
-    EXPECT_NE(r.out.find(cases[i].expected), std::string::npos) << "expected '" << cases[i].expected << "' in:\n" << r.out;
+    EXPECT_NE(r.out.find(cases[i].expected), std::string::npos) << "expected '" << cases[i].expected << "' in:\n"
+                                                                << r.out;
     EXPECT_NE(r.out.find(config), std::string::npos) << "names the file:\n" << r.out;
   }
 }

@@ -74,7 +74,8 @@ TEST(CliCalibrate, BadBoardIsAnError) {
 TEST(CliRenderDataset, WritesADatasetTheReaderLoads) {
   const auto out = std::filesystem::temp_directory_path() / "vfix_cli_render";
   std::filesystem::remove_all(out);
-  const auto r = run_vfix("render-dataset --out " + out.string() + " --frames 3 --size 320x240 --seed 4 --move-bolt-at 2");
+  const auto r =
+      run_vfix("render-dataset --out " + out.string() + " --frames 3 --size 320x240 --seed 4 --move-bolt-at 2");
   ASSERT_EQ(r.status, 0) << r.out;
   const auto ds = vfix::perception::load_dataset(out.string());
   ASSERT_EQ(ds.frames.size(), 3u);

@@ -2,12 +2,12 @@
 // summary; passivity recomputed here from the logged forces and positions.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
-#include <unistd.h>
 
 #include "cli_runner.hpp"
 #include "test_files.hpp"
@@ -119,8 +119,8 @@ TEST(CliTeleop, PickAndPlaceWithFixturesSucceedsAsInThePaper) {
 // cycle below H_min by the margins asserted here (see the comment below); docs/teleop.md says so.
 TEST(CliTeleop, PassiveUnderDelayAndLossWhileTanksMayDipBelowHMinByStatedMargins) {
   const fs::path dir = out_dir("delay");
-  const RunResult r =
-      run_vfix("teleop --sim --lockstep --seed 2 --delay-ms 100 --loss 0.1 --camera-hz 10 --no-plots --out " + dir.string());
+  const RunResult r = run_vfix(
+      "teleop --sim --lockstep --seed 2 --delay-ms 100 --loss 0.1 --camera-hz 10 --no-plots --out " + dir.string());
   ASSERT_EQ(r.status, 0) << r.out;
   const nlohmann::json s = summary(dir);
   const LogFigures log = read_log(dir);
@@ -140,8 +140,8 @@ TEST(CliTeleop, PassiveUnderDelayAndLossWhileTanksMayDipBelowHMinByStatedMargins
 
 TEST(CliTeleop, WithoutFixturesAndPositionPositionTheTaskIsStillDone) {
   const fs::path dir = out_dir("pp");
-  const RunResult r = run_vfix("teleop --sim --lockstep --seed 3 --no-fixtures --scheme position-position --no-plots --out " +
-                               dir.string());
+  const RunResult r = run_vfix(
+      "teleop --sim --lockstep --seed 3 --no-fixtures --scheme position-position --no-plots --out " + dir.string());
   ASSERT_EQ(r.status, 0) << r.out;
   const nlohmann::json s = summary(dir);
   EXPECT_TRUE(s["success"].get<bool>()) << r.out;
@@ -159,8 +159,8 @@ TEST(CliTeleop, ARecordedOperatorTrajectoryIsReplayed) {
                                           "t,x,y,z,gripper\n0,0,0,0,0\n0.5,0,0,0,0\n1.5,-0.02,0,0,0\n2.0,-0.02,0,0,1\n"
                                           "2.5,0,0,0,1\n");
   const fs::path dir = out_dir("replay");
-  const RunResult r =
-      run_vfix("teleop --sim --lockstep --no-fixtures --no-plots --operator-trajectory " + csv + " --out " + dir.string());
+  const RunResult r = run_vfix("teleop --sim --lockstep --no-fixtures --no-plots --operator-trajectory " + csv +
+                               " --out " + dir.string());
   ASSERT_EQ(r.status, 0) << r.out;
   std::ifstream in(dir / "log.csv");
   std::string line;

@@ -32,15 +32,17 @@ std::function<int()> add_calibrate_command(CLI::App& app) {
       throw std::runtime_error("calibrate: --board " + o->board + ": expected COLSxROWS, e.g. 9x6");
     }
     const auto pairs = perception::read_pairs_csv(o->pairs);
-    std::cerr << "calibrate: " << pairs.size() << " pairs, board " << cols << "x" << rows << ", square "
-              << o->square_m << " m\n";
-    const perception::StereoCalibrationReport r = perception::calibrate_stereo(pairs, cv::Size(cols, rows), o->square_m);
+    std::cerr << "calibrate: " << pairs.size() << " pairs, board " << cols << "x" << rows << ", square " << o->square_m
+              << " m\n";
+    const perception::StereoCalibrationReport r =
+        perception::calibrate_stereo(pairs, cv::Size(cols, rows), o->square_m);
     for (const auto& why : r.rejected) std::cerr << "calibrate: skipped " << why << '\n';
     std::filesystem::create_directories(o->out);
     const std::filesystem::path out(o->out);
     perception::write_ros_camera_info(r.calibration.left, (out / "left.yaml").string());
     perception::write_ros_camera_info(r.calibration.right, (out / "right.yaml").string());
-    perception::write_opencv_stereo(r.calibration, (out / "intrinsics.yml").string(), (out / "extrinsics.yml").string());
+    perception::write_opencv_stereo(r.calibration, (out / "intrinsics.yml").string(),
+                                    (out / "extrinsics.yml").string());
     std::cerr << "calibrate: " << r.pairs_used << " pairs used; baseline " << r.calibration.baseline_m()
               << " m, written to " << o->out << '\n';
     std::printf("rms_px: %.4f\nepipolar_px: %.4f\n", r.rms_px, r.epipolar_px);

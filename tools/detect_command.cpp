@@ -85,18 +85,22 @@ std::function<int()> add_detect_command(CLI::App& app) {
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("detect", "Detect the task's parts in every frame of a recorded stereo dataset");
   cmd->footer(
-      "Writes DIR/parts.csv (stamp,track_id,class,x,y,z; base frame, metres; one row per part detected in each frame),\n"
-      "DIR/timing.csv (per-stage milliseconds), DIR/overlay/NNNNNN.png and DIR/disparity/NNNNNN.png; prints a summary.\n"
+      "Writes DIR/parts.csv (stamp,track_id,class,x,y,z; base frame, metres; one row per part detected in each "
+      "frame),\n"
+      "DIR/timing.csv (per-stage milliseconds), DIR/overlay/NNNNNN.png and DIR/disparity/NNNNNN.png; prints a "
+      "summary.\n"
       "DIR/poses.csv: the 6-DoF pose of every part that has one (stamp,track_id,class,tx,ty,tz,qx,qy,qz,qw,rmse_mm,\n"
-      "inlier_ratio): the fixture's from its footprint, a bolt's when the task gives a CAD model (perception: cad_models:);\n"
+      "inlier_ratio): the fixture's from its footprint, a bolt's when the task gives a CAD model (perception: "
+      "cad_models:);\n"
       "rmse_mm and inlier_ratio (of the registration) are empty for a pose that no registration made.\n"
       "The dataset layout is documented in data/README.md; the task file's perception: section in README.");
   cmd->add_option("DATASET", o->dataset, "Dataset folder")->required()->check(CLI::ExistingDirectory);
   cmd->add_option("--task", o->task, "Task YAML file (its perception: section)")->check(CLI::ExistingFile);
   cmd->add_option("--out", o->out, "Output folder")->required();
   cmd->add_option("--save-cloud", o->save_cloud, "Also write frame N's base-frame cloud as DIR/cloud_NNNNNN.ply");
-  cmd->add_option("--octree", o->octree,
-                  "Also write frame N's occupancy octree of the scene above the table as DIR/octree_NNNNNN.bt (OctoMap)");
+  cmd->add_option(
+      "--octree", o->octree,
+      "Also write frame N's occupancy octree of the scene above the table as DIR/octree_NNNNNN.bt (OctoMap)");
   cmd->add_option("--octree-resolution", o->octree_resolution, "Octree voxel [m]")->capture_default_str();
   cmd->add_flag("--evaluate", o->evaluate, "Score against the dataset's ground_truth.csv (match radius 10 mm)");
   cmd->add_flag("--no-images", o->no_images, "Skip the overlay and disparity images");
@@ -121,7 +125,8 @@ std::function<int()> add_detect_command(CLI::App& app) {
     perception::PartTracker tracker;
     std::ofstream parts((out / "parts.csv").string()), timing((out / "timing.csv").string());
     parts << "stamp,track_id,class,x,y,z\n";
-    timing << "stamp,rectify_ms,disparity_ms,cloud_ms,plane_ms,colour_ms,cut_ms,clusters_ms,refine_ms,cad_ms,tracking_ms,total_ms\n";
+    timing << "stamp,rectify_ms,disparity_ms,cloud_ms,plane_ms,colour_ms,cut_ms,clusters_ms,refine_ms,cad_ms,tracking_"
+              "ms,total_ms\n";
     std::ofstream poses((out / "poses.csv").string());
     poses << "stamp,track_id,class,tx,ty,tz,qx,qy,qz,qw,rmse_mm,inlier_ratio\n";
     poses.precision(9);
@@ -132,13 +137,15 @@ std::function<int()> add_detect_command(CLI::App& app) {
     const auto start = std::chrono::steady_clock::now();
     for (std::size_t k = 0; k < ds.frames.size(); ++k) {
       const auto& frame = ds.frames[k];
-      const cv::Mat left = cv::imread(frame.left_path, cv::IMREAD_UNCHANGED), right = cv::imread(frame.right_path, cv::IMREAD_UNCHANGED);
+      const cv::Mat left = cv::imread(frame.left_path, cv::IMREAD_UNCHANGED),
+                    right = cv::imread(frame.right_path, cv::IMREAD_UNCHANGED);
       if (left.empty()) throw std::runtime_error(frame.left_path + ": cannot read the image");
       if (right.empty()) throw std::runtime_error(frame.right_path + ": cannot read the image");
       perception::FrameResult r = detector.detect(left, right, frame.T_base_camera);
       const auto t0 = std::chrono::steady_clock::now();
       const std::vector<int> ids = tracker.update(r.detections);
-      const double tracking_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      const double tracking_ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       if (!r.table_found) std::cerr << "\ndetect: frame " << k << ": no table plane found\n";
       for (std::size_t i = 0; i < r.detections.size(); ++i) {
         // The tracked (smoothed) position of the part this detection belongs to.
@@ -152,23 +159,32 @@ std::function<int()> add_detect_command(CLI::App& app) {
           const Eigen::Isometry3d& T = *d.T_base_part;
           const Eigen::Quaterniond q(T.linear());
           poses << frame.stamp_s << "," << ids[i] << "," << d.class_name << "," << T.translation().x() << ","
-                << T.translation().y() << "," << T.translation().z() << "," << q.x() << "," << q.y() << "," << q.z() << ","
-                << q.w() << ",";
-          if (d.registered) poses << d.cad_rmse_m * 1000 << "," << d.cad_inlier_ratio;
-          else poses << ",";
+                << T.translation().y() << "," << T.translation().z() << "," << q.x() << "," << q.y() << "," << q.z()
+                << "," << q.w() << ",";
+          if (d.registered)
+            poses << d.cad_rmse_m * 1000 << "," << d.cad_inlier_ratio;
+          else
+            poses << ",";
           poses << "\n";
         }
         ++found[r.detections[i].class_name];
       }
       const auto& t = r.times;
       const double total = t.wall_ms + tracking_ms;
-      timing << frame.stamp_s << "," << t.rectify_ms << "," << t.disparity_ms << "," << t.cloud_ms << "," << t.plane_ms << ","
-             << t.colour_ms << "," << t.cut_ms << "," << t.clusters_ms << "," << t.refine_ms << "," << t.cad_ms << "," << tracking_ms << ","
-             << total << "\n";
-      for (const auto& [name, ms] : std::initializer_list<std::pair<const char*, double>>{
-               {"rectify", t.rectify_ms}, {"disparity", t.disparity_ms}, {"cloud", t.cloud_ms}, {"plane", t.plane_ms},
-               {"colour", t.colour_ms}, {"cut", t.cut_ms}, {"clusters", t.clusters_ms}, {"refine", t.refine_ms}, {"cad", t.cad_ms},
-               {"tracking", tracking_ms}, {"total", total}}) {
+      timing << frame.stamp_s << "," << t.rectify_ms << "," << t.disparity_ms << "," << t.cloud_ms << "," << t.plane_ms
+             << "," << t.colour_ms << "," << t.cut_ms << "," << t.clusters_ms << "," << t.refine_ms << "," << t.cad_ms
+             << "," << tracking_ms << "," << total << "\n";
+      for (const auto& [name, ms] : std::initializer_list<std::pair<const char*, double>>{{"rectify", t.rectify_ms},
+                                                                                          {"disparity", t.disparity_ms},
+                                                                                          {"cloud", t.cloud_ms},
+                                                                                          {"plane", t.plane_ms},
+                                                                                          {"colour", t.colour_ms},
+                                                                                          {"cut", t.cut_ms},
+                                                                                          {"clusters", t.clusters_ms},
+                                                                                          {"refine", t.refine_ms},
+                                                                                          {"cad", t.cad_ms},
+                                                                                          {"tracking", tracking_ms},
+                                                                                          {"total", total}}) {
         stage_ms[name].push_back(ms);
       }
       if (!o->no_images) {
@@ -188,7 +204,8 @@ std::function<int()> add_detect_command(CLI::App& app) {
         const auto tree = constraints::build_occupancy_tree(points, origin, o->octree_resolution, 2.0);
         char name[32];
         std::snprintf(name, sizeof name, "octree_%06zu.bt", k);
-        if (!tree->writeBinary((out / name).string())) throw std::runtime_error("detect: cannot write " + (out / name).string());
+        if (!tree->writeBinary((out / name).string()))
+          throw std::runtime_error("detect: cannot write " + (out / name).string());
         const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_oct).count();
         std::cerr << "\ndetect: frame " << k << ": octree of " << points.size() << " points, "
                   << constraints::occupied_voxel_centres(*tree).size() << " occupied voxels, " << ms << " ms\n";
@@ -205,17 +222,20 @@ std::function<int()> add_detect_command(CLI::App& app) {
     std::cerr << '\n';
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::printf("detect: %zu frames of %s\n", ds.frames.size(), o->dataset.c_str());
-    for (const auto& [cls, n] : found) std::printf("  %-8s %d detections (%.1f per frame)\n", cls.c_str(), n, double(n) / ds.frames.size());
+    for (const auto& [cls, n] : found)
+      std::printf("  %-8s %d detections (%.1f per frame)\n", cls.c_str(), n, double(n) / ds.frames.size());
     std::printf("  median ms per stage:");
-    for (const char* name : {"rectify", "disparity", "cloud", "plane", "colour", "cut", "clusters", "refine", "cad", "tracking", "total"}) {
+    for (const char* name : {"rectify", "disparity", "cloud", "plane", "colour", "cut", "clusters", "refine", "cad",
+                             "tracking", "total"}) {
       std::printf(" %s %.1f", name, median(stage_ms[name]));
     }
     std::printf("\n  %.2f frames per second (with image I/O)\n", ds.frames.size() / seconds);
     if (o->evaluate) {
       for (const auto& [cls, s] : perception::evaluate_parts(reported, ds.ground_truth)) {
-        std::printf("  evaluate %-8s recall %.3f precision %.3f mean_error_mm %.2f max_error_mm %.2f (tp %d fp %d fn %d)\n",
-                    cls.c_str(), s.recall(), s.precision(), s.mean_error_m * 1000, s.max_error_m * 1000,
-                    s.true_positives, s.false_positives, s.false_negatives);
+        std::printf(
+            "  evaluate %-8s recall %.3f precision %.3f mean_error_mm %.2f max_error_mm %.2f (tp %d fp %d fn %d)\n",
+            cls.c_str(), s.recall(), s.precision(), s.mean_error_m * 1000, s.max_error_m * 1000, s.true_positives,
+            s.false_positives, s.false_negatives);
       }
     }
     return 0;

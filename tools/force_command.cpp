@@ -35,8 +35,8 @@ std::string parameters_in_force() {
   std::ostringstream os;
   os << "Default parameters (a --task file's `fixtures:` section overrides them; README documents every key):\n"
      << "  K (gain_N) = " << d.profile.gain_N << " N, lambda (length_m) = " << d.profile.length_m
-     << " m, core radius = " << d.profile.core_radius_m << " m (core spring "
-     << d.profile.core_stiffness_N_per_m() << " N/m), range = " << d.profile.range_m << " m\n"
+     << " m, core radius = " << d.profile.core_radius_m << " m (core spring " << d.profile.core_stiffness_N_per_m()
+     << " N/m), range = " << d.profile.range_m << " m\n"
      << "  saturation = " << d.saturation_N << " N, capture radius = " << d.capture_radius_m
      << " m, blend time = " << d.blend_time_s << " s, tool radius = " << d.tool_radius_m << " m\n"
      << "  classes: bolt attracts while free and repels while another part is held (graspable);\n"
@@ -65,8 +65,8 @@ void print_map(const FixtureSet& set, const TaskState& state, const std::string&
   for (const auto& f : set.fixtures()) z = std::max(z, f.p_base.z());
   z += o.map_z_above_m;
   const int n = static_cast<int>(std::lround(o.map_half_width_m / o.map_step_m));
-  std::cout << title << " (top view at z = " << z << " m: x up the page, y to the left; "
-            << o.map_step_m * 1000 << " mm cells; letters mark parts: B bolt, F fixture)\n";
+  std::cout << title << " (top view at z = " << z << " m: x up the page, y to the left; " << o.map_step_m * 1000
+            << " mm cells; letters mark parts: B bolt, F fixture)\n";
   double peak = 0.0;
   for (int r = n; r >= -n; --r) {
     std::string row;
@@ -96,7 +96,8 @@ std::function<int()> add_force_command(CLI::App& app) {
   auto opt = std::make_shared<ForceOptions>();
   CLI::App* cmd = app.add_subcommand("force", "Print the steady-state guidance force of a parts file");
   cmd->footer(parameters_in_force());
-  cmd->add_option("--parts", opt->parts_path, "Parts CSV (stamp,track_id,class,x,y,z; base frame, m); the last stamp is used")
+  cmd->add_option("--parts", opt->parts_path,
+                  "Parts CSV (stamp,track_id,class,x,y,z; base frame, m); the last stamp is used")
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--task", opt->task_path, "Task YAML file (its fixtures: section)")->check(CLI::ExistingFile);
@@ -107,7 +108,8 @@ std::function<int()> add_force_command(CLI::App& app) {
   cmd->add_option("--map-step", opt->map_step_m, "Map cell [m]")->check(CLI::PositiveNumber);
   at->excludes(map);
   return [opt, cmd]() {
-    if (!opt->map && opt->at.size() != 3) throw std::runtime_error("force: give --at X,Y,Z or --map (see vfix force --help)");
+    if (!opt->map && opt->at.size() != 3)
+      throw std::runtime_error("force: give --at X,Y,Z or --map (see vfix force --help)");
     const TaskConfig task =
         opt->task_path.empty() ? TaskConfig::defaults() : constraints::load_task_config(opt->task_path);
     const constraints::PartSet parts = constraints::read_last_parts(opt->parts_path);
@@ -119,8 +121,8 @@ std::function<int()> add_force_command(CLI::App& app) {
       const bool known = std::any_of(set->fixtures().begin(), set->fixtures().end(),
                                      [&](const auto& f) { return f.track_id == opt->holding; });
       if (!known) {
-        throw std::runtime_error("force: --holding " + std::to_string(opt->holding) + ": no part with that track id in " +
-                                 opt->parts_path);
+        throw std::runtime_error("force: --holding " + std::to_string(opt->holding) +
+                                 ": no part with that track id in " + opt->parts_path);
       }
       state = TaskState::holding(opt->holding);
     }
@@ -134,8 +136,8 @@ std::function<int()> add_force_command(CLI::App& app) {
         return -1;
       }();
       if (held >= 0) {
-        print_map(*set, TaskState::holding(held), "Phase HOLDING(" + std::to_string(held) +
-                                                      "): the other bolts repel, the fixture attracts", *opt);
+        print_map(*set, TaskState::holding(held),
+                  "Phase HOLDING(" + std::to_string(held) + "): the other bolts repel, the fixture attracts", *opt);
       }
       return 0;
     }

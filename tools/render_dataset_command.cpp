@@ -2,16 +2,16 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <iostream>
 #include <fstream>
+#include <iostream>
 #include <opencv2/imgcodecs.hpp>
 #include <random>
 #include <stdexcept>
 
 #include "commands.hpp"
+#include "vfix/perception/dataset.hpp"
 #include "vfix/sim/scene.hpp"
 #include "vfix/sim/stereo_camera.hpp"
-#include "vfix/perception/dataset.hpp"
 
 namespace vfix::tools {
 
@@ -25,7 +25,8 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     sim::StereoRigSpec rig;
   };
   auto o = std::make_shared<Options>();
-  CLI::App* cmd = app.add_subcommand("render-dataset", "Render a stereo dataset of a random table scene with ground truth");
+  CLI::App* cmd =
+      app.add_subcommand("render-dataset", "Render a stereo dataset of a random table scene with ground truth");
   cmd->footer(
       "Writes the dataset layout of data/README.md: calib/left.yaml, calib/right.yaml, frames.csv, images/,\n"
       "camera_poses.txt, ground_truth.csv (bolt head top centres and the fixture's hole, base frame, for the parts\n"
@@ -37,12 +38,17 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
   cmd->add_option("--size", o->size, "Image size WIDTHxHEIGHT")->capture_default_str();
   cmd->add_option("--fovy", o->rig.fovy_deg, "Vertical field of view [deg]")->capture_default_str();
   cmd->add_option("--baseline", o->rig.baseline_m, "Stereo baseline [m]")->capture_default_str();
-  cmd->add_option("--distance-min", o->distance_min, "Camera distance to the table centre, least [m]")->capture_default_str();
+  cmd->add_option("--distance-min", o->distance_min, "Camera distance to the table centre, least [m]")
+      ->capture_default_str();
   cmd->add_option("--distance-max", o->distance_max, "... most [m]")->capture_default_str();
-  cmd->add_option("--tilt-max", o->tilt_max_deg, "Largest tilt of the optical axis from vertical [deg]")->capture_default_str();
-  cmd->add_option("--format", o->format, "Image files: png, or jpg (quality 95)")->capture_default_str()->check(CLI::IsMember({"png", "jpg"}));
+  cmd->add_option("--tilt-max", o->tilt_max_deg, "Largest tilt of the optical axis from vertical [deg]")
+      ->capture_default_str();
+  cmd->add_option("--format", o->format, "Image files: png, or jpg (quality 95)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"png", "jpg"}));
   cmd->add_flag("--keep-scene", o->keep_scene, "Keep the MJCF, meshes and textures in DIR/scene/");
-  cmd->add_option("--move-bolt-at", o->move_at, "Frame at which one bolt is moved elsewhere (-1: never)")->capture_default_str();
+  cmd->add_option("--move-bolt-at", o->move_at, "Frame at which one bolt is moved elsewhere (-1: never)")
+      ->capture_default_str();
   return [o]() {
     char tail = 0;
     if (std::sscanf(o->size.c_str(), "%dx%d%c", &o->rig.width, &o->rig.height, &tail) != 2 || o->rig.width < 64 ||
@@ -61,8 +67,10 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     const sim::SceneRandomization randomization;
     sim::SimScene scene = sim::random_scene(randomization, rng);
     // The MJCF, meshes and textures go to a scratch folder unless asked for: a dataset stays small.
-    const fs::path scene_dir = o->keep_scene ? out / "scene" : fs::temp_directory_path() / ("vfix_scene_" + std::to_string(o->seed));
-    const std::string xml = sim::write_scene_mjcf(scene, o->rig.width, o->rig.height, o->rig.fovy_deg, scene_dir.string());
+    const fs::path scene_dir =
+        o->keep_scene ? out / "scene" : fs::temp_directory_path() / ("vfix_scene_" + std::to_string(o->seed));
+    const std::string xml =
+        sim::write_scene_mjcf(scene, o->rig.width, o->rig.height, o->rig.fovy_deg, scene_dir.string());
     sim::SimStereoCamera camera(xml, o->rig);
     const auto calib = o->rig.calibration();
     perception::write_ros_camera_info(calib.left, (out / "calib" / "left.yaml").string());
@@ -76,18 +84,21 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     std::vector<perception::GroundTruthPart> truth;
     for (int k = 0; k < o->frames; ++k) {
       if (k == o->move_at && !scene.bolts.empty()) {
-        if (!sim::relocate_bolt(&scene, 0, randomization, rng)) throw std::runtime_error("render-dataset: no room to move a bolt");
+        if (!sim::relocate_bolt(&scene, 0, randomization, rng))
+          throw std::runtime_error("render-dataset: no room to move a bolt");
         const sim::SimBolt& b = scene.bolts[0];
-        camera.set_body_pose("bolt" + std::to_string(b.id),
-                             Eigen::Translation3d(b.p_bottom_base) * Eigen::AngleAxisd(b.yaw_rad, Eigen::Vector3d::UnitZ()));
+        camera.set_body_pose("bolt" + std::to_string(b.id), Eigen::Translation3d(b.p_bottom_base) *
+                                                                Eigen::AngleAxisd(b.yaw_rad, Eigen::Vector3d::UnitZ()));
       }
       // The eye-in-hand camera moves a little between frames.
       const double j = k == 0 ? 0.0 : 1.0;
-      const Eigen::Vector3d aim = target + j * Eigen::Vector3d(uniform(-o->jitter_m, o->jitter_m), uniform(-o->jitter_m, o->jitter_m), 0);
+      const Eigen::Vector3d aim =
+          target + j * Eigen::Vector3d(uniform(-o->jitter_m, o->jitter_m), uniform(-o->jitter_m, o->jitter_m), 0);
       const double deg = M_PI / 180.0;
-      const Eigen::Isometry3d T_base_camera = sim::look_at_from_above(
-          aim, distance + j * uniform(-o->jitter_m, o->jitter_m),
-          std::max(0.0, tilt + j * uniform(-o->jitter_deg, o->jitter_deg) * deg), yaw + j * uniform(-o->jitter_deg, o->jitter_deg) * deg);
+      const Eigen::Isometry3d T_base_camera =
+          sim::look_at_from_above(aim, distance + j * uniform(-o->jitter_m, o->jitter_m),
+                                  std::max(0.0, tilt + j * uniform(-o->jitter_deg, o->jitter_deg) * deg),
+                                  yaw + j * uniform(-o->jitter_deg, o->jitter_deg) * deg);
       cv::Mat left, right;
       camera.render(T_base_camera, &left, &right);
       char name[64];
@@ -117,10 +128,11 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
         << o->size << " --format " << o->format << " --fovy " << o->rig.fovy_deg << " --baseline " << o->rig.baseline_m
         << " --distance-min " << o->distance_min << " --distance-max " << o->distance_max << " --tilt-max "
         << o->tilt_max_deg << " --move-bolt-at " << o->move_at << "\n";
-    std::printf("render-dataset: %d frames of %dx%d, %zu bolts, 1 fixture, %zu distractors, table at z = %.3f m, "
-                "camera %.2f m away, tilted %.1f deg -> %s\n",
-                o->frames, o->rig.width, o->rig.height, scene.bolts.size(), scene.distractors.size(),
-                scene.table_height_m, distance, tilt / M_PI * 180.0, o->out.c_str());
+    std::printf(
+        "render-dataset: %d frames of %dx%d, %zu bolts, 1 fixture, %zu distractors, table at z = %.3f m, "
+        "camera %.2f m away, tilted %.1f deg -> %s\n",
+        o->frames, o->rig.width, o->rig.height, scene.bolts.size(), scene.distractors.size(), scene.table_height_m,
+        distance, tilt / M_PI * 180.0, o->out.c_str());
     return 0;
   };
 }

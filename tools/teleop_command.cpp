@@ -53,20 +53,25 @@ void print_summary(const sim::TrialSummary& s, const std::string& out) {
   std::printf("grasp_time_s: %.2f\nplace_time_s: %.2f\nduration_s: %.2f\npath_length_m: %.3f\n", s.grasp_time_s,
               s.place_time_s, s.duration_s, s.path_length_m);
   std::printf("closest_other_bolt_m: %.4f\n", s.closest_other_bolt_m);
-  const std::string held = s.held_track_id == constraints::TaskState::kUnseenPart ? "unseen" : std::to_string(s.held_track_id);
-  std::printf("phase: holding from %.2f s (track %s); roles at start %s, at grasp %s\n", s.holding_phase_at_s, held.c_str(),
-              s.roles_free_ok ? "ok" : "WRONG", s.roles_holding_ok ? "ok" : "WRONG");
+  const std::string held =
+      s.held_track_id == constraints::TaskState::kUnseenPart ? "unseen" : std::to_string(s.held_track_id);
+  std::printf("phase: holding from %.2f s (track %s); roles at start %s, at grasp %s\n", s.holding_phase_at_s,
+              held.c_str(), s.roles_free_ok ? "ok" : "WRONG", s.roles_holding_ok ? "ok" : "WRONG");
   std::printf("max_F_vf_holding_N: %.3f\nmedian_F_ext_holding_N: %.3f\nvf_to_ext_ratio: %.3f\n", s.max_F_vf_holding_N,
               s.median_F_ext_holding_N, s.vf_ext_ratio);
-  std::printf("tank_min_J: master %.3f, slave %.3f (H_min %.3f)\n", s.tank_master_min_J, s.tank_slave_min_J, s.tank_min_allowed_J);
+  std::printf("tank_min_J: master %.3f, slave %.3f (H_min %.3f)\n", s.tank_master_min_J, s.tank_slave_min_J,
+              s.tank_min_allowed_J);
   std::printf("energy_to_operator_J: delivered %.3f, absorbed %.3f, largest net %.3f of %.3f initial: %s\n",
               s.delivered_to_operator_J, s.absorbed_from_operator_J, s.max_net_to_operator_J, s.initial_tanks_J,
               s.passive ? "passive" : "NOT PASSIVE");
-  std::printf("tank_overdrawn_cycles: master %ld, slave %ld\n", s.tank_master_overdrawn_cycles, s.tank_slave_overdrawn_cycles);
-  std::printf("overruns: %ld\nperception: %ld frames, %.1f ms median (render %.1f ms)\n", s.overruns, s.perception_frames,
-              s.perception_ms_median, s.render_ms_median);
+  std::printf("tank_overdrawn_cycles: master %ld, slave %ld\n", s.tank_master_overdrawn_cycles,
+              s.tank_slave_overdrawn_cycles);
+  std::printf("overruns: %ld\nperception: %ld frames, %.1f ms median (render %.1f ms)\n", s.overruns,
+              s.perception_frames, s.perception_ms_median, s.render_ms_median);
   if (s.nonfinite_commands > 0 || s.implausible_commands > 0)
-    std::fprintf(stderr, "error: the controller asked for a non-finite force in %ld cycles and an implausibly large one in %ld (zeroed)\n",
+    std::fprintf(stderr,
+                 "error: the controller asked for a non-finite force in %ld cycles and an implausibly large one in %ld "
+                 "(zeroed)\n",
                  s.nonfinite_commands, s.implausible_commands);
   std::printf("outputs: %s/log.csv, fixtures.csv, summary.json; plots in %s/plots/\n", out.c_str(), out.c_str());
 }
@@ -89,7 +94,8 @@ int run_trials(const Options& o) {
   for (int i = 0; i < o.trials; ++i) {
     const unsigned seed = o.seed + static_cast<unsigned>(i);
     for (const bool fixtures : {true, false}) {
-      const std::string dir = (fs::path(o.out) / ("seed" + std::to_string(seed) + (fixtures ? "_vf" : "_novf"))).string();
+      const std::string dir =
+          (fs::path(o.out) / ("seed" + std::to_string(seed) + (fixtures ? "_vf" : "_novf"))).string();
       const sim::TrialSummary s = sim::run_trial(experiment(o, seed, fixtures, dir));
       Totals& t = fixtures ? with : without;
       ++t.n;
@@ -103,26 +109,30 @@ int run_trials(const Options& o) {
       t.tank_min = std::min({t.tank_min, s.tank_master_min_J, s.tank_slave_min_J});
       std::printf("%5u %4s %7s %6d %7.2f %7.3f %8.4f %6s %6.3f %7.3f %8s\n", seed, fixtures ? "yes" : "no",
                   s.success ? "yes" : "NO", s.target_bolt, s.place_time_s, s.path_length_m, s.closest_other_bolt_m,
-                  !fixtures ? "-" : (s.roles_free_ok && s.roles_holding_ok) ? "ok" : "WRONG", s.vf_ext_ratio,
-                  std::min(s.tank_master_min_J, s.tank_slave_min_J), s.passive ? "yes" : "NO");
+                  !fixtures                                 ? "-"
+                  : (s.roles_free_ok && s.roles_holding_ok) ? "ok"
+                                                            : "WRONG",
+                  s.vf_ext_ratio, std::min(s.tank_master_min_J, s.tank_slave_min_J), s.passive ? "yes" : "NO");
       std::fflush(stdout);
       table << seed << "," << fixtures << "," << s.success << "," << s.target_bolt << "," << s.grasp_time_s << ","
             << s.place_time_s << "," << s.duration_s << "," << s.path_length_m << "," << s.closest_other_bolt_m << ","
-            << s.roles_free_ok << "," << s.roles_holding_ok << "," << s.max_F_vf_holding_N << "," << s.median_F_ext_holding_N
-            << "," << s.vf_ext_ratio << "," << s.tank_master_min_J << "," << s.tank_slave_min_J << ","
-            << s.max_net_to_operator_J << "," << s.initial_tanks_J << "," << s.passive << "," << s.overruns << "\n";
+            << s.roles_free_ok << "," << s.roles_holding_ok << "," << s.max_F_vf_holding_N << ","
+            << s.median_F_ext_holding_N << "," << s.vf_ext_ratio << "," << s.tank_master_min_J << ","
+            << s.tank_slave_min_J << "," << s.max_net_to_operator_J << "," << s.initial_tanks_J << "," << s.passive
+            << "," << s.overruns << "\n";
       table.flush();
     }
   }
   for (const auto* t : {&with, &without}) {
     const double n = std::max(1, t->n);
-    std::printf("%s fixtures: success %d/%d (%.0f %%), mean place time %.2f s, mean path %.3f m, mean closest approach "
-                "%.4f m, passive %d/%d, lowest tank %.3f J\n",
-                t == &with ? "with" : "without", t->success, t->n, 100.0 * t->success / n, t->time / n, t->path / n,
-                t->closest / n, t->passive, t->n, t->tank_min);
+    std::printf(
+        "%s fixtures: success %d/%d (%.0f %%), mean place time %.2f s, mean path %.3f m, mean closest approach "
+        "%.4f m, passive %d/%d, lowest tank %.3f J\n",
+        t == &with ? "with" : "without", t->success, t->n, 100.0 * t->success / n, t->time / n, t->path / n,
+        t->closest / n, t->passive, t->n, t->tank_min);
   }
-  std::printf("with fixtures: roles right in %d/%d trials; largest max|F_vf| / median|F_ext| while holding %.3f\n", with.roles,
-              with.n, with.max_ratio);
+  std::printf("with fixtures: roles right in %d/%d trials; largest max|F_vf| / median|F_ext| while holding %.3f\n",
+              with.roles, with.n, with.max_ratio);
   std::printf("table: %s\n", table_path.c_str());
   return with.success == with.n && without.passive == without.n && with.passive == with.n ? 0 : 2;
 }
@@ -140,26 +150,43 @@ std::function<int()> add_teleop_command(CLI::App& app) {
       "each with and without fixtures, one folder per trial, a table on stdout and DIR/trials.csv; exit status\n"
       "2 when a trial with fixtures failed or a trial was not passive.");
   cmd->add_flag("--sim", o->sim, "Simulated devices and world");
-  cmd->add_option("--config", o->config, "live.yaml: the live session on devices (README: The live session)")->check(CLI::ExistingFile);
-  cmd->add_option("--duration", o->duration_s, "Live session: seconds to run (default: live.yaml's duration_s; 0 until Ctrl-C)");
-  cmd->add_option("--scenario", o->scenario, "Scenario")->capture_default_str()->check(CLI::IsMember({"pick-and-place"}));
+  cmd->add_option("--config", o->config, "live.yaml: the live session on devices (README: The live session)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--duration", o->duration_s,
+                  "Live session: seconds to run (default: live.yaml's duration_s; 0 until Ctrl-C)");
+  cmd->add_option("--scenario", o->scenario, "Scenario")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"pick-and-place"}));
   cmd->add_option("--seed", o->seed, "Seed of the scene, the operator's choice and noise")->capture_default_str();
   cmd->add_flag("--lockstep", o->lockstep, "Lock-stepped: as fast as the machine allows (default: 1 kHz wall clock)");
-  cmd->add_option("--delay-ms", o->delay_ms, "Master-slave channel delay each way [ms]")->capture_default_str()->check(CLI::NonNegativeNumber);
-  cmd->add_option("--loss", o->loss, "Packet loss probability each way")->capture_default_str()->check(CLI::Range(0.0, 0.99));
+  cmd->add_option("--delay-ms", o->delay_ms, "Master-slave channel delay each way [ms]")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--loss", o->loss, "Packet loss probability each way")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 0.99));
   cmd->add_flag("--no-fixtures", o->no_fixtures, "No guidance (perception is not run)");
-  cmd->add_option("--trials", o->trials, "Run N seeded trials with and without fixtures")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--trials", o->trials, "Run N seeded trials with and without fixtures")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--task", o->task, "Task file")->capture_default_str()->check(CLI::ExistingFile);
-  cmd->add_option("--operator-trajectory", o->operator_trajectory, "CSV t,x,y,z,gripper replacing the scripted operator")
+  cmd->add_option("--operator-trajectory", o->operator_trajectory,
+                  "CSV t,x,y,z,gripper replacing the scripted operator")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--scheme", o->scheme, "Bilateral scheme")->capture_default_str()->check(CLI::IsMember({"position-force", "position-position"}));
+  cmd->add_option("--scheme", o->scheme, "Bilateral scheme")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"position-force", "position-position"}));
   cmd->add_option("--transfer", o->transfer, "Tank energy transfer protocol")
       ->capture_default_str()
       ->check(CLI::IsMember({"threshold", "level-aware"}));
-  cmd->add_option("--force-scale", o->force_scale, "Position-force: master force per wrist force")->capture_default_str();
+  cmd->add_option("--force-scale", o->force_scale, "Position-force: master force per wrist force")
+      ->capture_default_str();
   cmd->add_option("--position-scale", o->position_scale, "Tool motion per master motion")->capture_default_str();
-  cmd->add_option("--camera-hz", o->camera_hz, "Camera (and perception) rate [Hz]")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--max-duration", o->max_duration_s, "Longest session [s]")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--camera-hz", o->camera_hz, "Camera (and perception) rate [Hz]")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--max-duration", o->max_duration_s, "Longest session [s]")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--no-plots", o->no_plots, "Skip the PNG plots");
   cmd->add_option("--out", o->out, "Output folder")->required();
   return [o]() {
@@ -172,10 +199,12 @@ std::function<int()> add_teleop_command(CLI::App& app) {
       lo.progress = [](const std::string& m) { std::fprintf(stderr, "teleop: %s\n", m.c_str()); };
       return live::run_live_session(config, lo);
     }
-    if (!o->sim) throw std::runtime_error("teleop: choose --sim (the simulated session) or --config live.yaml (devices)");
+    if (!o->sim)
+      throw std::runtime_error("teleop: choose --sim (the simulated session) or --config live.yaml (devices)");
     if (o->trials > 0) return run_trials(*o);
-    std::fprintf(stderr, "teleop: seed %u, %s%s, %s, delay %.0f ms, loss %.2f\n", o->seed, o->lockstep ? "lock-stepped" : "real time",
-                 o->no_fixtures ? ", no fixtures" : "", o->scheme.c_str(), o->delay_ms, o->loss);
+    std::fprintf(stderr, "teleop: seed %u, %s%s, %s, delay %.0f ms, loss %.2f\n", o->seed,
+                 o->lockstep ? "lock-stepped" : "real time", o->no_fixtures ? ", no fixtures" : "", o->scheme.c_str(),
+                 o->delay_ms, o->loss);
     sim::ExperimentConfig c = experiment(*o, o->seed, !o->no_fixtures, o->out);
     c.progress = [](const std::string& m) { std::fprintf(stderr, "teleop: %s\n", m.c_str()); };
     const sim::TrialSummary s = sim::run_trial(c);

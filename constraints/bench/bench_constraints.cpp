@@ -6,15 +6,15 @@
 // Baseline in the same run: FCL's sphere-to-mesh distance, which a grid query replaces.
 #include <benchmark/benchmark.h>
 
+#include <octomap/OcTree.h>
 #include <algorithm>
 #include <chrono>
-#include <octomap/OcTree.h>
 #include <random>
 
 #include "fcl_reference.hpp"
 #include "test_files.hpp"
-#include "vfix/constraints/mesh_shapes.hpp"
 #include "vfix/constraints/fixture_set.hpp"
+#include "vfix/constraints/mesh_shapes.hpp"
 #include "vfix/constraints/occupancy.hpp"
 
 namespace {
@@ -85,7 +85,8 @@ Scene make_scene(bool with_meshes, const std::shared_ptr<const TriangleMesh>& me
     for (double y = -0.2; y < 0.2; y += 0.004) s.cloud.emplace_back(x, y, 0.0);
   for (const Part& p : s.parts.parts) {  // cylinders of points where the parts stand
     for (double z = 0.0; z <= p.p_base.z(); z += 0.003)
-      for (double a = 0.0; a < 2 * M_PI; a += 0.4) s.cloud.emplace_back(p.p_base.x() + 0.005 * std::cos(a), p.p_base.y() + 0.005 * std::sin(a), z);
+      for (double a = 0.0; a < 2 * M_PI; a += 0.4)
+        s.cloud.emplace_back(p.p_base.x() + 0.005 * std::cos(a), p.p_base.y() + 0.005 * std::sin(a), z);
   }
   for (double x = 0.70; x < 0.76; x += 0.003)  // a box that is no part
     for (double y = 0.05; y < 0.11; y += 0.003) s.cloud.emplace_back(x, y, 0.05);
@@ -221,9 +222,10 @@ void BM_BuildOccupancyFixture(benchmark::State& state) {
   const TaskConfig t = TaskConfig::defaults();
   for (auto _ : state) {
     std::vector<OccupancyExclusion> exclusions;
-    for (const Part& p : s.parts.parts) exclusions.push_back({p.p_base, t.occupancy.exclusion_radius_m, t.occupancy.exclusion_above_m});
-    benchmark::DoNotOptimize(build_occupancy_grid(*tree, exclusions, t.occupancy,
-                                                  t.tool_radius_m + t.occupancy.profile.range_m + 0.005));
+    for (const Part& p : s.parts.parts)
+      exclusions.push_back({p.p_base, t.occupancy.exclusion_radius_m, t.occupancy.exclusion_above_m});
+    benchmark::DoNotOptimize(
+        build_occupancy_grid(*tree, exclusions, t.occupancy, t.tool_radius_m + t.occupancy.profile.range_m + 0.005));
   }
   state.counters["occupied_voxels"] = static_cast<double>(occupied_voxel_centres(*tree).size());
 }

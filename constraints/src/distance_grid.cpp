@@ -45,11 +45,11 @@ bool DistanceGrid::sample(const Vector3d& p, GridSample* out) const noexcept {
   const double fx = u.x() - i, fy = u.y() - j, fz = u.z() - k;
   const std::size_t sx = 1, sy = static_cast<std::size_t>(dims_.x()), sz = sy * static_cast<std::size_t>(dims_.y());
   const std::size_t base = index(i, j, k);
-  const std::array<std::size_t, 8> idx{base, base + sx, base + sy, base + sx + sy,
+  const std::array<std::size_t, 8> idx{base,      base + sx,      base + sy,      base + sx + sy,
                                        base + sz, base + sx + sz, base + sy + sz, base + sx + sy + sz};
-  const std::array<double, 8> w{(1 - fx) * (1 - fy) * (1 - fz), fx * (1 - fy) * (1 - fz), (1 - fx) * fy * (1 - fz),
-                                fx * fy * (1 - fz),             (1 - fx) * (1 - fy) * fz, fx * (1 - fy) * fz,
-                                (1 - fx) * fy * fz,             fx * fy * fz};
+  const std::array<double, 8> w{
+      (1 - fx) * (1 - fy) * (1 - fz), fx * (1 - fy) * (1 - fz), (1 - fx) * fy * (1 - fz), fx * fy * (1 - fz),
+      (1 - fx) * (1 - fy) * fz,       fx * (1 - fy) * fz,       (1 - fx) * fy * fz,       fx * fy * fz};
   double d = 0.0;
   Vector3d c = Vector3d::Zero();
   std::array<double, 8> nd;
@@ -87,9 +87,7 @@ struct GridShape {
   double h;
   Vector3i dims;
   std::size_t count() const { return static_cast<std::size_t>(dims.x()) * dims.y() * dims.z(); }
-  std::size_t index(int i, int j, int k) const {
-    return (static_cast<std::size_t>(k) * dims.y() + j) * dims.x() + i;
-  }
+  std::size_t index(int i, int j, int k) const { return (static_cast<std::size_t>(k) * dims.y() + j) * dims.x() + i; }
   Vector3d position(int i, int j, int k) const { return origin + h * Vector3d(i, j, k); }
   // Node index range [lo, hi] covering the box [a, b] grown by `grow` cells, clamped to the grid.
   void node_range(const Vector3d& a, const Vector3d& b, int grow, Vector3i* lo, Vector3i* hi) const {
@@ -144,8 +142,8 @@ void propagate(const GridShape& g, ClosestFeatures* cf, Refine refine) {
         const int ni = i + sign * o.x(), nj = j + sign * o.y(), nk = k + sign * o.z();
         if (ni < 0 || nj < 0 || nk < 0 || ni >= g.dims.x() || nj >= g.dims.y() || nk >= g.dims.z()) continue;
       }
-      const std::size_t other = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(self) +
-                                                         sign * (o.x() * sx + o.y() * sy + o.z() * sz));
+      const std::size_t other =
+          static_cast<std::size_t>(static_cast<std::ptrdiff_t>(self) + sign * (o.x() * sx + o.y() * sy + o.z() * sz));
       const int f = cf->feature[other];
       if (f < 0 || f == own) continue;
       const double d2 = (x - cf->closest[other]).squaredNorm();

@@ -86,8 +86,8 @@ int FixtureSet::graspable_part_near(const Vector3d& p, double radius_m) const no
 FixtureSetBuilder::FixtureSetBuilder(TaskConfig config) : config_(std::move(config)) { config_.validate(); }
 
 std::shared_ptr<const MeshDistanceField> FixtureSetBuilder::mesh_field(const std::shared_ptr<const TriangleMesh>& mesh,
-                                                                      const ExponentialProfile& profile,
-                                                                      const std::string& what) {
+                                                                       const ExponentialProfile& profile,
+                                                                       const std::string& what) {
   // The field must reach as far as the tool can feel the mesh; beyond it the profile is 0.
   const double reach = config_.tool_radius_m + profile.range_m;
   for (auto it = grid_cache_.begin(); it != grid_cache_.end();) {
@@ -135,7 +135,8 @@ std::shared_ptr<const FixtureSet> FixtureSetBuilder::build(const PartSet& parts,
     std::vector<OccupancyExclusion> exclusions;
     for (const Part& part : parts.parts) {
       const ClassConfig& cls = config_.class_config(part.class_name);
-      exclusions.push_back({part.p_base, cls.exclusion_radius_m > 0 ? cls.exclusion_radius_m : config_.occupancy.exclusion_radius_m,
+      exclusions.push_back({part.p_base,
+                            cls.exclusion_radius_m > 0 ? cls.exclusion_radius_m : config_.occupancy.exclusion_radius_m,
                             config_.occupancy.exclusion_above_m});
     }
     set->occupancy_ = build_occupancy_grid(*occupancy, exclusions, config_.occupancy,

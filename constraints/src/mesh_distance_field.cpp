@@ -13,8 +13,8 @@ MeshDistanceField::MeshDistanceField(const TriangleMesh& mesh, double reach_m, d
   fine_ = build_mesh_distance_grid(mesh, contact_m + 3.0 * options.fine_cell_m, options.fine_cell_m,
                                    options.fine_max_nodes);
   blend_width_m_ = 2.0 * fine_.cell_m();
-  coarse_ = build_mesh_distance_grid(mesh, std::max(reach_m, contact_m) + blend_width_m_, 1e-4,
-                                     options.coarse_max_nodes);
+  coarse_ =
+      build_mesh_distance_grid(mesh, std::max(reach_m, contact_m) + blend_width_m_, 1e-4, options.coarse_max_nodes);
 }
 
 bool MeshDistanceField::sample(const Eigen::Vector3d& p, GridSample* out) const noexcept {

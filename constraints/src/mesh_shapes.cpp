@@ -1,12 +1,12 @@
 #include "vfix/constraints/mesh_shapes.hpp"
 
-#include <assimp/Exporter.hpp>
 #include <assimp/scene.h>
+#include <assimp/Exporter.hpp>
 
 #include <algorithm>
 #include <cmath>
-#include <vector>
 #include <stdexcept>
+#include <vector>
 
 namespace vfix::constraints {
 
@@ -56,8 +56,10 @@ void cap(TriangleMesh* m, int ring, int segments, double z, bool up) {
   m->vertices_m.emplace_back(0.0, 0.0, z);
   for (int s = 0; s < segments; ++s) {
     const int s1 = (s + 1) % segments;
-    if (up) m->triangles.emplace_back(c, ring + s, ring + s1);
-    else m->triangles.emplace_back(c, ring + s1, ring + s);
+    if (up)
+      m->triangles.emplace_back(c, ring + s, ring + s1);
+    else
+      m->triangles.emplace_back(c, ring + s1, ring + s);
   }
 }
 
@@ -129,13 +131,14 @@ TriangleMesh make_block_with_hole(double sx, double sy, double sz, double hole_r
   const double corner = std::atan2(sy, sx);
   for (double c : {corner, M_PI - corner, M_PI + corner, 2.0 * M_PI - corner}) {
     auto nearest = std::min_element(angles.begin(), angles.end(),
-                                     [&](double a, double b) { return std::abs(a - c) < std::abs(b - c); });
+                                    [&](double a, double b) { return std::abs(a - c) < std::abs(b - c); });
     *nearest = c;
   }
   auto ring = [&](double z, double radius_or_negative_for_rectangle) {
     const int first = static_cast<int>(m.vertices_m.size());
     for (double th : angles) {
-      const double r = radius_or_negative_for_rectangle < 0 ? rectangle_radius(sx, sy, th) : radius_or_negative_for_rectangle;
+      const double r =
+          radius_or_negative_for_rectangle < 0 ? rectangle_radius(sx, sy, th) : radius_or_negative_for_rectangle;
       m.vertices_m.emplace_back(r * std::cos(th), r * std::sin(th), z);
     }
     return first;
@@ -160,13 +163,14 @@ void save_triangle_mesh(const TriangleMesh& mesh, const std::string& path) {
   const auto dot = path.rfind('.');
   const std::string ext = dot == std::string::npos ? "" : path.substr(dot + 1);
   const char* format = ext == "stl" ? "stlb" : ext == "ply" ? "ply" : ext == "obj" ? "obj" : nullptr;
-  if (format == nullptr) throw std::runtime_error("mesh file " + path + ": unknown extension (expected .stl, .ply or .obj)");
+  if (format == nullptr)
+    throw std::runtime_error("mesh file " + path + ": unknown extension (expected .stl, .ply or .obj)");
   aiScene scene;
   scene.mRootNode = new aiNode();
   scene.mNumMaterials = 1;
-  scene.mMaterials = new aiMaterial*[1]{new aiMaterial()};
+  scene.mMaterials = new aiMaterial* [1] { new aiMaterial() };
   scene.mNumMeshes = 1;
-  scene.mMeshes = new aiMesh*[1]{new aiMesh()};
+  scene.mMeshes = new aiMesh* [1] { new aiMesh() };
   scene.mRootNode->mNumMeshes = 1;
   scene.mRootNode->mMeshes = new unsigned[1]{0};
   aiMesh* out = scene.mMeshes[0];
@@ -182,9 +186,9 @@ void save_triangle_mesh(const TriangleMesh& mesh, const std::string& path) {
   out->mFaces = new aiFace[out->mNumFaces];
   for (unsigned f = 0; f < out->mNumFaces; ++f) {
     out->mFaces[f].mNumIndices = 3;
-    out->mFaces[f].mIndices = new unsigned[3]{static_cast<unsigned>(mesh.triangles[f][0]),
-                                              static_cast<unsigned>(mesh.triangles[f][1]),
-                                              static_cast<unsigned>(mesh.triangles[f][2])};
+    out->mFaces[f].mIndices =
+        new unsigned[3]{static_cast<unsigned>(mesh.triangles[f][0]), static_cast<unsigned>(mesh.triangles[f][1]),
+                        static_cast<unsigned>(mesh.triangles[f][2])};
   }
   Assimp::Exporter exporter;
   if (exporter.Export(&scene, format, path) != AI_SUCCESS) {

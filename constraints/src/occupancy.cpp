@@ -19,9 +19,10 @@ std::unique_ptr<octomap::OcTree> build_occupancy_tree(const std::vector<Vector3d
   return tree;
 }
 
-void insert_into_occupancy_tree(octomap::OcTree& tree, const std::vector<Vector3d>& points_base, const Vector3d& sensor_origin_base,
-                                double max_range_m) {
-  if (!sensor_origin_base.allFinite()) throw std::invalid_argument("insert_into_occupancy_tree: sensor origin not finite");
+void insert_into_occupancy_tree(octomap::OcTree& tree, const std::vector<Vector3d>& points_base,
+                                const Vector3d& sensor_origin_base, double max_range_m) {
+  if (!sensor_origin_base.allFinite())
+    throw std::invalid_argument("insert_into_occupancy_tree: sensor origin not finite");
   octomap::Pointcloud cloud;
   cloud.reserve(points_base.size());
   for (const Vector3d& p : points_base) {

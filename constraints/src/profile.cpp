@@ -29,8 +29,10 @@ void ExponentialProfile::validate(const char* what) const {
     throw std::invalid_argument(std::string(what) + ": " + field + " " + expected);
   };
   if (!std::isfinite(gain_N) || gain_N < 0.0) fail("gain_N", "must be finite and >= 0, got " + std::to_string(gain_N));
-  if (!std::isfinite(length_m) || length_m <= 0.0) fail("length_m", "must be finite and > 0, got " + std::to_string(length_m));
-  if (!std::isfinite(range_m) || range_m <= 0.0) fail("range_m", "must be finite and > 0, got " + std::to_string(range_m));
+  if (!std::isfinite(length_m) || length_m <= 0.0)
+    fail("length_m", "must be finite and > 0, got " + std::to_string(length_m));
+  if (!std::isfinite(range_m) || range_m <= 0.0)
+    fail("range_m", "must be finite and > 0, got " + std::to_string(range_m));
   if (!std::isfinite(core_radius_m) || core_radius_m < 0.0 || core_radius_m >= taper_start_m()) {
     fail("core_radius_m", "must be >= 0 and < range_m / 2 (" + std::to_string(taper_start_m()) + "), got " +
                               std::to_string(core_radius_m));

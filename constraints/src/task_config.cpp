@@ -121,10 +121,14 @@ struct Reader {
     const YAML::Node n = map[key];
     if (!n) return;
     const auto s = n.as<std::string>();
-    if (s == "attract") *out = Role::kAttract;
-    else if (s == "repel") *out = Role::kRepel;
-    else if (s == "none") *out = Role::kNone;
-    else fail(n, where + "." + key, "expected attract, repel or none, got '" + s + "'");
+    if (s == "attract")
+      *out = Role::kAttract;
+    else if (s == "repel")
+      *out = Role::kRepel;
+    else if (s == "none")
+      *out = Role::kNone;
+    else
+      fail(n, where + "." + key, "expected attract, repel or none, got '" + s + "'");
   }
 
   void profile(const YAML::Node& map, const std::string& where, ExponentialProfile* p) const {
@@ -155,8 +159,9 @@ TaskConfig parse_task_config(const std::string& yaml_text, const std::string& so
   if (!root.IsMap()) r.fail(root, "(top level)", "expected a mapping of sections");
   const YAML::Node fx = root["fixtures"];
   if (!fx) return c;
-  r.expect_keys(fx, "fixtures",
-                {"saturation_N", "capture_radius_m", "blend_time_s", "tool_radius_m", "profile", "classes", "occupancy"});
+  r.expect_keys(
+      fx, "fixtures",
+      {"saturation_N", "capture_radius_m", "blend_time_s", "tool_radius_m", "profile", "classes", "occupancy"});
   r.number(fx, "saturation_N", "fixtures", &c.saturation_N);
   r.number(fx, "capture_radius_m", "fixtures", &c.capture_radius_m);
   r.number(fx, "blend_time_s", "fixtures", &c.blend_time_s);
@@ -173,8 +178,9 @@ TaskConfig parse_task_config(const std::string& yaml_text, const std::string& so
     for (const auto& kv : classes) {
       const auto name = kv.first.as<std::string>();
       const std::string where = "fixtures.classes." + name;
-      r.expect_keys(kv.second, where,
-                    {"free", "holding", "graspable", "gain_N", "length_m", "core_radius_m", "range_m", "exclusion_radius_m"});
+      r.expect_keys(
+          kv.second, where,
+          {"free", "holding", "graspable", "gain_N", "length_m", "core_radius_m", "range_m", "exclusion_radius_m"});
       ClassConfig cls;
       cls.profile = c.profile;
       r.role(kv.second, "free", where, &cls.free);

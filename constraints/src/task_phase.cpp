@@ -39,8 +39,10 @@ void TaskPhaseTracker::update(double dt_s, bool gripper_closed, bool gripper_hol
   const bool object_arrived = gripper_closed && gripper_holds_object && !object_was_held_;
   if ((closing || object_arrived) && state().phase == TaskState::Phase::kFree) {
     const int id = fixtures.graspable_part_near(p_tool_base, capture_radius_m_);
-    if (id >= 0) switch_to(TaskState::holding(id));
-    else if (gripper_holds_object) switch_to(TaskState::holding_unseen());
+    if (id >= 0)
+      switch_to(TaskState::holding(id));
+    else if (gripper_holds_object)
+      switch_to(TaskState::holding_unseen());
   } else if (!gripper_closed && gripper_was_closed_ && state().phase == TaskState::Phase::kHolding) {
     switch_to(TaskState::free());
   }

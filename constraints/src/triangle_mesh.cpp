@@ -1,14 +1,14 @@
 #include "vfix/constraints/triangle_mesh.hpp"
 
-#include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
+#include <assimp/Importer.hpp>
 
 #include <algorithm>
 #include <array>
-#include <map>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <stdexcept>
 #include <unordered_map>
 
@@ -65,9 +65,8 @@ TriangleMesh load_triangle_mesh(const std::string& path, double scale) {
   if (!std::filesystem::exists(path)) throw std::runtime_error("mesh file " + path + ": no such file");
   if (!std::isfinite(scale) || scale <= 0.0) throw std::runtime_error("mesh file " + path + ": scale must be > 0");
   Assimp::Importer importer;
-  const aiScene* scene = importer.ReadFile(
-      path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
-                aiProcess_SortByPType);
+  const aiScene* scene = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                                     aiProcess_PreTransformVertices | aiProcess_SortByPType);
   if (scene == nullptr) {
     throw std::runtime_error("mesh file " + path + ": cannot read it (" + importer.GetErrorString() + ")");
   }

@@ -1,16 +1,16 @@
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <random>
 #include <vector>
 
 #include "fcl_reference.hpp"
 #include "test_files.hpp"
-#include "vfix/constraints/mesh_shapes.hpp"
 #include "vfix/constraints/distance_grid.hpp"
 #include "vfix/constraints/fixture_set.hpp"
 #include "vfix/constraints/mesh_distance_field.hpp"
+#include "vfix/constraints/mesh_shapes.hpp"
 #include "vfix/constraints/triangle_mesh.hpp"
 
 namespace vfix::constraints {
@@ -34,8 +34,8 @@ bool inside_bolt(const Vector3d& p) {
 double brute_force_distance(const TriangleMesh& m, const Vector3d& p) {
   double best = 1e9;
   for (const auto& t : m.triangles) {
-    best = std::min(best, (p - closest_point_on_triangle(p, m.vertices_m[t[0]], m.vertices_m[t[1]],
-                                                         m.vertices_m[t[2]])).norm());
+    best = std::min(
+        best, (p - closest_point_on_triangle(p, m.vertices_m[t[0]], m.vertices_m[t[1]], m.vertices_m[t[2]])).norm());
   }
   return best;
 }
@@ -107,8 +107,8 @@ TEST(MeshDistanceField, MatchesFclOutsideTheMesh) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<double> distance_error, direction_cos;
   while (distance_error.size() < 1000) {
-    const Vector3d p = grid.origin_m() + (grid.max_corner_m() - grid.origin_m()).cwiseProduct(
-                                             Vector3d(u(rng), u(rng), u(rng)));
+    const Vector3d p =
+        grid.origin_m() + (grid.max_corner_m() - grid.origin_m()).cwiseProduct(Vector3d(u(rng), u(rng), u(rng)));
     const auto ref = fcl_mesh.distance(p);
     // FCL's distance from a point inside is unsigned: outside points only.
     if (inside_bolt(p) || ref.distance_m < 0.002 || ref.distance_m > 0.07) continue;
@@ -156,10 +156,10 @@ TEST(MeshDistanceField, IsNegativeInsideAndPointsOut) {
   GridSample s;
   ASSERT_TRUE(grid.sample({0.001, 0.002, 0.02}, &s));  // in the shank, 4 mm from its side
   EXPECT_LT(s.distance_m, -0.002) << "true -2.76 mm";
-  ASSERT_TRUE(grid.sample({0.0, 0.0, 0.0445}, &s));    // in the head, 1.9 mm below its top
+  ASSERT_TRUE(grid.sample({0.0, 0.0, 0.0445}, &s));  // in the head, 1.9 mm below its top
   EXPECT_NEAR(s.distance_m, -0.0019, 0.0006);
   EXPECT_GT(s.direction.z(), 0.9) << "out through the top";
-  ASSERT_TRUE(grid.sample({0.02, 0.0, 0.02}, &s));     // outside, 15 mm from the shank
+  ASSERT_TRUE(grid.sample({0.02, 0.0, 0.02}, &s));  // outside, 15 mm from the shank
   EXPECT_NEAR(s.distance_m, 0.015, 0.0003);
   // Around the shank's inside, the direction is radial: the fine grid resolves a 10 mm shank.
   for (double a = 0.0; a < 2 * M_PI; a += 0.3) {

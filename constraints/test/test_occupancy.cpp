@@ -30,7 +30,7 @@ struct Scene {
 
 Scene scene() {
   Scene s;
-  add_box_surface({0.58, -0.02, 0.0}, {0.62, 0.02, 0.04}, 0.004, &s.points);   // a distractor box
+  add_box_surface({0.58, -0.02, 0.0}, {0.62, 0.02, 0.04}, 0.004, &s.points);      // a distractor box
   add_box_surface({0.495, -0.005, 0.0}, {0.505, 0.005, 0.05}, 0.003, &s.points);  // a bolt, as the octree sees it
   return s;
 }
@@ -59,7 +59,8 @@ TEST(OccupancyGrid, DistancesMatchBruteForceAndPartsAreCutOut) {
   bolt.class_name = "bolt";
   bolt.p_base = s.bolt_top;
   OccupancyConfig cfg;
-  const auto grid = build_occupancy_grid(*tree, {OccupancyExclusion{bolt.p_base, cfg.exclusion_radius_m, cfg.exclusion_above_m}}, cfg, 0.05);
+  const auto grid = build_occupancy_grid(
+      *tree, {OccupancyExclusion{bolt.p_base, cfg.exclusion_radius_m, cfg.exclusion_above_m}}, cfg, 0.05);
   ASSERT_NE(grid, nullptr);
   std::vector<Vector3d> kept;
   for (const Vector3d& c : occupied_voxel_centres(*tree)) {

@@ -12,7 +12,6 @@
 
 namespace vfix::drivers {
 
-
 namespace {
 struct PixelFormatName {
   PixelFormat format;
@@ -26,7 +25,8 @@ constexpr PixelFormatName kPixelFormats[] = {{PixelFormat::kMono8, "Mono8"},    
 PixelFormat parse_pixel_format(const std::string& name) {
   for (const auto& f : kPixelFormats)
     if (name == f.name) return f.format;
-  throw std::invalid_argument("pixel_format '" + name + "' is not one of Mono8, BayerRG8, BayerGR8, BayerBG8, BayerGB8, RGB8");
+  throw std::invalid_argument("pixel_format '" + name +
+                              "' is not one of Mono8, BayerRG8, BayerGR8, BayerBG8, BayerGB8, RGB8");
 }
 
 const char* to_string(PixelFormat format) noexcept {
@@ -119,7 +119,8 @@ struct Side {
     if (!camera) {
       const std::string why = e ? e->message : "not found";
       g_clear_error(&e);
-      throw std::runtime_error("camera '" + id + "': cannot open (" + why + "); arv-tool-0.8 lists the cameras it sees");
+      throw std::runtime_error("camera '" + id + "': cannot open (" + why +
+                               "); arv-tool-0.8 lists the cameras it sees");
     }
     if (c.width > 0 && c.height > 0) {
       arv_camera_set_region(camera, 0, 0, c.width, c.height, &e);
@@ -226,7 +227,8 @@ class AravisStereo final : public devices::StereoSource {
   devices::StereoSourceFigures figures() const override { return figures_; }
   static void throw_error(GError*& e, const std::string& id) { check(e, id, "software trigger refused"); }
   std::string describe() const override {
-    return "aravis: left '" + config_.left_id + "', right '" + config_.right_id + "', " + to_string(config_.pixel_format) + ", trigger " + to_string(config_.trigger);
+    return "aravis: left '" + config_.left_id + "', right '" + config_.right_id + "', " +
+           to_string(config_.pixel_format) + ", trigger " + to_string(config_.trigger);
   }
 
  private:

@@ -56,7 +56,8 @@ template <class F>
 void resolve(void* handle, const std::string& library, const char* name, F* out) {
   dlerror();
   void* symbol = dlsym(handle, name);
-  if (!symbol) throw std::runtime_error("force dimension: '" + library + "' has no function " + name + " (not the dhd SDK?)");
+  if (!symbol)
+    throw std::runtime_error("force dimension: '" + library + "' has no function " + name + " (not the dhd SDK?)");
   *out = reinterpret_cast<F>(symbol);
 }
 
@@ -122,8 +123,8 @@ struct ForceDimensionMaster::Impl {
   Sdk sdk;
   char id = -1;
   OpenDevice* registered = nullptr;
-  core::LatestValue<HandleSample> state_box;   // haptic thread -> loop
-  core::LatestValue<ForceCommand> force_box;   // loop -> haptic thread
+  core::LatestValue<HandleSample> state_box;  // haptic thread -> loop
+  core::LatestValue<ForceCommand> force_box;  // loop -> haptic thread
   std::atomic<bool> running{true};
   core::PublishedFigures<ForceDimensionStats> figures;
   std::thread thread;
@@ -138,9 +139,12 @@ void ForceDimensionMaster::Impl::run() noexcept {
   double next = net::now_s();
   int errors_in_a_row = 0;
   const auto book = [&](int r) {
-    if (r < 0) ++stats.errors;
-    else if (r == 1) ++stats.timeguard;
-    else if (r == 2) ++stats.saturated;
+    if (r < 0)
+      ++stats.errors;
+    else if (r == 1)
+      ++stats.timeguard;
+    else if (r == 2)
+      ++stats.saturated;
     return r >= 0;
   };
   while (running.load(std::memory_order_relaxed)) {
@@ -158,7 +162,8 @@ void ForceDimensionMaster::Impl::run() noexcept {
     ok = book(sdk.get_gripper_angle_rad(&gripper, id)) && ok;
     ok = ok && std::isfinite(s.p[0] + s.p[1] + s.p[2] + s.v[0] + s.v[1] + s.v[2] + gripper);
     errors_in_a_row = ok ? 0 : errors_in_a_row + 1;
-    s.closure = std::clamp((gripper - config.gripper_open_rad) / (config.gripper_closed_rad - config.gripper_open_rad), 0.0, 1.0);
+    s.closure = std::clamp((gripper - config.gripper_open_rad) / (config.gripper_closed_rad - config.gripper_open_rad),
+                           0.0, 1.0);
     s.valid = ok;
     if (ok || errors_in_a_row >= config.error_limit) state_box.write(s);
 
@@ -166,7 +171,8 @@ void ForceDimensionMaster::Impl::run() noexcept {
     const bool fresh = force && t - force->stamp_s <= config.command_timeout_s;
     if (!fresh) ++stats.stale_forces;
     const bool apply = fresh && ok;
-    book(sdk.set_force_and_gripper_force(apply ? force->F[0] : 0.0, apply ? force->F[1] : 0.0, apply ? force->F[2] : 0.0, 0.0, id));
+    book(sdk.set_force_and_gripper_force(apply ? force->F[0] : 0.0, apply ? force->F[1] : 0.0,
+                                         apply ? force->F[2] : 0.0, 0.0, id));
 
     if (++stats.cycles % 256 == 1) stats.com_freq_khz = sdk.get_com_freq(id);
     figures.publish(stats);
@@ -180,8 +186,8 @@ ForceDimensionMaster::ForceDimensionMaster(const ForceDimensionConfig& config) :
   s.library = dlopen(config.library.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (!s.library) {
     const char* why = dlerror();
-    throw std::runtime_error("force dimension: cannot load the SDK '" + config.library + "': " + (why ? why : "unknown") +
-                             " (install Force Dimension's SDK, or set the library path)");
+    throw std::runtime_error("force dimension: cannot load the SDK '" + config.library + "': " +
+                             (why ? why : "unknown") + " (install Force Dimension's SDK, or set the library path)");
   }
   try {
     resolve(s.library, config.library, "dhdOpen", &s.sdk.open);
@@ -196,17 +202,20 @@ ForceDimensionMaster::ForceDimensionMaster(const ForceDimensionConfig& config) :
     resolve(s.library, config.library, "dhdGetComFreq", &s.sdk.get_com_freq);
     resolve(s.library, config.library, "dhdSetWatchdog", &s.sdk.set_watchdog);
     const int opened = config.device_id < 0 ? s.sdk.open() : s.sdk.open_id(static_cast<char>(config.device_id));
-    if (opened < 0) throw std::runtime_error("force dimension: no device opened (dhdOpen returned " + std::to_string(opened) + ")");
+    if (opened < 0)
+      throw std::runtime_error("force dimension: no device opened (dhdOpen returned " + std::to_string(opened) + ")");
     s.id = static_cast<char>(opened);
     const auto check = [&](int r, const char* call) {
       if (r < 0) {
         s.sdk.close(s.id);
-        throw std::runtime_error(std::string("force dimension: ") + call + " failed (returned " + std::to_string(r) + ")");
+        throw std::runtime_error(std::string("force dimension: ") + call + " failed (returned " + std::to_string(r) +
+                                 ")");
       }
     };
     check(s.sdk.set_force_and_gripper_force(0, 0, 0, 0, s.id), "dhdSetForceAndGripperForce(0)");
     check(s.sdk.set_max_force(config.max_force_N, s.id), "dhdSetMaxForce");
-    if (config.watchdog > 0) check(s.sdk.set_watchdog(static_cast<unsigned char>(config.watchdog), s.id), "dhdSetWatchdog");
+    if (config.watchdog > 0)
+      check(s.sdk.set_watchdog(static_cast<unsigned char>(config.watchdog), s.id), "dhdSetWatchdog");
     check(s.sdk.enable_force(1, s.id), "dhdEnableForce(1)");
   } catch (...) {
     dlclose(s.library);
@@ -261,8 +270,6 @@ void ForceDimensionMaster::command_force(const Vector3d& F_N) noexcept {
   impl_->force_box.write(c);
 }
 
-ForceDimensionStats ForceDimensionMaster::stats() const {
-  return impl_->figures.get();
-}
+ForceDimensionStats ForceDimensionMaster::stats() const { return impl_->figures.get(); }
 
 }  // namespace vfix::drivers

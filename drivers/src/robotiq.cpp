@@ -1,9 +1,9 @@
 #include "vfix/drivers/robotiq.hpp"
 
 #include <modbus.h>
+#include <netinet/in.h>
 #include <sys/select.h>
 #include <sys/socket.h>
-#include <netinet/in.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -27,8 +27,8 @@ void encode_command(bool activate, bool go, int position, int speed, int force, 
   const auto byte = [](int v) { return static_cast<std::uint16_t>(std::clamp(v, 0, 255)); };
   const std::uint16_t action = (activate ? 0x01 : 0x00) | (go ? 0x08 : 0x00);
   r[0] = static_cast<std::uint16_t>(action << 8);                       // action request, reserved
-  r[1] = byte(position);                                                  // reserved, position request
-  r[2] = static_cast<std::uint16_t>((byte(speed) << 8) | byte(force));    // speed, force
+  r[1] = byte(position);                                                // reserved, position request
+  r[2] = static_cast<std::uint16_t>((byte(speed) << 8) | byte(force));  // speed, force
 }
 
 Status decode_status(const std::uint16_t (&r)[3]) noexcept {
@@ -147,8 +147,9 @@ RobotiqGripper::RobotiqGripper(const RobotiqConfig& config) : impl_(std::make_un
   Impl& s = *impl_;
   s.config = config;
   s.ctx = config.transport == ModbusTransport::kTcp ? modbus_new_tcp(config.host.c_str(), config.port)
-                                    : modbus_new_rtu(config.device.c_str(), config.baud, 'N', 8, 1);
-  if (!s.ctx) throw std::runtime_error("robotiq: cannot set up Modbus for " + where(config) + ": " + modbus_strerror(errno));
+                                                    : modbus_new_rtu(config.device.c_str(), config.baud, 'N', 8, 1);
+  if (!s.ctx)
+    throw std::runtime_error("robotiq: cannot set up Modbus for " + where(config) + ": " + modbus_strerror(errno));
   const auto fail = [&](const std::string& what) {
     const std::string reason = modbus_strerror(errno);
     modbus_close(s.ctx);

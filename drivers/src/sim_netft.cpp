@@ -18,7 +18,8 @@ using Eigen::Vector3d;
 
 // The simulated sensor.
 struct SimNetFt::Impl {
-  Impl(double rate, double cpf, double cpt) : socket("127.0.0.1", 0, "simulated net f/t"), rate_hz(rate), cpf(cpf), cpt(cpt) {}
+  Impl(double rate, double cpf, double cpt)
+      : socket("127.0.0.1", 0, "simulated net f/t"), rate_hz(rate), cpf(cpf), cpt(cpt) {}
   net::UdpSocket socket;
   double rate_hz, cpf, cpt;
   std::atomic<bool> running{true};

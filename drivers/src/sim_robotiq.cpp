@@ -1,9 +1,9 @@
 #include "vfix/drivers/sim_robotiq.hpp"
 
 #include <modbus.h>
+#include <netinet/in.h>
 #include <sys/select.h>
 #include <sys/socket.h>
-#include <netinet/in.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -57,7 +57,8 @@ struct SimRobotiq::Impl {
         next = object_at;
         stopped_by_object = true;
       }
-      if (closing && object_at >= 0 && std::abs(closure - object_at) < 1e-9 && target > object_at) stopped_by_object = true;
+      if (closing && object_at >= 0 && std::abs(closure - object_at) < 1e-9 && target > object_at)
+        stopped_by_object = true;
       closure = next;
       object = stopped_by_object ? 2 : std::abs(closure - target) < 1e-9 ? 3 : 0;
     }
@@ -113,10 +114,12 @@ SimRobotiq::SimRobotiq() : impl_(std::make_unique<Impl>()) {
   Impl& s = *impl_;
   s.ctx = modbus_new_tcp("127.0.0.1", 0);
   s.map = modbus_mapping_new_start_address(0, 0, 0, 0, robotiq::kCommandRegister,
-                                           robotiq::kStatusRegister + robotiq::kRegisters - robotiq::kCommandRegister, 0, 0);
+                                           robotiq::kStatusRegister + robotiq::kRegisters - robotiq::kCommandRegister,
+                                           0, 0);
   if (!s.ctx || !s.map) throw std::runtime_error("simulated robotiq: cannot set up the Modbus server");
   s.server = modbus_tcp_listen(s.ctx, 1);
-  if (s.server < 0) throw std::runtime_error(std::string("simulated robotiq: cannot listen: ") + modbus_strerror(errno));
+  if (s.server < 0)
+    throw std::runtime_error(std::string("simulated robotiq: cannot listen: ") + modbus_strerror(errno));
   sockaddr_in a{};
   socklen_t len = sizeof a;
   getsockname(s.server, reinterpret_cast<sockaddr*>(&a), &len);

@@ -8,7 +8,6 @@
 
 namespace vfix::drivers {
 
-
 namespace {
 
 bool all_digits(const std::string& s) {
@@ -36,12 +35,15 @@ class VideoCaptureStereo final : public devices::StereoSource {
     return true;
   }
   devices::StereoSourceFigures figures() const override { return figures_; }
-  std::string describe() const override { return "video capture: left '" + left_name_ + "', right '" + right_name_ + "'"; }
+  std::string describe() const override {
+    return "video capture: left '" + left_name_ + "', right '" + right_name_ + "'";
+  }
 
  private:
   static void open(cv::VideoCapture& cap, const std::string& name) {
     const bool ok = all_digits(name) ? cap.open(std::stoi(name), cv::CAP_V4L2) : cap.open(name);
-    if (!ok) throw std::runtime_error("video capture: cannot open '" + name + "' (a V4L2 index such as 0, or a device path)");
+    if (!ok)
+      throw std::runtime_error("video capture: cannot open '" + name + "' (a V4L2 index such as 0, or a device path)");
   }
   std::string left_name_, right_name_;
   cv::VideoCapture left_, right_;

@@ -33,7 +33,8 @@ int dhdOpen() {
   std::lock_guard<std::mutex> l(m);
   if (fail_code < 0) return -1;
   open_ = true;
-  if (const char* f = std::getenv("VFIX_FAKE_DHD_FORCE_FILE")) force_file = ::open(f, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (const char* f = std::getenv("VFIX_FAKE_DHD_FORCE_FILE"))
+    force_file = ::open(f, O_WRONLY | O_CREAT | O_TRUNC, 0644);
   return 0;
 }
 int dhdOpenID(char id) { return id == 0 ? dhdOpen() : -1; }

@@ -42,9 +42,11 @@ TEST(AravisStereo, StreamsPairedFramesAtCameraRateAndFullSize) {
   }
   const devices::StereoSourceFigures fig = source->figures();
   const double fps = pairs > 1 ? (pairs - 1) / (last - first) : 0.0;
-  std::printf("aravis, free-running at 30 Hz, 1292x964: %d pairs of 60, %.1f fps, max skew %.1f ms, unpaired %llu, failed %llu\n",
-              pairs, fps, 1e3 * fig.max_skew_s, static_cast<unsigned long long>(fig.unpaired),
-              static_cast<unsigned long long>(fig.failed));
+  std::printf(
+      "aravis, free-running at 30 Hz, 1292x964: %d pairs of 60, %.1f fps, max skew %.1f ms, unpaired %llu, failed "
+      "%llu\n",
+      pairs, fps, 1e3 * fig.max_skew_s, static_cast<unsigned long long>(fig.unpaired),
+      static_cast<unsigned long long>(fig.failed));
   EXPECT_GE(pairs, 55) << source->describe();
   EXPECT_LE(fig.max_skew_s, c.pair_tolerance_s);
   EXPECT_GT(fps, 22.0) << "the two fakes' clocks drift apart: some frames lose their partner";

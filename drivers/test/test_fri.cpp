@@ -27,8 +27,8 @@ TEST(FriPackets, FieldsSitAtTheDocumentedByteOffsets) {
   m.header = {7, 3, 916, fri::kMeasurementId};
   m.interface.quality = static_cast<std::uint16_t>(fri::Quality::kPerfect);
   m.interface.answer_rate = 0.5f;
-  m.data.msr_cart_pos[3] = 0.25f;      // x of the measured TCP
-  m.data.est_ext_tcp_ft[2] = -9.81f;   // Fz
+  m.data.msr_cart_pos[3] = 0.25f;     // x of the measured TCP
+  m.data.est_ext_tcp_ft[2] = -9.81f;  // Fz
   m.data.gravity[6] = 1.5f;
   EXPECT_EQ(read_at<std::uint16_t>(&m, 0), 7);
   EXPECT_EQ(read_at<std::uint16_t>(&m, 4), 916);
@@ -174,12 +174,14 @@ TEST(FriArm, AFarRotationIsBoundedToMaxRotation) {
   ASSERT_TRUE(link.arm->wait_for_mode(fri::Mode::kCommand, 3.0));
   const Eigen::Isometry3d start = link.arm->read().T_base_tool;
   Eigen::Isometry3d turned = start;
-  turned.linear() = start.linear() * Eigen::AngleAxisd(1.0, Vector3d::UnitZ()).toRotationMatrix();  // 300 Nm if passed on
+  turned.linear() =
+      start.linear() * Eigen::AngleAxisd(1.0, Vector3d::UnitZ()).toRotationMatrix();  // 300 Nm if passed on
   for (int i = 0; i < 30; ++i) {
     link.arm->command(turned);
     sleep_s(0.001);
   }
-  const Eigen::AngleAxisd offset(link.krc->pose_when_commanded().linear().transpose() * link.krc->commanded_pose().linear());
+  const Eigen::AngleAxisd offset(link.krc->pose_when_commanded().linear().transpose() *
+                                 link.krc->commanded_pose().linear());
   EXPECT_NEAR(offset.angle(), 0.1, 1e-4) << "each answer turns at most 0.1 rad past the measured pose";
   const Eigen::AngleAxisd moved(start.linear().transpose() * link.krc->T_base_tool().linear());
   EXPECT_GT(moved.angle(), 0.01) << "and the arm does turn towards the target";

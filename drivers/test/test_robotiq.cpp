@@ -53,7 +53,8 @@ TEST(RobotiqGripper, ActivatesClosesOnAPartAndReportsIt) {
   EXPECT_TRUE(sim.activated());
   sim.place_object(0.6);
   gripper.command(1.0);
-  GripperState s = wait_for(gripper, [](const GripperState& g) { return g.object_detected; }, 2.0);
+  GripperState s = wait_for(
+      gripper, [](const GripperState& g) { return g.object_detected; }, 2.0);
   EXPECT_TRUE(s.valid);
   EXPECT_TRUE(s.object_detected);
   EXPECT_NEAR(s.closure, 0.6, 0.01);
@@ -71,7 +72,8 @@ TEST(RobotiqGripper, ActivatesClosesOnAPartAndReportsIt) {
   EXPECT_TRUE(with_gripper.read().gripper_holds_object) << "drives the task phase";
 
   gripper.command(0.0);
-  s = wait_for(gripper, [](const GripperState& g) { return g.closure < 0.01 && !g.moving; }, 2.0);
+  s = wait_for(
+      gripper, [](const GripperState& g) { return g.closure < 0.01 && !g.moving; }, 2.0);
   EXPECT_FALSE(s.object_detected);
   EXPECT_FALSE(with_gripper.read().gripper_holds_object);
   EXPECT_GE(gripper.figures().commands, 2u);
@@ -81,7 +83,8 @@ TEST(RobotiqGripper, ClosingOnNothingReachesTheRequestWithoutAnObject) {
   SimRobotiq sim;
   RobotiqGripper gripper(loopback(sim.port()));
   gripper.command(1.0);
-  const GripperState s = wait_for(gripper, [](const GripperState& g) { return g.closure > 0.99 && !g.moving; }, 2.0);
+  const GripperState s = wait_for(
+      gripper, [](const GripperState& g) { return g.closure > 0.99 && !g.moving; }, 2.0);
   EXPECT_NEAR(s.closure, 1.0, 0.01);
   EXPECT_FALSE(s.object_detected);
   EXPECT_NEAR(sim.closure(), 1.0, 0.01);
@@ -90,9 +93,13 @@ TEST(RobotiqGripper, ClosingOnNothingReachesTheRequestWithoutAnObject) {
 TEST(RobotiqGripper, AGripperThatStopsAnsweringTurnsInvalid) {
   SimRobotiq sim;
   RobotiqGripper gripper(loopback(sim.port()));
-  EXPECT_TRUE(wait_for(gripper, [](const GripperState& g) { return g.valid; }, 1.0).valid);
+  EXPECT_TRUE(wait_for(
+                  gripper, [](const GripperState& g) { return g.valid; }, 1.0)
+                  .valid);
   sim.set_silent(true);
-  EXPECT_FALSE(wait_for(gripper, [](const GripperState& g) { return !g.valid; }, 2.0).valid);
+  EXPECT_FALSE(wait_for(
+                   gripper, [](const GripperState& g) { return !g.valid; }, 2.0)
+                   .valid);
   sleep_s(0.5);  // requests time out after 100 ms each
   EXPECT_GT(gripper.figures().errors, 2u);
   EXPECT_FALSE(gripper.read().valid);

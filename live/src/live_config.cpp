@@ -39,7 +39,8 @@ struct Reader {
   }
 
   template <class T>
-  T get(const YAML::Node& map, const std::string& key, const std::string& where, const T& fallback, bool required = false) const {
+  T get(const YAML::Node& map, const std::string& key, const std::string& where, const T& fallback,
+        bool required = false) const {
     const YAML::Node n = map[key];
     const std::string field = where.empty() ? key : where + "." + key;
     if (!n) {
@@ -53,7 +54,8 @@ struct Reader {
     }
   }
 
-  Eigen::Vector3d vec3(const YAML::Node& map, const std::string& key, const std::string& where, const Eigen::Vector3d& fallback) const {
+  Eigen::Vector3d vec3(const YAML::Node& map, const std::string& key, const std::string& where,
+                       const Eigen::Vector3d& fallback) const {
     const YAML::Node n = map[key];
     if (!n) return fallback;
     const std::string field = where.empty() ? key : where + "." + key;
@@ -85,8 +87,8 @@ struct Reader {
       return R;
     }
     const Eigen::Vector3d rpy = vec3(map, "rpy_deg", where, Eigen::Vector3d::Zero()) * M_PI / 180.0;
-    return (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
-            Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
+    return (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) *
+            Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
         .toRotationMatrix();
   }
 
@@ -112,10 +114,10 @@ struct Reader {
     const std::string where = "devices." + name;
     const YAML::Node n = devices[name];
     if (!n) fail(devices, where, "missing");
-    keys(n, where,
-         {"driver", "host", "port", "library", "device_id", "transport", "device", "baud", "slave_id", "cycle_ms",
-          "counts_per_force", "counts_per_torque", "left_id", "right_id", "trigger", "pixel_format", "frame_rate_hz",
-          "exposure_us", "width", "height", "path"});
+    keys(n, where, {"driver",  "host",     "port",     "library",      "device_id",        "transport",
+                    "device",  "baud",     "slave_id", "cycle_ms",     "counts_per_force", "counts_per_torque",
+                    "left_id", "right_id", "trigger",  "pixel_format", "frame_rate_hz",    "exposure_us",
+                    "width",   "height",   "path"});
     DeviceConfig d;
     d.driver = get<std::string>(n, "driver", where, "", true);
     if (!drivers.count(d.driver)) {
@@ -125,8 +127,9 @@ struct Reader {
     }
     d.host = get<std::string>(n, "host", where, "");
     d.port = get<int>(n, "port", where, 0);
-    d.library = n["library"] && get<std::string>(n, "library", where, "").find('/') != std::string::npos ? path(n, "library", where, false)
-                                                                                                       : get<std::string>(n, "library", where, "libdhd.so");
+    d.library = n["library"] && get<std::string>(n, "library", where, "").find('/') != std::string::npos
+                    ? path(n, "library", where, false)
+                    : get<std::string>(n, "library", where, "libdhd.so");
     d.device_id = get<int>(n, "device_id", where, -1);
     d.transport = word(n, "transport", where, "tcp", drivers::parse_modbus_transport);
     d.device = get<std::string>(n, "device", where, "");
@@ -144,11 +147,16 @@ struct Reader {
     d.width = get<int>(n, "width", where, 0);
     d.height = get<int>(n, "height", where, 0);
     d.path = path(n, "path", where, false);
-    if (!(d.cycle_s >= 0.001 - 1e-12 && d.cycle_s <= 0.020 + 1e-12)) fail(n, where + ".cycle_ms", "must be within 1..20 (friOpen)");
-    const bool needs_host = d.driver == "fri" ? false : d.driver == "netft" || (d.driver == "robotiq" && d.transport == drivers::ModbusTransport::kTcp);
+    if (!(d.cycle_s >= 0.001 - 1e-12 && d.cycle_s <= 0.020 + 1e-12))
+      fail(n, where + ".cycle_ms", "must be within 1..20 (friOpen)");
+    const bool needs_host = d.driver == "fri" ? false
+                                              : d.driver == "netft" || (d.driver == "robotiq" &&
+                                                                        d.transport == drivers::ModbusTransport::kTcp);
     if (needs_host && d.host.empty()) fail(n, where + ".host", "missing (the device's IPv4 address)");
-    if (d.driver == "aravis" && (d.left_id.empty() || d.right_id.empty())) fail(n, where, "aravis needs left_id and right_id");
-    if (d.driver == "video" && (d.left_id.empty() || d.right_id.empty())) fail(n, where, "video needs left_id and right_id (V4L2 indices or paths)");
+    if (d.driver == "aravis" && (d.left_id.empty() || d.right_id.empty()))
+      fail(n, where, "aravis needs left_id and right_id");
+    if (d.driver == "video" && (d.left_id.empty() || d.right_id.empty()))
+      fail(n, where, "video needs left_id and right_id (V4L2 indices or paths)");
     if (d.driver == "dataset" && d.path.empty()) fail(n, where + ".path", "missing (the dataset folder)");
     return d;
   }
@@ -183,22 +191,25 @@ LiveConfig load_live_config(const std::string& file) {
   c.T_tool_camera.translation() = r.vec3(hand_eye, "translation_m", "frames.T_tool_camera", Eigen::Vector3d::Zero());
   c.T_tool_camera.linear() = r.rotation(hand_eye, "frames.T_tool_camera");
   if (c.T_tool_camera.translation().norm() > 0.5)
-    r.fail(hand_eye, "frames.T_tool_camera.translation_m", "is more than 0.5 m from the tool: an eye-in-hand camera is on the flange");
+    r.fail(hand_eye, "frames.T_tool_camera.translation_m",
+           "is more than 0.5 m from the tool: an eye-in-hand camera is on the flange");
   if (frames["R_tool_sensor"]) {
     r.keys(frames["R_tool_sensor"], "frames.R_tool_sensor", {"rpy_deg", "matrix"});
     c.R_tool_sensor = r.rotation(frames["R_tool_sensor"], "frames.R_tool_sensor");
   }
 
   if (const YAML::Node limits = root["limits"]) {
-    r.keys(limits, "limits", {"position_scale", "workspace_lo_base_m", "workspace_hi_base_m", "max_master_force_N", "slave_timeout_ms",
-                              "camera_timeout_ms"});
+    r.keys(limits, "limits",
+           {"position_scale", "workspace_lo_base_m", "workspace_hi_base_m", "max_master_force_N", "slave_timeout_ms",
+            "camera_timeout_ms"});
     c.position_scale = r.get<double>(limits, "position_scale", "limits", c.position_scale);
     c.workspace_lo_base_m = r.vec3(limits, "workspace_lo_base_m", "limits", c.workspace_lo_base_m);
     c.workspace_hi_base_m = r.vec3(limits, "workspace_hi_base_m", "limits", c.workspace_hi_base_m);
     c.max_master_force_N = r.get<double>(limits, "max_master_force_N", "limits", c.max_master_force_N);
     c.slave_timeout_s = r.get<double>(limits, "slave_timeout_ms", "limits", 1000 * c.slave_timeout_s) / 1000.0;
     c.camera_timeout_s = r.get<double>(limits, "camera_timeout_ms", "limits", 1000 * c.camera_timeout_s) / 1000.0;
-    if (!(c.position_scale > 0 && c.position_scale <= 20)) r.fail(limits, "limits.position_scale", "must be in (0, 20]");
+    if (!(c.position_scale > 0 && c.position_scale <= 20))
+      r.fail(limits, "limits.position_scale", "must be in (0, 20]");
     if (!(c.workspace_lo_base_m.array() < c.workspace_hi_base_m.array()).all())
       r.fail(limits, "limits.workspace_lo_base_m", "must be below workspace_hi_base_m on every axis");
     if (!(c.max_master_force_N > 0 && c.max_master_force_N <= 12))
@@ -219,7 +230,8 @@ LiveConfig load_live_config(const std::string& file) {
     r.fail(root["limits"] ? root["limits"] : root, "limits.slave_timeout_ms",
            "must be at least two FRI cycles (" + std::to_string(2000 * c.arm.cycle_s) + " ms with cycle_ms " +
                std::to_string(1000 * c.arm.cycle_s) + ")");
-  if (c.slave_timeout_s > 0.05) r.fail(root["limits"], "limits.slave_timeout_ms", "must be at most 50 ms (the master force goes to zero after it)");
+  if (c.slave_timeout_s > 0.05)
+    r.fail(root["limits"], "limits.slave_timeout_ms", "must be at most 50 ms (the master force goes to zero after it)");
   return c;
 }
 

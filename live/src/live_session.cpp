@@ -8,29 +8,29 @@
 #include <iomanip>
 #include <nlohmann/json.hpp>
 
-#include "vfix/teleop/session_summary.hpp"
 #include <ostream>
 #include <stdexcept>
 #include <thread>
+#include "vfix/teleop/session_summary.hpp"
 
-#include "vfix/core/snapshot_channel.hpp"
 #include "vfix/constraints/task_config.hpp"
+#include "vfix/core/latest_value.hpp"
+#include "vfix/core/snapshot_channel.hpp"
+#include "vfix/drivers/aravis_stereo.hpp"
+#include "vfix/drivers/fake_gige_camera.hpp"
 #include "vfix/drivers/force_dimension.hpp"
 #include "vfix/drivers/fri/fri_arm.hpp"
 #include "vfix/drivers/fri/sim_krc.hpp"
-#include "vfix/core/latest_value.hpp"
 #include "vfix/drivers/netft.hpp"
 #include "vfix/drivers/robotiq.hpp"
-#include "vfix/drivers/aravis_stereo.hpp"
-#include "vfix/drivers/fake_gige_camera.hpp"
 #include "vfix/drivers/sim_netft.hpp"
 #include "vfix/drivers/sim_robotiq.hpp"
 #include "vfix/drivers/video_capture_stereo.hpp"
-#include "vfix/pipeline/dataset_stereo_source.hpp"
 #include "vfix/perception/detector_config.hpp"
 #include "vfix/perception/stereo_calibration.hpp"
-#include "vfix/teleop/bilateral_channel.hpp"
+#include "vfix/pipeline/dataset_stereo_source.hpp"
 #include "vfix/pipeline/fixture_pipeline.hpp"
+#include "vfix/teleop/bilateral_channel.hpp"
 #include "vfix/teleop/log_figures.hpp"
 #include "vfix/teleop/log_ring.hpp"
 #include "vfix/teleop/mapping.hpp"
@@ -61,8 +61,10 @@ bool wait_until(double timeout_s, F&& done) {
 
 std::string describe(const std::string& name, const DeviceConfig& d) {
   std::string s = "device '" + name + "' (" + d.driver;
-  if (!d.host.empty()) s += " " + d.host + (d.port ? ":" + std::to_string(d.port) : "");
-  else if (d.port) s += " port " + std::to_string(d.port);
+  if (!d.host.empty())
+    s += " " + d.host + (d.port ? ":" + std::to_string(d.port) : "");
+  else if (d.port)
+    s += " port " + std::to_string(d.port);
   return s + ")";
 }
 
@@ -112,16 +114,18 @@ void open_arm(const LiveConfig& c, Devices& d) {
     d.krc_peer = std::make_unique<drivers::SimKrc>(k);
   }
   if (!wait_until(1.0, [&] { return d.arm->read().valid; }))
-    throw std::runtime_error(describe("arm", c.arm) + ": no measurement packet within 1 s (is the KRL program running friOpen?)");
+    throw std::runtime_error(describe("arm", c.arm) +
+                             ": no measurement packet within 1 s (is the KRL program running friOpen?)");
   if (!d.arm->wait_for_mode(drivers::fri::Mode::kCommand, 5.0)) {
     const drivers::FriLink l = d.arm->link();
     throw std::runtime_error(describe("arm", c.arm) + ": not in command mode within 5 s (quality " +
-                             std::to_string(static_cast<int>(l.quality)) + ", answer rate " + std::to_string(l.answer_rate) + ")");
+                             std::to_string(static_cast<int>(l.quality)) + ", answer rate " +
+                             std::to_string(l.answer_rate) + ")");
   }
   const double measured = d.arm->link().sample_time_s;
   if (std::abs(measured - c.arm.cycle_s) > 1e-4)
-    throw std::runtime_error(describe("arm", c.arm) + ": the KRC runs a " + std::to_string(1000 * measured) + " ms cycle, live.yaml says " +
-                             std::to_string(1000 * c.arm.cycle_s) + " ms (cycle_ms)");
+    throw std::runtime_error(describe("arm", c.arm) + ": the KRC runs a " + std::to_string(1000 * measured) +
+                             " ms cycle, live.yaml says " + std::to_string(1000 * c.arm.cycle_s) + " ms (cycle_ms)");
 }
 
 void open_wrist(const LiveConfig& c, Devices& d) {
@@ -132,7 +136,8 @@ void open_wrist(const LiveConfig& c, Devices& d) {
     d.netft_peer = std::make_unique<drivers::SimNetFt>(1000.0, n.counts_per_force, n.counts_per_torque);
     // The untared gripper's weight, 8.8 N down in the base frame, as the wrist sees it.
     // (Probed alone, without the arm: the sensor frame taken as the base frame.)
-    const Eigen::Matrix3d R_base_tool = d.arm ? Eigen::Matrix3d(d.arm->read().T_base_tool.linear()) : Eigen::Matrix3d::Identity();
+    const Eigen::Matrix3d R_base_tool =
+        d.arm ? Eigen::Matrix3d(d.arm->read().T_base_tool.linear()) : Eigen::Matrix3d::Identity();
     const Eigen::Matrix3d R_base_sensor = R_base_tool * c.R_tool_sensor;
     d.netft_peer->set_wrench(R_base_sensor.transpose() * Vector3d(0, 0, -8.8), Vector3d::Zero());
     n.host = "127.0.0.1";
@@ -189,11 +194,12 @@ void open_cameras(const LiveConfig& c, const perception::StereoCalibration& cali
     return drivers::open_aravis_stereo(a);
   });
   devices::StereoFrame f;
-  if (!d.cameras->next(f, 2.0)) throw std::runtime_error(describe("cameras", c.cameras) + ": no stereo pair within 2 s");
+  if (!d.cameras->next(f, 2.0))
+    throw std::runtime_error(describe("cameras", c.cameras) + ": no stereo pair within 2 s");
   if (f.left.size() != size)
-    throw std::runtime_error(describe("cameras", c.cameras) + ": delivers " + std::to_string(f.left.cols) + "x" + std::to_string(f.left.rows) +
-                             " images, the calibration (" + c.calibration_dir + ") is for " + std::to_string(size.width) + "x" +
-                             std::to_string(size.height));
+    throw std::runtime_error(describe("cameras", c.cameras) + ": delivers " + std::to_string(f.left.cols) + "x" +
+                             std::to_string(f.left.rows) + " images, the calibration (" + c.calibration_dir +
+                             ") is for " + std::to_string(size.width) + "x" + std::to_string(size.height));
 }
 
 void open_master(const LiveConfig& c, Devices& d) {
@@ -202,7 +208,8 @@ void open_master(const LiveConfig& c, Devices& d) {
   m.device_id = c.master.device_id;
   m.max_force_N = c.max_master_force_N;
   d.master = named("master", c.master, [&] { return std::make_unique<drivers::ForceDimensionMaster>(m); });
-  if (!wait_until(1.0, [&] { return d.master->read().valid; })) throw std::runtime_error(describe("master", c.master) + ": no valid state within 1 s");
+  if (!wait_until(1.0, [&] { return d.master->read().valid; }))
+    throw std::runtime_error(describe("master", c.master) + ": no valid state within 1 s");
 }
 
 void open_all(const LiveConfig& c, const perception::StereoCalibration& calib, Devices& d) {
@@ -273,19 +280,22 @@ int probe_devices(const LiveConfig& c, std::ostream& out) {
     Devices d;
     open_wrist(c, d);
     const drivers::Wrench w = d.wrist->read();
-    return "force " + vec(w.force_N) + " N, torque " + vec(w.torque_Nm) + " Nm, " + std::to_string(d.wrist->figures().records) + " records";
+    return "force " + vec(w.force_N) + " N, torque " + vec(w.torque_Nm) + " Nm, " +
+           std::to_string(d.wrist->figures().records) + " records";
   });
   probe("gripper", c.gripper, [&] {
     Devices d;
     open_gripper(c, d);
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     const drivers::GripperState g = d.gripper->read();
-    return std::string("activated, closure ") + std::to_string(g.closure) + (g.object_detected ? ", holding an object" : ", empty");
+    return std::string("activated, closure ") + std::to_string(g.closure) +
+           (g.object_detected ? ", holding an object" : ", empty");
   });
   probe("cameras", c.cameras, [&] {
     Devices d;
     open_cameras(c, calib, d);
-    return d.cameras->describe() + ", " + std::to_string(calib.left.image_size.width) + "x" + std::to_string(calib.left.image_size.height) + " pairs";
+    return d.cameras->describe() + ", " + std::to_string(calib.left.image_size.width) + "x" +
+           std::to_string(calib.left.image_size.height) + " pairs";
   });
   return failed;
 }
@@ -317,8 +327,8 @@ int run_live_session(const LiveConfig& c, const LiveOptions& o) {
   mapping_config.position_scale = c.position_scale;
   mapping_config.workspace_lo_base_m = c.workspace_lo_base_m;
   mapping_config.workspace_hi_base_m = c.workspace_hi_base_m;
-  teleop::MasterSlaveMapping mapping(mapping_config, d.master->read().p_master_handle_m, T_base_tool_start.translation(),
-                             (T_base_tool_start * c.T_tool_camera).linear());
+  teleop::MasterSlaveMapping mapping(mapping_config, d.master->read().p_master_handle_m,
+                                     T_base_tool_start.translation(), (T_base_tool_start * c.T_tool_camera).linear());
   teleop::SlaveSideConfig slave_config;  // the paper's impedance, as FriArm commands it
   teleop::SlaveSide slave_side(*d.slave, slave_config);
   teleop::InProcessChannel channel(slave_side, 0, 0.0, 1);
@@ -339,7 +349,8 @@ int run_live_session(const LiveConfig& c, const LiveOptions& o) {
       pipeline::FixturePipeline fixture_pipeline(calib, detector, task, fixtures, (out / "fixtures.csv").string());
       devices::StereoFrame f;
       while (perceiving.load()) {
-        if (!d.cameras->next(f, c.camera_timeout_s)) throw std::runtime_error(describe("cameras", c.cameras) + ": no pair within the camera timeout");
+        if (!d.cameras->next(f, c.camera_timeout_s))
+          throw std::runtime_error(describe("cameras", c.cameras) + ": no pair within the camera timeout");
         const ToolPose* p = tool_pose.latest();  // written once before this thread starts: never null
         Eigen::Isometry3d T_base_tool;
         T_base_tool.matrix() = Eigen::Map<const Eigen::Matrix4d>(p->T);
@@ -362,7 +373,8 @@ int run_live_session(const LiveConfig& c, const LiveOptions& o) {
   session_config.blend_time_s = task.blend_time_s;
   session_config.master_tank.max_force_N = c.max_master_force_N;
   teleop::Session session(*d.master, channel, fixtures, session_config, &channel);
-  teleop::TransparencyLayer transparency(teleop::TransparencyConfig{}, mapping, T_base_tool_start.linear(), c.position_scale);
+  teleop::TransparencyLayer transparency(teleop::TransparencyConfig{}, mapping, T_base_tool_start.linear(),
+                                         c.position_scale);
 
   std::vector<teleop::LogRecord> records;
   records.reserve(kept);
@@ -375,39 +387,42 @@ int run_live_session(const LiveConfig& c, const LiveOptions& o) {
   int arm_silent = 0, master_silent = 0;
   report(duration > 0 ? "running for " + std::to_string(duration) + " s (Ctrl-C ends it)" : "running until Ctrl-C");
 
-  const teleop::SessionStats stats = session.run([&](const teleop::LoopState& s, double dt) { return transparency(s, dt); },
-                                         [&](std::int64_t cycle, double dt) {
-    const double t = static_cast<double>(cycle) * dt;
-    if (cycle > 0) {
-      const teleop::LoopState& s = session.last_state();
-      const teleop::LogRecord r = log_record(s, session.last_master_force(), transparency, session.master_tank_J(), slave_side.tank().level_J());
-      logger->log(r);
-      if (records.size() < records.capacity()) records.push_back(r);
-      ToolPose p{};
-      Eigen::Map<Eigen::Matrix4d>(p.T) = s.slave.T_base_tool.matrix();
-      if (s.slave.valid) tool_pose.write(p);
-      d.gripper->command(s.master.gripper_closure);  // a mailbox write: the gripper's thread sends it
-      arm_silent = s.slave_fresh ? 0 : arm_silent + 1;
-      master_silent = s.master.valid ? 0 : master_silent + 1;
-      if (arm_silent > kSilentCyclesToStop || master_silent > kSilentCyclesToStop) {
-        stop_reason = arm_silent > kSilentCyclesToStop ? "fault: the arm (or its wrist sensor) stopped answering for 0.5 s"
-                                                       : "fault: the master stopped answering for 0.5 s";
-        stop_code = 1;
-        return false;
-      }
-    }
-    channel.cycle();
-    if (g_stop_requested.load()) {
-      stop_reason = "stopped by a signal (Ctrl-C)";
-      return false;
-    }
-    if (perception_failed.load()) {
-      stop_reason = "perception failed";
-      stop_code = 1;
-      return false;
-    }
-    return duration <= 0 || t < duration;
-  });
+  const teleop::SessionStats stats =
+      session.run([&](const teleop::LoopState& s, double dt) { return transparency(s, dt); },
+                  [&](std::int64_t cycle, double dt) {
+                    const double t = static_cast<double>(cycle) * dt;
+                    if (cycle > 0) {
+                      const teleop::LoopState& s = session.last_state();
+                      const teleop::LogRecord r = log_record(s, session.last_master_force(), transparency,
+                                                             session.master_tank_J(), slave_side.tank().level_J());
+                      logger->log(r);
+                      if (records.size() < records.capacity()) records.push_back(r);
+                      ToolPose p{};
+                      Eigen::Map<Eigen::Matrix4d>(p.T) = s.slave.T_base_tool.matrix();
+                      if (s.slave.valid) tool_pose.write(p);
+                      d.gripper->command(s.master.gripper_closure);  // a mailbox write: the gripper's thread sends it
+                      arm_silent = s.slave_fresh ? 0 : arm_silent + 1;
+                      master_silent = s.master.valid ? 0 : master_silent + 1;
+                      if (arm_silent > kSilentCyclesToStop || master_silent > kSilentCyclesToStop) {
+                        stop_reason = arm_silent > kSilentCyclesToStop
+                                          ? "fault: the arm (or its wrist sensor) stopped answering for 0.5 s"
+                                          : "fault: the master stopped answering for 0.5 s";
+                        stop_code = 1;
+                        return false;
+                      }
+                    }
+                    channel.cycle();
+                    if (g_stop_requested.load()) {
+                      stop_reason = "stopped by a signal (Ctrl-C)";
+                      return false;
+                    }
+                    if (perception_failed.load()) {
+                      stop_reason = "perception failed";
+                      stop_code = 1;
+                      return false;
+                    }
+                    return duration <= 0 || t < duration;
+                  });
   logger.reset();
   perceiving = false;
   perception.join();
@@ -421,21 +436,37 @@ int run_live_session(const LiveConfig& c, const LiveOptions& o) {
   if (perception_failed) j["perception_error"] = perception_error;
   j["duration_s"] = figures.duration_s;
   j["perception_frames"] = frames.load();
-  teleop::add_session_figures(j, teleop::SessionRecord{stats, figures, slave_side, channel, initial, session_config.master_tank.min_J});
+  teleop::add_session_figures(
+      j, teleop::SessionRecord{stats, figures, slave_side, channel, initial, session_config.master_tank.min_J});
   const drivers::FriLink l = d.arm->link();
-  j["devices"]["arm"] = {{"driver", c.arm.driver}, {"mode", static_cast<int>(l.mode)}, {"quality", static_cast<int>(l.quality)},
-                         {"answer_rate", l.answer_rate}, {"latency_s", l.latency_s}, {"jitter_s", l.jitter_s},
-                         {"miss_rate", l.miss_rate}, {"received", l.received}, {"answered", l.answered},
-                         {"sequence_gaps", l.sequence_gaps}, {"stale_commands", l.stale_commands}};
+  j["devices"]["arm"] = {{"driver", c.arm.driver},
+                         {"mode", static_cast<int>(l.mode)},
+                         {"quality", static_cast<int>(l.quality)},
+                         {"answer_rate", l.answer_rate},
+                         {"latency_s", l.latency_s},
+                         {"jitter_s", l.jitter_s},
+                         {"miss_rate", l.miss_rate},
+                         {"received", l.received},
+                         {"answered", l.answered},
+                         {"sequence_gaps", l.sequence_gaps},
+                         {"stale_commands", l.stale_commands}};
   const drivers::ForceDimensionStats m = d.master->stats();
-  j["devices"]["master"] = {{"driver", c.master.driver}, {"cycles", m.cycles}, {"errors", m.errors}, {"stale_forces", m.stale_forces},
+  j["devices"]["master"] = {{"driver", c.master.driver},
+                            {"cycles", m.cycles},
+                            {"errors", m.errors},
+                            {"stale_forces", m.stale_forces},
                             {"com_freq_khz", m.com_freq_khz}};
   const drivers::NetFtFigures w = d.wrist->figures();
-  j["devices"]["wrist"] = {{"driver", c.wrist.driver}, {"records", w.records}, {"lost", w.lost}, {"bad_status", w.bad_status}};
+  j["devices"]["wrist"] = {
+      {"driver", c.wrist.driver}, {"records", w.records}, {"lost", w.lost}, {"bad_status", w.bad_status}};
   const drivers::RobotiqFigures g = d.gripper->figures();
-  j["devices"]["gripper"] = {{"driver", c.gripper.driver}, {"polls", g.polls}, {"errors", g.errors}, {"commands", g.commands}};
+  j["devices"]["gripper"] = {
+      {"driver", c.gripper.driver}, {"polls", g.polls}, {"errors", g.errors}, {"commands", g.commands}};
   const devices::StereoSourceFigures cam = d.cameras->figures();
-  j["devices"]["cameras"] = {{"driver", c.cameras.driver}, {"pairs", cam.pairs}, {"unpaired", cam.unpaired}, {"failed", cam.failed},
+  j["devices"]["cameras"] = {{"driver", c.cameras.driver},
+                             {"pairs", cam.pairs},
+                             {"unpaired", cam.unpaired},
+                             {"failed", cam.failed},
                              {"max_skew_s", cam.max_skew_s}};
   teleop::write_summary_json(j, (out / "summary.json").string());
   if (perception_failed) throw std::runtime_error("teleop: " + perception_error);

@@ -1,6 +1,7 @@
 // CAD model registration with PCL (a PCL-heavy translation unit of its own).
 #include "vfix/perception/cad_matcher.hpp"
 
+#include <pcl/common/transforms.h>
 #include <pcl/features/fpfh_omp.h>
 #include <pcl/features/normal_3d_omp.h>
 #include <pcl/filters/voxel_grid.h>
@@ -11,7 +12,6 @@
 #include <pcl/registration/sample_consensus_prerejective.h>
 #include <pcl/registration/transformation_estimation_lm.h>
 #include <pcl/registration/warp_point_rigid_3d.h>
-#include <pcl/common/transforms.h>
 #include <pcl/search/kdtree.h>
 
 #include <random>
@@ -75,10 +75,12 @@ std::vector<Eigen::Vector3f> sample_surface(const constraints::TriangleMesh& mes
   std::vector<Eigen::Vector3f> out;
   out.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const auto k = static_cast<std::size_t>(std::lower_bound(cumulative.begin(), cumulative.end(), u(rng) * area) - cumulative.begin());
+    const auto k = static_cast<std::size_t>(std::lower_bound(cumulative.begin(), cumulative.end(), u(rng) * area) -
+                                            cumulative.begin());
     const auto& t = mesh.triangles[std::min(k, mesh.triangles.size() - 1)];
     double r1 = std::sqrt(u(rng)), r2 = u(rng);
-    const Eigen::Vector3d p = (1 - r1) * mesh.vertices_m[t[0]] + r1 * (1 - r2) * mesh.vertices_m[t[1]] + r1 * r2 * mesh.vertices_m[t[2]];
+    const Eigen::Vector3d p =
+        (1 - r1) * mesh.vertices_m[t[0]] + r1 * (1 - r2) * mesh.vertices_m[t[1]] + r1 * r2 * mesh.vertices_m[t[2]];
     out.push_back(p.cast<float>());
   }
   return out;
@@ -94,7 +96,8 @@ CadMatcher::CadMatcher(const std::vector<Eigen::Vector3f>& model_points, const C
     : impl_(std::make_unique<Impl>()) {
   impl_->config = config;
   impl_->model = prepare(model_points, config, true);
-  if (impl_->model->size() < 10) throw std::invalid_argument("CadMatcher: the model has fewer than 10 points after voxelizing");
+  if (impl_->model->size() < 10)
+    throw std::invalid_argument("CadMatcher: the model has fewer than 10 points after voxelizing");
   impl_->model_features = features(impl_->model, config);
 }
 
@@ -136,7 +139,8 @@ std::optional<CadMatch> CadMatcher::match(const std::vector<Eigen::Vector3f>& sc
     // In the guess's frame, a warp of x, y and the turn about z only (Levenberg-Marquardt).
     using Estimation = pcl::registration::TransformationEstimationLM<pcl::PointNormal, pcl::PointNormal>;
     auto estimation = std::make_shared<Estimation>();
-    estimation->setWarpFunction(std::make_shared<pcl::registration::WarpPointRigid3D<pcl::PointNormal, pcl::PointNormal>>());
+    estimation->setWarpFunction(
+        std::make_shared<pcl::registration::WarpPointRigid3D<pcl::PointNormal, pcl::PointNormal>>());
     icp.setTransformationEstimation(estimation);
     Cloud::Ptr scene_in_guess(new Cloud);
     pcl::transformPointCloudWithNormals(*scene, *scene_in_guess, Eigen::Matrix4f(initial.inverse()));

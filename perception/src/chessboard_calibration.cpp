@@ -64,7 +64,8 @@ double average_epipolar_error(const std::vector<std::vector<cv::Point2f>>& left_
 }
 
 StereoCalibrationReport calibrate_stereo(const std::vector<ChessboardPair>& pairs, cv::Size board, double square_m) {
-  if (board.width < 2 || board.height < 2) throw std::runtime_error("calibrate: the board needs at least 2x2 inner corners");
+  if (board.width < 2 || board.height < 2)
+    throw std::runtime_error("calibrate: the board needs at least 2x2 inner corners");
   if (!(square_m > 0)) throw std::runtime_error("calibrate: the square size must be > 0");
   StereoCalibrationReport report;
   std::vector<std::vector<cv::Point2f>> points[2];
@@ -75,7 +76,8 @@ StereoCalibrationReport calibrate_stereo(const std::vector<ChessboardPair>& pair
   cv::Size size;
   const cv::TermCriteria subpix(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 0.01);
   for (const ChessboardPair& pair : pairs) {
-    cv::Mat images[2] = {cv::imread(pair.left_path, cv::IMREAD_GRAYSCALE), cv::imread(pair.right_path, cv::IMREAD_GRAYSCALE)};
+    cv::Mat images[2] = {cv::imread(pair.left_path, cv::IMREAD_GRAYSCALE),
+                         cv::imread(pair.right_path, cv::IMREAD_GRAYSCALE)};
     std::vector<cv::Point2f> corners[2];
     bool found = true;
     for (int s = 0; s < 2; ++s) {
@@ -128,8 +130,8 @@ StereoCalibrationReport calibrate_stereo(const std::vector<ChessboardPair>& pair
   fill(&c.right, "right", K[1], D[1], R2, P2);
   c.R_right_left = cv::Matx33d(R);
   c.T_right_left_m = cv::Vec3d(T.at<double>(0), T.at<double>(1), T.at<double>(2));
-  report.epipolar_px = average_epipolar_error(points[0], points[1], c.left.K, c.left.D, c.right.K, c.right.D,
-                                              cv::Matx33d(F));
+  report.epipolar_px =
+      average_epipolar_error(points[0], points[1], c.left.K, c.left.D, c.right.K, c.right.D, cv::Matx33d(F));
   return report;
 }
 

@@ -44,18 +44,21 @@ std::optional<ColourBlob> find_colour_blob(const cv::Mat& full_bgr, const Detect
     cv::dilate(*colour_half, *colour_half, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(7, 7)));
   if (coarse.empty() || 4.0 * cv::contourArea(coarse) < c.fixture_min_area_px) return std::nullopt;
   const cv::Rect small_box = cv::boundingRect(coarse);
-  const cv::Rect box = cv::Rect(2 * small_box.x - 4, 2 * small_box.y - 4, 2 * small_box.width + 8, 2 * small_box.height + 8) &
-                       cv::Rect(0, 0, full_bgr.cols, full_bgr.rows);
+  const cv::Rect box =
+      cv::Rect(2 * small_box.x - 4, 2 * small_box.y - 4, 2 * small_box.width + 8, 2 * small_box.height + 8) &
+      cv::Rect(0, 0, full_bgr.cols, full_bgr.rows);
   std::vector<cv::Point> outline = largest_region(full_bgr(box), c, box.tl());
   if (outline.empty()) return std::nullopt;
   ColourBlob blob;
   blob.mask = cv::Mat::zeros(full_bgr.size(), CV_8U);
-  cv::drawContours(blob.mask, std::vector<std::vector<cv::Point>>{outline}, 0, cv::Scalar(255), cv::FILLED);  // fills the hole too
+  cv::drawContours(blob.mask, std::vector<std::vector<cv::Point>>{outline}, 0, cv::Scalar(255),
+                   cv::FILLED);  // fills the hole too
   cv::convexHull(outline, blob.hull);
   blob.box = cv::boundingRect(outline);
   blob.oriented_box = cv::minAreaRect(outline);
   blob.area_px = cv::countNonZero(blob.mask(blob.box));
-  blob.touches_border = blob.box.x <= 2 || blob.box.y <= 2 || blob.box.br().x >= full_bgr.cols - 2 || blob.box.br().y >= full_bgr.rows - 2;
+  blob.touches_border = blob.box.x <= 2 || blob.box.y <= 2 || blob.box.br().x >= full_bgr.cols - 2 ||
+                        blob.box.br().y >= full_bgr.rows - 2;
   return blob;
 }
 

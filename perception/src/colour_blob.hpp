@@ -29,6 +29,7 @@ struct ColourBlob {
 /// no blob reaches fixture_min_area_px.
 /// colour_half (optional) receives every pixel of the task's colour at half resolution, dilated
 /// by 3 px, whether or not a blob was accepted: a fixture cut by the image border is still no bolt.
-std::optional<ColourBlob> find_colour_blob(const cv::Mat& bgr, const DetectorConfig& config, cv::Mat* colour_half = nullptr);
+std::optional<ColourBlob> find_colour_blob(const cv::Mat& bgr, const DetectorConfig& config,
+                                           cv::Mat* colour_half = nullptr);
 
 }  // namespace vfix::perception

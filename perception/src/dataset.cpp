@@ -54,7 +54,8 @@ struct LineReader {
   double number(const std::string& s, const char* field) const {
     char* end = nullptr;
     const double v = std::strtod(s.c_str(), &end);
-    if (s.empty() || *end != '\0' || !std::isfinite(v)) fail(std::string(field) + ": expected a finite number, got '" + s + "'");
+    if (s.empty() || *end != '\0' || !std::isfinite(v))
+      fail(std::string(field) + ": expected a finite number, got '" + s + "'");
     return v;
   }
 };
@@ -148,8 +149,8 @@ void write_frames_csv(const std::string& path, const std::vector<DatasetFrame>& 
   out.precision(6);
   out << std::fixed << "stamp,left,right\n";
   for (const auto& f : frames) {
-    out << f.stamp_s << "," << fs::relative(f.left_path, dir).string() << "," << fs::relative(f.right_path, dir).string()
-        << "\n";
+    out << f.stamp_s << "," << fs::relative(f.left_path, dir).string() << ","
+        << fs::relative(f.right_path, dir).string() << "\n";
   }
   if (!out) throw std::runtime_error(path + ": cannot write");
 }

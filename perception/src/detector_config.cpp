@@ -20,15 +20,19 @@ void DetectorConfig::validate() const {
   if (!(cut_min_m >= 0 && cut_min_m < cut_max_m)) fail("need 0 <= cut_min_m < cut_max_m");
   if (!(voxel_m > 0 && cluster_tolerance_m > voxel_m)) fail("need 0 < voxel_m < cluster_tolerance_m");
   if (min_cluster_points < 1) fail("min_cluster_points must be >= 1");
-  if (!(bolt_min_height_m > 0 && bolt_min_height_m < bolt_max_height_m)) fail("need 0 < bolt_min_height_m < bolt_max_height_m");
+  if (!(bolt_min_height_m > 0 && bolt_min_height_m < bolt_max_height_m))
+    fail("need 0 < bolt_min_height_m < bolt_max_height_m");
   if (!(bolt_min_head_m > 0 && bolt_min_head_m < bolt_max_head_m)) fail("need 0 < bolt_min_head_m < bolt_max_head_m");
-  if (!(bolt_top_slab_m > 0 && bolt_shoulder_depth_m > bolt_top_slab_m)) fail("need 0 < bolt_top_slab_m < bolt_shoulder_depth_m");
+  if (!(bolt_top_slab_m > 0 && bolt_shoulder_depth_m > bolt_top_slab_m))
+    fail("need 0 < bolt_top_slab_m < bolt_shoulder_depth_m");
   if (!(bolt_min_top_fill >= 0 && bolt_min_top_fill <= 1)) fail("bolt_min_top_fill must be in [0, 1]");
   if (!(bolt_max_shoulder_ratio >= 1.0)) fail("bolt_max_shoulder_ratio must be >= 1 (the shoulder includes the top)");
   if (hue_min < 0 || hue_max > 180 || hue_min > hue_max) fail("need 0 <= hue_min <= hue_max <= 180");
-  if (saturation_min < 0 || saturation_min > 255 || value_min < 0 || value_min > 255) fail("saturation_min, value_min: 0..255");
+  if (saturation_min < 0 || saturation_min > 255 || value_min < 0 || value_min > 255)
+    fail("saturation_min, value_min: 0..255");
   if (!(fixture_height_m > 0)) fail("fixture_height_m must be > 0");
-  if (!(fixture_width_m > 0 && fixture_width_m <= fixture_length_m)) fail("need 0 < fixture_width_m <= fixture_length_m");
+  if (!(fixture_width_m > 0 && fixture_width_m <= fixture_length_m))
+    fail("need 0 < fixture_width_m <= fixture_length_m");
   if (bolt_class.empty() || fixture_class.empty()) fail("class names must not be empty");
 }
 
@@ -47,7 +51,9 @@ struct Reader {
       *out = n.as<T>();
     } catch (const YAML::Exception&) {
       throw std::runtime_error(where(n) + "perception." + key + ": expected a " +
-                               (std::is_same<T, std::string>::value ? "string" : std::is_integral<T>::value ? "whole number" : "number"));
+                               (std::is_same<T, std::string>::value ? "string"
+                                : std::is_integral<T>::value        ? "whole number"
+                                                                    : "number"));
     }
   }
 };
@@ -66,15 +72,43 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
   const YAML::Node p = root["perception"];
   const Reader r{source};
   if (!p.IsMap()) throw std::runtime_error(r.where(p) + "perception: expected a mapping");
-  const std::set<std::string> keys{
-      "algorithm", "block_size", "uniqueness_ratio", "speckle_window", "speckle_range", "max_lr_difference",
-      "min_depth_m", "max_depth_m", "coarse_scale", "plane_voxel_m", "plane_threshold_m", "max_table_tilt_deg",
-      "cut_min_m", "cut_max_m", "voxel_m", "cluster_tolerance_m", "min_cluster_points", "bolt_class",
-      "bolt_min_height_m", "bolt_max_height_m", "bolt_min_head_m", "bolt_max_head_m", "bolt_top_slab_m", "bolt_shoulder_depth_m",
-      "bolt_max_shoulder_ratio", "bolt_min_top_fill",
-      "fixture_class", "hue_min", "hue_max", "saturation_min", "value_min", "fixture_height_m", "fixture_length_m",
-      "fixture_width_m", "fixture_min_area_px",
-      "cad_models", "self_filter_camera_m"};
+  const std::set<std::string> keys{"algorithm",
+                                   "block_size",
+                                   "uniqueness_ratio",
+                                   "speckle_window",
+                                   "speckle_range",
+                                   "max_lr_difference",
+                                   "min_depth_m",
+                                   "max_depth_m",
+                                   "coarse_scale",
+                                   "plane_voxel_m",
+                                   "plane_threshold_m",
+                                   "max_table_tilt_deg",
+                                   "cut_min_m",
+                                   "cut_max_m",
+                                   "voxel_m",
+                                   "cluster_tolerance_m",
+                                   "min_cluster_points",
+                                   "bolt_class",
+                                   "bolt_min_height_m",
+                                   "bolt_max_height_m",
+                                   "bolt_min_head_m",
+                                   "bolt_max_head_m",
+                                   "bolt_top_slab_m",
+                                   "bolt_shoulder_depth_m",
+                                   "bolt_max_shoulder_ratio",
+                                   "bolt_min_top_fill",
+                                   "fixture_class",
+                                   "hue_min",
+                                   "hue_max",
+                                   "saturation_min",
+                                   "value_min",
+                                   "fixture_height_m",
+                                   "fixture_length_m",
+                                   "fixture_width_m",
+                                   "fixture_min_area_px",
+                                   "cad_models",
+                                   "self_filter_camera_m"};
   for (const auto& kv : p) {
     const auto key = kv.first.as<std::string>();
     if (!keys.count(key)) throw std::runtime_error(r.where(kv.first) + "perception." + key + ": unknown key");
@@ -121,8 +155,10 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
   r.get(p, "fixture_width_m", &c.fixture_width_m);
   r.get(p, "fixture_min_area_px", &c.fixture_min_area_px);
   if (const YAML::Node box = p["self_filter_camera_m"]) {
-    const char* expected = "perception.self_filter_camera_m: expected {min: [x, y, z], max: [x, y, z]} (left optical frame, m)";
-    if (!box.IsMap() || !box["min"] || !box["max"] || box.size() != 2) throw std::runtime_error(r.where(box) + expected);
+    const char* expected =
+        "perception.self_filter_camera_m: expected {min: [x, y, z], max: [x, y, z]} (left optical frame, m)";
+    if (!box.IsMap() || !box["min"] || !box["max"] || box.size() != 2)
+      throw std::runtime_error(r.where(box) + expected);
     for (const char* end : {"min", "max"}) {
       const YAML::Node v = box[end];
       if (!v.IsSequence() || v.size() != 3) throw std::runtime_error(r.where(v) + expected);
@@ -135,24 +171,29 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
         }
       }
     }
-    if (!c.has_self_filter()) throw std::runtime_error(r.where(box) + "perception.self_filter_camera_m: min must not exceed max");
+    if (!c.has_self_filter())
+      throw std::runtime_error(r.where(box) + "perception.self_filter_camera_m: min must not exceed max");
   }
   if (const YAML::Node models = p["cad_models"]) {
-    if (!models.IsMap()) throw std::runtime_error(r.where(models) + "perception.cad_models: expected class: {file, scale}");
+    if (!models.IsMap())
+      throw std::runtime_error(r.where(models) + "perception.cad_models: expected class: {file, scale}");
     const std::filesystem::path base = std::filesystem::path(source).parent_path();
     for (const auto& kv : models) {
       const auto cls = kv.first.as<std::string>();
       const std::string where = "perception.cad_models." + cls;
-      if (!kv.second.IsMap() || !kv.second["file"]) throw std::runtime_error(r.where(kv.second) + where + ": expected {file, scale}");
+      if (!kv.second.IsMap() || !kv.second["file"])
+        throw std::runtime_error(r.where(kv.second) + where + ": expected {file, scale}");
       for (const auto& field : kv.second) {
         const auto key = field.first.as<std::string>();
-        if (key != "file" && key != "scale") throw std::runtime_error(r.where(field.first) + where + "." + key + ": unknown key");
+        if (key != "file" && key != "scale")
+          throw std::runtime_error(r.where(field.first) + where + "." + key + ": unknown key");
       }
       DetectorConfig::CadModel m;
       m.file = kv.second["file"].as<std::string>();
       if (std::filesystem::path(m.file).is_relative()) m.file = (base / m.file).string();
       if (kv.second["scale"]) m.scale = kv.second["scale"].as<double>();
-      if (!std::filesystem::exists(m.file)) throw std::runtime_error(r.where(kv.second["file"]) + where + ".file: " + m.file + " does not exist");
+      if (!std::filesystem::exists(m.file))
+        throw std::runtime_error(r.where(kv.second["file"]) + where + ".file: " + m.file + " does not exist");
       if (!(m.scale > 0)) throw std::runtime_error(r.where(kv.second) + where + ".scale: must be > 0");
       c.cad_models[cls] = m;
     }

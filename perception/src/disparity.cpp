@@ -30,9 +30,11 @@ void DisparityConfig::validate() const {
   auto fail = [](const std::string& m) { throw std::invalid_argument("disparity: " + m); };
   if (num_disparities <= 0 || num_disparities % 16 != 0) fail("num_disparities must be a positive multiple of 16");
   if (block_size < 1 || block_size % 2 == 0) fail("block_size must be odd and >= 1");
-  if (algorithm == StereoAlgorithm::kBM && (block_size < 5 || block_size > 255)) fail("block_size must be 5..255 for bm");
+  if (algorithm == StereoAlgorithm::kBM && (block_size < 5 || block_size > 255))
+    fail("block_size must be 5..255 for bm");
   if (min_disparity < 0) fail("min_disparity must be >= 0");
-  if (uniqueness_ratio < 0 || speckle_window < 0 || speckle_range < 0) fail("uniqueness and speckle values must be >= 0");
+  if (uniqueness_ratio < 0 || speckle_window < 0 || speckle_range < 0)
+    fail("uniqueness and speckle values must be >= 0");
   if (pre_filter_cap < 1 || pre_filter_cap > 63) fail("pre_filter_cap must be 1..63");
 }
 
@@ -50,13 +52,13 @@ DisparityMatcher::DisparityMatcher(const DisparityConfig& config) : config_(conf
     matcher_ = bm;
     return;
   }
-  const int mode = c.algorithm == StereoAlgorithm::kSGBM      ? cv::StereoSGBM::MODE_SGBM
+  const int mode = c.algorithm == StereoAlgorithm::kSGBM       ? cv::StereoSGBM::MODE_SGBM
                    : c.algorithm == StereoAlgorithm::kSGBM3Way ? cv::StereoSGBM::MODE_SGBM_3WAY
                                                                : cv::StereoSGBM::MODE_HH;
   const int area = c.block_size * c.block_size;  // grey input: one channel
-  matcher_ = cv::StereoSGBM::create(c.min_disparity, c.num_disparities, c.block_size, 8 * area, 32 * area,
-                                    c.max_lr_difference, c.pre_filter_cap, c.uniqueness_ratio, c.speckle_window,
-                                    c.speckle_range, mode);
+  matcher_ =
+      cv::StereoSGBM::create(c.min_disparity, c.num_disparities, c.block_size, 8 * area, 32 * area, c.max_lr_difference,
+                             c.pre_filter_cap, c.uniqueness_ratio, c.speckle_window, c.speckle_range, mode);
 }
 
 cv::Mat DisparityMatcher::compute(const cv::Mat& left_rect, const cv::Mat& right_rect) {
@@ -79,7 +81,8 @@ cv::Mat DisparityMatcher::compute(const cv::Mat& left_rect, const cv::Mat& right
   }
   // OpenCV 4.6's SGBM asserts in its buffer cleanup (and aborts the program from a destructor)
   // when no column is left to match: such an image has no disparity at all.
-  if (left.cols <= config_.min_disparity + config_.num_disparities + config_.block_size || left.rows < config_.block_size) {
+  if (left.cols <= config_.min_disparity + config_.num_disparities + config_.block_size ||
+      left.rows < config_.block_size) {
     return cv::Mat(left_rect.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
   }
   cv::Mat fixed16;

@@ -7,7 +7,8 @@ namespace vfix::perception {
 
 using Eigen::Vector3d;
 
-TablePlane::TablePlane(const Eigen::Vector4d& plane) : n(plane.head<3>().normalized()), d(plane[3] / plane.head<3>().norm()) {
+TablePlane::TablePlane(const Eigen::Vector4d& plane)
+    : n(plane.head<3>().normalized()), d(plane[3] / plane.head<3>().norm()) {
   const Vector3d a = std::abs(n.x()) < 0.9 ? Vector3d::UnitX() : Vector3d::UnitY();
   e1 = n.cross(a).normalized();
   e2 = n.cross(e1);
@@ -23,7 +24,7 @@ std::optional<Vector3d> TablePlane::intersect(const Vector3d& o, const Vector3d&
 
 namespace {
 
-constexpr double kUpperLayer = 0.3;  // of the top slab, below the top height
+constexpr double kUpperLayer = 0.3;   // of the top slab, below the top height
 constexpr double kMostPull = 0.0008;  // [m]: more than the near half's pull on the centre
 
 double percentile(std::vector<double> v, double q) {
@@ -81,7 +82,8 @@ std::optional<TopFace> measure_top_face(const std::vector<Vector3d>& points, con
   // pull, the whole slab's is kept.
   auto midway = [](const std::vector<double>& a, const std::vector<double>& b) {
     constexpr double kEdge = 0.03;
-    return Eigen::Vector2d(0.5 * (percentile(a, kEdge) + percentile(a, 1 - kEdge)), 0.5 * (percentile(b, kEdge) + percentile(b, 1 - kEdge)));
+    return Eigen::Vector2d(0.5 * (percentile(a, kEdge) + percentile(a, 1 - kEdge)),
+                           0.5 * (percentile(b, kEdge) + percentile(b, 1 - kEdge)));
   };
   const Eigen::Vector2d slab_mid = midway(slab_e1, slab_e2);
   const Eigen::Vector2d upper_mid = upper_e1.size() >= 4 ? midway(upper_e1, upper_e2) : slab_mid;
@@ -175,7 +177,9 @@ bool has_bolt_size(const TopFace& t, const DetectorConfig& c, double slack) {
          t.extent <= c.bolt_max_head_m * slack && t.shoulder <= c.bolt_max_head_m * slack;
 }
 
-bool widens_below_top(const TopFace& t, const DetectorConfig& c) { return t.shoulder > c.bolt_max_shoulder_ratio * t.extent; }
+bool widens_below_top(const TopFace& t, const DetectorConfig& c) {
+  return t.shoulder > c.bolt_max_shoulder_ratio * t.extent;
+}
 
 bool looks_like_bolt(const TopFace& t, const DetectorConfig& c) {
   return has_bolt_size(t, c) && !widens_below_top(t, c);

@@ -44,16 +44,16 @@ struct Rectangle2d {
 /// view cut off are completed from the known size. None when the silhouette edges do not fix it
 /// (no edge across an axis, or the long and short sides could be swapped and would move the
 /// centre by more than `tolerance_m`) or when the polygon does not fit the size within it.
-std::optional<Rectangle2d> fit_known_rectangle(const std::vector<FootprintEdge>& polygon, double length_m, double width_m,
-                                               double tolerance_m);
+std::optional<Rectangle2d> fit_known_rectangle(const std::vector<FootprintEdge>& polygon, double length_m,
+                                               double width_m, double tolerance_m);
 
 /// What the points of one standing part say about its top (heights along the table normal).
 struct TopFace {
-  double height = 0;           ///< Robust height of the top face [m].
-  Eigen::Vector3d centre;      ///< Centroid of the top face's points, moved onto that height.
-  double extent = 0;           ///< Horizontal size of the top face [m] (twice the 95th percentile radius).
-  double shoulder = 0;         ///< The same for the points down to shoulder depth below the top [m].
-  int support = 0;             ///< Points on the top face.
+  double height = 0;       ///< Robust height of the top face [m].
+  Eigen::Vector3d centre;  ///< Centroid of the top face's points, moved onto that height.
+  double extent = 0;       ///< Horizontal size of the top face [m] (twice the 95th percentile radius).
+  double shoulder = 0;     ///< The same for the points down to shoulder depth below the top [m].
+  int support = 0;         ///< Points on the top face.
 };
 
 /// The top face of a cluster: from the highest slab-thick layer of heights that holds at least 5 %

@@ -2,10 +2,10 @@
 // segmentation headers: keep it that way (they cost seconds to compile).
 #include "vfix/perception/part_detector.hpp"
 
+#include <pcl/console/print.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
-#include <pcl/console/print.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/sample_consensus/method_types.h>
@@ -15,18 +15,18 @@
 #include <pcl/segmentation/sac_segmentation.h>
 
 #include <algorithm>
-#include <map>
-#include <optional>
 #include <chrono>
+#include <cmath>
 #include <exception>
 #include <future>
-#include <cmath>
+#include <map>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <stdexcept>
 
 #include "colour_blob.hpp"
-#include "vfix/perception/cad_matcher.hpp"
 #include "geometry.hpp"
+#include "vfix/perception/cad_matcher.hpp"
 #include "vfix/perception/disparity.hpp"
 #include "vfix/perception/stereo_rectifier.hpp"
 
@@ -82,7 +82,7 @@ struct PartDetector::Impl {
   std::optional<DisparityMatcher> coarse;     // at 1 / coarse_scale of the resolution
   std::optional<Eigen::Vector4d> last_table;  // base frame, from the previous frame
   pcl::PointCloud<pcl::PointXYZRGB> last_cloud;
-  cv::Mat self_mask;  // full resolution, 255 where the self filter's box hides the scene (empty: none)
+  cv::Mat self_mask;        // full resolution, 255 where the self filter's box hides the scene (empty: none)
   cv::Mat self_mask_grown;  // the same, grown by a few pixels: where a part's outline may be the mask's
 
   static constexpr double kBandBelowTable = 0.02, kBandAboveCut = 0.01;
@@ -104,7 +104,8 @@ struct PartDetector::Impl {
   };
   // Plane, fixture, height cut, clusters, bolts, refinement and CAD on last_cloud, whose grid is
   // 1/k of the full-resolution image; without images there is no colour and no refinement.
-  void analyse(const Eigen::Isometry3d& T, bool have_pose, int k, const Images* images, Stopwatch& clock, FrameResult& out);
+  void analyse(const Eigen::Isometry3d& T, bool have_pose, int k, const Images* images, Stopwatch& clock,
+               FrameResult& out);
 
   struct CadEntry {
     std::shared_ptr<const constraints::TriangleMesh> mesh;
@@ -121,7 +122,8 @@ struct PartDetector::Impl {
     pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
     for (const auto& [cls, model] : cfg.cad_models) {
       CadEntry e;
-      e.mesh = std::make_shared<const constraints::TriangleMesh>(constraints::load_triangle_mesh(model.file, model.scale));
+      e.mesh =
+          std::make_shared<const constraints::TriangleMesh>(constraints::load_triangle_mesh(model.file, model.scale));
       CadMatchConfig m;
       m.voxel_m = 0.002;
       m.normal_radius_m = 0.005;
@@ -139,7 +141,8 @@ struct PartDetector::Impl {
     const double fb = c.focal_px() * c.baseline_m();
     full_band = cfg.disparity;
     full_band.min_disparity = std::max(0, static_cast<int>(std::floor(fb / cfg.max_depth_m)));
-    full_band.num_disparities = round_up_16(static_cast<int>(std::ceil(fb / cfg.min_depth_m)) - full_band.min_disparity);
+    full_band.num_disparities =
+        round_up_16(static_cast<int>(std::ceil(fb / cfg.min_depth_m)) - full_band.min_disparity);
   }
 
   double fb() const { return calib.focal_px() * calib.baseline_m(); }
@@ -226,7 +229,8 @@ struct PartDetector::Impl {
   // Full-resolution disparity of a region of the left image over a band [lo, hi]. The right crop
   // is shifted left by lo, so the matcher searches 0..hi-lo and needs only that much extra width
   // (OpenCV leaves the first num_disparities columns of its input without a value).
-  cv::Mat region_disparity(const cv::Mat& left_grey, const cv::Mat& right_grey, const cv::Rect& roi, int lo, int hi) const {
+  cv::Mat region_disparity(const cv::Mat& left_grey, const cv::Mat& right_grey, const cv::Rect& roi, int lo,
+                           int hi) const {
     DisparityConfig c = cfg.disparity;
     c.min_disparity = 0;
     c.num_disparities = round_up_16(hi - std::max(0, lo));
@@ -239,7 +243,7 @@ struct PartDetector::Impl {
     const cv::Rect right_crop(x0 - shift, roi.y, left_crop.width, roi.height);
     DisparityMatcher matcher(c);
     cv::Mat d = matcher.compute(left_grey(left_crop), right_grey(right_crop));
-    d += static_cast<float>(shift);  // NaN stays NaN
+    d += static_cast<float>(shift);         // NaN stays NaN
     const int first = std::max(roi.x, x0);  // image column of the first region column computed
     d.colRange(first - x0, d.cols).copyTo(out.colRange(first - roi.x, out.cols));
     return out;
@@ -259,7 +263,8 @@ struct PartDetector::Impl {
   bool at_edge_of_view(const cv::Point2d& px) const {
     constexpr double kMarginPx = 4;
     const cv::Size size = calib.left.image_size;
-    if (!(px.x >= kMarginPx && px.y >= kMarginPx && px.x < size.width - kMarginPx && px.y < size.height - kMarginPx)) return true;
+    if (!(px.x >= kMarginPx && px.y >= kMarginPx && px.x < size.width - kMarginPx && px.y < size.height - kMarginPx))
+      return true;
     return !self_mask_grown.empty() && self_mask_grown.at<uchar>(cvRound(px.y), cvRound(px.x));
   }
 
@@ -267,8 +272,8 @@ struct PartDetector::Impl {
   // of its top and the table in two regions that overlap exactly in it), its centroid lifted to
   // the top, and the pose of the known rectangle that fits it (x along the long side, on the
   // table). A blob the view cuts off is completed from the known size when its outline fixes it.
-  std::optional<Detection> fixture_from_blob(const ColourBlob& blob, const cv::Mat& grown_mask, const Eigen::Isometry3d& T,
-                                             const TablePlane& table) const {
+  std::optional<Detection> fixture_from_blob(const ColourBlob& blob, const cv::Mat& grown_mask,
+                                             const Eigen::Isometry3d& T, const TablePlane& table) const {
     std::vector<cv::Point2f> on_top, on_table;
     for (const cv::Point& px : blob.hull) {
       Vector3d o, dir;
@@ -288,7 +293,8 @@ struct PartDetector::Impl {
     const cv::Moments m = footprint.size() >= 3 ? cv::moments(footprint) : cv::Moments();
     if (!(m.m00 > 0)) return std::nullopt;
 
-    const bool cut = blob.touches_border || (!self_mask_grown.empty() && cv::countNonZero(self_mask_grown & grown_mask) > 0);
+    const bool cut =
+        blob.touches_border || (!self_mask_grown.empty() && cv::countNonZero(self_mask_grown & grown_mask) > 0);
     const Eigen::Isometry3d T_camera_base = T.inverse();
     std::vector<FootprintEdge> edges;
     for (std::size_t i = 0; i < footprint.size(); ++i) {
@@ -405,8 +411,9 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
     for (std::uint32_t c = 0; c < cloud.width; ++c) {
       pcl::PointXYZRGB& p = cloud.points[r * cloud.width + c];
       const float d = drow[c];
-      const bool hidden = !s.self_mask.empty() && s.self_mask.at<uchar>(static_cast<int>(full_pixel(static_cast<int>(r))),
-                                                                         static_cast<int>(full_pixel(static_cast<int>(c))));
+      const bool hidden =
+          !s.self_mask.empty() && s.self_mask.at<uchar>(static_cast<int>(full_pixel(static_cast<int>(r))),
+                                                        static_cast<int>(full_pixel(static_cast<int>(c))));
       if (!(d > 0.0f) || hidden) {
         p.x = p.y = p.z = std::numeric_limits<float>::quiet_NaN();
         continue;
@@ -416,7 +423,8 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
       p.x = pb.x();
       p.y = pb.y();
       p.z = pb.z();
-      const int ui = std::min(out.left_rect.cols - 1, static_cast<int>(u)), vi = std::min(out.left_rect.rows - 1, static_cast<int>(v));
+      const int ui = std::min(out.left_rect.cols - 1, static_cast<int>(u)),
+                vi = std::min(out.left_rect.rows - 1, static_cast<int>(v));
       if (colour) {
         const cv::Vec3b bgr = out.left_rect.at<cv::Vec3b>(vi, ui);
         p.b = bgr[0];
@@ -437,7 +445,8 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
 
 FrameResult PartDetector::detect_in_cloud(const OrganizedCloud& input, const std::optional<Eigen::Isometry3d>& pose) {
   Impl& s = *impl_;
-  if (input.width <= 0 || input.height <= 0 || input.points_base.size() != static_cast<std::size_t>(input.width) * input.height) {
+  if (input.width <= 0 || input.height <= 0 ||
+      input.points_base.size() != static_cast<std::size_t>(input.width) * input.height) {
     throw std::invalid_argument("detect_in_cloud: points_base must hold width * height points");
   }
   const auto start = std::chrono::steady_clock::now();
@@ -467,7 +476,8 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
   const auto& cloud = s.last_cloud;
   auto full_pixel = [k](int i) { return full_resolution_pixel(k, i); };
   const bool refines = images != nullptr && k > 1;  // the coarse test may be looser: the fine one decides
-  const cv::Mat left_grey = images ? *images->left_grey : cv::Mat(), right_grey = images ? *images->right_grey : cv::Mat();
+  const cv::Mat left_grey = images ? *images->left_grey : cv::Mat(),
+                right_grey = images ? *images->right_grey : cv::Mat();
   // Table plane: RANSAC on a strided (every 8th full-resolution pixel), voxelized copy, normal
   // oriented towards the camera; plenty for a plane that fills most of the view.
   {
@@ -497,7 +507,8 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
       pcl::ModelCoefficients coefficients;
       sac.segment(inliers, coefficients);
       if (coefficients.values.size() == 4 && inliers.indices.size() > sparse->size() / 5) {
-        Eigen::Vector4d plane(coefficients.values[0], coefficients.values[1], coefficients.values[2], coefficients.values[3]);
+        Eigen::Vector4d plane(coefficients.values[0], coefficients.values[1], coefficients.values[2],
+                              coefficients.values[3]);
         plane /= plane.head<3>().norm();
         if (plane.head<3>().dot(T.translation()) + plane[3] < 0) plane = -plane;
         out.table_plane_base = plane;
@@ -539,10 +550,12 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
       if (h < cfg.cut_min_m || h > cfg.cut_max_m) continue;
       out.height_cut_mask.at<uchar>(static_cast<int>(r), static_cast<int>(c)) = 255;
       out.cut_points_base.emplace_back(p.x, p.y, p.z);
-      const int u = static_cast<int>(full_pixel(static_cast<int>(c))), v = static_cast<int>(full_pixel(static_cast<int>(r)));
+      const int u = static_cast<int>(full_pixel(static_cast<int>(c))),
+                v = static_cast<int>(full_pixel(static_cast<int>(r)));
       if (!fixture_mask.empty() && fixture_mask.at<uchar>(v, u)) continue;
       // Any pixel of the fixture's colour, also of a fixture partly out of view (no blob then).
-      if (!colour_half.empty() && colour_half.at<uchar>(std::min(v / 2, colour_half.rows - 1), std::min(u / 2, colour_half.cols - 1)))
+      if (!colour_half.empty() &&
+          colour_half.at<uchar>(std::min(v / 2, colour_half.rows - 1), std::min(u / 2, colour_half.cols - 1)))
         continue;
       cut->push_back(pcl::PointXYZ(p.x, p.y, p.z));
     }
@@ -578,7 +591,8 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
   }
   // A bolt's shank, seen below its head in a tilted view, can come apart as a cluster of its own:
   // a lower candidate standing under a higher one is part of it.
-  std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.top.height > b.top.height; });
+  std::sort(candidates.begin(), candidates.end(),
+            [](const Candidate& a, const Candidate& b) { return a.top.height > b.top.height; });
   std::vector<Candidate> bolts;
   for (Candidate& c : candidates) {
     bool under_another = false;
@@ -616,9 +630,11 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
     bool accepted = !refines && looks_like_bolt(coarse_top, cfg);
     double top_extent_m = coarse_top.extent;
     if (images && k > 1 && roi.area() > 0) {
-      const double z_top = pc.z(), z_table = z_top + coarse_top.height / std::max(0.3, std::abs(T.linear().col(2).dot(-table.n)));
-      const cv::Mat fine = s.region_disparity(left_grey, right_grey, roi, static_cast<int>(s.fb() / z_table) - Impl::kBandMarginPx,
-                                              static_cast<int>(s.fb() / z_top) + Impl::kBandMarginPx);
+      const double z_top = pc.z(),
+                   z_table = z_top + coarse_top.height / std::max(0.3, std::abs(T.linear().col(2).dot(-table.n)));
+      const cv::Mat fine =
+          s.region_disparity(left_grey, right_grey, roi, static_cast<int>(s.fb() / z_table) - Impl::kBandMarginPx,
+                             static_cast<int>(s.fb() / z_top) + Impl::kBandMarginPx);
       std::vector<Vector3d> near_top;
       for (int y = 0; y < fine.rows; ++y)
         for (int x = 0; x < fine.cols; ++x) {
@@ -696,7 +712,6 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
   }
   out.times.cad_ms = clock.lap();
 }
-
 
 void PartDetector::save_last_cloud(const std::string& path) const {
   const auto& cloud = impl_->last_cloud;

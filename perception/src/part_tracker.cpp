@@ -7,9 +7,10 @@
 namespace vfix::perception {
 
 PartTracker::PartTracker(const TrackerConfig& config) : config_(config) {
-  if (!(config.gate_m > 0) || !(config.smoothing > 0 && config.smoothing <= 1) || !(config.jump_m > 0) || config.confirm_after < 1 ||
-      config.drop_after_misses < 1) {
-    throw std::invalid_argument("PartTracker: gate > 0, 0 < smoothing <= 1, confirm_after >= 1, drop_after_misses >= 1");
+  if (!(config.gate_m > 0) || !(config.smoothing > 0 && config.smoothing <= 1) || !(config.jump_m > 0) ||
+      config.confirm_after < 1 || config.drop_after_misses < 1) {
+    throw std::invalid_argument(
+        "PartTracker: gate > 0, 0 < smoothing <= 1, confirm_after >= 1, drop_after_misses >= 1");
   }
 }
 

@@ -93,8 +93,9 @@ M read_cv(const cv::FileStorage& fs, const std::string& source, const char* name
   if (m.empty()) fail(source, name, "missing");
   m.convertTo(m, CV_64F);
   if (m.rows != M::rows || m.cols * m.channels() != M::cols) {
-    fail(source, name, "expected " + std::to_string(M::rows) + "x" + std::to_string(M::cols) + ", got " +
-                           std::to_string(m.rows) + "x" + std::to_string(m.cols));
+    fail(source, name,
+         "expected " + std::to_string(M::rows) + "x" + std::to_string(M::cols) + ", got " + std::to_string(m.rows) +
+             "x" + std::to_string(m.cols));
   }
   if (!finite(m)) fail(source, name, "holds a non-finite value");
   M out;
@@ -146,7 +147,8 @@ void StereoCalibration::validate(const std::string& source) const {
     }
   }
   if (std::abs(left.P(0, 0) - right.P(0, 0)) > 1e-6 * left.P(0, 0) || std::abs(left.P(1, 2) - right.P(1, 2)) > 1e-6) {
-    throw std::invalid_argument(source + ": left and right projection matrices are not a rectified pair (fx, cy differ)");
+    throw std::invalid_argument(source +
+                                ": left and right projection matrices are not a rectified pair (fx, cy differ)");
   }
   if (!(baseline_m() > 0.0)) {
     throw std::invalid_argument(source + ": right projection_matrix Tx must be negative (Tx = -fx * baseline), got " +
@@ -221,7 +223,8 @@ StereoCalibration load_opencv_stereo(const std::string& intrinsics_yml, const st
   for (CameraInfo* c : {&s.left, &s.right}) {
     c->distortion_model = c->D.size() <= 5 ? "plumb_bob" : "rational_polynomial";
     if (c->D.size() == 4) c->D.push_back(0.0);
-    if (c->D.size() > 8) throw std::runtime_error(intrinsics_yml + ": D1/D2: more than 8 coefficients is not supported");
+    if (c->D.size() > 8)
+      throw std::runtime_error(intrinsics_yml + ": D1/D2: more than 8 coefficients is not supported");
     if (c->D.size() > 5 && c->D.size() < 8) c->D.resize(8, 0.0);
   }
   s.left.camera_name = "left";
@@ -257,8 +260,8 @@ StereoCalibration load_stereo_calibration(const std::string& dir) {
     return load_opencv_stereo((p / "intrinsics.yml").string(), (p / "extrinsics.yml").string());
   }
   throw std::runtime_error(dir + ": no stereo calibration: expected " + (p / "left.yaml").string() + " + " +
-                           (p / "right.yaml").string() + " (ROS camera_info) or " + (p / "intrinsics.yml").string() + " + " +
-                           (p / "extrinsics.yml").string() + " (OpenCV)");
+                           (p / "right.yaml").string() + " (ROS camera_info) or " + (p / "intrinsics.yml").string() +
+                           " + " + (p / "extrinsics.yml").string() + " (OpenCV)");
 }
 
 StereoCalibration load_dataset_calibration(const std::string& dir) {

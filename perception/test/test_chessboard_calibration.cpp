@@ -49,13 +49,17 @@ TEST(ChessboardCalibration, RectifiedCornersShareTheirRows) {
   double sum = 0.0;
   int n = 0;
   for (const auto& pair : pairs) {
-    cv::Mat l = cv::imread(pair.left_path, cv::IMREAD_GRAYSCALE), rr = cv::imread(pair.right_path, cv::IMREAD_GRAYSCALE);
+    cv::Mat l = cv::imread(pair.left_path, cv::IMREAD_GRAYSCALE),
+            rr = cv::imread(pair.right_path, cv::IMREAD_GRAYSCALE);
     cv::Mat lr, rrr;
     rectifier.rectify(l, rr, &lr, &rrr);
     std::vector<cv::Point2f> cl, cr;
-    if (!cv::findChessboardCorners(lr, cv::Size(9, 6), cl) || !cv::findChessboardCorners(rrr, cv::Size(9, 6), cr)) continue;
-    cv::cornerSubPix(lr, cl, cv::Size(11, 11), cv::Size(-1, -1), {cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 0.01});
-    cv::cornerSubPix(rrr, cr, cv::Size(11, 11), cv::Size(-1, -1), {cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 0.01});
+    if (!cv::findChessboardCorners(lr, cv::Size(9, 6), cl) || !cv::findChessboardCorners(rrr, cv::Size(9, 6), cr))
+      continue;
+    cv::cornerSubPix(lr, cl, cv::Size(11, 11), cv::Size(-1, -1),
+                     {cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 0.01});
+    cv::cornerSubPix(rrr, cr, cv::Size(11, 11), cv::Size(-1, -1),
+                     {cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 0.01});
     for (std::size_t i = 0; i < cl.size(); ++i) {
       sum += std::abs(cl[i].y - cr[i].y);
       ++n;
@@ -67,7 +71,8 @@ TEST(ChessboardCalibration, RectifiedCornersShareTheirRows) {
 }
 
 TEST(ChessboardCalibration, ErrorsNameTheFile) {
-  const std::string csv = test::write_temp_file("missing_pairs.csv", "left,right\n/nonexistent/l.png,/nonexistent/r.png\n");
+  const std::string csv =
+      test::write_temp_file("missing_pairs.csv", "left,right\n/nonexistent/l.png,/nonexistent/r.png\n");
   try {
     calibrate_stereo(read_pairs_csv(csv), cv::Size(9, 6), 0.025);
     FAIL();

@@ -29,7 +29,8 @@ struct Scene {
   std::vector<Cylinder> cylinders;
   std::vector<Box> boxes;
   std::vector<Sphere> spheres;
-  void add_bolt(double x, double y, double table_z, double height = 0.04, double shank_r = 0.005, double head_r = 0.009) {
+  void add_bolt(double x, double y, double table_z, double height = 0.04, double shank_r = 0.005,
+                double head_r = 0.009) {
     cylinders.push_back({{x, y}, shank_r, table_z, table_z + height - 0.0064});
     cylinders.push_back({{x, y}, head_r, table_z + height - 0.0064, table_z + height});
   }
@@ -154,10 +155,10 @@ StereoCalibration calibration() {
 TEST(CloudStages, FindsBoltsOnANoisyTableAndRejectsBoxesAndCans) {
   Scene s;
   s.add_bolt(0.47, -0.04, 0.0);
-  s.add_bolt(0.52, 0.03, 0.0, 0.055, 0.006, 0.0105);  // M12, 55 mm
-  s.add_bolt(0.55, -0.05, 0.0, 0.032, 0.004, 0.0075);  // M8, 32 mm
+  s.add_bolt(0.52, 0.03, 0.0, 0.055, 0.006, 0.0105);             // M12, 55 mm
+  s.add_bolt(0.55, -0.05, 0.0, 0.032, 0.004, 0.0075);            // M8, 32 mm
   s.boxes.push_back({{0.45, 0.03, 0.0}, {0.475, 0.055, 0.08}});  // a tall narrow box
-  s.cylinders.push_back({{0.58, 0.02}, 0.025, 0.0, 0.045});       // a can
+  s.cylinders.push_back({{0.58, 0.02}, 0.025, 0.0, 0.045});      // a can
   PartDetector detector(calibration(), DetectorConfig{});
   const FrameResult r = detector.detect_in_cloud(render(s, camera(), 0.0005, 0.05), camera());
   ASSERT_TRUE(r.table_found);
@@ -182,7 +183,8 @@ TEST(CloudStages, ABallWithAHeadSizedCapIsNoBolt) {
   const std::vector<Detection> found = bolts(lenient.detect_in_cloud(cloud, camera()));
   ASSERT_EQ(found.size(), 3u);
   double nearest_to_ball = 1e9;
-  for (const Detection& d : found) nearest_to_ball = std::min(nearest_to_ball, (d.p_base - Vector3d(0.52, 0.03, 0.028)).norm());
+  for (const Detection& d : found)
+    nearest_to_ball = std::min(nearest_to_ball, (d.p_base - Vector3d(0.52, 0.03, 0.028)).norm());
   EXPECT_LT(nearest_to_ball, 0.003);  // the ratio test is what rejects it
 }
 

@@ -56,9 +56,9 @@ TEST(ColourPart, AWholeFixtureGetsItsTopCentreAndAnUprightPose) {
   EXPECT_LT((found[0].p_base - f.fixture_base).norm(), 0.001);
   ASSERT_TRUE(found[0].T_base_part);
   const Eigen::Isometry3d& T = *found[0].T_base_part;
-  EXPECT_GT(T.linear().col(2).z(), std::cos(2.0 * M_PI / 180.0));  // the table is level in table_a
+  EXPECT_GT(T.linear().col(2).z(), std::cos(2.0 * M_PI / 180.0));        // the table is level in table_a
   EXPECT_LT((T * Vector3d(0, 0, 0.03) - found[0].p_base).norm(), 1e-9);  // the top centre, in its frame
-  EXPECT_EQ(found[0].mesh, nullptr);  // no model for the fixture in the default task
+  EXPECT_EQ(found[0].mesh, nullptr);                                     // no model for the fixture in the default task
 }
 
 TEST(ColourPart, AFixtureCutByTheImagesEdgeIsCompletedFromItsKnownSize) {
@@ -66,7 +66,8 @@ TEST(ColourPart, AFixtureCutByTheImagesEdgeIsCompletedFromItsKnownSize) {
   const Eigen::Isometry3d whole = *fixtures_in(f, f.left.size()).at(0).T_base_part;
   const cv::Point2d centre = pixel_of(f, f.fixture_base);
   // About a third, then half of the fixture's image cut off on the right, then at the bottom.
-  const double half_px = 0.5 * f.dataset.calibration.focal_px() * 0.045 / (f.T_base_camera.inverse() * f.fixture_base).z();
+  const double half_px =
+      0.5 * f.dataset.calibration.focal_px() * 0.045 / (f.T_base_camera.inverse() * f.fixture_base).z();
   const std::vector<cv::Size> crops{{static_cast<int>(centre.x + 0.4 * half_px), f.left.rows},
                                     {static_cast<int>(centre.x), f.left.rows},
                                     {f.left.cols, static_cast<int>(centre.y + 0.4 * half_px)}};
@@ -84,12 +85,14 @@ TEST(ColourPart, AFixtureCutByTheImagesEdgeIsCompletedFromItsKnownSize) {
 TEST(ColourPart, ASliverAtTheEdgeIsNotGuessed) {
   const Frame f = first_frame("table_a");
   const cv::Point2d centre = pixel_of(f, f.fixture_base);
-  const double half_px = 0.5 * f.dataset.calibration.focal_px() * 0.045 / (f.T_base_camera.inverse() * f.fixture_base).z();
+  const double half_px =
+      0.5 * f.dataset.calibration.focal_px() * 0.045 / (f.T_base_camera.inverse() * f.fixture_base).z();
   // Only the corner region of the fixture in view, cut at both the right and the bottom edges.
   const cv::Size size(static_cast<int>(centre.x - 0.6 * half_px), static_cast<int>(centre.y - 0.6 * half_px));
   const std::vector<Detection> found = fixtures_in(f, size);
   EXPECT_TRUE(found.empty()) << found.size() << " fixture(s) guessed from a corner, the first "
-                             << (found.empty() ? 0.0 : (found[0].p_base - f.fixture_base).norm()) << " m from the truth";
+                             << (found.empty() ? 0.0 : (found[0].p_base - f.fixture_base).norm())
+                             << " m from the truth";
 }
 
 }  // namespace

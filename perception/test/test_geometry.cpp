@@ -43,7 +43,8 @@ constexpr double kLength = 0.06, kWidth = 0.045, kTolerance = 0.003;
 
 TEST(FitKnownRectangle, AWholeFootprintGivesItsCentreAndLongSide) {
   const Vector2d centre(0.52, -0.03);
-  const auto fit = fit_known_rectangle(clipped(rectangle(centre, 0.4, kLength, kWidth), Vector2d(1, 0), 10.0), kLength, kWidth, kTolerance);
+  const auto fit = fit_known_rectangle(clipped(rectangle(centre, 0.4, kLength, kWidth), Vector2d(1, 0), 10.0), kLength,
+                                       kWidth, kTolerance);
   ASSERT_TRUE(fit);
   EXPECT_LT((fit->centre - centre).norm(), 1e-9);
   EXPECT_NEAR(fit->yaw, 0.4, 1e-9);
@@ -54,8 +55,9 @@ TEST(FitKnownRectangle, AFootprintHalfOutOfViewIsCompletedFromItsSize) {
   for (const double yaw : {-1.2, -0.3, 0.0, 0.7, 1.5}) {
     // Cut by a line 4 mm past the centre: whatever the yaw, the outline left fixes the rectangle.
     const auto corners = rectangle(centre, yaw, kLength, kWidth);
-    const auto fit = fit_known_rectangle(clipped(corners, Vector2d(1, 0.2).normalized(), Vector2d(1, 0.2).normalized().dot(centre) + 0.004),
-                                         kLength, kWidth, kTolerance);
+    const auto fit = fit_known_rectangle(
+        clipped(corners, Vector2d(1, 0.2).normalized(), Vector2d(1, 0.2).normalized().dot(centre) + 0.004), kLength,
+        kWidth, kTolerance);
     ASSERT_TRUE(fit) << "yaw " << yaw;
     EXPECT_LT((fit->centre - centre).norm(), 1e-6) << "yaw " << yaw;
     EXPECT_NEAR(std::abs(std::cos(fit->yaw - yaw)), 1.0, 1e-9) << "yaw " << yaw;  // the long side, either way along it
@@ -73,7 +75,8 @@ TEST(FitKnownRectangle, ACornerAloneIsNotEnough) {
 }
 
 TEST(FitKnownRectangle, APolygonLargerThanThePartIsRefused) {
-  EXPECT_FALSE(fit_known_rectangle(clipped(rectangle({0, 0}, 0.2, 0.08, kWidth), Vector2d(1, 0), 10.0), kLength, kWidth, kTolerance));
+  EXPECT_FALSE(fit_known_rectangle(clipped(rectangle({0, 0}, 0.2, 0.08, kWidth), Vector2d(1, 0), 10.0), kLength, kWidth,
+                                   kTolerance));
 }
 
 TEST(FitKnownRectangle, NoSilhouetteNoFit) {

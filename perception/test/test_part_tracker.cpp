@@ -69,19 +69,19 @@ TEST(SelfFilter, PartsBehindTheGripperOrOutsideTheImageAreNotExpected) {
   cfg.self_filter_min_camera_m = Vector3d(-0.03, 0.02, 0.15);
   cfg.self_filter_max_camera_m = Vector3d(0.03, 0.08, 0.25);
   PartDetector detector(pinhole(640, 480, 600), cfg);
-  const Eigen::Isometry3d T = Eigen::Isometry3d::Identity();  // results in the camera frame
-  EXPECT_TRUE(detector.expects_to_see(Vector3d(0.0, -0.05, 0.4), T));   // above the box
-  EXPECT_TRUE(detector.expects_to_see(Vector3d(0.0, 0.0, 0.4), T));          // just above it...
-  EXPECT_FALSE(detector.expects_to_see(Vector3d(0.0, 0.0, 0.4), T, 0.04));   // ...but not all of a part 4 cm wide
-  EXPECT_FALSE(detector.expects_to_see(Vector3d(0.0, -0.15, 0.4), T, 0.04)); // nor one that reaches past the top edge
-  EXPECT_FALSE(detector.expects_to_see(Vector3d(0.0, 0.08, 0.4), T));   // behind it
-  EXPECT_FALSE(detector.expects_to_see(Vector3d(0.5, 0.0, 0.4), T));    // beyond the image's right edge
+  const Eigen::Isometry3d T = Eigen::Isometry3d::Identity();                  // results in the camera frame
+  EXPECT_TRUE(detector.expects_to_see(Vector3d(0.0, -0.05, 0.4), T));         // above the box
+  EXPECT_TRUE(detector.expects_to_see(Vector3d(0.0, 0.0, 0.4), T));           // just above it...
+  EXPECT_FALSE(detector.expects_to_see(Vector3d(0.0, 0.0, 0.4), T, 0.04));    // ...but not all of a part 4 cm wide
+  EXPECT_FALSE(detector.expects_to_see(Vector3d(0.0, -0.15, 0.4), T, 0.04));  // nor one that reaches past the top edge
+  EXPECT_FALSE(detector.expects_to_see(Vector3d(0.0, 0.08, 0.4), T));         // behind it
+  EXPECT_FALSE(detector.expects_to_see(Vector3d(0.5, 0.0, 0.4), T));          // beyond the image's right edge
   // 90 px of disparity at 0.4 m: at 60 px from the left image's left edge the right camera does not
   // see it (the detector drops such a head), at 150 px it does.
   EXPECT_FALSE(detector.expects_to_see(Vector3d((60 - 319.5) * 0.4 / 600, -0.05, 0.4), T));
   EXPECT_TRUE(detector.expects_to_see(Vector3d((150 - 319.5) * 0.4 / 600, -0.05, 0.4), T));
-  EXPECT_FALSE(detector.expects_to_see(Vector3d(0.0, 0.0, 1.5), T));    // beyond the depth range
-  EXPECT_FALSE(detector.expects_to_see(Vector3d(0.0, 0.0, -0.4), T));   // behind the camera
+  EXPECT_FALSE(detector.expects_to_see(Vector3d(0.0, 0.0, 1.5), T));   // beyond the depth range
+  EXPECT_FALSE(detector.expects_to_see(Vector3d(0.0, 0.0, -0.4), T));  // behind the camera
 }
 
 TEST(SelfFilter, TaskFileBoxIsParsedAndBadOnesAreNamed) {

@@ -86,19 +86,21 @@ TEST(StereoCalibration, ErrorsNameTheFileAndField) {
   write_ros_camera_info(s.right, r);
   std::string e = error_of([&] { load_ros_stereo(l, "/nonexistent/right.yaml"); });
   EXPECT_NE(e.find("/nonexistent/right.yaml"), std::string::npos) << e;
-  const std::string no_p = test::write_temp_file(
-      "no_p.yaml", "image_width: 10\nimage_height: 10\ncamera_name: x\ndistortion_model: plumb_bob\n"
-                   "camera_matrix: {rows: 3, cols: 3, data: [1, 0, 5, 0, 1, 5, 0, 0, 1]}\n"
-                   "distortion_coefficients: {rows: 1, cols: 5, data: [0, 0, 0, 0, 0]}\n"
-                   "rectification_matrix: {rows: 3, cols: 3, data: [1, 0, 0, 0, 1, 0, 0, 0, 1]}\n");
+  const std::string no_p =
+      test::write_temp_file("no_p.yaml",
+                            "image_width: 10\nimage_height: 10\ncamera_name: x\ndistortion_model: plumb_bob\n"
+                            "camera_matrix: {rows: 3, cols: 3, data: [1, 0, 5, 0, 1, 5, 0, 0, 1]}\n"
+                            "distortion_coefficients: {rows: 1, cols: 5, data: [0, 0, 0, 0, 0]}\n"
+                            "rectification_matrix: {rows: 3, cols: 3, data: [1, 0, 0, 0, 1, 0, 0, 0, 1]}\n");
   e = error_of([&] { load_ros_stereo(no_p, r); });
   EXPECT_NE(e.find("no_p.yaml: projection_matrix: missing"), std::string::npos) << e;
-  const std::string bad_k = test::write_temp_file(
-      "bad_k.yaml", "image_width: 10\nimage_height: 10\ndistortion_model: plumb_bob\n"
-                    "camera_matrix: {rows: 3, cols: 3, data: [1, 0, 5]}\n");
+  const std::string bad_k = test::write_temp_file("bad_k.yaml",
+                                                  "image_width: 10\nimage_height: 10\ndistortion_model: plumb_bob\n"
+                                                  "camera_matrix: {rows: 3, cols: 3, data: [1, 0, 5]}\n");
   e = error_of([&] { load_ros_stereo(bad_k, r); });
   EXPECT_NE(e.find("camera_matrix: expected 3x3"), std::string::npos) << e;
-  const std::string bad_model = test::write_temp_file("model.yaml", "image_width: 10\nimage_height: 10\ndistortion_model: fisheye\n");
+  const std::string bad_model =
+      test::write_temp_file("model.yaml", "image_width: 10\nimage_height: 10\ndistortion_model: fisheye\n");
   e = error_of([&] { load_ros_stereo(bad_model, r); });
   EXPECT_NE(e.find("distortion_model: expected plumb_bob or rational_polynomial"), std::string::npos) << e;
   StereoCalibration flipped = s;

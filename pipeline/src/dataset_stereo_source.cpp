@@ -9,31 +9,36 @@
 
 namespace vfix::pipeline {
 
-
 namespace {
 
 double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 class DatasetStereo final : public devices::StereoSource {
  public:
-  DatasetStereo(const std::string& dir, bool real_time) : dataset_(perception::load_dataset(dir)), real_time_(real_time) {}
+  DatasetStereo(const std::string& dir, bool real_time)
+      : dataset_(perception::load_dataset(dir)), real_time_(real_time) {}
   bool next(devices::StereoFrame& out, double) override {
     if (next_ >= dataset_.frames.size()) return false;
     const perception::DatasetFrame& f = dataset_.frames[next_];
     if (real_time_) {
       if (next_ == 0) start_s_ = now_s() - f.stamp_s;
-      std::this_thread::sleep_until(std::chrono::steady_clock::time_point(std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(start_s_ + f.stamp_s))));
+      std::this_thread::sleep_until(
+          std::chrono::steady_clock::time_point(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+              std::chrono::duration<double>(start_s_ + f.stamp_s))));
     }
     out.left = cv::imread(f.left_path, cv::IMREAD_COLOR);
     out.right = cv::imread(f.right_path, cv::IMREAD_COLOR);
-    if (out.left.empty() || out.right.empty()) throw std::runtime_error("dataset: cannot read " + (out.left.empty() ? f.left_path : f.right_path));
+    if (out.left.empty() || out.right.empty())
+      throw std::runtime_error("dataset: cannot read " + (out.left.empty() ? f.left_path : f.right_path));
     out.stamp_s = f.stamp_s;
     out.index = figures_.pairs++;
     ++next_;
     return true;
   }
   devices::StereoSourceFigures figures() const override { return figures_; }
-  std::string describe() const override { return "dataset '" + dataset_.dir + "' (" + std::to_string(dataset_.frames.size()) + " frames)"; }
+  std::string describe() const override {
+    return "dataset '" + dataset_.dir + "' (" + std::to_string(dataset_.frames.size()) + " frames)";
+  }
 
  private:
   perception::Dataset dataset_;

@@ -12,8 +12,9 @@
 namespace vfix::pipeline {
 
 struct FixturePipeline::Impl {
-  Impl(const perception::StereoCalibration& calibration, const perception::DetectorConfig& d, const constraints::TaskConfig& task,
-       core::SnapshotChannel<constraints::FixtureSet>& o, const std::string& csv_path)
+  Impl(const perception::StereoCalibration& calibration, const perception::DetectorConfig& d,
+       const constraints::TaskConfig& task, core::SnapshotChannel<constraints::FixtureSet>& o,
+       const std::string& csv_path)
       : config(d), detector(calibration, d), builder(task), out(o), csv(csv_path) {
     // Voxels of half the distance grid's cell: the grid interpolates between them.
     if (task.occupancy.enabled) tree = std::make_unique<octomap::OcTree>(0.5 * task.occupancy.cell_m);
@@ -28,8 +29,8 @@ struct FixturePipeline::Impl {
   std::vector<Eigen::Vector3d> cut;
 };
 
-FixturePipeline::FixturePipeline(const perception::StereoCalibration& calibration, const perception::DetectorConfig& detector,
-                                 const constraints::TaskConfig& task,
+FixturePipeline::FixturePipeline(const perception::StereoCalibration& calibration,
+                                 const perception::DetectorConfig& detector, const constraints::TaskConfig& task,
                                  core::SnapshotChannel<constraints::FixtureSet>& out, const std::string& fixtures_csv)
     : impl_(std::make_unique<Impl>(calibration, detector, task, out, fixtures_csv)) {
   if (!impl_->csv) throw std::runtime_error(fixtures_csv + ": cannot write");
@@ -38,7 +39,8 @@ FixturePipeline::FixturePipeline(const perception::StereoCalibration& calibratio
 
 FixturePipeline::~FixturePipeline() = default;
 
-std::shared_ptr<const constraints::FixtureSet> FixturePipeline::process(double stamp_s, const cv::Mat& left, const cv::Mat& right,
+std::shared_ptr<const constraints::FixtureSet> FixturePipeline::process(double stamp_s, const cv::Mat& left,
+                                                                        const cv::Mat& right,
                                                                         const Eigen::Isometry3d& T) {
   Impl& s = *impl_;
   const perception::FrameResult result = s.detector.detect(left, right, T);
@@ -51,12 +53,13 @@ std::shared_ptr<const constraints::FixtureSet> FixturePipeline::process(double s
     for (const Eigen::Vector3f& p : result.cut_points_base) s.cut.push_back(p.cast<double>());
     constraints::insert_into_occupancy_tree(*s.tree, s.cut, T.translation(), 2.0);
   }
-  std::shared_ptr<const constraints::FixtureSet> fixtures = s.builder.build(s.tracker.confirmed_parts(stamp_s), s.tree.get());
+  std::shared_ptr<const constraints::FixtureSet> fixtures =
+      s.builder.build(s.tracker.confirmed_parts(stamp_s), s.tree.get());
   s.out.publish(fixtures);
   for (const constraints::Fixture& f : fixtures->fixtures()) {
     s.csv << fixtures->stamp_s() << "," << fixtures->version() << "," << f.track_id << "," << f.class_name << ","
-          << f.p_base.x() << "," << f.p_base.y() << "," << f.p_base.z() << "," << constraints::to_string(f.role_free) << ","
-          << constraints::to_string(f.role_holding) << "\n";
+          << f.p_base.x() << "," << f.p_base.y() << "," << f.p_base.z() << "," << constraints::to_string(f.role_free)
+          << "," << constraints::to_string(f.role_holding) << "\n";
   }
   return fixtures;
 }

@@ -3,10 +3,10 @@
 // space that is no known part.
 #include <gtest/gtest.h>
 
-#include <map>
-#include <sstream>
 #include <octomap/OcTree.h>
 #include <unistd.h>
+#include <map>
+#include <sstream>
 
 #include <filesystem>
 #include <fstream>
@@ -24,7 +24,7 @@ namespace fs = std::filesystem;
 
 struct PipelineRun {
   std::shared_ptr<const constraints::FixtureSet> last;
-  std::vector<Eigen::Vector3d> occupied;  // voxel centres at the end
+  std::vector<Eigen::Vector3d> occupied;                     // voxel centres at the end
   std::map<std::uint64_t, std::size_t> fixtures_by_version;  // what each process() published
   std::string csv_header;
   std::map<std::uint64_t, std::vector<std::vector<std::string>>> csv_rows_by_version;
@@ -36,13 +36,14 @@ PipelineRun run_dataset(const std::string& task_file) {
   const perception::DetectorConfig detector = perception::load_detector_config(task_file);
   core::SnapshotChannel<constraints::FixtureSet> channel;
   auto reader = channel.subscribe();
-  const std::string csv = (fs::temp_directory_path() / ("vfix_pipeline_" + std::to_string(::getpid()) + ".csv")).string();
+  const std::string csv =
+      (fs::temp_directory_path() / ("vfix_pipeline_" + std::to_string(::getpid()) + ".csv")).string();
   PipelineRun run;
   {
     FixturePipeline pipeline(data.calibration, detector, task, channel, csv);
     for (const perception::DatasetFrame& f : data.frames) {
-      run.last = pipeline.process(f.stamp_s, cv::imread(f.left_path, cv::IMREAD_COLOR), cv::imread(f.right_path, cv::IMREAD_COLOR),
-                                  *f.T_base_camera);
+      run.last = pipeline.process(f.stamp_s, cv::imread(f.left_path, cv::IMREAD_COLOR),
+                                  cv::imread(f.right_path, cv::IMREAD_COLOR), *f.T_base_camera);
       EXPECT_EQ(reader->latest(), run.last.get()) << "published";
       run.fixtures_by_version[run.last->version()] = run.last->fixtures().size();
     }

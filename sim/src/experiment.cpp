@@ -6,21 +6,21 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "vfix/teleop/session_summary.hpp"
 #include <sstream>
 #include <stdexcept>
+#include "vfix/teleop/session_summary.hpp"
 
 #include "vfix/constraints/task_config.hpp"
-#include "vfix/sim/haptic_master.hpp"
-#include "vfix/sim/world.hpp"
 #include "vfix/perception/detector_config.hpp"
-#include "vfix/teleop/bilateral_channel.hpp"
-#include "vfix/teleop/log_ring.hpp"
-#include "vfix/teleop/session.hpp"
+#include "vfix/sim/haptic_master.hpp"
 #include "vfix/sim/operator.hpp"
 #include "vfix/sim/perception_worker.hpp"
 #include "vfix/sim/plots.hpp"
+#include "vfix/sim/world.hpp"
+#include "vfix/teleop/bilateral_channel.hpp"
 #include "vfix/teleop/log_figures.hpp"
+#include "vfix/teleop/log_ring.hpp"
+#include "vfix/teleop/session.hpp"
 
 namespace vfix::sim {
 
@@ -32,14 +32,16 @@ namespace {
 // The gripper's bounding box (tool frame) seen from the camera: the camera-frame box around its
 // eight corners, for the detector's self filter; none when the gripper is out of view.
 void set_self_filter(const sim::SimWorldConfig& w, const sim::StereoRigSpec& rig, perception::DetectorConfig* d) {
-  const Vector3d lo(-0.03, -0.5 * w.gripper_open_gap_m - 0.012, -0.02), hi(0.03, 0.5 * w.gripper_open_gap_m + 0.012, 0.16);
+  const Vector3d lo(-0.03, -0.5 * w.gripper_open_gap_m - 0.012, -0.02),
+      hi(0.03, 0.5 * w.gripper_open_gap_m + 0.012, 0.16);
   const Eigen::Isometry3d T_camera_tool = w.T_tool_camera.inverse();
   // Out of view: every corner below the image's lower edge (or behind the camera).
   const double tan_half = std::tan(0.5 * rig.fovy_deg * M_PI / 180.0);
   Vector3d mn = Vector3d::Constant(1e9), mx = Vector3d::Constant(-1e9);
   bool in_view = false;
   for (int i = 0; i < 8; ++i) {
-    const Vector3d p = T_camera_tool * Vector3d((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(), (i & 4) ? hi.z() : lo.z());
+    const Vector3d p =
+        T_camera_tool * Vector3d((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(), (i & 4) ? hi.z() : lo.z());
     mn = mn.cwiseMin(p);
     mx = mx.cwiseMax(p);
     in_view = in_view || (p.z() > 0 && p.y() < tan_half * p.z());
@@ -69,7 +71,8 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   const sim::StereoRigSpec rig;
   const sim::SimWorldConfig world_config;
   Eigen::Isometry3d T_start = Eigen::Isometry3d::Identity();
-  T_start.translation() = Vector3d(scene.table_centre_xy.x() - 0.16, scene.table_centre_xy.y(), scene.table_height_m + 0.15);
+  T_start.translation() =
+      Vector3d(scene.table_centre_xy.x() - 0.16, scene.table_centre_xy.y(), scene.table_height_m + 0.15);
   sim::SimWorld world(scene, rig, world_config, T_start, (out / "world").string());
   {
     // Ground truth, for evaluation only: nothing in the loop reads it.
@@ -93,12 +96,14 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   const Vector3d centre(scene.table_centre_xy.x(), scene.table_centre_xy.y(), scene.table_height_m);
   mapping_config.workspace_lo_base_m = centre + Vector3d(-0.25, -0.25, 0.01);
   mapping_config.workspace_hi_base_m = centre + Vector3d(0.25, 0.25, 0.35);
-  teleop::MasterSlaveMapping mapping(mapping_config, master.read().p_master_handle_m, world.T_base_tool().translation(), world.T_base_camera().linear());
+  teleop::MasterSlaveMapping mapping(mapping_config, master.read().p_master_handle_m, world.T_base_tool().translation(),
+                                     world.T_base_camera().linear());
 
   teleop::SlaveSideConfig slave_config;
   slave_config.stiffness_N_m = world_config.stiffness_N_m;
   slave_config.damping_Ns_m =
-      2 * world_config.damping_ratio * std::sqrt(world_config.stiffness_N_m * (world_config.arm_mass_kg + world_config.gripper_mass_kg));
+      2 * world_config.damping_ratio *
+      std::sqrt(world_config.stiffness_N_m * (world_config.arm_mass_kg + world_config.gripper_mass_kg));
   slave_config.tank.level_aware_transfer = c.level_aware_transfer;
   teleop::SlaveSide slave(world.arm(), slave_config);
   teleop::InProcessChannel channel(slave, static_cast<int>(std::lround(c.delay_s / 0.001)), c.loss, c.seed);
@@ -165,11 +170,15 @@ TrialSummary run_trial(const ExperimentConfig& c) {
       const constraints::Role role = fx.role(state);
       if (fx.class_name == detector.bolt_class) {
         ++bolts;
-        if (state.phase == constraints::TaskState::Phase::kFree) ok = ok && role == constraints::Role::kAttract;
-        else ok = ok && (fx.track_id == state.held_track_id ? role == constraints::Role::kNone : role == constraints::Role::kRepel);
+        if (state.phase == constraints::TaskState::Phase::kFree)
+          ok = ok && role == constraints::Role::kAttract;
+        else
+          ok = ok && (fx.track_id == state.held_track_id ? role == constraints::Role::kNone
+                                                         : role == constraints::Role::kRepel);
       } else if (fx.class_name == detector.fixture_class) {
         fixture_seen = true;
-        ok = ok && role == (state.phase == constraints::TaskState::Phase::kFree ? constraints::Role::kNone : constraints::Role::kAttract);
+        ok = ok && role == (state.phase == constraints::TaskState::Phase::kFree ? constraints::Role::kNone
+                                                                                : constraints::Role::kAttract);
       }
     }
     return ok && bolts > 0 && (state.phase == constraints::TaskState::Phase::kFree || fixture_seen);
@@ -179,7 +188,8 @@ TrialSummary run_trial(const ExperimentConfig& c) {
     const double t = static_cast<double>(cycle) * dt;
     if (cycle > 0) {  // the previous cycle, as the loop saw and commanded it
       const teleop::LoopState& s = session.last_state();
-      const teleop::LogRecord r = log_record(s, session.last_master_force(), transparency, session.master_tank_J(), slave.tank().level_J());
+      const teleop::LogRecord r =
+          log_record(s, session.last_master_force(), transparency, session.master_tank_J(), slave.tank().level_J());
       logger->log(r);
       if (records.size() < records.capacity()) records.push_back(r);
       if (s.phase.phase == constraints::TaskState::Phase::kHolding && summary.holding_phase_at_s < 0) {
@@ -212,7 +222,8 @@ TrialSummary run_trial(const ExperimentConfig& c) {
     last_tool = tool;
     if (tool_path.size() < tool_path.capacity()) tool_path.push_back(tool);
     for (const sim::SimBolt& b : scene.bolts) {
-      if (b.id != target) summary.closest_other_bolt_m = std::min(summary.closest_other_bolt_m, (tool - b.top_centre_base()).norm());
+      if (b.id != target)
+        summary.closest_other_bolt_m = std::min(summary.closest_other_bolt_m, (tool - b.top_centre_base()).norm());
     }
     const int held = world.grasped_bolt();
     if (held >= 0 && held == target && summary.grasp_time_s < 0) summary.grasp_time_s = t;
@@ -275,8 +286,10 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   summary.median_F_ext_holding_N = figures.median_F_ext_holding_N;
   summary.tank_master_min_J = figures.tank_master_min_J;
   summary.tank_slave_min_J = figures.tank_slave_min_J;
-  summary.vf_ext_ratio = summary.median_F_ext_holding_N > 0 ? summary.max_F_vf_holding_N / summary.median_F_ext_holding_N : 0;
-  const teleop::SessionRecord record{stats, figures, slave, channel, summary.initial_tanks_J, summary.tank_min_allowed_J};
+  summary.vf_ext_ratio =
+      summary.median_F_ext_holding_N > 0 ? summary.max_F_vf_holding_N / summary.median_F_ext_holding_N : 0;
+  const teleop::SessionRecord record{
+      stats, figures, slave, channel, summary.initial_tanks_J, summary.tank_min_allowed_J};
   summary.passive = teleop::passive(record);
   summary.channel_sent_J = channel.sent_energy_J();
   summary.channel_received_J = channel.received_energy_J();

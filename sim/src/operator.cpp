@@ -26,8 +26,7 @@ PickAndPlaceOperator::PickAndPlaceOperator(const sim::SimScene& scene, const tel
   if (scene.bolts.empty()) throw std::invalid_argument("PickAndPlaceOperator: the scene has no bolt");
   if (!(position_scale > 0)) throw std::invalid_argument("PickAndPlaceOperator: position_scale must be > 0");
   std::mt19937 rng(config.seed * 2654435761u + 17);
-  const sim::SimBolt& bolt =
-      scene.bolts[std::uniform_int_distribution<std::size_t>(0, scene.bolts.size() - 1)(rng)];
+  const sim::SimBolt& bolt = scene.bolts[std::uniform_int_distribution<std::size_t>(0, scene.bolts.size() - 1)(rng)];
   target_bolt_id_ = bolt.id;
   const Vector3d up = Vector3d::UnitZ();
   const Vector3d grasp = bolt.top_centre_base() - 0.5 * bolt.head_height_m * up;
@@ -81,9 +80,7 @@ void PickAndPlaceOperator::act(const OperatorView& view, sim::SimHapticMaster& m
   const double in_step = view.t_s - step_t0_;
   bool finished = false;
   switch (s.kind) {
-    case Kind::kRest:
-      finished = in_step >= s.duration_s;
-      break;
+    case Kind::kRest: finished = in_step >= s.duration_s; break;
     case Kind::kClose:
     case Kind::kOpen: {
       const double a = std::clamp(in_step / s.duration_s, 0.0, 1.0);
@@ -128,15 +125,18 @@ TrajectoryOperator::TrajectoryOperator(const std::string& path) {
     std::stringstream ss(line);
     Row r{};
     char c1 = 0, c2 = 0, c3 = 0, c4 = 0;
-    ss >> r.t >> c1 >> r.p_master_handle_m.x() >> c2 >> r.p_master_handle_m.y() >> c3 >> r.p_master_handle_m.z() >> c4 >> r.gripper;
+    ss >> r.t >> c1 >> r.p_master_handle_m.x() >> c2 >> r.p_master_handle_m.y() >> c3 >> r.p_master_handle_m.z() >>
+        c4 >> r.gripper;
     if (!ss || c1 != ',' || c2 != ',' || c3 != ',' || c4 != ',') {
       throw std::runtime_error(path + ":" + std::to_string(number) + ": expected five numbers t,x,y,z,gripper");
     }
     if (!rows_.empty() && !(r.t > rows_.back().t)) {
       throw std::runtime_error(path + ":" + std::to_string(number) + ": t must increase");
     }
-    if (!(r.gripper >= 0 && r.gripper <= 1)) throw std::runtime_error(path + ":" + std::to_string(number) + ": gripper must be 0..1");
-    if (!r.p_master_handle_m.allFinite()) throw std::runtime_error(path + ":" + std::to_string(number) + ": position not finite");
+    if (!(r.gripper >= 0 && r.gripper <= 1))
+      throw std::runtime_error(path + ":" + std::to_string(number) + ": gripper must be 0..1");
+    if (!r.p_master_handle_m.allFinite())
+      throw std::runtime_error(path + ":" + std::to_string(number) + ": position not finite");
     rows_.push_back(r);
   }
   if (rows_.empty()) throw std::runtime_error(path + ": no rows after the header");

@@ -6,8 +6,8 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include "vfix/sim/stereo_camera.hpp"
 #include "vfix/pipeline/fixture_pipeline.hpp"
+#include "vfix/sim/stereo_camera.hpp"
 #include "vfix/teleop/log_figures.hpp"
 
 namespace vfix::sim {

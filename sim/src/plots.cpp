@@ -68,23 +68,28 @@ void panel(cv::Mat& canvas, const cv::Rect& area, const std::string& title, cons
   for (double x = std::ceil(x0 / sx) * sx; x <= x1; x += sx) {
     const cv::Point p = to_px(x, y0);
     cv::line(canvas, {p.x, plot.y}, {p.x, plot.y + plot.height}, grid, 1);
-    cv::putText(canvas, number(std::abs(x) < 1e-12 ? 0 : x), {p.x - 14, plot.y + plot.height + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.4, ink, 1, cv::LINE_AA);
+    cv::putText(canvas, number(std::abs(x) < 1e-12 ? 0 : x), {p.x - 14, plot.y + plot.height + 18},
+                cv::FONT_HERSHEY_SIMPLEX, 0.4, ink, 1, cv::LINE_AA);
   }
   for (double y = std::ceil(y0 / sy) * sy; y <= y1; y += sy) {
     const cv::Point p = to_px(x0, y);
     cv::line(canvas, {plot.x, p.y}, {plot.x + plot.width, p.y}, grid, 1);
-    cv::putText(canvas, number(std::abs(y) < 1e-12 ? 0 : y), {area.x + 8, p.y + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, ink, 1, cv::LINE_AA);
+    cv::putText(canvas, number(std::abs(y) < 1e-12 ? 0 : y), {area.x + 8, p.y + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, ink,
+                1, cv::LINE_AA);
   }
   cv::rectangle(canvas, plot, ink, 1);
   cv::putText(canvas, title, {plot.x, area.y + 20}, cv::FONT_HERSHEY_SIMPLEX, 0.55, ink, 1, cv::LINE_AA);
-  cv::putText(canvas, x_label, {plot.x + plot.width / 2 - 20, area.y + area.height - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.45, ink, 1, cv::LINE_AA);
+  cv::putText(canvas, x_label, {plot.x + plot.width / 2 - 20, area.y + area.height - 12}, cv::FONT_HERSHEY_SIMPLEX,
+              0.45, ink, 1, cv::LINE_AA);
   cv::putText(canvas, y_label, {area.x + 8, area.y + 20}, cv::FONT_HERSHEY_SIMPLEX, 0.4, ink, 1, cv::LINE_AA);
   for (const Series& s : series) {
     std::vector<cv::Point> pts;
     pts.reserve(s.x.size());
     for (std::size_t i = 0; i < s.x.size(); ++i) pts.push_back(to_px(s.x[i], s.y[i]));
-    if (pts.size() == 1) cv::circle(canvas, pts[0], 4, s.colour, cv::FILLED, cv::LINE_AA);
-    else cv::polylines(canvas, pts, false, s.colour, 1, cv::LINE_AA);
+    if (pts.size() == 1)
+      cv::circle(canvas, pts[0], 4, s.colour, cv::FILLED, cv::LINE_AA);
+    else
+      cv::polylines(canvas, pts, false, s.colour, 1, cv::LINE_AA);
   }
   if (extra) extra(to_px);
   int ly = plot.y + 14;
@@ -155,10 +160,14 @@ void write_plots(const PlotInput& in, const std::string& dir) {
   {
     cv::Mat canvas(1000, 1100, CV_8UC3, cv::Scalar(255, 255, 255));
     const char* titles[4] = {"F_vf, guidance (master frame)", "F_fb, force feedback (master frame)",
-                             "F_cmd, sent to the master after the passivity layer", "F_ext, filtered wrist force (base frame)"};
+                             "F_cmd, sent to the master after the passivity layer",
+                             "F_ext, filtered wrist force (base frame)"};
     for (int p = 0; p < 4; ++p) {
       auto pick = [p](const teleop::LogRecord& x, int k) {
-        return p == 0 ? x.F_vf_master_N[k] : p == 1 ? x.F_fb_master_N[k] : p == 2 ? x.F_cmd_master_N[k] : x.F_ext_base_N[k];
+        return p == 0   ? x.F_vf_master_N[k]
+               : p == 1 ? x.F_fb_master_N[k]
+               : p == 2 ? x.F_cmd_master_N[k]
+                        : x.F_ext_base_N[k];
       };
       std::vector<Series> s{sampled(r, "x", kX, [&](const teleop::LogRecord& x) { return pick(x, 0); }),
                             sampled(r, "y", kY, [&](const teleop::LogRecord& x) { return pick(x, 1); }),
@@ -171,19 +180,22 @@ void write_plots(const PlotInput& in, const std::string& dir) {
   {
     cv::Mat canvas(420, 1100, CV_8UC3, cv::Scalar(255, 255, 255));
     auto norm = [](const double* v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); };
-    std::vector<Series> s{sampled(r, "|F_vf|", kY, [&](const teleop::LogRecord& x) { return norm(x.F_vf_master_N); }),
-                          sampled(r, "|F_ext|", kX, [&](const teleop::LogRecord& x) { return norm(x.F_ext_base_N); }),
-                          sampled(r, "|F_cmd|", kZ, [&](const teleop::LogRecord& x) { return norm(x.F_cmd_master_N); })};
+    std::vector<Series> s{
+        sampled(r, "|F_vf|", kY, [&](const teleop::LogRecord& x) { return norm(x.F_vf_master_N); }),
+        sampled(r, "|F_ext|", kX, [&](const teleop::LogRecord& x) { return norm(x.F_ext_base_N); }),
+        sampled(r, "|F_cmd|", kZ, [&](const teleop::LogRecord& x) { return norm(x.F_cmd_master_N); })};
     panel(canvas, {0, 0, 1100, 420}, "force magnitudes", "t [s]", "N", s);
     save(canvas, (d / "force_magnitude.png").string());
   }
   // Tanks, with H_min and the phase.
   {
     cv::Mat canvas(420, 1100, CV_8UC3, cv::Scalar(255, 255, 255));
-    std::vector<Series> s{sampled(r, "master tank", kZ, [](const teleop::LogRecord& x) { return x.master_tank_J; }),
-                          sampled(r, "slave tank", kX, [](const teleop::LogRecord& x) { return x.slave_tank_J; }),
-                          sampled(r, "H_min", cv::Scalar(150, 150, 150), [&](const teleop::LogRecord&) { return in.tank_min_J; }),
-                          sampled(r, "holding (1)", kY, [](const teleop::LogRecord& x) { return x.held_part != teleop::LogRecord::kFree ? 1.0 : 0.0; })};
+    std::vector<Series> s{
+        sampled(r, "master tank", kZ, [](const teleop::LogRecord& x) { return x.master_tank_J; }),
+        sampled(r, "slave tank", kX, [](const teleop::LogRecord& x) { return x.slave_tank_J; }),
+        sampled(r, "H_min", cv::Scalar(150, 150, 150), [&](const teleop::LogRecord&) { return in.tank_min_J; }),
+        sampled(r, "holding (1)", kY,
+                [](const teleop::LogRecord& x) { return x.held_part != teleop::LogRecord::kFree ? 1.0 : 0.0; })};
     panel(canvas, {0, 0, 1100, 420}, "energy tanks [J] and the task phase", "t [s]", "J", s);
     save(canvas, (d / "tanks.png").string());
   }

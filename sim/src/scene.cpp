@@ -55,7 +55,8 @@ cv::Mat noise_texture(int size, unsigned seed, const cv::Scalar& dark, const cv:
   for (int y = 0; y < size; ++y)
     for (int x = 0; x < size; ++x) {
       const float t = sum.at<float>(y, x);
-      for (int c = 0; c < 3; ++c) out.at<cv::Vec3b>(y, x)[c] = cv::saturate_cast<uchar>(dark[c] + t * (light[c] - dark[c]));
+      for (int c = 0; c < 3; ++c)
+        out.at<cv::Vec3b>(y, x)[c] = cv::saturate_cast<uchar>(dark[c] + t * (light[c] - dark[c]));
     }
   return out;
 }
@@ -79,9 +80,11 @@ std::vector<Footprint> footprints(const SimScene& s, int skip_bolt) {
   std::vector<Footprint> out;
   out.push_back({s.fixture.p_bottom_base.head<2>(), 0.5 * std::hypot(s.fixture.size_x_m, s.fixture.size_y_m)});
   for (int i = 0; i < static_cast<int>(s.bolts.size()); ++i) {
-    if (i != skip_bolt) out.push_back({s.bolts[i].p_bottom_base.head<2>(), s.bolts[i].head_across_flats_m / std::sqrt(3.0)});
+    if (i != skip_bolt)
+      out.push_back({s.bolts[i].p_bottom_base.head<2>(), s.bolts[i].head_across_flats_m / std::sqrt(3.0)});
   }
-  for (const auto& d : s.distractors) out.push_back({d.p_bottom_base.head<2>(), 0.5 * std::hypot(d.size_m.x(), d.size_m.y())});
+  for (const auto& d : s.distractors)
+    out.push_back({d.p_bottom_base.head<2>(), 0.5 * std::hypot(d.size_m.x(), d.size_m.y())});
   return out;
 }
 
@@ -112,7 +115,8 @@ SimScene random_scene(const SceneRandomization& o, std::mt19937& rng) {
   s.fixture.yaw_rad = uniform(rng, -M_PI, M_PI);
   Eigen::Vector2d xy;
   const double fixture_radius = 0.5 * std::hypot(s.fixture.size_x_m, s.fixture.size_y_m);
-  if (!place(o, c, fixture_radius, gap, &taken, rng, &xy)) throw std::runtime_error("random_scene: no room for the fixture");
+  if (!place(o, c, fixture_radius, gap, &taken, rng, &xy))
+    throw std::runtime_error("random_scene: no room for the fixture");
   s.fixture.p_bottom_base = Vector3d(xy.x(), xy.y(), s.table_height_m);
 
   const int n_bolts = std::uniform_int_distribution<int>(o.min_bolts, o.max_bolts)(rng);
@@ -132,7 +136,8 @@ SimScene random_scene(const SceneRandomization& o, std::mt19937& rng) {
     s.bolts.push_back(b);
   }
   const int n_distractors = std::uniform_int_distribution<int>(o.min_distractors, o.max_distractors)(rng);
-  const Eigen::Vector4d colours[4] = {{0.85, 0.15, 0.1, 1}, {0.15, 0.65, 0.2, 1}, {0.9, 0.8, 0.2, 1}, {0.9, 0.9, 0.88, 1}};
+  const Eigen::Vector4d colours[4] = {
+      {0.85, 0.15, 0.1, 1}, {0.15, 0.65, 0.2, 1}, {0.9, 0.8, 0.2, 1}, {0.9, 0.9, 0.88, 1}};
   for (int i = 0; i < n_distractors; ++i) {
     SimDistractor d;
     const int kind = std::uniform_int_distribution<int>(0, 3)(rng);
@@ -162,8 +167,8 @@ SimScene random_scene(const SceneRandomization& o, std::mt19937& rng) {
 Eigen::Isometry3d look_at_from_above(const Vector3d& target, double distance, double tilt, double yaw) {
   const Vector3d d(std::cos(yaw), std::sin(yaw), 0.0);  // horizontal viewing direction
   const Vector3d from_target = std::cos(tilt) * Vector3d::UnitZ() - std::sin(tilt) * d;
-  const Vector3d z = -from_target;                                // optical axis
-  const Vector3d y = -(d - d.dot(z) * z).normalized();           // image down = away from d
+  const Vector3d z = -from_target;                      // optical axis
+  const Vector3d y = -(d - d.dot(z) * z).normalized();  // image down = away from d
   const Vector3d x = y.cross(z);
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear().col(0) = x;
@@ -194,8 +199,7 @@ std::string write_scene_mjcf(const SimScene& s, int width, int height, double fo
   x.precision(9);
   x << "<mujoco model=\"vfix_table_scene\">\n"
     << "  <compiler angle=\"radian\" meshdir=\".\" texturedir=\".\"/>\n"
-    << extras.option_xml
-    << "  <visual>\n"
+    << extras.option_xml << "  <visual>\n"
     << "    <global offwidth=\"" << width << "\" offheight=\"" << height << "\"/>\n"
     << "    <quality shadowsize=\"4096\" offsamples=\"4\"/>\n"
     << "    <headlight ambient=\"0.3 0.3 0.3\" diffuse=\"0.25 0.25 0.25\" specular=\"0.05 0.05 0.05\"/>\n"
@@ -206,12 +210,14 @@ std::string write_scene_mjcf(const SimScene& s, int width, int height, double fo
     << "    <texture name=\"marks\" type=\"2d\" file=\"marks.png\"/>\n"
     << "    <material name=\"table\" texture=\"table\" texuniform=\"true\" texrepeat=\"2 2\" specular=\"0.1\"/>\n"
     << "    <material name=\"steel\" rgba=\"0.6 0.61 0.63 1\" specular=\"0.7\" shininess=\"0.6\"/>\n"
-    << "    <material name=\"stamped\" texture=\"marks\" texuniform=\"true\" texrepeat=\"10 10\" rgba=\"0.85 0.85 0.87 1\" specular=\"0.4\"/>\n"
+    << "    <material name=\"stamped\" texture=\"marks\" texuniform=\"true\" texrepeat=\"10 10\" rgba=\"0.85 0.85 0.87 "
+       "1\" specular=\"0.4\"/>\n"
     << "    <material name=\"blue\" rgba=\"0.06 0.2 0.85 1\" specular=\"1\" shininess=\"1\" reflectance=\"0.2\"/>\n";
   for (std::size_t i = 0; i < s.distractors.size(); ++i) {
     const auto& c = s.distractors[i].rgba;
-    x << "    <material name=\"distractor" << i << "\" texture=\"marks\" texuniform=\"true\" texrepeat=\"10 10\" rgba=\""
-      << c[0] << " " << c[1] << " " << c[2] << " " << c[3] << "\"/>\n";
+    x << "    <material name=\"distractor" << i
+      << "\" texture=\"marks\" texuniform=\"true\" texrepeat=\"10 10\" rgba=\"" << c[0] << " " << c[1] << " " << c[2]
+      << " " << c[3] << "\"/>\n";
   }
   for (const SimBolt& b : s.bolts) x << "    <mesh name=\"bolt" << b.id << "\" file=\"bolt" << b.id << ".stl\"/>\n";
   x << "    <mesh name=\"fixture\" file=\"fixture.stl\"/>\n"
@@ -220,7 +226,8 @@ std::string write_scene_mjcf(const SimScene& s, int width, int height, double fo
     << "    <light directional=\"true\" castshadow=\"true\" dir=\"" << vec(s.light_dir) << "\" diffuse=\""
     << s.light_intensity << " " << s.light_intensity << " " << s.light_intensity << "\" specular=\"0.3 0.3 0.3\"/>\n"
     << "    <geom name=\"table\" type=\"box\" size=\"0.5 0.5 0.02\" pos=\""
-    << vec(Vector3d(s.table_centre_xy.x(), s.table_centre_xy.y(), s.table_height_m - 0.02)) << "\" material=\"table\" contype=\"1\" conaffinity=\"3\"/>\n";
+    << vec(Vector3d(s.table_centre_xy.x(), s.table_centre_xy.y(), s.table_height_m - 0.02))
+    << "\" material=\"table\" contype=\"1\" conaffinity=\"3\"/>\n";
   for (const SimBolt& b : s.bolts) {
     // The head's top carries stamped markings (texture), as real bolt heads do.
     const double a = 0.45 * b.head_across_flats_m;
@@ -237,8 +244,9 @@ std::string write_scene_mjcf(const SimScene& s, int width, int height, double fo
         << "      <geom type=\"box\" group=\"3\" mass=\"" << shank_mass << "\" size=\"" << 0.8 * b.shank_radius_m << " "
         << 0.8 * b.shank_radius_m << " " << shank_half << "\" pos=\"0 0 " << shank_half
         << "\" contype=\"1\" conaffinity=\"1\" friction=\"0.6 0.005 0.0001\"/>\n"
-        << "      <geom type=\"box\" group=\"3\" mass=\"" << head_mass << "\" size=\"" << 0.8 * head_r << " " << 0.8 * head_r
-        << " " << head_half << "\" pos=\"0 0 " << b.shank_length_m + head_half << "\" contype=\"1\" conaffinity=\"1\"/>\n";
+        << "      <geom type=\"box\" group=\"3\" mass=\"" << head_mass << "\" size=\"" << 0.8 * head_r << " "
+        << 0.8 * head_r << " " << head_half << "\" pos=\"0 0 " << b.shank_length_m + head_half
+        << "\" contype=\"1\" conaffinity=\"1\"/>\n";
     }
     x << "      <geom type=\"mesh\" mesh=\"bolt" << b.id << "\" material=\"steel\""
       << (extras.dynamic_parts ? " contype=\"0\" conaffinity=\"0\" mass=\"0\"" : "") << "/>\n"
@@ -286,7 +294,8 @@ std::string write_scene_mjcf(const SimScene& s, int width, int height, double fo
   }
   x << "    <camera name=\"left\" pos=\"0 0 1\" fovy=\"" << fovy_deg << "\"/>\n"
     << "    <camera name=\"right\" pos=\"0.06 0 1\" fovy=\"" << fovy_deg << "\"/>\n"
-    << extras.worldbody_xml << "  </worldbody>\n" << extras.model_xml << "</mujoco>\n";
+    << extras.worldbody_xml << "  </worldbody>\n"
+    << extras.model_xml << "</mujoco>\n";
   const std::string path = (root / "scene.xml").string();
   std::ofstream out(path);
   out << x.str();

@@ -38,7 +38,8 @@ std::vector<perception::GroundTruthPart> ground_truth_in_view(const SimScene& sc
   const perception::StereoCalibration c = rig.calibration();
   // Inside the image of the camera at T_base_camera, `margin_m` (at the point's depth) plus
   // `margin_px` from its edges.
-  auto inside = [&](const Eigen::Isometry3d& T_base_camera, const Eigen::Vector3d& p_base, double margin_m, double margin_px) {
+  auto inside = [&](const Eigen::Isometry3d& T_base_camera, const Eigen::Vector3d& p_base, double margin_m,
+                    double margin_px) {
     const Eigen::Vector3d p = T_base_camera.inverse() * p_base;
     if (p.z() <= 0) return false;
     const double f = c.focal_px(), margin = margin_px + f * margin_m / p.z();
@@ -49,7 +50,8 @@ std::vector<perception::GroundTruthPart> ground_truth_in_view(const SimScene& sc
   std::vector<perception::GroundTruthPart> out;
   for (const SimBolt& b : scene.bolts) {
     const double margin = 0.5 * b.head_across_flats_m;
-    if (inside(T_base_left, b.top_centre_base(), margin, 0.0) && inside(T_base_right, b.top_centre_base(), margin, 0.0)) {
+    if (inside(T_base_left, b.top_centre_base(), margin, 0.0) &&
+        inside(T_base_right, b.top_centre_base(), margin, 0.0)) {
       out.push_back({stamp_s, b.id, "bolt", b.top_centre_base()});
     }
   }
@@ -59,7 +61,8 @@ std::vector<perception::GroundTruthPart> ground_truth_in_view(const SimScene& sc
     const Eigen::Vector3d local(((corner & 1) ? 0.5 : -0.5) * fx.size_x_m, ((corner & 2) ? 0.5 : -0.5) * fx.size_y_m,
                                 (corner & 4) ? fx.size_z_m : 0.0);
     all_corners = all_corners &&
-                  inside(T_base_left, fx.p_bottom_base + Eigen::AngleAxisd(fx.yaw_rad, Eigen::Vector3d::UnitZ()) * local, 0.0, 3.0);
+                  inside(T_base_left,
+                         fx.p_bottom_base + Eigen::AngleAxisd(fx.yaw_rad, Eigen::Vector3d::UnitZ()) * local, 0.0, 3.0);
   }
   if (all_corners) out.push_back({stamp_s, fx.id, "fixture", fx.top_centre_base()});
   return out;
@@ -162,8 +165,8 @@ void SimStereoCamera::set_body_pose(const std::string& body, const Eigen::Isomet
 void SimStereoCamera::set_joint_positions(const std::vector<double>& qpos) {
   Impl& s = *impl_;
   if (static_cast<int>(qpos.size()) != s.model->nq) {
-    throw std::invalid_argument("SimStereoCamera: " + std::to_string(qpos.size()) + " joint positions for a model with " +
-                                std::to_string(s.model->nq));
+    throw std::invalid_argument("SimStereoCamera: " + std::to_string(qpos.size()) +
+                                " joint positions for a model with " + std::to_string(s.model->nq));
   }
   std::copy(qpos.begin(), qpos.end(), s.data->qpos);
 }

@@ -12,10 +12,10 @@ using Eigen::Vector3d;
 
 namespace {
 
-constexpr double kFlangeToSensor = 0.03;   // flange plate to the sensor's face
-constexpr double kPalmHeight = 0.06;       // sensor face to the finger roots
-constexpr double kFingerLength = 0.04;     // finger roots to their tips
-constexpr double kPadAboveTip = 0.012;     // the pads' centre, the TCP, above the tips
+constexpr double kFlangeToSensor = 0.03;  // flange plate to the sensor's face
+constexpr double kPalmHeight = 0.06;      // sensor face to the finger roots
+constexpr double kFingerLength = 0.04;    // finger roots to their tips
+constexpr double kPadAboveTip = 0.012;    // the pads' centre, the TCP, above the tips
 constexpr double kTcpBelowSensor = kPalmHeight + kFingerLength - kPadAboveTip;
 constexpr double kTcpBelowFlange = kFlangeToSensor + kTcpBelowSensor;
 
@@ -33,19 +33,23 @@ std::string tool_xml(const SimWorldConfig& c, const Eigen::Isometry3d& T_base_to
     << "      <joint name=\"tool_ry\" type=\"hinge\" axis=\"0 1 0\"/>\n"
     << "      <joint name=\"tool_rz\" type=\"hinge\" axis=\"0 0 1\"/>\n"
     << "      <inertial pos=\"0 0 0\" mass=\"" << c.arm_mass_kg << "\" diaginertia=\"0.03 0.03 0.03\"/>\n"
-    << "      <geom type=\"cylinder\" size=\"0.03 0.01\" pos=\"0 0 0.01\" rgba=\"0.35 0.35 0.38 1\" contype=\"0\" conaffinity=\"0\" mass=\"0\"/>\n"
+    << "      <geom type=\"cylinder\" size=\"0.03 0.01\" pos=\"0 0 0.01\" rgba=\"0.35 0.35 0.38 1\" contype=\"0\" "
+       "conaffinity=\"0\" mass=\"0\"/>\n"
     << "      <body name=\"gripper\" pos=\"0 0 " << -kFlangeToSensor << "\">\n"
     << "        <site name=\"ft\" size=\"0.004\"/>\n"
-    << "        <geom type=\"cylinder\" size=\"0.025 " << 0.5 * kFlangeToSensor << "\" pos=\"0 0 " << 0.5 * kFlangeToSensor
-    << "\" rgba=\"0.3 0.3 0.32 1\" contype=\"0\" conaffinity=\"0\" mass=\"0\"/>\n"
-    << "        <geom name=\"palm\" type=\"box\" size=\"0.02 0.05 " << 0.5 * kPalmHeight << "\" pos=\"0 0 " << -0.5 * kPalmHeight
-    << "\" rgba=\"0.15 0.15 0.16 1\" contype=\"2\" conaffinity=\"0\" mass=\"" << palm_mass << "\"/>\n";
+    << "        <geom type=\"cylinder\" size=\"0.025 " << 0.5 * kFlangeToSensor << "\" pos=\"0 0 "
+    << 0.5 * kFlangeToSensor << "\" rgba=\"0.3 0.3 0.32 1\" contype=\"0\" conaffinity=\"0\" mass=\"0\"/>\n"
+    << "        <geom name=\"palm\" type=\"box\" size=\"0.02 0.05 " << 0.5 * kPalmHeight << "\" pos=\"0 0 "
+    << -0.5 * kPalmHeight << "\" rgba=\"0.15 0.15 0.16 1\" contype=\"2\" conaffinity=\"0\" mass=\"" << palm_mass
+    << "\"/>\n";
   for (int side : {1, -1}) {
-    x << "        <body name=\"finger_" << (side > 0 ? "a" : "b") << "\" pos=\"0 " << side * half_gap << " " << -kPalmHeight << "\">\n"
+    x << "        <body name=\"finger_" << (side > 0 ? "a" : "b") << "\" pos=\"0 " << side * half_gap << " "
+      << -kPalmHeight << "\">\n"
       << "          <joint name=\"finger_" << (side > 0 ? "a" : "b") << "\" type=\"slide\" axis=\"0 " << -side
       << " 0\" limited=\"true\" range=\"0 " << half_gap << "\" damping=\"2\"/>\n"
-      << "          <geom type=\"box\" size=\"0.009 0.004 " << 0.5 * kFingerLength << "\" pos=\"0 " << side * 0.004 << " "
-      << -0.5 * kFingerLength << "\" rgba=\"0.2 0.2 0.22 1\" contype=\"2\" conaffinity=\"0\" mass=\"" << finger_mass << "\"/>\n"
+      << "          <geom type=\"box\" size=\"0.009 0.004 " << 0.5 * kFingerLength << "\" pos=\"0 " << side * 0.004
+      << " " << -0.5 * kFingerLength << "\" rgba=\"0.2 0.2 0.22 1\" contype=\"2\" conaffinity=\"0\" mass=\""
+      << finger_mass << "\"/>\n"
       << "        </body>\n";
   }
   x << "        <site name=\"tcp\" pos=\"0 0 " << -kTcpBelowSensor << "\" size=\"0.002\"/>\n"
@@ -58,10 +62,13 @@ std::string model_xml(const SimScene& scene, const SimWorldConfig& c) {
   std::ostringstream x;
   const double half_gap = 0.5 * c.gripper_open_gap_m;
   x << "  <actuator>\n"
-    << "    <position name=\"finger_a\" joint=\"finger_a\" kp=\"300\" ctrllimited=\"true\" ctrlrange=\"0 " << half_gap << "\"/>\n"
-    << "    <position name=\"finger_b\" joint=\"finger_b\" kp=\"300\" ctrllimited=\"true\" ctrlrange=\"0 " << half_gap << "\"/>\n"
+    << "    <position name=\"finger_a\" joint=\"finger_a\" kp=\"300\" ctrllimited=\"true\" ctrlrange=\"0 " << half_gap
+    << "\"/>\n"
+    << "    <position name=\"finger_b\" joint=\"finger_b\" kp=\"300\" ctrllimited=\"true\" ctrlrange=\"0 " << half_gap
+    << "\"/>\n"
     << "  </actuator>\n"
-    << "  <sensor>\n    <force name=\"ft_force\" site=\"ft\"/>\n    <torque name=\"ft_torque\" site=\"ft\"/>\n  </sensor>\n"
+    << "  <sensor>\n    <force name=\"ft_force\" site=\"ft\"/>\n    <torque name=\"ft_torque\" site=\"ft\"/>\n  "
+       "</sensor>\n"
     << "  <equality>\n";
   for (const SimBolt& b : scene.bolts) {
     x << "    <weld name=\"grasp" << b.id << "\" body1=\"gripper\" body2=\"bolt" << b.id << "\" active=\"false\"/>\n";
@@ -168,7 +175,8 @@ Eigen::Isometry3d SimWorld::T_base_bolt(int bolt_id) const {
     if (scene_.bolts[i].id != bolt_id) continue;
     const int b = s.bolt_body[i];
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    const Eigen::Quaterniond q(s.data->xquat[4 * b], s.data->xquat[4 * b + 1], s.data->xquat[4 * b + 2], s.data->xquat[4 * b + 3]);
+    const Eigen::Quaterniond q(s.data->xquat[4 * b], s.data->xquat[4 * b + 1], s.data->xquat[4 * b + 2],
+                               s.data->xquat[4 * b + 3]);
     T.linear() = q.toRotationMatrix();
     T.translation() = Vector3d(s.data->xpos[3 * b], s.data->xpos[3 * b + 1], s.data->xpos[3 * b + 2]);
     return T;
@@ -229,18 +237,21 @@ void SimWorld::step() noexcept {
       const Vector3d head = Vector3d(d->xpos[3 * body], d->xpos[3 * body + 1], d->xpos[3 * body + 2]) +
                             R_bolt * Vector3d(0, 0, b.shank_length_m + 0.5 * b.head_height_m);
       const Vector3d p = T.inverse() * head;
-      const bool between = std::abs(p.x()) < 0.009 && std::abs(p.y()) < 0.5 * b.head_across_flats_m &&
-                           std::abs(p.z()) < 0.012;
+      const bool between =
+          std::abs(p.x()) < 0.009 && std::abs(p.y()) < 0.5 * b.head_across_flats_m && std::abs(p.z()) < 0.012;
       // The pads close onto the head now: a gripper that is already shut grabs nothing.
       const double gap = gripper_gap_m();
       if (!between || gap > b.head_across_flats_m + 0.001 || gap < b.head_across_flats_m - 0.002) continue;
       // Weld at the current relative pose: anchor at the bolt's origin, relpose = q_gripper^-1 q_bolt.
       mjtNum* e = m->eq_data + mjNEQDATA * s.bolt_weld[i];
       const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R_g(d->xmat + 9 * gripper);
-      const Vector3d p_rel = R_g.transpose() * (Vector3d(d->xpos[3 * body], d->xpos[3 * body + 1], d->xpos[3 * body + 2]) -
-                                                Vector3d(d->xpos[3 * gripper], d->xpos[3 * gripper + 1], d->xpos[3 * gripper + 2]));
-      const Eigen::Quaterniond q_g(d->xquat[4 * gripper], d->xquat[4 * gripper + 1], d->xquat[4 * gripper + 2], d->xquat[4 * gripper + 3]);
-      const Eigen::Quaterniond q_b(d->xquat[4 * body], d->xquat[4 * body + 1], d->xquat[4 * body + 2], d->xquat[4 * body + 3]);
+      const Vector3d p_rel =
+          R_g.transpose() * (Vector3d(d->xpos[3 * body], d->xpos[3 * body + 1], d->xpos[3 * body + 2]) -
+                             Vector3d(d->xpos[3 * gripper], d->xpos[3 * gripper + 1], d->xpos[3 * gripper + 2]));
+      const Eigen::Quaterniond q_g(d->xquat[4 * gripper], d->xquat[4 * gripper + 1], d->xquat[4 * gripper + 2],
+                                   d->xquat[4 * gripper + 3]);
+      const Eigen::Quaterniond q_b(d->xquat[4 * body], d->xquat[4 * body + 1], d->xquat[4 * body + 2],
+                                   d->xquat[4 * body + 3]);
       const Eigen::Quaterniond rel = q_g.conjugate() * q_b;
       for (int k = 0; k < 3; ++k) {
         e[k] = 0;
@@ -263,7 +274,8 @@ void SimWorld::step() noexcept {
   // frame; the external force at the wrist is what the gripper exerts on the flange, in the base
   // frame, low-passed.
   const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R_ft(d->site_xmat + 9 * s.ft_site);
-  const Vector3d f_sensor(d->sensordata[s.ft_force_adr], d->sensordata[s.ft_force_adr + 1], d->sensordata[s.ft_force_adr + 2]);
+  const Vector3d f_sensor(d->sensordata[s.ft_force_adr], d->sensordata[s.ft_force_adr + 1],
+                          d->sensordata[s.ft_force_adr + 2]);
   const Vector3d F_raw = -(R_ft * f_sensor);
   const double alpha = c.timestep_s / (c.timestep_s + 1.0 / (2 * M_PI * c.ft_cutoff_hz));
   F_filtered_ += alpha * (F_raw - F_filtered_);

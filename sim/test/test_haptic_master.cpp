@@ -30,7 +30,10 @@ TEST(SimHapticMaster, TheHandleFollowsTheHand) {
   double worst_lag = 0;
   for (int k = 0; k < 1500; ++k) {
     master.step(0.001);
-    worst_lag = std::max(worst_lag, (master.read().p_master_handle_m - MinimumJerkReach{Vector3d::Zero(), Vector3d(0.03, 0.01, -0.02), 0.0, 1.0}.position(master.time_s())).norm());
+    worst_lag = std::max(
+        worst_lag, (master.read().p_master_handle_m -
+                    MinimumJerkReach{Vector3d::Zero(), Vector3d(0.03, 0.01, -0.02), 0.0, 1.0}.position(master.time_s()))
+                       .norm());
   }
   EXPECT_LT((master.read().p_master_handle_m - Vector3d(0.03, 0.01, -0.02)).norm(), 0.001) << "settled on the target";
   EXPECT_LT(worst_lag, 0.006) << "a spring-damper grip lags a little";
@@ -55,7 +58,7 @@ TEST(SimHapticMaster, TheHandTakesUpASustainedLoadWithinSeconds) {
     master.step(0.001);
     worst = std::max(worst, master.read().p_master_handle_m.x());
   }
-  EXPECT_LT(worst, 0.04);                             // a step load: the grip spring's 2.7 cm and some overshoot
+  EXPECT_LT(worst, 0.04);  // a step load: the grip spring's 2.7 cm and some overshoot
   EXPECT_LT(std::abs(master.read().p_master_handle_m.x()), 0.001);  // then back where the hand aims
 }
 

@@ -1,14 +1,14 @@
 // The simulated camera renders what its calibration says: checked through stereo and colour.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <cmath>
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
-#include <unistd.h>
 
+#include "vfix/perception/disparity.hpp"
 #include "vfix/sim/scene.hpp"
 #include "vfix/sim/stereo_camera.hpp"
-#include "vfix/perception/disparity.hpp"
 
 namespace vfix::sim {
 namespace {
@@ -31,7 +31,8 @@ const Rendered& rendered() {
     const auto dir = std::filesystem::temp_directory_path() / ("vfix_test_sim_scene_" + std::to_string(::getpid()));
     const std::string xml = write_scene_mjcf(out.scene, out.rig.width, out.rig.height, out.rig.fovy_deg, dir.string());
     SimStereoCamera camera(xml, out.rig);
-    const Eigen::Vector3d target(out.scene.table_centre_xy.x(), out.scene.table_centre_xy.y(), out.scene.table_height_m);
+    const Eigen::Vector3d target(out.scene.table_centre_xy.x(), out.scene.table_centre_xy.y(),
+                                 out.scene.table_height_m);
     out.T_base_camera = look_at_from_above(target, 0.5, 0.3, 0.2);
     camera.render(out.T_base_camera, &out.left, &out.right);
     return out;
@@ -67,7 +68,8 @@ TEST(SimStereoCamera, DisparityOfTheTableMatchesTheCalibration) {
   std::vector<double> errors;
   for (double dx = -0.12; dx <= 0.12; dx += 0.02)
     for (double dy = -0.12; dy <= 0.12; dy += 0.02) {
-      const Eigen::Vector3d p(r.scene.table_centre_xy.x() + dx, r.scene.table_centre_xy.y() + dy, r.scene.table_height_m);
+      const Eigen::Vector3d p(r.scene.table_centre_xy.x() + dx, r.scene.table_centre_xy.y() + dy,
+                              r.scene.table_height_m);
       bool near_object = false;
       for (const auto& b : r.scene.bolts) near_object |= (b.p_bottom_base - p).head<2>().norm() < 0.04;
       near_object |= (r.scene.fixture.p_bottom_base - p).head<2>().norm() < 0.07;
@@ -112,8 +114,9 @@ TEST(SimStereoCamera, GroundTruthListsWhatTheCamerasSee) {
 
 // Every number a random scene draws, in order: equal for equal seeds, different otherwise.
 std::vector<double> drawn(const SimScene& s) {
-  std::vector<double> v{s.table_height_m, s.table_centre_xy.x(), s.table_centre_xy.y(), s.light_dir.x(), s.light_dir.y(),
-                        s.light_dir.z(), s.light_intensity, static_cast<double>(s.texture_seed)};
+  std::vector<double> v{
+      s.table_height_m, s.table_centre_xy.x(), s.table_centre_xy.y(), s.light_dir.x(),
+      s.light_dir.y(),  s.light_dir.z(),       s.light_intensity,     static_cast<double>(s.texture_seed)};
   for (const SimBolt& b : s.bolts) {
     v.insert(v.end(), {b.p_bottom_base.x(), b.p_bottom_base.y(), b.yaw_rad, b.shank_radius_m, b.shank_length_m,
                        b.head_across_flats_m, b.head_height_m});

@@ -27,7 +27,8 @@ int main(int argc, char** argv) {
   obstacle.free = obstacle.holding = constraints::Role::kRepel;
   obstacle.profile = task.profile;
   task.classes["obstacle"] = obstacle;
-  auto mesh = std::make_shared<const constraints::TriangleMesh>(constraints::make_hex_bolt(0.005, 0.0336, 0.017, 0.0064));
+  auto mesh =
+      std::make_shared<const constraints::TriangleMesh>(constraints::make_hex_bolt(0.005, 0.0336, 0.017, 0.0064));
   constraints::PartSet parts;
   int id = 1;
   for (int i = 0; i < 5; ++i)
@@ -66,28 +67,31 @@ int main(int argc, char** argv) {
                                            Eigen::AngleAxisd(M_PI, Vector3d::UnitX()).toRotationMatrix());
   teleop::TransparencyLayer transparency(teleop::TransparencyConfig{}, mapping, Eigen::Matrix3d::Identity(), 2.0);
   const auto cycles = static_cast<std::int64_t>(seconds * 1000);
-  const teleop::SessionStats stats = session.run(
-      [&](const teleop::LoopState& s, double dt) { return transparency(s, dt); },
-      [&](std::int64_t k, double dt) {
-        if (k % 2000 == 0) {
-          const double a = 0.37 * static_cast<double>(k / 2000);
-          master.reach({master.read().p_master_handle_m, Vector3d(0.03 * std::cos(a), 0.03 * std::sin(a), 0.01 * std::sin(2 * a)), master.time_s(), 1.5});
-        }
-        master.step(dt);
-        channel.cycle();
-        slave.step(dt);
-        return k + 1 < cycles;
-      });
+  const teleop::SessionStats stats =
+      session.run([&](const teleop::LoopState& s, double dt) { return transparency(s, dt); },
+                  [&](std::int64_t k, double dt) {
+                    if (k % 2000 == 0) {
+                      const double a = 0.37 * static_cast<double>(k / 2000);
+                      master.reach({master.read().p_master_handle_m,
+                                    Vector3d(0.03 * std::cos(a), 0.03 * std::sin(a), 0.01 * std::sin(2 * a)),
+                                    master.time_s(), 1.5});
+                    }
+                    master.step(dt);
+                    channel.cycle();
+                    slave.step(dt);
+                    return k + 1 < cycles;
+                  });
   const teleop::LoopStats& s = stats.loop;
   std::printf("vfix_bench_loop: %lld cycles at 1 kHz, %lld overruns, real-time priority and locked memory: %s%s\n",
-              static_cast<long long>(s.cycles), static_cast<long long>(s.overruns), s.realtime_granted ? "granted" : "not granted: ",
-              s.warning.c_str());
-  std::printf("  wake-up lateness [us]: p50 %.1f  p99 %.1f  p99.9 %.1f  max %.1f\n", s.lateness_p50_s * 1e6, s.lateness_p99_s * 1e6,
-              s.lateness_p999_s * 1e6, s.lateness_max_s * 1e6);
-  std::printf("  body compute time [us]: p50 %.2f  p99 %.2f  p99.9 %.2f  max %.2f  (target p99 <= 100)\n", s.body_p50_s * 1e6,
-              s.body_p99_s * 1e6, s.body_p999_s * 1e6, s.body_max_s * 1e6);
-  std::printf("  master tank: min %.3f J, delivered %.3f J, absorbed %.3f J; non-finite commands %lld, stale cycles %lld\n",
-              stats.tank_min_J, stats.delivered_J, stats.absorbed_J, static_cast<long long>(stats.nonfinite_commands),
-              static_cast<long long>(stats.slave_stale_cycles));
+              static_cast<long long>(s.cycles), static_cast<long long>(s.overruns),
+              s.realtime_granted ? "granted" : "not granted: ", s.warning.c_str());
+  std::printf("  wake-up lateness [us]: p50 %.1f  p99 %.1f  p99.9 %.1f  max %.1f\n", s.lateness_p50_s * 1e6,
+              s.lateness_p99_s * 1e6, s.lateness_p999_s * 1e6, s.lateness_max_s * 1e6);
+  std::printf("  body compute time [us]: p50 %.2f  p99 %.2f  p99.9 %.2f  max %.2f  (target p99 <= 100)\n",
+              s.body_p50_s * 1e6, s.body_p99_s * 1e6, s.body_p999_s * 1e6, s.body_max_s * 1e6);
+  std::printf(
+      "  master tank: min %.3f J, delivered %.3f J, absorbed %.3f J; non-finite commands %lld, stale cycles %lld\n",
+      stats.tank_min_J, stats.delivered_J, stats.absorbed_J, static_cast<long long>(stats.nonfinite_commands),
+      static_cast<long long>(stats.slave_stale_cycles));
   return 0;
 }

@@ -16,7 +16,8 @@ void TankConfig::validate() const {
   if (!(min_J >= 0 && min_J < desired_J && desired_J <= max_J)) fail("need 0 <= min_J < desired_J <= max_J");
   if (!(initial_J >= min_J && initial_J <= max_J)) fail("need min_J <= initial_J <= max_J");
   if (!(beta >= 0 && beta <= 1)) fail("beta must be in [0, 1]");
-  if (!(transfer_threshold_J >= min_J && transfer_threshold_J <= max_J)) fail("need min_J <= transfer_threshold_J <= max_J");
+  if (!(transfer_threshold_J >= min_J && transfer_threshold_J <= max_J))
+    fail("need min_J <= transfer_threshold_J <= max_J");
   if (!(level_aware_rate >= 0 && level_aware_rate <= 1)) fail("level_aware_rate must be in [0, 1]");
   if (!(max_force_N > 0)) fail("max_force_N must be > 0");
   if (!(max_acceleration_m_s2 > 0)) fail("max_acceleration_m_s2 must be > 0");
@@ -41,8 +42,10 @@ void EnergyTank::exchange(const Eigen::Vector3d& x) noexcept {
     const Eigen::Vector3d dx = x - last_x_;
     const double to_operator = applied_.dot(dx);  // exact under zero-order hold
     level_ -= to_operator;
-    if (to_operator > 0) delivered_ += to_operator;
-    else absorbed_ -= to_operator;
+    if (to_operator > 0)
+      delivered_ += to_operator;
+    else
+      absorbed_ -= to_operator;
     if (to_operator > allowed_J_ + 1e-12) ++overdrawn_;
     last_dx_ = dx;
     clamp_top();

@@ -48,8 +48,10 @@ LogFigures log_figures(const std::vector<LogRecord>& records) {
     const LogRecord& a = records[k - 1];
     double work = 0;
     for (int i = 0; i < 3; ++i) work += a.F_cmd_master_N[i] * (b.master_p_m[i] - a.master_p_m[i]);
-    if (work > 0) f.delivered_J += work;
-    else f.absorbed_J -= work;
+    if (work > 0)
+      f.delivered_J += work;
+    else
+      f.absorbed_J -= work;
     running += work;
     f.max_net_J = std::max(f.max_net_J, running);
     if (b.held_part != LogRecord::kFree) {

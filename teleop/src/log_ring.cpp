@@ -27,9 +27,12 @@ void CsvLogger::drain() {
     while (ring_->pop(&r)) {
       any = true;
       out_ << r.t_s << ',';
-      if (r.held_part == LogRecord::kFree) out_ << "free";
-      else if (r.held_part < 0) out_ << "holding:unseen";
-      else out_ << "holding:" << r.held_part;
+      if (r.held_part == LogRecord::kFree)
+        out_ << "free";
+      else if (r.held_part < 0)
+        out_ << "holding:unseen";
+      else
+        out_ << "holding:" << r.held_part;
       write3(r.master_p_m);
       write3(r.master_v_m_s);
       write3(r.slave_p_base_m);

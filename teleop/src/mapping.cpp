@@ -24,9 +24,11 @@ MasterSlaveMapping::MasterSlaveMapping(const MappingConfig& config, const Eigen:
       R_base_master_(R_base_camera * camera_from_master()),
       p_master_ref_(p_master_start),
       p_tool_ref_(p_tool_start) {
-  if (!(config.position_scale > 0) || !p_master_start.allFinite() || !p_tool_start.allFinite() || !R_base_camera.allFinite() ||
-      std::abs(R_base_camera.determinant() - 1.0) > 1e-6 || ((config.workspace_hi_base_m - config.workspace_lo_base_m).array() <= 0).any()) {
-    throw std::invalid_argument("MasterSlaveMapping: scale > 0, finite start poses, a rotation, and a non-empty workspace");
+  if (!(config.position_scale > 0) || !p_master_start.allFinite() || !p_tool_start.allFinite() ||
+      !R_base_camera.allFinite() || std::abs(R_base_camera.determinant() - 1.0) > 1e-6 ||
+      ((config.workspace_hi_base_m - config.workspace_lo_base_m).array() <= 0).any()) {
+    throw std::invalid_argument(
+        "MasterSlaveMapping: scale > 0, finite start poses, a rotation, and a non-empty workspace");
   }
 }
 

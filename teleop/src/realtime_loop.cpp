@@ -16,7 +16,9 @@ namespace vfix::teleop {
 namespace {
 
 std::int64_t to_ns(const timespec& t) { return static_cast<std::int64_t>(t.tv_sec) * 1000000000LL + t.tv_nsec; }
-timespec from_ns(std::int64_t ns) { return timespec{static_cast<time_t>(ns / 1000000000LL), static_cast<long>(ns % 1000000000LL)}; }
+timespec from_ns(std::int64_t ns) {
+  return timespec{static_cast<time_t>(ns / 1000000000LL), static_cast<long>(ns % 1000000000LL)};
+}
 std::int64_t now_ns() {
   timespec t;
   clock_gettime(CLOCK_MONOTONIC, &t);
@@ -26,7 +28,9 @@ std::int64_t now_ns() {
 void percentiles(std::vector<double> v, double* p50, double* p99, double* p999, double* max) {
   if (v.empty()) return;
   std::sort(v.begin(), v.end());
-  auto at = [&](double q) { return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))]; };
+  auto at = [&](double q) {
+    return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+  };
   *p50 = at(0.5);
   *p99 = at(0.99);
   *p999 = at(0.999);
@@ -36,7 +40,8 @@ void percentiles(std::vector<double> v, double* p50, double* p99, double* p999, 
 }  // namespace
 
 RealtimeLoop::RealtimeLoop(const LoopConfig& config) : config_(config) {
-  if (!(config.period_s > 0) || !std::isfinite(config.period_s)) throw std::invalid_argument("RealtimeLoop: period must be > 0");
+  if (!(config.period_s > 0) || !std::isfinite(config.period_s))
+    throw std::invalid_argument("RealtimeLoop: period must be > 0");
   lateness_.reserve(config.recorded_cycles);
   body_.reserve(config.recorded_cycles);
 }

@@ -9,7 +9,12 @@ namespace vfix::teleop {
 Session::Session(devices::HapticDevice& master, devices::SlaveRobot& slave,
                  core::SnapshotChannel<constraints::FixtureSet>& fixtures, const SessionConfig& config,
                  EnergyLink* energy)
-    : master_(master), slave_(slave), fixtures_(fixtures.subscribe()), config_(config), loop_(config.loop), energy_(energy) {
+    : master_(master),
+      slave_(slave),
+      fixtures_(fixtures.subscribe()),
+      config_(config),
+      loop_(config.loop),
+      energy_(energy) {
   config_.master_tank.validate();
   if (!(config_.implausible_force_N > config_.master_tank.max_force_N))
     throw std::invalid_argument("session: implausible_force_N must exceed the master tank's max_force_N");
@@ -41,7 +46,8 @@ SessionStats Session::run(const Controller& controller, const World& world) {
       fixtures_changed_at = s.t_s;
     }
     const double age = s.t_s - fixtures_changed_at;
-    s.guidance_weight = fixtures ? std::clamp(1.0 - (age - config_.fixture_timeout_s) / config_.fixture_fade_s, 0.0, 1.0) : 0.0;
+    s.guidance_weight =
+        fixtures ? std::clamp(1.0 - (age - config_.fixture_timeout_s) / config_.fixture_fade_s, 0.0, 1.0) : 0.0;
     const Eigen::Vector3d p_tool = s.slave.T_base_tool.translation();
     if (fixtures && s.slave_fresh) {
       phase.update(dt, s.master.gripper_closure >= config_.gripper_closed_above, s.slave.gripper_holds_object, p_tool,

@@ -13,7 +13,8 @@ void add_session_figures(nlohmann::ordered_json& j, const SessionRecord& r) {
   j["tank_master_min_J"] = r.log.tank_master_min_J;
   j["tank_slave_min_J"] = r.log.tank_slave_min_J;
   j["tank_H_min_J"] = r.tank_H_min_J;
-  j["tank_overdrawn_cycles"] = {{"master", r.stats.tank_overdrawn_cycles}, {"slave", r.slave.tank().overdrawn_cycles()}};
+  j["tank_overdrawn_cycles"] = {{"master", r.stats.tank_overdrawn_cycles},
+                                {"slave", r.slave.tank().overdrawn_cycles()}};
   j["energy"] = {{"initial_tanks_J", r.initial_tanks_J},
                  {"delivered_to_operator_J", r.log.delivered_J},
                  {"absorbed_from_operator_J", r.log.absorbed_J},

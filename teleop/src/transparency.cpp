@@ -31,7 +31,8 @@ LoopCommand TransparencyLayer::operator()(const LoopState& s, double) noexcept {
     F_fb_ = config_.force_scale * mapping_.to_master(s.slave.F_ext_base_N);
   } else {
     const Eigen::Vector3d lag_base = s.slave.T_base_tool.translation() - cmd.T_base_tool_desired.translation();
-    F_fb_ = config_.position_stiffness_N_m * mapping_.to_master(lag_base) / scale_ - config_.position_damping_Ns_m * s.master.v_master_handle_m_s;
+    F_fb_ = config_.position_stiffness_N_m * mapping_.to_master(lag_base) / scale_ -
+            config_.position_damping_Ns_m * s.master.v_master_handle_m_s;
   }
   F_vf_ = mapping_.to_master(s.F_vf_base_N);
   cmd.F_master_N = F_fb_ + F_vf_;

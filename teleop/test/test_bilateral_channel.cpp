@@ -141,7 +141,6 @@ TEST(InProcessChannel, EnergyIsConservedWithoutLossAndOnlyLostWithIt) {
   }
 }
 
-
 TEST(EnergyTank, LevelAwareTransferSendsFromTheFullerSideOnly) {
   TankConfig c;
   c.level_aware_transfer = true;

@@ -1,10 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <thread>
-#include <unistd.h>
 
 #include "vfix/teleop/log_ring.hpp"
 
@@ -12,7 +12,8 @@ namespace vfix::teleop {
 namespace {
 
 TEST(CsvLogger, WritesEveryRecordWithTheIssuesColumns) {
-  const auto path = (std::filesystem::temp_directory_path() / ("vfix_log_" + std::to_string(::getpid()) + ".csv")).string();
+  const auto path =
+      (std::filesystem::temp_directory_path() / ("vfix_log_" + std::to_string(::getpid()) + ".csv")).string();
   {
     CsvLogger logger(path);
     for (int k = 0; k < 3000; ++k) {

@@ -72,7 +72,8 @@ TEST(Session, ASilentSlaveZeroesTheMasterForceWithin10ms) {
                 rig.master.step(dt);
                 rig.slave.step(dt);
                 if (k == 200) rig.slave.set_answering(false);
-                if (k > 200 && first_zero < 0 && session.last_master_force().norm() == 0.0) first_zero = static_cast<int>(k);
+                if (k > 200 && first_zero < 0 && session.last_master_force().norm() == 0.0)
+                  first_zero = static_cast<int>(k);
                 if (k == 150) {
                   EXPECT_GT(session.last_master_force().x(), 1.0) << "force flows while the slave answers";
                 }
@@ -109,7 +110,9 @@ TEST(Session, NonFiniteForcesBecomeZeroAndAreCounted) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   bool all_finite = true;
   const SessionStats stats = session.run(
-      [&](const LoopState& s, double) { return follow(s, s.t_s > 0.05 && s.t_s < 0.06 ? Vector3d(nan, 0, 0) : Vector3d(1, 0, 0)); },
+      [&](const LoopState& s, double) {
+        return follow(s, s.t_s > 0.05 && s.t_s < 0.06 ? Vector3d(nan, 0, 0) : Vector3d(1, 0, 0));
+      },
       [&](std::int64_t k, double dt) {
         rig.master.step(dt);
         rig.slave.step(dt);
@@ -178,23 +181,26 @@ TEST(Session, AnActiveControllerIsHeldPassive) {
   Session session(rig.master, rig.slave, rig.fixtures, rig.config);
   double net = 0, wanted = 0;
   Vector3d last_p = Vector3d::Zero(), last_wanted = Vector3d::Zero();
-  auto push_along = [](const Vector3d& v) { return v.norm() > 1e-6 ? Vector3d(10.0 * v.normalized()) : Vector3d::Zero(); };
-  const SessionStats stats = session.run(
-      [&](const LoopState& s, double) { return follow(s, push_along(s.master.v_master_handle_m_s)); },
-      [&](std::int64_t k, double dt) {
-        if (k % 1000 == 0) {  // strokes of 5 cm back and forth
-          const Vector3d from = rig.master.read().p_master_handle_m, to = (k / 1000) % 2 == 0 ? Vector3d(0.05, 0, 0) : Vector3d::Zero();
-          rig.master.reach({from, to, rig.master.time_s(), 0.8});
-        }
-        rig.master.step(dt);  // moves the handle under the force the session commanded last cycle
-        rig.slave.step(dt);
-        const Vector3d p = rig.master.read().p_master_handle_m;
-        net += rig.master.applied_force().dot(p - last_p);
-        wanted += last_wanted.dot(p - last_p);
-        last_p = p;
-        last_wanted = push_along(rig.master.read().v_master_handle_m_s);
-        return k < 8000;
-      });
+  auto push_along = [](const Vector3d& v) {
+    return v.norm() > 1e-6 ? Vector3d(10.0 * v.normalized()) : Vector3d::Zero();
+  };
+  const SessionStats stats =
+      session.run([&](const LoopState& s, double) { return follow(s, push_along(s.master.v_master_handle_m_s)); },
+                  [&](std::int64_t k, double dt) {
+                    if (k % 1000 == 0) {  // strokes of 5 cm back and forth
+                      const Vector3d from = rig.master.read().p_master_handle_m,
+                                     to = (k / 1000) % 2 == 0 ? Vector3d(0.05, 0, 0) : Vector3d::Zero();
+                      rig.master.reach({from, to, rig.master.time_s(), 0.8});
+                    }
+                    rig.master.step(dt);  // moves the handle under the force the session commanded last cycle
+                    rig.slave.step(dt);
+                    const Vector3d p = rig.master.read().p_master_handle_m;
+                    net += rig.master.applied_force().dot(p - last_p);
+                    wanted += last_wanted.dot(p - last_p);
+                    last_p = p;
+                    last_wanted = push_along(rig.master.read().v_master_handle_m_s);
+                    return k < 8000;
+                  });
   EXPECT_GT(wanted, 2.0) << "the controller asks for more energy than the tank holds";
   EXPECT_LE(net, rig.config.master_tank.initial_J - rig.config.master_tank.min_J + 2e-3);
   EXPECT_GE(stats.tank_min_J, rig.config.master_tank.min_J - 2e-3);

@@ -26,8 +26,8 @@ class FclMesh {
   }
 
   struct Answer {
-    double distance_m;         ///< From the point to the surface (outside only: FCL's value inside is junk).
-    Eigen::Vector3d nearest_m; ///< Nearest point on the mesh.
+    double distance_m;          ///< From the point to the surface (outside only: FCL's value inside is junk).
+    Eigen::Vector3d nearest_m;  ///< Nearest point on the mesh.
   };
 
   Answer distance(const Eigen::Vector3d& p) const {

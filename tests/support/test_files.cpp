@@ -1,9 +1,9 @@
 #include "test_files.hpp"
 
+#include <unistd.h>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
-#include <unistd.h>
 
 namespace vfix::test {
 

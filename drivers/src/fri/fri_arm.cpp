@@ -36,7 +36,8 @@ void FriArmConfig::validate() const {
     const double limit = i < 3 ? 5000.0 : 300.0;
     if (!(cart_stiffness[i] >= 0 && cart_stiffness[i] <= limit))
       fail("cart_stiffness[" + std::to_string(i) + "] must be in [0, " + std::to_string(static_cast<int>(limit)) + "]");
-    if (!(cart_damping[i] >= 0 && cart_damping[i] <= 1)) fail("cart_damping[" + std::to_string(i) + "] must be in [0, 1]");
+    if (!(cart_damping[i] >= 0 && cart_damping[i] <= 1))
+      fail("cart_damping[" + std::to_string(i) + "] must be in [0, 1]");
   }
   if (!(max_offset_m > 0 && std::isfinite(max_offset_m))) fail("max_offset_m must be > 0");
   if (!(max_rotation_rad > 0 && max_rotation_rad <= M_PI)) fail("max_rotation_rad must be in (0, pi]");
@@ -121,7 +122,8 @@ void FriArm::Impl::run() noexcept {
       holding = false;
     }
     const Vector3d offset = T_cmd.translation() - T_msr.translation();
-    if (offset.norm() > config.max_offset_m) T_cmd.translation() = T_msr.translation() + offset * (config.max_offset_m / offset.norm());
+    if (offset.norm() > config.max_offset_m)
+      T_cmd.translation() = T_msr.translation() + offset * (config.max_offset_m / offset.norm());
     const Eigen::AngleAxisd turn(T_msr.linear().transpose() * T_cmd.linear());
     if (turn.angle() > config.max_rotation_rad)
       T_cmd.linear() = T_msr.linear() * Eigen::AngleAxisd(config.max_rotation_rad, turn.axis()).toRotationMatrix();
@@ -129,7 +131,8 @@ void FriArm::Impl::run() noexcept {
     fri::CommandPacket out{};
     out.header = {++own_seq, seq, static_cast<std::uint16_t>(sizeof(fri::CommandPacket)), fri::kCommandId};
     out.krl.bools = config.request_command_mode ? 1u : 0u;
-    out.command.cmd_flags = fri::kCartesianPosition | fri::kTcpForceTorque | fri::kCartesianStiffness | fri::kCartesianDamping;
+    out.command.cmd_flags =
+        fri::kCartesianPosition | fri::kTcpForceTorque | fri::kCartesianStiffness | fri::kCartesianDamping;
     std::copy(std::begin(m->data.msr_joint_pos), std::end(m->data.msr_joint_pos), out.command.joint_pos);
     to_fri_frame(T_cmd, out.command.cart_pos);
     for (int i = 0; i < 6; ++i) {
@@ -184,9 +187,7 @@ void FriArm::command(const Eigen::Isometry3d& T) noexcept {
   impl_->command_box.write(c);
 }
 
-FriLink FriArm::link() const {
-  return impl_->figures.get();
-}
+FriLink FriArm::link() const { return impl_->figures.get(); }
 
 bool FriArm::wait_for_mode(fri::Mode mode, double timeout_s) const {
   const double until = net::now_s() + timeout_s;

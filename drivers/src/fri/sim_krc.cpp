@@ -59,7 +59,10 @@ struct Window {
 
 struct SimKrc::Impl {
   explicit Impl(const SimKrcConfig& c)
-      : config(c), socket("127.0.0.1", 0, "simulated KRC"), remote(net::ipv4(c.remote_host, c.remote_port, "simulated KRC remote")), rng(c.seed) {}
+      : config(c),
+        socket("127.0.0.1", 0, "simulated KRC"),
+        remote(net::ipv4(c.remote_host, c.remote_port, "simulated KRC remote")),
+        rng(c.seed) {}
 
   SimKrcConfig config;
   net::UdpSocket socket;
@@ -127,7 +130,8 @@ void SimKrc::Impl::run() {
         x += h * v;
       }
       const Eigen::AngleAxisd turn(R.transpose() * T_cmd.linear());
-      R = R * Eigen::AngleAxisd(turn.angle() * (1.0 - std::exp(-config.cycle_s / 0.05)), turn.axis()).toRotationMatrix();
+      R = R *
+          Eigen::AngleAxisd(turn.angle() * (1.0 - std::exp(-config.cycle_s / 0.05)), turn.axis()).toRotationMatrix();
     } else {
       v.setZero();
     }
@@ -195,8 +199,10 @@ void SimKrc::Impl::run() {
     window.push(answered, latency);
 
     std::lock_guard<std::mutex> lock(mutex);
-    if (drop) ++counters.dropped;
-    else ++counters.sent;
+    if (drop)
+      ++counters.dropped;
+    else
+      ++counters.sent;
     if (answered) {
       ++counters.answered_in_time;
       counters.latency_max_s = std::max(counters.latency_max_s, latency);
@@ -205,8 +211,10 @@ void SimKrc::Impl::run() {
     quality = window.quality();
     answer_rate = window.answer_rate();
     // The shipped KRL program's convention.
-    if (mode == fri::Mode::kMonitor && remote_asks_command && quality == fri::Quality::kPerfect) mode = fri::Mode::kCommand;
-    else if (mode == fri::Mode::kCommand && (!remote_asks_command || quality < fri::Quality::kOk)) mode = fri::Mode::kMonitor;
+    if (mode == fri::Mode::kMonitor && remote_asks_command && quality == fri::Quality::kPerfect)
+      mode = fri::Mode::kCommand;
+    else if (mode == fri::Mode::kCommand && (!remote_asks_command || quality < fri::Quality::kOk))
+      mode = fri::Mode::kMonitor;
     T_tool = T;
     seq = static_cast<std::uint16_t>(seq + 1);
   }

@@ -31,7 +31,9 @@ class DistanceGrid {
   std::size_t node_count() const noexcept { return nodes_.size(); }
   bool empty() const noexcept { return nodes_.empty(); }
   /// The far corner of the grid [m].
-  Eigen::Vector3d max_corner_m() const noexcept { return origin_m_ + cell_m_ * (dims_ - Eigen::Vector3i::Ones()).cast<double>(); }
+  Eigen::Vector3d max_corner_m() const noexcept {
+    return origin_m_ + cell_m_ * (dims_ - Eigen::Vector3i::Ones()).cast<double>();
+  }
 
   /// Trilinear sample at p (grid frame) [m]. Returns false outside the grid (out untouched).
   /// The distance is interpolated; the direction points from the interpolated closest surface
@@ -55,7 +57,8 @@ class DistanceGrid {
   };
   std::size_t index(int i, int j, int k) const noexcept {
     return (static_cast<std::size_t>(k) * static_cast<std::size_t>(dims_.y()) + static_cast<std::size_t>(j)) *
-               static_cast<std::size_t>(dims_.x()) + static_cast<std::size_t>(i);
+               static_cast<std::size_t>(dims_.x()) +
+           static_cast<std::size_t>(i);
   }
 
   Eigen::Vector3d origin_m_ = Eigen::Vector3d::Zero();
@@ -76,7 +79,7 @@ DistanceGrid build_ball_distance_grid(const std::vector<Eigen::Vector3d>& centre
                                       const Eigen::Vector3d& lo_m, const Eigen::Vector3d& hi_m, double cell_m);
 
 /// Exact closest point on triangle (a, b, c) to p (Ericson, Real-Time Collision Detection 5.1.5).
-Eigen::Vector3d closest_point_on_triangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
-                                          const Eigen::Vector3d& b, const Eigen::Vector3d& c) noexcept;
+Eigen::Vector3d closest_point_on_triangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                          const Eigen::Vector3d& c) noexcept;
 
 }  // namespace vfix::constraints

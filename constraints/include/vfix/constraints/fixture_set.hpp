@@ -44,8 +44,8 @@ struct Fixture {
   Role role_free = Role::kNone;
   Role role_holding = Role::kNone;
   bool graspable = false;
-  ExponentialProfile profile;          ///< Of the point fixture.
-  ExponentialProfile surface_profile;  ///< Of the mesh fixture: the class profile without core.
+  ExponentialProfile profile;                         ///< Of the point fixture.
+  ExponentialProfile surface_profile;                 ///< Of the mesh fixture: the class profile without core.
   std::shared_ptr<const MeshDistanceField> sdf_part;  ///< Signed distance in the part frame, or null.
   Eigen::Isometry3d T_part_base = Eigen::Isometry3d::Identity();  ///< Valid with sdf_part.
 
@@ -105,7 +105,7 @@ class FixtureSetBuilder {
 
  private:
   std::shared_ptr<const MeshDistanceField> mesh_field(const std::shared_ptr<const TriangleMesh>& mesh,
-                                                     const ExponentialProfile& profile, const std::string& what);
+                                                      const ExponentialProfile& profile, const std::string& what);
 
   TaskConfig config_;
   std::uint64_t next_version_ = 1;

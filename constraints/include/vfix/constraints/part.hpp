@@ -12,8 +12,8 @@
 namespace vfix::constraints {
 
 struct Part {
-  int track_id = -1;        ///< Stable over frames; unique within a PartSet.
-  std::string class_name;   ///< A class of the task file, e.g. "bolt" or "fixture".
+  int track_id = -1;                                 ///< Stable over frames; unique within a PartSet.
+  std::string class_name;                            ///< A class of the task file, e.g. "bolt" or "fixture".
   Eigen::Vector3d p_base = Eigen::Vector3d::Zero();  ///< Reference point [m]: a bolt's top centre, the fixture's hole.
   std::optional<Eigen::Isometry3d> T_base_part;      ///< 6-DoF pose, when CAD matching gave one.
   std::shared_ptr<const TriangleMesh> mesh;          ///< CAD model in the part frame; needs T_base_part.

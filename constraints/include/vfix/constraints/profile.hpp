@@ -18,10 +18,10 @@
 namespace vfix::constraints {
 
 struct ExponentialProfile {
-  double gain_N = 3.0;          ///< K: the magnitude at d = 0 without a core [N], >= 0.
-  double length_m = 0.02;       ///< lambda: the decay length [m], > 0.
-  double core_radius_m = 0.004; ///< Radius of the linear core [m], 0 <= core < range / 2.
-  double range_m = 0.08;        ///< Beyond this distance the force is exactly zero [m], > 0.
+  double gain_N = 3.0;           ///< K: the magnitude at d = 0 without a core [N], >= 0.
+  double length_m = 0.02;        ///< lambda: the decay length [m], > 0.
+  double core_radius_m = 0.004;  ///< Radius of the linear core [m], 0 <= core < range / 2.
+  double range_m = 0.08;         ///< Beyond this distance the force is exactly zero [m], > 0.
 
   /// Throws std::invalid_argument naming `what` and the bad field when a value is out of range
   /// or not finite.

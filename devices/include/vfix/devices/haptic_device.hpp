@@ -7,11 +7,11 @@
 namespace vfix::devices {
 
 struct HapticState {
-  double stamp_s = 0;                                  ///< When the state was sampled [s].
-  Eigen::Vector3d p_master_handle_m = Eigen::Vector3d::Zero();       ///< Handle position [m].
-  Eigen::Vector3d v_master_handle_m_s = Eigen::Vector3d::Zero();     ///< Handle velocity [m/s].
-  double gripper_closure = 0;                          ///< 0 open .. 1 closed.
-  bool valid = false;                                  ///< False when the device did not answer.
+  double stamp_s = 0;                                             ///< When the state was sampled [s].
+  Eigen::Vector3d p_master_handle_m = Eigen::Vector3d::Zero();    ///< Handle position [m].
+  Eigen::Vector3d v_master_handle_m_s = Eigen::Vector3d::Zero();  ///< Handle velocity [m/s].
+  double gripper_closure = 0;                                     ///< 0 open .. 1 closed.
+  bool valid = false;                                             ///< False when the device did not answer.
 };
 
 /// Called from the 1 kHz loop: both calls must be real-time safe (no allocation, no blocking).

@@ -7,13 +7,13 @@
 namespace vfix::devices {
 
 struct SlaveState {
-  double stamp_s = 0;                                    ///< When sampled [s].
+  double stamp_s = 0;                                             ///< When sampled [s].
   Eigen::Isometry3d T_base_tool = Eigen::Isometry3d::Identity();  ///< Measured tool pose.
   Eigen::Vector3d F_ext_base_N = Eigen::Vector3d::Zero();         ///< Filtered wrist force.
   /// The gripper reports an object between its fingers (Robotiq 2F-85: gOBJ, closure stopped by
   /// an object); false for a gripper that cannot tell.
   bool gripper_holds_object = false;
-  bool valid = false;                                    ///< False when the arm did not answer.
+  bool valid = false;  ///< False when the arm did not answer.
 };
 
 /// Both calls are real-time safe.

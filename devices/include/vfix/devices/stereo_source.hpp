@@ -17,9 +17,9 @@ struct StereoFrame {
 
 struct StereoSourceFigures {
   std::uint64_t pairs = 0;
-  std::uint64_t unpaired = 0;      ///< Frames dropped because no partner came within the tolerance.
-  std::uint64_t failed = 0;        ///< Frames the transport delivered broken or not at all (per side, summed).
-  double max_skew_s = 0;           ///< Largest left-right time difference of a delivered pair.
+  std::uint64_t unpaired = 0;  ///< Frames dropped because no partner came within the tolerance.
+  std::uint64_t failed = 0;    ///< Frames the transport delivered broken or not at all (per side, summed).
+  double max_skew_s = 0;       ///< Largest left-right time difference of a delivered pair.
 };
 
 class StereoSource {

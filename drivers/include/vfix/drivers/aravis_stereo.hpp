@@ -24,11 +24,12 @@ const char* to_string(CameraTrigger trigger) noexcept;
 
 /// Two GigE Vision (or USB3 Vision) cameras through Aravis 0.8.
 struct AravisStereoConfig {
-  std::string left_id, right_id;     ///< Aravis device ids (arv-tool lists them), e.g. "Allied Vision-Mako G-125C-<serial>".
+  std::string left_id,
+      right_id;  ///< Aravis device ids (arv-tool lists them), e.g. "Allied Vision-Mako G-125C-<serial>".
   PixelFormat pixel_format = PixelFormat::kMono8;
-  int width = 0, height = 0;         ///< 0: the sensor's size.
-  double exposure_us = 0;            ///< 0: leave the camera's setting.
-  double frame_rate_hz = 30.0;       ///< Free-running rate (trigger kNone).
+  int width = 0, height = 0;    ///< 0: the sensor's size.
+  double exposure_us = 0;       ///< 0: leave the camera's setting.
+  double frame_rate_hz = 30.0;  ///< Free-running rate (trigger kNone).
   CameraTrigger trigger = CameraTrigger::kNone;
   /// Pairing: the largest left-right arrival time difference. Triggered cameras arrive together;
   /// free-running ones without a common clock pair only if this exceeds half a frame period.
@@ -36,7 +37,7 @@ struct AravisStereoConfig {
   int buffers = 8;
   /// Enables Aravis's in-process "Fake" interface (device "Fake_1"), for tests.
   bool enable_fake_interface = false;
-  void validate() const;             ///< Throws std::invalid_argument naming the field.
+  void validate() const;  ///< Throws std::invalid_argument naming the field.
 };
 
 /// Opens both cameras, configures and starts them. Throws std::runtime_error naming the device id

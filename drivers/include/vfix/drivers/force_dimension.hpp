@@ -40,13 +40,13 @@ struct ForceDimensionConfig {
 };
 
 struct ForceDimensionStats {
-  double com_freq_khz = 0;        ///< dhdGetComFreq: the SDK's refresh rate [kHz].
-  std::uint64_t cycles = 0;       ///< Haptic thread iterations.
-  std::uint64_t errors = 0;       ///< Negative returns.
-  std::uint64_t timeguard = 0;    ///< Warning 1.
-  std::uint64_t saturated = 0;    ///< Warning 2.
-  std::uint64_t stale_forces = 0; ///< Iterations that sent zero because the loop's force was stale.
-  bool realtime = false;          ///< The haptic thread got SCHED_FIFO (priority 75).
+  double com_freq_khz = 0;         ///< dhdGetComFreq: the SDK's refresh rate [kHz].
+  std::uint64_t cycles = 0;        ///< Haptic thread iterations.
+  std::uint64_t errors = 0;        ///< Negative returns.
+  std::uint64_t timeguard = 0;     ///< Warning 1.
+  std::uint64_t saturated = 0;     ///< Warning 2.
+  std::uint64_t stale_forces = 0;  ///< Iterations that sent zero because the loop's force was stale.
+  bool realtime = false;           ///< The haptic thread got SCHED_FIFO (priority 75).
 };
 
 class ForceDimensionMaster final : public devices::HapticDevice {

@@ -34,9 +34,10 @@ struct Record {
   std::int32_t counts[6] = {0, 0, 0, 0, 0, 0};  ///< Fx Fy Fz Tx Ty Tz
 };
 void encode(const Request& r, unsigned char (&out)[kRequestSize]) noexcept;
-bool decode(const unsigned char* bytes, std::size_t size, Request* out) noexcept;  ///< False unless 8 bytes with the header.
+bool decode(const unsigned char* bytes, std::size_t size,
+            Request* out) noexcept;  ///< False unless 8 bytes with the header.
 void encode(const Record& r, unsigned char (&out)[kRecordSize]) noexcept;
-bool decode(const unsigned char* bytes, std::size_t size, Record* out) noexcept;   ///< False unless 36 bytes.
+bool decode(const unsigned char* bytes, std::size_t size, Record* out) noexcept;  ///< False unless 36 bytes.
 }  // namespace rdt
 
 /// First-order low-pass, y += a (x - y) with a = T / (T + 1 / (2 pi f_c)).
@@ -48,11 +49,11 @@ struct LowPass {
 struct NetFtConfig {
   std::string host = "192.168.1.1";  ///< The sensor's IPv4 address.
   std::uint16_t port = rdt::kDefaultPort;
-  double counts_per_force = 1e6;     ///< From the sensor's calibration page (netftapi2.xml).
+  double counts_per_force = 1e6;  ///< From the sensor's calibration page (netftapi2.xml).
   double counts_per_torque = 1e6;
-  double sample_rate_hz = 1000.0;    ///< The RDT output rate configured on the sensor.
-  double cutoff_hz = 100.0;          ///< The paper's low-pass.
-  double timeout_s = 0.05;           ///< No record for this long: read() is invalid.
+  double sample_rate_hz = 1000.0;  ///< The RDT output rate configured on the sensor.
+  double cutoff_hz = 100.0;        ///< The paper's low-pass.
+  double timeout_s = 0.05;         ///< No record for this long: read() is invalid.
   /// Throws std::invalid_argument naming the field.
   void validate() const;
 };
@@ -67,9 +68,9 @@ struct Wrench {
 
 struct NetFtFigures {
   std::uint64_t records = 0;
-  std::uint64_t lost = 0;          ///< By rdt_sequence gaps.
-  std::uint64_t rejected = 0;      ///< Datagrams of the wrong size.
-  std::uint64_t bad_status = 0;    ///< Records with a non-zero status word.
+  std::uint64_t lost = 0;        ///< By rdt_sequence gaps.
+  std::uint64_t rejected = 0;    ///< Datagrams of the wrong size.
+  std::uint64_t bad_status = 0;  ///< Records with a non-zero status word.
 };
 
 class NetFtSensor {

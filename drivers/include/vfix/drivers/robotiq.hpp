@@ -26,9 +26,9 @@ constexpr int kDefaultSlaveId = 9;
 /// The three command registers for activation flag, go flag, position, speed, force (0..255).
 void encode_command(bool activate, bool go, int position, int speed, int force, std::uint16_t (&registers)[3]) noexcept;
 struct Status {
-  bool activated = false;     ///< gSTA == 3
-  bool activating = false;    ///< gSTA == 1
-  int object = 0;             ///< gOBJ
+  bool activated = false;   ///< gSTA == 3
+  bool activating = false;  ///< gSTA == 1
+  int object = 0;           ///< gOBJ
   int fault = 0;
   int position_request = 0, position = 0, current = 0;
 };
@@ -44,12 +44,12 @@ const char* to_string(ModbusTransport transport) noexcept;
 
 struct RobotiqConfig {
   ModbusTransport transport = ModbusTransport::kTcp;
-  std::string host = "192.168.1.11"; ///< Modbus TCP.
+  std::string host = "192.168.1.11";  ///< Modbus TCP.
   int port = 502;
   std::string device = "/dev/ttyUSB0";  ///< Modbus RTU: 115200 8N1, as Robotiq ship it.
   int baud = 115200;
   int slave_id = robotiq::kDefaultSlaveId;
-  double speed = 1.0, force = 0.5;   ///< 0..1 of the gripper's range.
+  double speed = 1.0, force = 0.5;  ///< 0..1 of the gripper's range.
   double poll_hz = 50.0;
   double activation_timeout_s = 5.0;
   /// Throws std::invalid_argument naming the field.
@@ -58,12 +58,12 @@ struct RobotiqConfig {
 
 struct GripperState {
   double stamp_s = 0;
-  double closure = 0;          ///< Measured finger position, 0 open .. 1 closed.
-  double requested = 0;        ///< The position request the gripper echoes.
-  bool object_detected = false;///< Stopped by contact while closing (gOBJ 2).
+  double closure = 0;            ///< Measured finger position, 0 open .. 1 closed.
+  double requested = 0;          ///< The position request the gripper echoes.
+  bool object_detected = false;  ///< Stopped by contact while closing (gOBJ 2).
   bool moving = false;
   int fault = 0;
-  bool valid = false;          ///< False once the gripper stopped answering (or reports a fault).
+  bool valid = false;  ///< False once the gripper stopped answering (or reports a fault).
 };
 
 struct RobotiqFigures {

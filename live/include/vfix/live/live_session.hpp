@@ -23,29 +23,29 @@
 namespace vfix::live {
 
 struct DeviceConfig {
-  std::string driver;                  ///< As listed above.
+  std::string driver;  ///< As listed above.
   std::string host, library, device, left_id, right_id, path;
   drivers::ModbusTransport transport = drivers::ModbusTransport::kTcp;
   drivers::CameraTrigger trigger = drivers::CameraTrigger::kHardware;
   drivers::PixelFormat pixel_format = drivers::PixelFormat::kMono8;
   int port = 0, baud = 115200, slave_id = 9, device_id = -1;
-  double cycle_s = 0.005;              ///< FRI: the KRL program's friOpen cycle.
+  double cycle_s = 0.005;  ///< FRI: the KRL program's friOpen cycle.
   double counts_per_force = 1e6, counts_per_torque = 1e6;
   double frame_rate_hz = 30, exposure_us = 0;
   int width = 0, height = 0;
 };
 
 struct LiveConfig {
-  std::string file;                    ///< Where it was read from (errors name it).
+  std::string file;  ///< Where it was read from (errors name it).
   std::string task_path, calibration_dir;
-  double duration_s = 0;               ///< 0: until Ctrl-C.
+  double duration_s = 0;                                            ///< 0: until Ctrl-C.
   Eigen::Isometry3d T_tool_camera = Eigen::Isometry3d::Identity();  ///< Hand-eye: left optical frame in the tool frame.
   Eigen::Matrix3d R_tool_sensor = Eigen::Matrix3d::Identity();      ///< Wrist sensor frame in the tool frame.
   double position_scale = 4.5;
   Eigen::Vector3d workspace_lo_base_m{0.2, -0.4, 0.0}, workspace_hi_base_m{0.8, 0.4, 0.5};
   double max_master_force_N = 12.0;
   double slave_timeout_s = 0.010;
-  double camera_timeout_s = 0.5;       ///< Perception: no pair for this long is an error.
+  double camera_timeout_s = 0.5;  ///< Perception: no pair for this long is an error.
   DeviceConfig arm, master, wrist, gripper, cameras;
 };
 
@@ -61,7 +61,7 @@ int probe_devices(const LiveConfig& config, std::ostream& out);
 
 struct LiveOptions {
   std::string out_dir;
-  double duration_s = -1;              ///< Overrides the file's when >= 0.
+  double duration_s = -1;  ///< Overrides the file's when >= 0.
   std::function<void(const std::string&)> progress;
 };
 

@@ -11,14 +11,14 @@
 namespace vfix::perception {
 
 struct CadMatchConfig {
-  double voxel_m = 0.003;            ///< Both clouds are voxelized at this size first.
-  double normal_radius_m = 0.0075;   ///< ~2.5 voxels
-  double feature_radius_m = 0.015;   ///< FPFH support, ~5 voxels
-  int ransac_iterations = 20000;     ///< SampleConsensusPrerejective
-  int correspondence_randomness = 5; ///< nearest features drawn from per sample
-  double similarity = 0.9;           ///< polygonal edge-length similarity of a hypothesis
-  double inlier_fraction = 0.25;     ///< of the model, for a global hypothesis to count
-  double icp_max_distance_m = 0.006; ///< ICP correspondences, ~2 voxels
+  double voxel_m = 0.003;             ///< Both clouds are voxelized at this size first.
+  double normal_radius_m = 0.0075;    ///< ~2.5 voxels
+  double feature_radius_m = 0.015;    ///< FPFH support, ~5 voxels
+  int ransac_iterations = 20000;      ///< SampleConsensusPrerejective
+  int correspondence_randomness = 5;  ///< nearest features drawn from per sample
+  double similarity = 0.9;            ///< polygonal edge-length similarity of a hypothesis
+  double inlier_fraction = 0.25;      ///< of the model, for a global hypothesis to count
+  double icp_max_distance_m = 0.006;  ///< ICP correspondences, ~2 voxels
   int icp_iterations = 50;
   /// With a guess: keep the guess's z axis and height, refine only x, y and the turn about z (an
   /// upright part on a table; a partial view would otherwise tilt a 6-DoF fit).
@@ -27,8 +27,8 @@ struct CadMatchConfig {
 
 struct CadMatch {
   Eigen::Isometry3d T_scene_model = Eigen::Isometry3d::Identity();
-  double rmse_m = 0;          ///< Of the model points within icp_max_distance of the scene.
-  double inlier_ratio = 0;    ///< Share of model points within 1.5 voxels of a scene point.
+  double rmse_m = 0;        ///< Of the model points within icp_max_distance of the scene.
+  double inlier_ratio = 0;  ///< Share of model points within 1.5 voxels of a scene point.
 };
 
 /// Points spread over a mesh's surface, about `spacing_m` apart (area-weighted sampling, seeded).

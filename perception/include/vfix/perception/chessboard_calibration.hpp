@@ -15,8 +15,8 @@ struct ChessboardPair {
 
 struct StereoCalibrationReport {
   StereoCalibration calibration;
-  double rms_px = 0;          ///< Reprojection RMS of cv::stereoCalibrate over both cameras.
-  double epipolar_px = 0;     ///< Average distance of each corner to its epipolar line.
+  double rms_px = 0;       ///< Reprojection RMS of cv::stereoCalibrate over both cameras.
+  double epipolar_px = 0;  ///< Average distance of each corner to its epipolar line.
   int pairs_used = 0;
   std::vector<std::string> rejected;  ///< Pairs where the board was not found, with the reason.
 };

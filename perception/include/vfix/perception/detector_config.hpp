@@ -32,8 +32,8 @@ struct DetectorConfig {
   std::string bolt_class = "bolt";
   double bolt_min_height_m = 0.025, bolt_max_height_m = 0.064;
   double bolt_min_head_m = 0.008, bolt_max_head_m = 0.025;  ///< Largest horizontal extent of the top.
-  double bolt_top_slab_m = 0.0012;  ///< Points this close to the top's height are the top face.
-  double bolt_shoulder_depth_m = 0.006;  ///< Down to this far below the top, no wider than a head.
+  double bolt_top_slab_m = 0.0012;                          ///< Points this close to the top's height are the top face.
+  double bolt_shoulder_depth_m = 0.006;                     ///< Down to this far below the top, no wider than a head.
   /// ...and at most this much wider than the top face: a hex head's flat top is nearly as wide as
   /// the head (across corners / across flats is 1.155, plus a chamfer; measured 1.00-1.12 on the
   /// rendered bolts), while a ball's cap widens about twice over the same depth (measured 1.6).
@@ -62,8 +62,8 @@ struct DetectorConfig {
   /// CAD models by class: parts of that class get a 6-DoF pose by registering the model (its
   /// frame: z up, standing on z = 0) to their points, ICP from an upright guess.
   struct CadModel {
-    std::string file;   ///< STL, PLY or OBJ; relative paths are relative to the task file
-    double scale = 1.0; ///< to metres, e.g. 0.001 for millimetres
+    std::string file;    ///< STL, PLY or OBJ; relative paths are relative to the task file
+    double scale = 1.0;  ///< to metres, e.g. 0.001 for millimetres
   };
   std::map<std::string, CadModel> cad_models;
 

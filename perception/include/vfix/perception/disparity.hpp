@@ -19,15 +19,16 @@ const char* to_string(StereoAlgorithm algorithm);
 /// closer than numDisparities to it still get a disparity.
 struct DisparityConfig {
   StereoAlgorithm algorithm = StereoAlgorithm::kSGBM3Way;
-  int min_disparity = 0;        ///< [px]
-  int num_disparities = 224;    ///< [px], a positive multiple of 16
-  int block_size = 5;           ///< odd; BM needs >= 5
-  int uniqueness_ratio = 15;    ///< [%]
-  int speckle_window = 200;     ///< [px]; 0 disables speckle filtering
-  int speckle_range = 1;        ///< [px]
-  int max_lr_difference = 1;    ///< left-right check [px]; < 0 disables it
+  int min_disparity = 0;      ///< [px]
+  int num_disparities = 224;  ///< [px], a positive multiple of 16
+  int block_size = 5;         ///< odd; BM needs >= 5
+  int uniqueness_ratio = 15;  ///< [%]
+  int speckle_window = 200;   ///< [px]; 0 disables speckle filtering
+  int speckle_range = 1;      ///< [px]
+  int max_lr_difference = 1;  ///< left-right check [px]; < 0 disables it
   int pre_filter_cap = 63;
-  bool pad_left_border = true;  ///< Match the leftmost columns too (from min_disparity on; left of it nothing can match).
+  bool pad_left_border =
+      true;  ///< Match the leftmost columns too (from min_disparity on; left of it nothing can match).
   /// Throws std::invalid_argument naming the field.
   void validate() const;
 };

@@ -19,13 +19,18 @@ struct ReportedPart {  ///< One row of parts.csv.
 struct ClassScores {
   int true_positives = 0, false_positives = 0, false_negatives = 0;
   double mean_error_m = 0, max_error_m = 0;
-  double recall() const { return true_positives + false_negatives ? double(true_positives) / (true_positives + false_negatives) : 1.0; }
-  double precision() const { return true_positives + false_positives ? double(true_positives) / (true_positives + false_positives) : 1.0; }
+  double recall() const {
+    return true_positives + false_negatives ? double(true_positives) / (true_positives + false_negatives) : 1.0;
+  }
+  double precision() const {
+    return true_positives + false_positives ? double(true_positives) / (true_positives + false_positives) : 1.0;
+  }
 };
 
 /// Per frame (stamp), reported parts are matched to ground truth of their class, nearest pairs
 /// first, within match_radius_m; classes of either side are scored.
 std::map<std::string, ClassScores> evaluate_parts(const std::vector<ReportedPart>& reported,
-                                                  const std::vector<GroundTruthPart>& truth, double match_radius_m = 0.010);
+                                                  const std::vector<GroundTruthPart>& truth,
+                                                  double match_radius_m = 0.010);
 
 }  // namespace vfix::perception

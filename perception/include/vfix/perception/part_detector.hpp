@@ -45,10 +45,10 @@ struct FrameResult {
   StageTimes times;
   bool table_found = false;
   Eigen::Vector4d table_plane_base = Eigen::Vector4d::Zero();  ///< n.x + d = 0, n up (towards the camera).
-  cv::Mat left_rect;                  ///< For overlays.
-  cv::Mat disparity;                  ///< CV_32F, full-resolution pixels, on the coarse grid; NaN where none.
-  cv::Vec2i disparity_band_px;        ///< Smallest disparity and count searched (full resolution).
-  cv::Mat height_cut_mask;            ///< CV_8U on the coarse grid, 255 where a point lies in the height band.
+  cv::Mat left_rect;                                           ///< For overlays.
+  cv::Mat disparity;            ///< CV_32F, full-resolution pixels, on the coarse grid; NaN where none.
+  cv::Vec2i disparity_band_px;  ///< Smallest disparity and count searched (full resolution).
+  cv::Mat height_cut_mask;      ///< CV_8U on the coarse grid, 255 where a point lies in the height band.
   std::vector<Eigen::Vector3f> cut_points_base;  ///< The height-cut cloud (for the occupancy octree).
 };
 
@@ -68,7 +68,8 @@ class PartDetector {
   /// T_base_camera: the left optical frame in the base frame; without it results are in the
   /// camera frame and the table's "up" is its normal towards the camera. After a frame with a
   /// table, the next frame searches only the disparities of the work volume above that table.
-  FrameResult detect(const cv::Mat& left_raw, const cv::Mat& right_raw, const std::optional<Eigen::Isometry3d>& T_base_camera);
+  FrameResult detect(const cv::Mat& left_raw, const cv::Mat& right_raw,
+                     const std::optional<Eigen::Isometry3d>& T_base_camera);
 
   /// The stages after the cloud alone (plane, height cut, clusters, bolts; no colour, no
   /// full-resolution refinement) on an organized cloud from elsewhere, e.g. a synthetic one.
@@ -83,7 +84,8 @@ class PartDetector {
   /// taken from T_base_camera: inside the left image (20 px from its edges) and the right one,
   /// within the depth range and clear of the self filter. A tracker counts a miss only for such parts (an
   /// eye-in-hand camera looks away, and its gripper hides what it grasps).
-  bool expects_to_see(const Eigen::Vector3d& p_base, const Eigen::Isometry3d& T_base_camera, double radius_m = 0.0) const;
+  bool expects_to_see(const Eigen::Vector3d& p_base, const Eigen::Isometry3d& T_base_camera,
+                      double radius_m = 0.0) const;
 
  private:
   struct Impl;

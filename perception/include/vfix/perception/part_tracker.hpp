@@ -14,12 +14,12 @@
 namespace vfix::perception {
 
 struct TrackerConfig {
-  double gate_m = 0.015;       ///< A detection farther than this from a track starts a new one.
-  double smoothing = 0.5;      ///< Weight of a new detection in the track's position (1: no smoothing).
-  double jump_m = 0.003;       ///< A detection this far from its track moves the track at once (the
-                               ///< part was moved): smoothing is for noise, not for motion.
-  int confirm_after = 2;       ///< Detections before a track is confirmed (becomes a fixture).
-  int drop_after_misses = 3;   ///< Frames without a detection before a track is dropped.
+  double gate_m = 0.015;      ///< A detection farther than this from a track starts a new one.
+  double smoothing = 0.5;     ///< Weight of a new detection in the track's position (1: no smoothing).
+  double jump_m = 0.003;      ///< A detection this far from its track moves the track at once (the
+                              ///< part was moved): smoothing is for noise, not for motion.
+  int confirm_after = 2;      ///< Detections before a track is confirmed (becomes a fixture).
+  int drop_after_misses = 3;  ///< Frames without a detection before a track is dropped.
 };
 
 struct Track {

@@ -14,11 +14,11 @@ namespace vfix::perception {
 struct CameraInfo {
   std::string camera_name;
   cv::Size image_size;
-  cv::Matx33d K;                          ///< Camera matrix of the raw image.
+  cv::Matx33d K;                               ///< Camera matrix of the raw image.
   std::string distortion_model = "plumb_bob";  ///< plumb_bob (5 coefficients) or rational_polynomial (8).
-  std::vector<double> D;                  ///< Distortion coefficients of the raw image.
-  cv::Matx33d R = cv::Matx33d::eye();     ///< Rectification rotation (raw optical frame -> rectified).
-  cv::Matx34d P;                          ///< Projection in the rectified frame; right: P(0,3) = Tx = -fx * B.
+  std::vector<double> D;                       ///< Distortion coefficients of the raw image.
+  cv::Matx33d R = cv::Matx33d::eye();          ///< Rectification rotation (raw optical frame -> rectified).
+  cv::Matx34d P;                               ///< Projection in the rectified frame; right: P(0,3) = Tx = -fx * B.
 };
 
 struct StereoCalibration {

@@ -14,8 +14,8 @@
 #include <string>
 
 #include "vfix/constraints/fixture_set.hpp"
-#include "vfix/core/snapshot_channel.hpp"
 #include "vfix/constraints/task_config.hpp"
+#include "vfix/core/snapshot_channel.hpp"
 #include "vfix/perception/detector_config.hpp"
 #include "vfix/perception/stereo_calibration.hpp"
 

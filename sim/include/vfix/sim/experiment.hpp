@@ -11,20 +11,20 @@
 namespace vfix::sim {
 
 struct ExperimentConfig {
-  unsigned seed = 1;                 ///< Scene, camera start, operator choice and noise.
-  bool lockstep = true;              ///< As fast as the machine allows; false: 1 kHz wall clock.
-  double delay_s = 0.0;              ///< Master-slave channel delay, each way.
-  double loss = 0.0;                 ///< Packet loss probability, each way.
-  bool fixtures = true;              ///< false: no guidance (perception is not run).
+  unsigned seed = 1;     ///< Scene, camera start, operator choice and noise.
+  bool lockstep = true;  ///< As fast as the machine allows; false: 1 kHz wall clock.
+  double delay_s = 0.0;  ///< Master-slave channel delay, each way.
+  double loss = 0.0;     ///< Packet loss probability, each way.
+  bool fixtures = true;  ///< false: no guidance (perception is not run).
   teleop::TransparencyConfig transparency;
   bool level_aware_transfer = false;  ///< The tanks' level-aware transfer protocol (see teleop::TankConfig).
-  double position_scale = 4.5;       ///< Tool motion per master motion (the layout within the Omega 7's reach).
+  double position_scale = 4.5;        ///< Tool motion per master motion (the layout within the Omega 7's reach).
   double max_duration_s = 40.0;
   double camera_hz = 30.0;
   double perception_latency_s = 0.03;  ///< Lockstep: a frame's fixtures are published this long after capture.
-  std::string task_path;             ///< Task file (fixtures: and perception: sections); required.
-  std::string operator_trajectory;   ///< CSV t,x,y,z,gripper; empty: the scripted pick-and-place operator.
-  std::string out_dir;               ///< log.csv, fixtures.csv, summary.json, plots/*.png, world/.
+  std::string task_path;               ///< Task file (fixtures: and perception: sections); required.
+  std::string operator_trajectory;     ///< CSV t,x,y,z,gripper; empty: the scripted pick-and-place operator.
+  std::string out_dir;                 ///< log.csv, fixtures.csv, summary.json, plots/*.png, world/.
   bool write_plots = true;
   /// Called about once per simulated second, lock-stepped only (in real time the loop does no I/O).
   std::function<void(const std::string&)> progress;
@@ -35,17 +35,17 @@ struct TrialSummary {
   unsigned seed = 0;
   bool fixtures = true;
   int target_bolt = -1;
-  bool success = false;                 ///< The target bolt ended inside the fixture's hole.
-  double grasp_time_s = -1;             ///< The gripper took the target bolt (world).
-  double holding_phase_at_s = -1;       ///< vfix switched to holding:<id> (-1: never).
+  bool success = false;            ///< The target bolt ended inside the fixture's hole.
+  double grasp_time_s = -1;        ///< The gripper took the target bolt (world).
+  double holding_phase_at_s = -1;  ///< vfix switched to holding:<id> (-1: never).
   int held_track_id = -1;
-  double place_time_s = -1;             ///< The gripper let the bolt go over the hole.
+  double place_time_s = -1;  ///< The gripper let the bolt go over the hole.
   double duration_s = 0;
-  double path_length_m = 0;             ///< Of the tool centre point.
-  double closest_other_bolt_m = 1e9;    ///< Tool centre to the top of any other bolt.
+  double path_length_m = 0;           ///< Of the tool centre point.
+  double closest_other_bolt_m = 1e9;  ///< Tool centre to the top of any other bolt.
   double max_F_vf_holding_N = 0, median_F_ext_holding_N = 0, vf_ext_ratio = 0;
-  bool roles_free_ok = false;           ///< At start every bolt attracts (the fixture does nothing).
-  bool roles_holding_ok = false;        ///< At grasp the other bolts repel and the fixture attracts.
+  bool roles_free_ok = false;     ///< At start every bolt attracts (the fixture does nothing).
+  bool roles_holding_ok = false;  ///< At grasp the other bolts repel and the fixture attracts.
   double tank_master_min_J = 0, tank_slave_min_J = 0, tank_min_allowed_J = 0;
   double initial_tanks_J = 0;           ///< Master + slave at start.
   double delivered_to_operator_J = 0;   ///< Sum of the positive F_cmd(k-1) . dx_m(k), from the log.

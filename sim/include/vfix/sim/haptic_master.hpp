@@ -20,18 +20,18 @@ struct MinimumJerkReach {
 };
 
 struct SimMasterConfig {
-  double handle_mass_kg = 0.22;          ///< Omega 7's apparent translational mass, about
-  double hand_stiffness_N_m = 300.0;     ///< The grip: hand to handle.
+  double handle_mass_kg = 0.22;       ///< Omega 7's apparent translational mass, about
+  double hand_stiffness_N_m = 300.0;  ///< The grip: hand to handle.
   double hand_damping_Ns_m = 6.0;
   /// The hand takes up a sustained load (a weight fed back) as a person does, over about
   /// stiffness / integral = 1 s: grip force += integral * integral of (aim - handle) dt.
   double hand_integral_N_per_m_s = 300.0;
-  double max_force_N = 12.0;             ///< Omega 7 continuous force.
-  double workspace_radius_m = 0.075;     ///< A stiff wall beyond it (the device's mechanical limits).
+  double max_force_N = 12.0;          ///< Omega 7 continuous force.
+  double workspace_radius_m = 0.075;  ///< A stiff wall beyond it (the device's mechanical limits).
   double wall_stiffness_N_m = 20000.0;
-  double tremor_amplitude_m = 0.0002;    ///< 8-12 Hz physiological tremor of the hand.
+  double tremor_amplitude_m = 0.0002;  ///< 8-12 Hz physiological tremor of the hand.
   double tremor_hz = 9.0;
-  double noise_m = 0.00005;              ///< White noise on the hand's aim.
+  double noise_m = 0.00005;  ///< White noise on the hand's aim.
   unsigned seed = 1;
 };
 

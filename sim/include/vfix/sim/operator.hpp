@@ -18,8 +18,8 @@ namespace vfix::sim {
 /// What the operator sees each millisecond.
 struct OperatorView {
   double t_s = 0;
-  Eigen::Vector3d p_tool_base = Eigen::Vector3d::Zero();   ///< The tool centre point.
-  int grasped_bolt = -1;                                   ///< What the gripper holds (seen).
+  Eigen::Vector3d p_tool_base = Eigen::Vector3d::Zero();           ///< The tool centre point.
+  int grasped_bolt = -1;                                           ///< What the gripper holds (seen).
   Eigen::Vector3d p_held_bolt_end_base = Eigen::Vector3d::Zero();  ///< The held bolt's lower end (valid while held).
 };
 
@@ -46,7 +46,7 @@ struct PickAndPlaceConfig {
   double grasp_tolerance_m = 0.0015;  ///< How close the eyes want the tool before closing.
   double place_tolerance_m = 0.0012;  ///< ...and above the hole before going down.
   double gross_tolerance_m = 0.004;
-  double correction_s = 0.3;          ///< Duration of a corrective reach.
+  double correction_s = 0.3;  ///< Duration of a corrective reach.
   /// Time to watch the tool settle after a reach before judging it (move and wait: under a
   /// delay, a person waits for the round trip).
   double settle_s = 0.1;
@@ -74,7 +74,7 @@ class PickAndPlaceOperator final : public Operator {
     double tolerance_m;
     double duration_s;
     const char* what;
-    bool aim_bolt = false;          ///< Steer the held bolt's lower end, not the tool, to the target.
+    bool aim_bolt = false;  ///< Steer the held bolt's lower end, not the tool, to the target.
   };
   Eigen::Vector3d error(const Step& s, const OperatorView& view) const;
   void begin_step(const OperatorView& view, sim::SimHapticMaster& master);

@@ -15,11 +15,11 @@
 #include <vector>
 
 #include "vfix/constraints/fixture_set.hpp"
+#include "vfix/constraints/task_config.hpp"
 #include "vfix/core/latest_value.hpp"
 #include "vfix/core/snapshot_channel.hpp"
-#include "vfix/constraints/task_config.hpp"
-#include "vfix/sim/world.hpp"
 #include "vfix/perception/detector_config.hpp"
+#include "vfix/sim/world.hpp"
 
 namespace vfix::sim {
 
@@ -68,8 +68,8 @@ class PerceptionWorker {
   constraints::TaskConfig task_;
   core::SnapshotChannel<constraints::FixtureSet>& out_;
   std::string fixtures_csv_path_;  // written by the worker thread's pipeline
-  std::string first_frame_png_;  // the left image of the first frame, for the record
-  Frame offered_;  // the loop side's frame, sized at construction
+  std::string first_frame_png_;    // the left image of the first frame, for the record
+  Frame offered_;                  // the loop side's frame, sized at construction
   std::unique_ptr<core::LatestValue<Frame>> mailbox_;
   std::atomic<double> processed_stamp_{-1.0};
   std::atomic<bool> running_{true}, failed_{false};

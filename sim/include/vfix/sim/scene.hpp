@@ -33,7 +33,8 @@ struct SimDistractor {
   enum class Shape { kBox, kCylinder, kSphere } shape = Shape::kBox;
   Eigen::Vector3d p_bottom_base = Eigen::Vector3d::Zero();
   double yaw_rad = 0;
-  Eigen::Vector3d size_m = Eigen::Vector3d::Constant(0.03);  ///< Box: full sizes; cylinder: (2r, 2r, h); sphere: (2r, ., .).
+  Eigen::Vector3d size_m =
+      Eigen::Vector3d::Constant(0.03);  ///< Box: full sizes; cylinder: (2r, 2r, h); sphere: (2r, ., .).
   Eigen::Vector4d rgba = Eigen::Vector4d(0.8, 0.2, 0.2, 1);
 };
 

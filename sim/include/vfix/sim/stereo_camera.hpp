@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "vfix/sim/scene.hpp"
 #include "vfix/perception/dataset.hpp"
 #include "vfix/perception/stereo_calibration.hpp"
+#include "vfix/sim/scene.hpp"
 
 namespace vfix::sim {
 

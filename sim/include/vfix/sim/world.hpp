@@ -22,21 +22,21 @@
 #include <string>
 #include <vector>
 
+#include "vfix/devices/slave_robot.hpp"
 #include "vfix/sim/scene.hpp"
 #include "vfix/sim/stereo_camera.hpp"
-#include "vfix/devices/slave_robot.hpp"
 
 namespace vfix::sim {
 
 struct SimWorldConfig {
   double timestep_s = 0.001;
-  double stiffness_N_m = 2500.0;         ///< Cartesian impedance, x y z (the paper's values).
-  double rot_stiffness_Nm_rad = 300.0;   ///< ...and about x y z.
+  double stiffness_N_m = 2500.0;        ///< Cartesian impedance, x y z (the paper's values).
+  double rot_stiffness_Nm_rad = 300.0;  ///< ...and about x y z.
   double damping_ratio = 0.7;
-  double arm_mass_kg = 3.0;              ///< The arm's apparent mass at the flange.
-  double gripper_mass_kg = 0.9;          ///< Below the sensor (Robotiq 2F-85: about 0.9 kg).
+  double arm_mass_kg = 3.0;      ///< The arm's apparent mass at the flange.
+  double gripper_mass_kg = 0.9;  ///< Below the sensor (Robotiq 2F-85: about 0.9 kg).
   double gripper_open_gap_m = 0.085;
-  double ft_cutoff_hz = 100.0;           ///< First-order low-pass of the wrist force (the paper's 100 Hz).
+  double ft_cutoff_hz = 100.0;  ///< First-order low-pass of the wrist force (the paper's 100 Hz).
   /// The left camera's optical frame in the tool frame (eye-in-hand, fixed on the flange): ahead
   /// of and above the fingers, looking forward and down at the table ahead of the tool.
   Eigen::Isometry3d T_tool_camera = default_hand_eye();

@@ -55,8 +55,8 @@ struct SlaveSideConfig {
     t.max_force_N = 200.0;  // the arm's, not the haptic device's
     return t;
   }();
-  double stiffness_N_m = 2500.0;   ///< The arm's Cartesian impedance (must match the controller's).
-  double damping_Ns_m = 138.0;     ///< 2 * 0.7 * sqrt(2500 N/m * 3.9 kg).
+  double stiffness_N_m = 2500.0;  ///< The arm's Cartesian impedance (must match the controller's).
+  double damping_Ns_m = 138.0;    ///< 2 * 0.7 * sqrt(2500 N/m * 3.9 kg).
   double dt_s = 0.001;
 };
 

@@ -10,11 +10,11 @@
 namespace vfix::teleop {
 
 struct TankConfig {
-  double initial_J = 1.5;    ///< Level at start.
-  double min_J = 0.05;       ///< H_min: forces are cut back so the level stays above it.
-  double desired_J = 1.5;    ///< H_desired: the transfer protocol shares what lies above it.
-  double max_J = 3.0;        ///< H_max: the tank-level controller dissipates what exceeds it.
-  double beta = 0.2;         ///< Share of the level above the transfer threshold sent per packet.
+  double initial_J = 1.5;  ///< Level at start.
+  double min_J = 0.05;     ///< H_min: forces are cut back so the level stays above it.
+  double desired_J = 1.5;  ///< H_desired: the transfer protocol shares what lies above it.
+  double max_J = 3.0;      ///< H_max: the tank-level controller dissipates what exceeds it.
+  double beta = 0.2;       ///< Share of the level above the transfer threshold sent per packet.
   /// The transfer protocol sends beta times the level above this; below H_desired, so that both
   /// sides keep sending and energy flows from the fuller tank to the emptier one.
   double transfer_threshold_J = 0.5;
@@ -23,7 +23,7 @@ struct TankConfig {
   /// Slower and one-way, so less energy is in flight or lost under delay and loss.
   bool level_aware_transfer = false;
   double level_aware_rate = 0.01;
-  double max_force_N = 12.0; ///< Absolute limit on the force to the device (Omega 7: 12 N).
+  double max_force_N = 12.0;  ///< Absolute limit on the force to the device (Omega 7: 12 N).
   /// The bound that makes H_min hold exactly: the device's velocity changes by at most this much
   /// acceleration from one cycle to the next, so its next displacement lies within
   /// max_acceleration * cycle^2 (0.1 mm at 1 kHz) of its last one. 100 m/s^2 is twice what the
@@ -31,7 +31,7 @@ struct TankConfig {
   /// does to the arm at 0.1 m/s of error; a larger bound costs transparency only within
   /// |F| max_acceleration cycle^2 of H_min. overdrawn_cycles() counts the cycles that broke it.
   double max_acceleration_m_s2 = 100.0;
-  double cycle_s = 0.001;    ///< The control period the tank is used at.
+  double cycle_s = 0.001;  ///< The control period the tank is used at.
   /// Throws std::invalid_argument naming the field unless 0 <= min < desired <= max, min <= initial
   /// <= max, min <= transfer_threshold <= max, 0 <= beta <= 1, max_force > 0, max_acceleration > 0
   /// and cycle > 0, all finite.
@@ -99,7 +99,7 @@ class EnergyTank {
   double level_;
   double delivered_ = 0, absorbed_ = 0, dissipated_ = 0;
   long limited_ = 0, overdrawn_ = 0;
-  double allowed_J_ = 0;   ///< The most the force applied last cycle was allowed to deliver.
+  double allowed_J_ = 0;  ///< The most the force applied last cycle was allowed to deliver.
   bool has_position_ = false;
   Eigen::Vector3d last_x_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d last_dx_ = Eigen::Vector3d::Zero();

@@ -12,13 +12,13 @@
 namespace vfix::teleop {
 
 struct LogFigures {
-  double delivered_J = 0;          ///< Sum of the positive per-cycle works.
-  double absorbed_J = 0;           ///< Minus the sum of the negative ones.
-  double max_net_J = 0;            ///< Largest running sum: passive if it never exceeds the initial tanks.
-  double max_F_vf_holding_N = 0;   ///< While the phase is holding.
+  double delivered_J = 0;         ///< Sum of the positive per-cycle works.
+  double absorbed_J = 0;          ///< Minus the sum of the negative ones.
+  double max_net_J = 0;           ///< Largest running sum: passive if it never exceeds the initial tanks.
+  double max_F_vf_holding_N = 0;  ///< While the phase is holding.
   double median_F_ext_holding_N = 0;
   double tank_master_min_J = 0, tank_slave_min_J = 0;  ///< Over the log (0 for an empty log).
-  double duration_s = 0;           ///< Time of the last record.
+  double duration_s = 0;                               ///< Time of the last record.
 };
 
 LogFigures log_figures(const std::vector<LogRecord>& records);

@@ -19,11 +19,11 @@ struct LogRecord {
   double t_s = 0;
   static constexpr int kFree = -1;
   int held_part = kFree;  ///< kFree: phase free; TaskState::kUnseenPart: holding:unseen; otherwise holding:<id>
-  double master_p_m[3] = {0, 0, 0};       ///< Handle position, master frame.
-  double master_v_m_s[3] = {0, 0, 0};     ///< Handle velocity, master frame.
-  double slave_p_base_m[3] = {0, 0, 0};   ///< Tool position, base frame.
+  double master_p_m[3] = {0, 0, 0};      ///< Handle position, master frame.
+  double master_v_m_s[3] = {0, 0, 0};    ///< Handle velocity, master frame.
+  double slave_p_base_m[3] = {0, 0, 0};  ///< Tool position, base frame.
   double F_vf_master_N[3] = {0, 0, 0}, F_fb_master_N[3] = {0, 0, 0}, F_cmd_master_N[3] = {0, 0, 0};
-  double F_ext_base_N[3] = {0, 0, 0};     ///< The wrist's (untared) force, base frame.
+  double F_ext_base_N[3] = {0, 0, 0};  ///< The wrist's (untared) force, base frame.
   double master_tank_J = 0, slave_tank_J = 0, gripper_closure = 0;
 };
 

@@ -13,7 +13,7 @@
 namespace vfix::teleop {
 
 struct MappingConfig {
-  double position_scale = 2.0;   ///< Tool displacement per master displacement.
+  double position_scale = 2.0;  ///< Tool displacement per master displacement.
   Eigen::Vector3d workspace_lo_base_m = Eigen::Vector3d(0.25, -0.35, -0.10);
   Eigen::Vector3d workspace_hi_base_m = Eigen::Vector3d(0.85, 0.35, 0.50);
 };
@@ -34,7 +34,9 @@ class MasterSlaveMapping {
 
   /// A base-frame force [N] felt at the master (the transpose of the motion map, without the
   /// position scale: forces are scaled by the bilateral scheme).
-  Eigen::Vector3d to_master(const Eigen::Vector3d& F_base_N) const noexcept { return R_base_master_.transpose() * F_base_N; }
+  Eigen::Vector3d to_master(const Eigen::Vector3d& F_base_N) const noexcept {
+    return R_base_master_.transpose() * F_base_N;
+  }
   /// A master-frame vector in the base frame (rotation only).
   Eigen::Vector3d to_base(const Eigen::Vector3d& v_master) const noexcept { return R_base_master_ * v_master; }
 

@@ -16,8 +16,8 @@
 #include <memory>
 
 #include "vfix/constraints/fixture_set.hpp"
-#include "vfix/core/snapshot_channel.hpp"
 #include "vfix/constraints/task_phase.hpp"
+#include "vfix/core/snapshot_channel.hpp"
 #include "vfix/devices/haptic_device.hpp"
 #include "vfix/devices/slave_robot.hpp"
 #include "vfix/teleop/bilateral_channel.hpp"
@@ -29,13 +29,13 @@ namespace vfix::teleop {
 struct SessionConfig {
   LoopConfig loop;
   TankConfig master_tank;
-  double slave_timeout_s = 0.008;   ///< Master force to zero when the slave's state is older (issue: within 10 ms).
-  double fixture_timeout_s = 0.1;   ///< No new FixtureSet for this long: guidance starts to fade...
-  double fixture_fade_s = 0.4;      ///< ...and is gone this much later (0.5 s in all).
+  double slave_timeout_s = 0.008;  ///< Master force to zero when the slave's state is older (issue: within 10 ms).
+  double fixture_timeout_s = 0.1;  ///< No new FixtureSet for this long: guidance starts to fade...
+  double fixture_fade_s = 0.4;     ///< ...and is gone this much later (0.5 s in all).
   double gripper_closed_above = 0.5;
-  double capture_radius_m = 0.02;   ///< Task phase (see constraints::TaskPhaseTracker).
+  double capture_radius_m = 0.02;  ///< Task phase (see constraints::TaskPhaseTracker).
   double blend_time_s = 0.2;
-  double force_ramp_s = 1.0;        ///< The master force is ramped in from zero over this time at start.
+  double force_ramp_s = 1.0;  ///< The master force is ramped in from zero over this time at start.
   /// A desired master force above this is a fault (a broken sensor reading, a bad gain), not a
   /// strong wish: zeroed and counted. Forces between the tank's max_force and this are saturated.
   double implausible_force_N = 100.0;
@@ -49,13 +49,13 @@ struct LoopState {
   bool slave_fresh = false;
   constraints::TaskState phase;
   Eigen::Vector3d F_vf_base_N = Eigen::Vector3d::Zero();  ///< Guidance at the slave tool, base frame.
-  double guidance_weight = 0;       ///< 1 with fresh fixtures, 0 after the fade (or before any).
+  double guidance_weight = 0;                             ///< 1 with fresh fixtures, 0 after the fade (or before any).
 };
 
 /// What the controller returns.
 struct LoopCommand {
   Eigen::Isometry3d T_base_tool_desired = Eigen::Isometry3d::Identity();
-  Eigen::Vector3d F_master_N = Eigen::Vector3d::Zero();   ///< Desired master force, before the passivity layer.
+  Eigen::Vector3d F_master_N = Eigen::Vector3d::Zero();  ///< Desired master force, before the passivity layer.
   /// A master force that only takes energy from the operator (a damper, -B v_m): applied in full
   /// besides F_master_N, and the energy it dissipates fills the master tank.
   Eigen::Vector3d F_master_damping_N = Eigen::Vector3d::Zero();
@@ -63,12 +63,12 @@ struct LoopCommand {
 
 struct SessionStats {
   LoopStats loop;
-  std::int64_t nonfinite_commands = 0;   ///< Cycles whose controller force was not finite (zeroed).
-  std::int64_t implausible_commands = 0; ///< Cycles whose controller force exceeded implausible_force (zeroed).
+  std::int64_t nonfinite_commands = 0;     ///< Cycles whose controller force was not finite (zeroed).
+  std::int64_t implausible_commands = 0;   ///< Cycles whose controller force exceeded implausible_force (zeroed).
   std::int64_t tank_overdrawn_cycles = 0;  ///< Master tank: cycles the handle broke the acceleration bound.
-  std::int64_t slave_stale_cycles = 0;   ///< Cycles with the master force held at zero.
+  std::int64_t slave_stale_cycles = 0;     ///< Cycles with the master force held at zero.
   double tank_min_J = 0;
-  double delivered_J = 0, absorbed_J = 0;   ///< Master port, from the tank's books.
+  double delivered_J = 0, absorbed_J = 0;  ///< Master port, from the tank's books.
 };
 
 class Session {

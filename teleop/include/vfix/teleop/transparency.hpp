@@ -27,8 +27,8 @@ const char* to_string(BilateralScheme scheme);
 
 struct TransparencyConfig {
   BilateralScheme scheme = BilateralScheme::kPositionForce;
-  double force_scale = 1.0;                 ///< Position-force: master force per wrist force.
-  double position_stiffness_N_m = 150.0;    ///< Position-position coupling at the master.
+  double force_scale = 1.0;               ///< Position-force: master force per wrist force.
+  double position_stiffness_N_m = 150.0;  ///< Position-position coupling at the master.
   double position_damping_Ns_m = 2.0;
   /// Both schemes: damping on the master handle (dissipative: its energy fills the master tank).
   /// It steadies the hand against the reflected inertia of the gripper.
@@ -38,8 +38,8 @@ struct TransparencyConfig {
 class TransparencyLayer {
  public:
   /// The slave keeps the orientation R_base_tool (the task is position-only).
-  TransparencyLayer(const TransparencyConfig& config, const MasterSlaveMapping& mapping, const Eigen::Matrix3d& R_base_tool,
-                    double position_scale);
+  TransparencyLayer(const TransparencyConfig& config, const MasterSlaveMapping& mapping,
+                    const Eigen::Matrix3d& R_base_tool, double position_scale);
 
   LoopCommand operator()(const LoopState& state, double dt_s) noexcept;
 

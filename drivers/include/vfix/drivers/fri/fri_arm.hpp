@@ -24,9 +24,9 @@
 #include <string>
 #include <thread>
 
-#include "vfix/drivers/fri/packets.hpp"
 #include "vfix/core/latest_value.hpp"
 #include "vfix/devices/slave_robot.hpp"
+#include "vfix/drivers/fri/packets.hpp"
 
 namespace vfix::drivers {
 
@@ -36,11 +36,11 @@ struct FriArmConfig {
   /// Cartesian impedance [x y z Rz Ry Rx]: N/m and Nm/rad; the paper's values.
   std::array<double, 6> cart_stiffness{2500, 2500, 2500, 300, 300, 300};
   std::array<double, 6> cart_damping{0.7, 0.7, 0.7, 0.7, 0.7, 0.7};  ///< Damping ratios.
-  double max_offset_m = 0.02;       ///< |commanded - measured| position bound [m].
-  double max_rotation_rad = 0.1;    ///< ... and rotation bound [rad] (30 Nm at 300 Nm/rad).
-  double command_timeout_s = 0.02;  ///< An older set-point is stale: hold.
-  double state_timeout_s = 0.05;    ///< No measurement for this long: read() is invalid.
-  bool request_command_mode = true; ///< KRL bool 1.
+  double max_offset_m = 0.02;                                        ///< |commanded - measured| position bound [m].
+  double max_rotation_rad = 0.1;     ///< ... and rotation bound [rad] (30 Nm at 300 Nm/rad).
+  double command_timeout_s = 0.02;   ///< An older set-point is stale: hold.
+  double state_timeout_s = 0.05;     ///< No measurement for this long: read() is invalid.
+  bool request_command_mode = true;  ///< KRL bool 1.
   /// Throws std::invalid_argument naming the field (stiffness within the LWR's 0..5000 N/m and
   /// 0..300 Nm/rad, damping 0..1, positive timeouts and offset).
   void validate() const;
@@ -51,7 +51,7 @@ struct FriArmConfig {
 struct FriLink {
   fri::Mode mode = fri::Mode::kOff;
   fri::Quality quality = fri::Quality::kUnacceptable;
-  double sample_time_s = 0;   ///< The KRC's cycle (desiredMsrSampleTime).
+  double sample_time_s = 0;  ///< The KRC's cycle (desiredMsrSampleTime).
   double answer_rate = 0, latency_s = 0, jitter_s = 0, miss_rate = 0;
   std::uint32_t miss_counter = 0;
   std::uint64_t received = 0;        ///< Measurement packets accepted.

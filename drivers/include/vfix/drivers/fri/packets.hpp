@@ -40,9 +40,9 @@ enum CommandFlag : std::uint32_t {
 };
 
 struct Header {
-  std::uint16_t send_seq;     ///< The sender's own counter, wrapping 65535 -> 0.
+  std::uint16_t send_seq;       ///< The sender's own counter, wrapping 65535 -> 0.
   std::uint16_t reflected_seq;  ///< In a command: the send_seq of the measurement it answers.
-  std::uint16_t packet_size;  ///< Bytes, header included.
+  std::uint16_t packet_size;    ///< Bytes, header included.
   std::uint16_t datagram_id;
 };
 
@@ -65,7 +65,7 @@ struct InterfaceState {
   float answer_rate;  ///< Share of measurement packets answered in time, 0..1.
   float latency_s;
   float jitter_s;
-  float miss_rate;    ///< Share of packets missed, 0..1.
+  float miss_rate;  ///< Share of packets missed, 0..1.
   std::uint32_t miss_counter;
 };
 
@@ -98,13 +98,13 @@ struct RobotData {
 struct RobotCommand {
   std::uint32_t cmd_flags;  ///< CommandFlag bits.
   float joint_pos[kJoints];
-  Frame cart_pos;                 ///< Desired TCP in the robot base frame.
+  Frame cart_pos;  ///< Desired TCP in the robot base frame.
   float add_joint_trq[kJoints];
-  float add_tcp_ft[6];            ///< [Fx Fy Fz Tz Ty Tx] in the task frame.
+  float add_tcp_ft[6];  ///< [Fx Fy Fz Tz Ty Tx] in the task frame.
   float joint_stiffness[kJoints];
   float joint_damping[kJoints];
-  float cart_stiffness[6];        ///< [x y z a(Rz) b(Ry) c(Rx)]: N/m and Nm/rad.
-  float cart_damping[6];          ///< Normalised damping ratios.
+  float cart_stiffness[6];  ///< [x y z a(Rz) b(Ry) c(Rx)]: N/m and Nm/rad.
+  float cart_damping[6];    ///< Normalised damping ratios.
 };
 
 struct MeasurementPacket {

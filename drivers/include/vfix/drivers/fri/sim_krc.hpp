@@ -31,17 +31,17 @@ struct SimKrcConfig {
   double cycle_s = 0.005;  ///< friOpen(ms): 1..20 ms; the paper ran 5 ms.
   std::uint16_t first_seq = 0;
   Eigen::Isometry3d T_base_tool_start = Eigen::Isometry3d::Identity();
-  double mass_kg = 3.0;    ///< The arm's apparent Cartesian mass at the TCP.
+  double mass_kg = 3.0;  ///< The arm's apparent Cartesian mass at the TCP.
   unsigned seed = 1;
 };
 
 struct SimKrcCounters {
-  std::uint64_t sent = 0;               ///< Measurement packets sent.
-  std::uint64_t dropped = 0;            ///< ... not sent, on demand.
-  std::uint64_t answered_in_time = 0;   ///< Answers that reflected the cycle's packet within the cycle.
-  std::uint64_t late_answers = 0;       ///< Answers to an earlier packet.
-  std::uint64_t bad_datagrams = 0;      ///< Wrong size or id.
-  std::uint64_t command_cycles = 0;     ///< Cycles in command mode.
+  std::uint64_t sent = 0;              ///< Measurement packets sent.
+  std::uint64_t dropped = 0;           ///< ... not sent, on demand.
+  std::uint64_t answered_in_time = 0;  ///< Answers that reflected the cycle's packet within the cycle.
+  std::uint64_t late_answers = 0;      ///< Answers to an earlier packet.
+  std::uint64_t bad_datagrams = 0;     ///< Wrong size or id.
+  std::uint64_t command_cycles = 0;    ///< Cycles in command mode.
   double latency_max_s = 0;
 };
 
