@@ -12,10 +12,11 @@ endif()
 # -O2, never -march=native: Eigen's alignment assumptions break when our flags differ from PCL's.
 set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
 
-set(VFIX_SANITIZE "" CACHE STRING "Sanitizer for a dedicated build tree: thread, address or empty")
+set(VFIX_SANITIZE "" CACHE STRING "Sanitizers for a dedicated build tree: thread, or address,undefined, or empty")
 if(VFIX_SANITIZE)
-  add_compile_options(-fsanitize=${VFIX_SANITIZE} -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=${VFIX_SANITIZE})
+  # Any finding fails the test: no recovery from undefined behaviour either.
+  add_compile_options(-fsanitize=${VFIX_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${VFIX_SANITIZE} -fno-sanitize-recover=all)
 endif()
 
 include(cmake/vfix.cmake)

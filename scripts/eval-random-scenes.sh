@@ -2,7 +2,7 @@
 # Robustness of the default task: renders random scenes (once; kept in WORK) and evaluates the
 # detector on each, one line per seed, then how many are perfect (recall and precision 1.0 for
 # every class). Usage: scripts/eval-random-scenes.sh [WORK_DIR] [SEED...]
-# Default: /tmp/vfix-random-scenes, the 36 seeds of README (1, 3-13, 22, 23, 25, 26, 30-49).
+# Default: /tmp/vfix-random-scenes, the 56 seeds of docs/perception.md (1, 3-13, 22, 23, 25, 26, 30-69).
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 vfix="${VFIX:-$here/build/tools/vfix}"
@@ -10,7 +10,7 @@ vfix="${VFIX:-$here/build/tools/vfix}"
 work="${1:-/tmp/vfix-random-scenes}"
 shift || true
 seeds=("$@")
-[ ${#seeds[@]} -gt 0 ] || seeds=(1 3 4 5 6 7 8 9 10 11 12 13 22 23 25 26 $(seq 30 49))
+[ ${#seeds[@]} -gt 0 ] || seeds=(1 3 4 5 6 7 8 9 10 11 12 13 22 23 25 26 $(seq 30 69))
 mkdir -p "$work"
 perfect=0
 for s in "${seeds[@]}"; do

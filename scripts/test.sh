@@ -1,18 +1,37 @@
 #!/usr/bin/env bash
-# The whole test suite: builds on first use; runs the lock-free hand-over, log-ring and device
-# driver tests (their I/O threads against the protocol peers) in a ThreadSanitizer build
-# (build-tsan/, those targets only), then every CTest test of the Release tree.
+# The whole test suite, building on first use (installing the dependencies):
+#  1. the format check (clang-format, the repository's .clang-format);
+#  2. the thread hand-off primitives, the log ring and the device drivers (their I/O threads
+#     against the protocol peers) under ThreadSanitizer (build-tsan/, those targets only);
+#  3. every `unit`-labelled test under AddressSanitizer + UndefinedBehaviorSanitizer, asserts on
+#     (no NDEBUG: Eigen's and vfix's own asserts run) (build-asan/);
+#  4. every CTest test of the Release tree (build/): `unit` and `e2e`.
+# A developer runs the fast ones alone with: ctest --test-dir build -L unit
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 "$root/scripts/build.sh"
 
+echo "== Format (clang-format)"
+"$root/scripts/format.sh" --check
+
+unit_targets=(test_core test_constraints test_perception test_pipeline test_cameras test_devices test_teleop test_log_ring
+              test_sim_devices test_sim)
+
 # Configured every time (a few seconds): a target added since the last run must exist.
-cmake -S "$root" -B "$root/build-tsan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVFIX_SANITIZE=thread >/dev/null
-cmake --build "$root/build-tsan" -j2 --target test_snapshot_channel test_log_ring test_devices
-echo "== ThreadSanitizer: hand-over, log ring and device drivers"
-TSAN_OPTIONS="halt_on_error=1" "$root/build-tsan/constraints/test_snapshot_channel" --gtest_brief=1
+cmake -S "$root" -B "$root/build-tsan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVFIX_SANITIZE=thread -DVFIX_WERROR=OFF >/dev/null
+cmake --build "$root/build-tsan" -j2 --target test_core test_log_ring test_devices
+echo "== ThreadSanitizer: hand-off primitives, log ring and device drivers"
+TSAN_OPTIONS="halt_on_error=1" "$root/build-tsan/core/test_core" --gtest_brief=1
 TSAN_OPTIONS="halt_on_error=1" "$root/build-tsan/teleop/test_log_ring" --gtest_brief=1
 TSAN_OPTIONS="halt_on_error=1" "$root/build-tsan/drivers/test_devices" --gtest_brief=1
+
+cmake -S "$root" -B "$root/build-asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
+  -DVFIX_SANITIZE=address,undefined -DVFIX_WERROR=OFF >/dev/null
+cmake --build "$root/build-asan" -j2 --target "${unit_targets[@]}"
+echo "== AddressSanitizer + UndefinedBehaviorSanitizer: unit tests"
+(cd "$root/build-asan" &&
+  ASAN_OPTIONS="detect_leaks=1:abort_on_error=0:halt_on_error=1" UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1" \
+  LSAN_OPTIONS="suppressions=$root/scripts/lsan.supp" ctest -L unit -j2 --output-on-failure)
 
 echo "== Release tree: all tests"
 cd "$root/build"

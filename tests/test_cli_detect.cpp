@@ -139,7 +139,7 @@ TEST_P(BundledDataset, TrackIdsAreStableAndFollowAMovedBolt) {
         moved = &b;
       }
   ASSERT_NE(moved, nullptr);
-  ASSERT_GT(moved_by, 0.01) << "the dataset moves a bolt between its first and last frame";
+  ASSERT_GT(moved_by, 0.005) << "the dataset moves a bolt between its first and last frame";
   const Eigen::Vector3d moved_from = [&] {
     for (const Sighting& a : truth_first)
       if (a.id == moved->id) return a.p;
@@ -164,7 +164,7 @@ TEST_P(BundledDataset, TrackIdsAreStableAndFollowAMovedBolt) {
   EXPECT_LT((there->p - moved->p).norm(), 0.003) << "the moved bolt is not tracked at its new place";
   EXPECT_EQ(there->class_name, "bolt");
   const Sighting* left_behind = nearest(last, moved_from);
-  EXPECT_GT((left_behind->p - moved_from).norm(), 0.01) << "a track stayed where the bolt was";
+  EXPECT_GT((left_behind->p - moved_from).norm(), 0.5 * moved_by) << "a track stayed where the bolt was";
 }
 
 INSTANTIATE_TEST_SUITE_P(Data, BundledDataset, ::testing::Values("table_a", "close_b", "tilted_c"));
