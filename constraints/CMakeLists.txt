@@ -23,7 +23,7 @@ add_library(vfix::constraints ALIAS vfix_constraints)
 target_include_directories(vfix_constraints PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(vfix_constraints
   PUBLIC Eigen3::Eigen vfix::constraints_types
-  PRIVATE octomap yaml-cpp)
+  PRIVATE vfix::core octomap yaml-cpp)
 # octomap's imported target carries no include directory of its own.
 target_include_directories(vfix_constraints SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 vfix_warnings(vfix_constraints)

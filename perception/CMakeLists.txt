@@ -16,7 +16,7 @@ add_library(vfix::perception ALIAS vfix_perception)
 target_include_directories(vfix_perception PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(vfix_perception
   PUBLIC opencv_core Eigen3::Eigen vfix::constraints_types
-  PRIVATE opencv_imgproc opencv_imgcodecs opencv_calib3d yaml-cpp
+  PRIVATE vfix::core opencv_imgproc opencv_imgcodecs opencv_calib3d yaml-cpp
           pcl_common pcl_filters pcl_search pcl_kdtree pcl_sample_consensus pcl_segmentation pcl_io pcl_io_ply
           pcl_features pcl_registration)
 target_include_directories(vfix_perception SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

@@ -8,12 +8,14 @@
 #include <iostream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
 #include <stdexcept>
 
 #include <octomap/OcTree.h>
 
 #include "commands.hpp"
 #include "vfix/constraints/occupancy.hpp"
+#include "vfix/core/write_file.hpp"
 #include "vfix/perception/dataset.hpp"
 #include "vfix/perception/evaluation.hpp"
 #include "vfix/perception/part_detector.hpp"
@@ -123,11 +125,12 @@ std::function<int()> add_detect_command(CLI::App& app) {
     }
     perception::PartDetector detector(ds.calibration, config);
     perception::PartTracker tracker;
-    std::ofstream parts((out / "parts.csv").string()), timing((out / "timing.csv").string());
+    // Written whole at the end (temporary name, then renamed): a failed run leaves no partial file.
+    std::ostringstream parts, timing;
     parts << "stamp,track_id,class,x,y,z\n";
     timing << "stamp,rectify_ms,disparity_ms,cloud_ms,plane_ms,colour_ms,cut_ms,clusters_ms,refine_ms,cad_ms,tracking_"
               "ms,total_ms\n";
-    std::ofstream poses((out / "poses.csv").string());
+    std::ostringstream poses;
     poses << "stamp,track_id,class,tx,ty,tz,qx,qy,qz,qw,rmse_mm,inlier_ratio\n";
     poses.precision(9);
     parts.precision(9);
@@ -137,10 +140,12 @@ std::function<int()> add_detect_command(CLI::App& app) {
     const auto start = std::chrono::steady_clock::now();
     for (std::size_t k = 0; k < ds.frames.size(); ++k) {
       const auto& frame = ds.frames[k];
-      const cv::Mat left = cv::imread(frame.left_path, cv::IMREAD_UNCHANGED),
-                    right = cv::imread(frame.right_path, cv::IMREAD_UNCHANGED);
-      if (left.empty()) throw std::runtime_error(frame.left_path + ": cannot read the image");
-      if (right.empty()) throw std::runtime_error(frame.right_path + ": cannot read the image");
+      const cv::Mat left = perception::read_image(frame.left_path, cv::IMREAD_UNCHANGED),
+                    right = perception::read_image(frame.right_path, cv::IMREAD_UNCHANGED);
+      if (left.channels() == 1 && !config.fixture_class.empty()) {
+        throw std::runtime_error(frame.left_path + ": a grey image: the colour-marked class '" + config.fixture_class +
+                                 "' needs colour images (perception.hue_min..hue_max)");
+      }
       perception::FrameResult r = detector.detect(left, right, frame.T_base_camera);
       const auto t0 = std::chrono::steady_clock::now();
       const std::vector<int> ids = tracker.update(r.detections);
@@ -190,8 +195,12 @@ std::function<int()> add_detect_command(CLI::App& app) {
       if (!o->no_images) {
         char name[32];
         std::snprintf(name, sizeof name, "%06zu.png", k);
-        cv::imwrite((out / "overlay" / name).string(), overlay(r, ids, ds.calibration, frame.T_base_camera));
-        cv::imwrite((out / "disparity" / name).string(), colour_disparity(r.disparity));
+        for (const auto& [file, image] :
+             {std::pair<fs::path, cv::Mat>{out / "overlay" / name,
+                                           overlay(r, ids, ds.calibration, frame.T_base_camera)},
+              std::pair<fs::path, cv::Mat>{out / "disparity" / name, colour_disparity(r.disparity)}}) {
+          if (!cv::imwrite(file.string(), image)) throw std::runtime_error(file.string() + ": cannot write");
+        }
       }
       if (static_cast<int>(k) == o->octree) {
         // The height-cut cloud, seen from the camera: rays clear free space (the constraints
@@ -220,6 +229,9 @@ std::function<int()> add_detect_command(CLI::App& app) {
                 << ds.frames.size() << std::flush;
     }
     std::cerr << '\n';
+    core::write_file_whole((out / "parts.csv").string(), parts.str());
+    core::write_file_whole((out / "poses.csv").string(), poses.str());
+    core::write_file_whole((out / "timing.csv").string(), timing.str());
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::printf("detect: %zu frames of %s\n", ds.frames.size(), o->dataset.c_str());
     for (const auto& [cls, n] : found)

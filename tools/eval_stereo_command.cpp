@@ -1,10 +1,12 @@
 // vfix eval-stereo: a matcher's accuracy on a rectified pair with ground-truth disparity.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 
 #include "commands.hpp"
+#include "vfix/perception/dataset.hpp"
 #include "vfix/perception/disparity.hpp"
 
 namespace vfix::tools {
@@ -25,7 +27,9 @@ std::function<int()> add_eval_stereo_command(CLI::App& app) {
   cmd->add_option("GT", o->ground_truth, "Ground-truth disparity of the left image (8/16-bit, 0 = unknown)")
       ->required()
       ->check(CLI::ExistingFile);
-  cmd->add_option("--gt-scale", o->gt_scale, "Ground-truth value per pixel of disparity")->capture_default_str();
+  auto* gt_scale = cmd->add_option("--gt-scale", o->gt_scale,
+                                   "Ground-truth value per pixel of disparity (16-bit ground truth: required)")
+                       ->capture_default_str();
   cmd->add_option("--algorithm", o->algorithm, "bm, sgbm, sgbm3way or hh")->capture_default_str();
   cmd->add_option("--num-disparities", o->config.num_disparities, "Disparity search range [px]")->capture_default_str();
   cmd->add_option("--min-disparity", o->config.min_disparity, "Smallest disparity [px]")->capture_default_str();
@@ -35,21 +39,46 @@ std::function<int()> add_eval_stereo_command(CLI::App& app) {
   cmd->add_option("--speckle-range", o->config.speckle_range, "Speckle range [px]")->capture_default_str();
   cmd->add_option("--lr-check", o->config.max_lr_difference, "Left-right check [px], < 0: off")->capture_default_str();
   cmd->add_flag("!--no-pad", o->config.pad_left_border, "Do not match the leftmost num-disparities columns");
-  return [o]() {
+  return [o, gt_scale]() {
     o->config.algorithm = perception::parse_stereo_algorithm(o->algorithm);
-    const cv::Mat left = cv::imread(o->left), right = cv::imread(o->right);
-    const cv::Mat gt = cv::imread(o->ground_truth, cv::IMREAD_UNCHANGED);
+    const cv::Mat left = perception::read_image(o->left, cv::IMREAD_COLOR),
+                  right = perception::read_image(o->right, cv::IMREAD_COLOR);
+    const cv::Mat gt = perception::read_image(o->ground_truth, cv::IMREAD_UNCHANGED);
     if (left.empty()) throw std::runtime_error(o->left + ": cannot read the image");
     if (right.empty()) throw std::runtime_error(o->right + ": cannot read the image");
     if (gt.empty()) throw std::runtime_error(o->ground_truth + ": cannot read the image");
     if (left.size() != gt.size() || right.size() != left.size()) {
       throw std::runtime_error("eval-stereo: LEFT, RIGHT and GT must have one size");
     }
+    if (!(std::isfinite(o->gt_scale) && o->gt_scale > 0))
+      throw std::runtime_error("eval-stereo: --gt-scale must be > 0");
+    if (gt.channels() != 1 || (gt.depth() != CV_8U && gt.depth() != CV_16U)) {
+      throw std::runtime_error(o->ground_truth + ": ground truth must be one channel of 8 or 16 bits");
+    }
+    if (gt.depth() == CV_16U && gt_scale->count() == 0) {
+      throw std::runtime_error(o->ground_truth +
+                               ": 16-bit ground truth: give --gt-scale (its value per pixel of disparity: 256 for "
+                               "KITTI, 64 for Middlebury 2014 PNGs, 1 for plain pixels)");
+    }
+    if (cv::countNonZero(gt) == 0) {
+      throw std::runtime_error(o->ground_truth + ": no pixel has a ground-truth disparity (all are 0, unknown)");
+    }
+    o->config.validate();
+    const int needed = o->config.min_disparity + o->config.num_disparities + o->config.block_size;
+    if (left.cols <= needed - (o->config.pad_left_border ? o->config.num_disparities : 0) ||
+        left.rows < o->config.block_size) {
+      throw std::runtime_error(
+          "eval-stereo: " + std::to_string(left.cols) + "x" + std::to_string(left.rows) +
+          " images are too small for min-disparity + num-disparities + block-size = " + std::to_string(needed) + " px");
+    }
     perception::DisparityMatcher matcher(o->config);
     const auto t0 = std::chrono::steady_clock::now();
     const cv::Mat disparity = matcher.compute(left, right);
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     const perception::DisparityScores s = perception::score_disparity(disparity, gt, o->gt_scale);
+    if (!(s.density_percent > 0)) {
+      throw std::runtime_error("eval-stereo: the matcher found no disparity at any ground-truth pixel (no score)");
+    }
     std::printf("bad1: %.2f\nbad2: %.2f\ndensity: %.2f\ntime_ms: %.0f\n", s.bad1_percent, s.bad2_percent,
                 s.density_percent, ms);
     return 0;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -19,11 +20,14 @@ using constraints::FixtureSet;
 using constraints::TaskConfig;
 using constraints::TaskState;
 
+// A map prints one character per cell: beyond this many a side it is no longer a picture.
+constexpr int kMaxMapCells = 401;
+
 struct ForceOptions {
   std::string parts_path;
   std::string task_path;
   std::vector<double> at;
-  int holding = -1;
+  std::optional<int> holding;  ///< Phase HOLDING(id) when given; FREE otherwise.
   bool map = false;
   double map_half_width_m = 0.08;
   double map_step_m = 0.005;
@@ -104,12 +108,30 @@ std::function<int()> add_force_command(CLI::App& app) {
   auto* at = cmd->add_option("--at", opt->at, "Tool centre X,Y,Z in the base frame [m]")->delimiter(',')->expected(3);
   cmd->add_option("--holding", opt->holding, "Track id of the held part (phase HOLDING); default: phase FREE");
   auto* map = cmd->add_flag("--map", opt->map, "Print a top-view force map of both phases instead of one force");
-  cmd->add_option("--map-half-width", opt->map_half_width_m, "Map half width [m]")->check(CLI::PositiveNumber);
-  cmd->add_option("--map-step", opt->map_step_m, "Map cell [m]")->check(CLI::PositiveNumber);
+  cmd->add_option("--map-half-width", opt->map_half_width_m, "Map half width [m]")->capture_default_str();
+  cmd->add_option("--map-step", opt->map_step_m, "Map cell [m]")->capture_default_str();
   at->excludes(map);
   return [opt, cmd]() {
     if (!opt->map && opt->at.size() != 3)
       throw std::runtime_error("force: give --at X,Y,Z or --map (see vfix force --help)");
+    if (opt->holding && *opt->holding < 0) {
+      throw std::runtime_error("force: --holding " + std::to_string(*opt->holding) +
+                               ": a track id is >= 0 (leave --holding out for phase FREE)");
+    }
+    if (opt->map) {
+      const ForceOptions& o = *opt;
+      if (!(std::isfinite(o.map_half_width_m) && o.map_half_width_m > 0 && o.map_half_width_m <= 10))
+        throw std::runtime_error("force: --map-half-width must be in (0, 10] m");
+      if (!(std::isfinite(o.map_step_m) && o.map_step_m > 0))
+        throw std::runtime_error("force: --map-step must be a positive number of metres");
+      const double cells = 2 * o.map_half_width_m / o.map_step_m + 1;
+      if (cells > kMaxMapCells) {
+        throw std::runtime_error("force: --map-half-width " + std::to_string(o.map_half_width_m) + " with --map-step " +
+                                 std::to_string(o.map_step_m) + " makes " + std::to_string(std::llround(cells)) +
+                                 " cells a side; at most " + std::to_string(kMaxMapCells) +
+                                 " (a larger --map-step or a smaller --map-half-width)");
+      }
+    }
     const TaskConfig task =
         opt->task_path.empty() ? TaskConfig::defaults() : constraints::load_task_config(opt->task_path);
     const constraints::PartSet parts = constraints::read_last_parts(opt->parts_path);
@@ -117,20 +139,20 @@ std::function<int()> add_force_command(CLI::App& app) {
     const auto set = builder.build(parts);
 
     TaskState state = TaskState::free();
-    if (opt->holding >= 0) {
+    if (opt->holding) {
       const bool known = std::any_of(set->fixtures().begin(), set->fixtures().end(),
-                                     [&](const auto& f) { return f.track_id == opt->holding; });
+                                     [&](const auto& f) { return f.track_id == *opt->holding; });
       if (!known) {
-        throw std::runtime_error("force: --holding " + std::to_string(opt->holding) +
+        throw std::runtime_error("force: --holding " + std::to_string(*opt->holding) +
                                  ": no part with that track id in " + opt->parts_path);
       }
-      state = TaskState::holding(opt->holding);
+      state = TaskState::holding(*opt->holding);
     }
     if (opt->map) {
       std::cout << "vfix force map: " << set->fixtures().size() << " parts from " << opt->parts_path << " (stamp "
                 << parts.stamp_s << " s)\n\n";
       print_map(*set, TaskState::free(), "Phase FREE: bolts attract", *opt);
-      const int held = opt->holding >= 0 ? opt->holding : [&] {
+      const int held = opt->holding ? *opt->holding : [&] {
         for (const auto& f : set->fixtures())
           if (f.graspable) return f.track_id;
         return -1;

@@ -5,12 +5,14 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "commands.hpp"
 #include "vfix/constraints/fixture_set.hpp"
+#include "vfix/core/write_file.hpp"
 #include "vfix/live/live_session.hpp"
 #include "vfix/sim/experiment.hpp"
 
@@ -80,8 +82,9 @@ int run_trials(const Options& o) {
   namespace fs = std::filesystem;
   fs::create_directories(o.out);
   const std::string table_path = (fs::path(o.out) / "trials.csv").string();
-  std::ofstream table(table_path);
-  if (!table) throw std::runtime_error(table_path + ": cannot write");
+  // Rewritten whole after every trial: a reader (or a crash) never sees half a row.
+  std::ostringstream table;
+  table.precision(9);
   table << "seed,fixtures,success,target_bolt,grasp_time_s,place_time_s,duration_s,path_length_m,closest_other_bolt_m,"
            "roles_free_ok,roles_holding_ok,max_F_vf_holding_N,median_F_ext_holding_N,vf_to_ext_ratio,tank_master_min_J,"
            "tank_slave_min_J,max_net_to_operator_J,initial_tanks_J,passive,overruns\n";
@@ -120,7 +123,7 @@ int run_trials(const Options& o) {
             << s.median_F_ext_holding_N << "," << s.vf_ext_ratio << "," << s.tank_master_min_J << ","
             << s.tank_slave_min_J << "," << s.max_net_to_operator_J << "," << s.initial_tanks_J << "," << s.passive
             << "," << s.overruns << "\n";
-      table.flush();
+      core::write_file_whole(table_path, table.str());
     }
   }
   for (const auto* t : {&with, &without}) {
@@ -152,8 +155,8 @@ std::function<int()> add_teleop_command(CLI::App& app) {
   cmd->add_flag("--sim", o->sim, "Simulated devices and world");
   cmd->add_option("--config", o->config, "live.yaml: the live session on devices (README: The live session)")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--duration", o->duration_s,
-                  "Live session: seconds to run (default: live.yaml's duration_s; 0 until Ctrl-C)");
+  auto* duration = cmd->add_option("--duration", o->duration_s,
+                                   "Live session: seconds to run (default: live.yaml's duration_s; 0 until Ctrl-C)");
   cmd->add_option("--scenario", o->scenario, "Scenario")
       ->capture_default_str()
       ->check(CLI::IsMember({"pick-and-place"}));
@@ -189,8 +192,12 @@ std::function<int()> add_teleop_command(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--no-plots", o->no_plots, "Skip the PNG plots");
   cmd->add_option("--out", o->out, "Output folder")->required();
-  return [o]() {
+  return [o, duration]() {
     if (!o->config.empty() && o->sim) throw std::runtime_error("teleop: --sim and --config exclude each other");
+    if (duration->count() > 0 && !(std::isfinite(o->duration_s) && o->duration_s >= 0)) {
+      throw std::runtime_error("teleop: --duration " + duration->as<std::string>() +
+                               ": must be a finite number of seconds >= 0 (0: until Ctrl-C)");
+    }
     if (!o->config.empty()) {
       const live::LiveConfig config = live::load_live_config(o->config);
       live::LiveOptions lo;

@@ -1,5 +1,8 @@
 #include "vfix/constraints/task_config.hpp"
 
+#include "vfix/constraints/task_file.hpp"
+#include "vfix/core/yaml_file.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -147,12 +150,7 @@ struct Reader {
 }  // namespace
 
 TaskConfig parse_task_config(const std::string& yaml_text, const std::string& source) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(source + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML (" + e.msg + ")");
-  }
+  const YAML::Node root = core::parse_yaml_strictly(yaml_text, source, task_file_sections());
   TaskConfig c = TaskConfig::defaults();
   if (!root || root.IsNull()) return c;
   const Reader r{source};

@@ -155,13 +155,18 @@ struct Side {
 
   // Pops one buffer within timeout into `pending`; broken ones are counted and recycled, and so
   // are frames that arrived before `not_before_s` (a trigger's stale predecessors).
-  void fill(double timeout_s, double not_before_s, devices::StereoSourceFigures* figures) {
+  void fill(double timeout_s, double not_before_s, devices::StereoSourceFigures* figures, std::uint64_t* stale) {
     if (pending) return;
     ArvBuffer* b = arv_stream_timeout_pop_buffer(stream, static_cast<guint64>(std::max(0.0, timeout_s) * 1e6));
     if (!b) return;
     const double t = 1e-9 * static_cast<double>(arv_buffer_get_system_timestamp(b));
     if (arv_buffer_get_status(b) != ARV_BUFFER_STATUS_SUCCESS || t < not_before_s) {
-      ++(t < not_before_s ? figures->unpaired : figures->failed);
+      if (t < not_before_s) {
+        ++figures->unpaired;
+        ++*stale;
+      } else {
+        ++figures->failed;
+      }
       arv_stream_push_buffer(stream, b);
       return;
     }
@@ -198,8 +203,8 @@ class AravisStereo final : public devices::StereoSource {
     }
     while (net::now_s() < deadline) {
       const double slice = std::min(0.005, deadline - net::now_s());
-      left_.fill(slice, not_before_s, &figures_);
-      right_.fill(left_.pending ? slice : 0.0, not_before_s, &figures_);
+      left_.fill(slice, not_before_s, &figures_, &figures_.stale_left);
+      right_.fill(left_.pending ? slice : 0.0, not_before_s, &figures_, &figures_.stale_right);
       if (!left_.pending || !right_.pending) continue;
       const double skew = left_.t_s - right_.t_s;
       // Triggered: the first frame of each camera after the trigger is the pair.

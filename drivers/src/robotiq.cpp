@@ -1,5 +1,6 @@
 #include "vfix/drivers/robotiq.hpp"
 
+#include <arpa/inet.h>
 #include <modbus.h>
 #include <netinet/in.h>
 #include <sys/select.h>
@@ -58,6 +59,9 @@ const char* to_string(ModbusTransport transport) noexcept { return transport == 
 void RobotiqConfig::validate() const {
   auto fail = [](const std::string& m) { throw std::invalid_argument("robotiq: " + m); };
   if (transport == ModbusTransport::kTcp && (port <= 0 || port > 65535)) fail("port must be in 1..65535");
+  in_addr parsed{};
+  if (transport == ModbusTransport::kTcp && inet_pton(AF_INET, host.c_str(), &parsed) != 1)
+    fail("host '" + host + "' is not an IPv4 address (libmodbus takes no host names)");
   if (transport == ModbusTransport::kRtu && (device.empty() || baud <= 0)) fail("rtu needs a device and a baud rate");
   if (slave_id < 1 || slave_id > 247) fail("slave_id must be in 1..247");
   if (!(speed >= 0 && speed <= 1 && force >= 0 && force <= 1)) fail("speed and force must be in [0, 1]");

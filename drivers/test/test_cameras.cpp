@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <vector>
 
 #include "vfix/drivers/aravis_stereo.hpp"
 #include "vfix/drivers/fake_gige_camera.hpp"
@@ -59,16 +60,27 @@ TEST(AravisStereo, ASoftwareTriggerPairsTheFirstFrameOfEachCameraAfterIt) {
   c.width = 640;
   c.height = 480;
   c.trigger = CameraTrigger::kSoftware;
-  c.frame_rate_hz = 20;
+  c.frame_rate_hz = 5;  // triggers 200 ms apart: a free-running camera sends several frames between them
   auto source = open_aravis_stereo(c);
   devices::StereoFrame f;
   int pairs = 0;
-  for (int i = 0; i < 30; ++i) pairs += source->next(f, 0.5) ? 1 : 0;
-  // Aravis's Fake_1 ignores the trigger and free-runs at 25 Hz: its frames from before a trigger
-  // are dropped as stale. (That the GigE fake honours the trigger was checked by hand, 5 frames
-  // for 5 triggers, not here: a devices::StereoSource does not expose one camera's frames.)
-  EXPECT_GE(pairs, 28) << source->describe();
-  EXPECT_GT(source->figures().unpaired, 0u);
+  std::vector<double> stamps;
+  for (int i = 0; i < 10; ++i) {
+    if (!source->next(f, 0.5)) continue;
+    ++pairs;
+    stamps.push_back(f.stamp_s);
+  }
+  const devices::StereoSourceFigures fig = source->figures();
+  std::printf("aravis, software trigger at 5 Hz: %d pairs of 10, stale frames left %llu, right %llu\n", pairs,
+              static_cast<unsigned long long>(fig.stale_left), static_cast<unsigned long long>(fig.stale_right));
+  EXPECT_GE(pairs, 9) << source->describe();
+  // The GigE fake (left) honours the trigger: one frame per trigger, none stale (the first trigger
+  // may find one frame from before acquisition settled). Aravis's Fake_1 (right) ignores triggers
+  // and free-runs at 25 Hz: about four frames between triggers arrive stale and are dropped.
+  EXPECT_LE(fig.stale_left, 1u);
+  EXPECT_GE(fig.stale_right, 2u * static_cast<unsigned>(pairs));
+  // Pairs come at the trigger's pace, not the cameras' own.
+  for (std::size_t i = 1; i < stamps.size(); ++i) EXPECT_NEAR(stamps[i] - stamps[i - 1], 0.2, 0.05) << "pair " << i;
 }
 
 TEST(AravisStereo, NamesACameraItCannotOpenAndRefusesBadSettings) {

@@ -88,6 +88,14 @@ struct Link {
   std::unique_ptr<SimKrc> krc;
 };
 
+// Under ThreadSanitizer (5-15 times slower, and no real-time priority for its own threads) the
+// answers' timeliness is not the real-time figure; the protocol's assertions hold either way.
+#if defined(__SANITIZE_THREAD__) || defined(__SANITIZE_ADDRESS__)
+constexpr double kInTimeShare = 0.80;
+#else
+constexpr double kInTimeShare = 0.97;
+#endif
+
 TEST(FriArm, AnswersEveryPacketInTimeReflectingTheSequenceAcrossItsWrap) {
   Link link(0.005, 65400);  // wraps after 136 packets
   sleep_s(1.2);
@@ -96,14 +104,16 @@ TEST(FriArm, AnswersEveryPacketInTimeReflectingTheSequenceAcrossItsWrap) {
   // Every packet is answered; on this loaded 2-core machine without real-time priority a few
   // answers can miss their 5 ms cycle, and then count as late.
   EXPECT_GE(c.answered_in_time + c.late_answers + 1, c.sent) << "the last one may still be in flight";
-  EXPECT_GE(static_cast<double>(c.answered_in_time), 0.97 * static_cast<double>(c.sent));
+  EXPECT_GE(static_cast<double>(c.answered_in_time), kInTimeShare * static_cast<double>(c.sent));
   EXPECT_EQ(c.bad_datagrams, 0u);
   const FriLink l = link.arm->link();
   EXPECT_EQ(l.sequence_gaps, 0u) << "received " << l.received << " of " << c.sent;
   EXPECT_EQ(l.rejected, 0u);
   EXPECT_NEAR(l.sample_time_s, 0.005, 1e-6);
-  EXPECT_GE(l.quality, fri::Quality::kOk);
-  EXPECT_GT(l.answer_rate, 0.95);
+  if (kInTimeShare > 0.9) {
+    EXPECT_GE(l.quality, fri::Quality::kOk) << "the KRC's quality follows its answer rate";
+  }
+  EXPECT_GT(l.answer_rate, kInTimeShare - 0.02);
   EXPECT_LT(l.latency_s, 0.005) << "the KRC's own latency figure";
   EXPECT_NEAR(link.krc->commanded_stiffness()[0], 2500.0, 1e-3);
   EXPECT_NEAR(link.krc->commanded_stiffness()[3], 300.0, 1e-3);

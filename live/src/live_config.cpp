@@ -1,4 +1,7 @@
+#include <arpa/inet.h>
+
 #include <yaml-cpp/yaml.h>
+#include "vfix/core/yaml_file.hpp"
 
 #include <Eigen/Geometry>
 #include <cmath>
@@ -127,6 +130,8 @@ struct Reader {
     }
     d.host = get<std::string>(n, "host", where, "");
     d.port = get<int>(n, "port", where, 0);
+    if (d.port < 0 || d.port > 65535)
+      fail(n["port"], where + ".port", "must be 1..65535 (or left out for the device's default)");
     d.library = n["library"] && get<std::string>(n, "library", where, "").find('/') != std::string::npos
                     ? path(n, "library", where, false)
                     : get<std::string>(n, "library", where, "libdhd.so");
@@ -153,6 +158,10 @@ struct Reader {
                                               : d.driver == "netft" || (d.driver == "robotiq" &&
                                                                         d.transport == drivers::ModbusTransport::kTcp);
     if (needs_host && d.host.empty()) fail(n, where + ".host", "missing (the device's IPv4 address)");
+    in_addr parsed{};
+    if (!d.host.empty() && inet_pton(AF_INET, d.host.c_str(), &parsed) != 1) {
+      fail(n["host"], where + ".host", "'" + d.host + "' is not an IPv4 address (e.g. 192.168.1.11)");
+    }
     if (d.driver == "aravis" && (d.left_id.empty() || d.right_id.empty()))
       fail(n, where, "aravis needs left_id and right_id");
     if (d.driver == "video" && (d.left_id.empty() || d.right_id.empty()))
@@ -166,12 +175,7 @@ struct Reader {
 
 LiveConfig load_live_config(const std::string& file) {
   if (!fs::exists(file)) throw std::runtime_error(file + ": no such file (the live session's configuration)");
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(file);
-  } catch (const YAML::ParserException& e) {
-    throw std::runtime_error(file + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML (" + e.msg + ")");
-  }
+  const YAML::Node root = core::parse_yaml_strictly(core::read_text_file(file), file, {});
   const Reader r{file};
   r.keys(root, "", {"task", "calibration", "duration_s", "frames", "limits", "devices"});
   LiveConfig c;

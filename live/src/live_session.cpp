@@ -300,6 +300,58 @@ int probe_devices(const LiveConfig& c, std::ostream& out) {
   return failed;
 }
 
+namespace {
+
+// Each device's own figures at the end of the session, for summary.json's "devices".
+nlohmann::ordered_json device_figures(const LiveConfig& c, const Devices& d) {
+  nlohmann::ordered_json j;
+  const drivers::FriLink l = d.arm->link();
+  j["arm"] = {{"driver", c.arm.driver},
+              {"mode", static_cast<int>(l.mode)},
+              {"quality", static_cast<int>(l.quality)},
+              {"answer_rate", l.answer_rate},
+              {"latency_s", l.latency_s},
+              {"jitter_s", l.jitter_s},
+              {"miss_rate", l.miss_rate},
+              {"received", l.received},
+              {"answered", l.answered},
+              {"sequence_gaps", l.sequence_gaps},
+              {"stale_commands", l.stale_commands}};
+  const drivers::ForceDimensionStats m = d.master->stats();
+  j["master"] = {{"driver", c.master.driver},
+                 {"cycles", m.cycles},
+                 {"errors", m.errors},
+                 {"stale_forces", m.stale_forces},
+                 {"com_freq_khz", m.com_freq_khz}};
+  const drivers::NetFtFigures w = d.wrist->figures();
+  j["wrist"] = {{"driver", c.wrist.driver}, {"records", w.records}, {"lost", w.lost}, {"bad_status", w.bad_status}};
+  const drivers::RobotiqFigures g = d.gripper->figures();
+  j["gripper"] = {{"driver", c.gripper.driver}, {"polls", g.polls}, {"errors", g.errors}, {"commands", g.commands}};
+  const devices::StereoSourceFigures cam = d.cameras->figures();
+  j["cameras"] = {{"driver", c.cameras.driver},
+                  {"pairs", cam.pairs},
+                  {"unpaired", cam.unpaired},
+                  {"failed", cam.failed},
+                  {"max_skew_s", cam.max_skew_s}};
+  return j;
+}
+
+// The loop's configuration of a live session: real time, the file's limits and the task's capture.
+teleop::SessionConfig live_session_config(const LiveConfig& c, const constraints::TaskConfig& task,
+                                          std::size_t recorded_cycles) {
+  teleop::SessionConfig session_config;
+  session_config.loop.lockstep = false;
+  session_config.loop.realtime_priority = true;
+  session_config.loop.recorded_cycles = recorded_cycles;
+  session_config.slave_timeout_s = c.slave_timeout_s;
+  session_config.capture_radius_m = task.capture_radius_m;
+  session_config.blend_time_s = task.blend_time_s;
+  session_config.master_tank.max_force_N = c.max_master_force_N;
+  return session_config;
+}
+
+}  // namespace
+
 int run_live_session(const LiveConfig& c, const LiveOptions& o) {
   if (o.out_dir.empty()) throw std::runtime_error("teleop: an output folder is required (--out)");
   fs::create_directories(o.out_dir);
@@ -363,15 +415,8 @@ int run_live_session(const LiveConfig& c, const LiveOptions& o) {
     }
   });
 
-  teleop::SessionConfig session_config;
-  session_config.loop.lockstep = false;
-  session_config.loop.realtime_priority = true;
   const std::size_t kept = static_cast<std::size_t>(std::min(duration > 0 ? duration : 600.0, 600.0) * 1000) + 100;
-  session_config.loop.recorded_cycles = kept;
-  session_config.slave_timeout_s = c.slave_timeout_s;
-  session_config.capture_radius_m = task.capture_radius_m;
-  session_config.blend_time_s = task.blend_time_s;
-  session_config.master_tank.max_force_N = c.max_master_force_N;
+  const teleop::SessionConfig session_config = live_session_config(c, task, kept);
   teleop::Session session(*d.master, channel, fixtures, session_config, &channel);
   teleop::TransparencyLayer transparency(teleop::TransparencyConfig{}, mapping, T_base_tool_start.linear(),
                                          c.position_scale);
@@ -423,7 +468,13 @@ int run_live_session(const LiveConfig& c, const LiveOptions& o) {
                     }
                     return duration <= 0 || t < duration;
                   });
-  logger.reset();
+  // The log's failure is reported after the devices are at zero force and the summary is written.
+  std::string log_error;
+  try {
+    logger->close();
+  } catch (const std::exception& e) {
+    log_error = e.what();
+  }
   perceiving = false;
   perception.join();
   d.master->command_force(Vector3d::Zero());
@@ -436,40 +487,13 @@ int run_live_session(const LiveConfig& c, const LiveOptions& o) {
   if (perception_failed) j["perception_error"] = perception_error;
   j["duration_s"] = figures.duration_s;
   j["perception_frames"] = frames.load();
-  teleop::add_session_figures(
-      j, teleop::SessionRecord{stats, figures, slave_side, channel, initial, session_config.master_tank.min_J});
-  const drivers::FriLink l = d.arm->link();
-  j["devices"]["arm"] = {{"driver", c.arm.driver},
-                         {"mode", static_cast<int>(l.mode)},
-                         {"quality", static_cast<int>(l.quality)},
-                         {"answer_rate", l.answer_rate},
-                         {"latency_s", l.latency_s},
-                         {"jitter_s", l.jitter_s},
-                         {"miss_rate", l.miss_rate},
-                         {"received", l.received},
-                         {"answered", l.answered},
-                         {"sequence_gaps", l.sequence_gaps},
-                         {"stale_commands", l.stale_commands}};
-  const drivers::ForceDimensionStats m = d.master->stats();
-  j["devices"]["master"] = {{"driver", c.master.driver},
-                            {"cycles", m.cycles},
-                            {"errors", m.errors},
-                            {"stale_forces", m.stale_forces},
-                            {"com_freq_khz", m.com_freq_khz}};
-  const drivers::NetFtFigures w = d.wrist->figures();
-  j["devices"]["wrist"] = {
-      {"driver", c.wrist.driver}, {"records", w.records}, {"lost", w.lost}, {"bad_status", w.bad_status}};
-  const drivers::RobotiqFigures g = d.gripper->figures();
-  j["devices"]["gripper"] = {
-      {"driver", c.gripper.driver}, {"polls", g.polls}, {"errors", g.errors}, {"commands", g.commands}};
-  const devices::StereoSourceFigures cam = d.cameras->figures();
-  j["devices"]["cameras"] = {{"driver", c.cameras.driver},
-                             {"pairs", cam.pairs},
-                             {"unpaired", cam.unpaired},
-                             {"failed", cam.failed},
-                             {"max_skew_s", cam.max_skew_s}};
+  teleop::add_session_figures(j, teleop::SessionRecord{stats, figures, slave_side, channel, initial,
+                                                       session_config.master_tank.min_J, logger.get()});
+  j["devices"] = device_figures(c, d);
+  if (!log_error.empty()) j["log_error"] = log_error;
   teleop::write_summary_json(j, (out / "summary.json").string());
   if (perception_failed) throw std::runtime_error("teleop: " + perception_error);
+  if (!log_error.empty()) throw std::runtime_error("teleop: " + log_error);
   report(std::string(stop_reason) + "; outputs in " + o.out_dir + " (log.csv, fixtures.csv, summary.json)");
   return stop_code;
 }

@@ -1,5 +1,7 @@
 #include "vfix/perception/chessboard_calibration.hpp"
 
+#include "vfix/perception/dataset.hpp"
+
 #include <filesystem>
 #include <fstream>
 #include <opencv2/calib3d.hpp>
@@ -35,7 +37,19 @@ std::vector<ChessboardPair> read_pairs_csv(const std::string& path) {
     if (comma == std::string::npos || line.find(',', comma + 1) != std::string::npos) {
       throw std::runtime_error(path + ":" + std::to_string(line_no) + ": expected two paths, left,right");
     }
-    pairs.push_back({resolve(line.substr(0, comma)), resolve(line.substr(comma + 1))});
+    ChessboardPair pair{resolve(line.substr(0, comma)), resolve(line.substr(comma + 1))};
+    const std::string at = path + ":" + std::to_string(line_no) + ": ";
+    if (std::filesystem::path(pair.left_path).lexically_normal() ==
+        std::filesystem::path(pair.right_path).lexically_normal())
+      throw std::runtime_error(at + "left and right name the same image " + pair.left_path);
+    for (std::size_t i = 0; i < pairs.size(); ++i) {
+      if (pairs[i].left_path == pair.left_path || pairs[i].right_path == pair.right_path ||
+          pairs[i].left_path == pair.right_path || pairs[i].right_path == pair.left_path) {
+        throw std::runtime_error(at + "repeats an image of pair " + std::to_string(i + 1) +
+                                 " (each view of the board once)");
+      }
+    }
+    pairs.push_back(std::move(pair));
   }
   if (pairs.empty()) throw std::runtime_error(path + ": no image pairs after the header");
   return pairs;
@@ -76,8 +90,8 @@ StereoCalibrationReport calibrate_stereo(const std::vector<ChessboardPair>& pair
   cv::Size size;
   const cv::TermCriteria subpix(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 0.01);
   for (const ChessboardPair& pair : pairs) {
-    cv::Mat images[2] = {cv::imread(pair.left_path, cv::IMREAD_GRAYSCALE),
-                         cv::imread(pair.right_path, cv::IMREAD_GRAYSCALE)};
+    cv::Mat images[2] = {read_image(pair.left_path, cv::IMREAD_GRAYSCALE),
+                         read_image(pair.right_path, cv::IMREAD_GRAYSCALE)};
     std::vector<cv::Point2f> corners[2];
     bool found = true;
     for (int s = 0; s < 2; ++s) {

@@ -4,7 +4,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -124,6 +127,8 @@ Dataset load_dataset(const std::string& dir) {
 
   const fs::path gt = root / "ground_truth.csv";
   if (fs::exists(gt)) {
+    std::set<long long> frame_stamps;
+    for (const DatasetFrame& frame : d.frames) frame_stamps.insert(stamp_key(frame.stamp_s));
     LineReader r(gt.string());
     std::string line;
     if (!r.next(&line) || split(line, ',') != std::vector<std::string>{"stamp", "id", "class", "x", "y", "z"}) {
@@ -134,6 +139,8 @@ Dataset load_dataset(const std::string& dir) {
       if (f.size() != 6) r.fail("expected 6 fields (stamp,id,class,x,y,z), got " + std::to_string(f.size()));
       GroundTruthPart p;
       p.stamp_s = r.number(f[0], "stamp");
+      if (!frame_stamps.count(stamp_key(p.stamp_s)))
+        r.fail("stamp " + f[0] + " is not a frame of frames.csv (ground truth is for the listed frames only)");
       p.id = static_cast<int>(r.number(f[1], "id"));
       if (f[2].empty()) r.fail("class: expected a class name");
       p.class_name = f[2];
@@ -167,6 +174,28 @@ void write_camera_poses(const std::string& path, const std::vector<DatasetFrame>
         << " " << q.w() << "\n";
   }
   if (!out) throw std::runtime_error(path + ": cannot write");
+}
+
+cv::Mat read_image(const std::string& path, int flags) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot read the image");
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto starts = [&](const char* magic, std::size_t n) {
+    return bytes.size() >= n && bytes.compare(0, n, magic, n) == 0;
+  };
+  if (starts("\xFF\xD8", 2)) {
+    // A JPEG ends with its EOI marker (FF D9), possibly followed by padding: libjpeg decodes a cut
+    // file as grey rows and only warns.
+    const std::size_t eoi = bytes.rfind("\xFF\xD9");
+    if (eoi == std::string::npos || bytes.find_first_not_of(std::string(1, '\0'), eoi + 2) != std::string::npos)
+      throw std::runtime_error(path + ": truncated JPEG (no end-of-image marker)");
+  } else if (starts("\x89PNG", 4)) {
+    if (bytes.find("IEND") == std::string::npos) throw std::runtime_error(path + ": truncated PNG (no IEND chunk)");
+  }
+  const std::vector<uchar> buffer(bytes.begin(), bytes.end());
+  cv::Mat image = cv::imdecode(buffer, flags);
+  if (image.empty()) throw std::runtime_error(path + ": cannot decode the image (not a JPEG, PNG or PNM?)");
+  return image;
 }
 
 void write_ground_truth(const std::string& path, const std::vector<GroundTruthPart>& parts) {

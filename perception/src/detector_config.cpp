@@ -1,5 +1,8 @@
 #include "vfix/perception/detector_config.hpp"
 
+#include "vfix/constraints/task_file.hpp"
+#include "vfix/core/yaml_file.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -61,12 +64,7 @@ struct Reader {
 }  // namespace
 
 DetectorConfig parse_detector_config(const std::string& yaml_text, const std::string& source) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(source + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML (" + e.msg + ")");
-  }
+  const YAML::Node root = core::parse_yaml_strictly(yaml_text, source, constraints::task_file_sections());
   DetectorConfig c;
   if (!root || root.IsNull() || !root["perception"]) return c;
   const YAML::Node p = root["perception"];

@@ -28,8 +28,14 @@ const char* to_string(StereoAlgorithm a) {
 
 void DisparityConfig::validate() const {
   auto fail = [](const std::string& m) { throw std::invalid_argument("disparity: " + m); };
-  if (num_disparities <= 0 || num_disparities % 16 != 0) fail("num_disparities must be a positive multiple of 16");
-  if (block_size < 1 || block_size % 2 == 0) fail("block_size must be odd and >= 1");
+  if (num_disparities <= 0 || num_disparities % 16 != 0 || num_disparities > kMaxDisparities) {
+    fail("num_disparities " + std::to_string(num_disparities) + " must be a positive multiple of 16, at most " +
+         std::to_string(kMaxDisparities) + " (OpenCV's 16-bit fixed-point disparity)");
+  }
+  if (block_size < 1 || block_size % 2 == 0 || block_size > 255) {
+    fail("block_size " + std::to_string(block_size) + " must be odd, 1..255");
+  }
+  if (min_disparity > kMaxDisparities) fail("min_disparity must be at most " + std::to_string(kMaxDisparities));
   if (algorithm == StereoAlgorithm::kBM && (block_size < 5 || block_size > 255))
     fail("block_size must be 5..255 for bm");
   if (min_disparity < 0) fail("min_disparity must be >= 0");
@@ -78,6 +84,16 @@ cv::Mat DisparityMatcher::compute(const cv::Mat& left_rect, const cv::Mat& right
   if (pad > 0) {
     cv::copyMakeBorder(left, left, 0, 0, pad, 0, cv::BORDER_REPLICATE);
     cv::copyMakeBorder(right, right, 0, 0, pad, 0, cv::BORDER_REPLICATE);
+  }
+  // MODE_HH keeps a cost volume of the whole image: refuse what would not fit in memory.
+  const double hh_bytes = config_.algorithm == StereoAlgorithm::kHH
+                              ? 2.0 * left.cols * left.rows * static_cast<double>(config_.num_disparities)
+                              : 0.0;
+  if (hh_bytes > kMaxCostVolumeBytes) {
+    throw std::invalid_argument("disparity: hh over " + std::to_string(config_.num_disparities) + " disparities on " +
+                                std::to_string(left.cols) + "x" + std::to_string(left.rows) + " needs " +
+                                std::to_string(static_cast<long long>(hh_bytes / 1e9)) +
+                                " GB; at most 4 GB (fewer disparities, or sgbm3way)");
   }
   // OpenCV 4.6's SGBM asserts in its buffer cleanup (and aborts the program from a destructor)
   // when no column is left to match: such an image has no disparity at all.

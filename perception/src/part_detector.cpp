@@ -107,6 +107,23 @@ struct PartDetector::Impl {
   void analyse(const Eigen::Isometry3d& T, bool have_pose, int k, const Images* images, Stopwatch& clock,
                FrameResult& out);
 
+  // A cluster that passed the coarse bolt test.
+  struct Candidate {
+    TopFace top;
+    std::vector<Vector3d> points;  // the cluster's (coarse) points, for CAD registration
+  };
+  // The stages of analyse(), in order.
+  std::optional<Eigen::Vector4d> fit_table(const Eigen::Isometry3d& T, bool have_pose, int k) const;
+  cv::Mat add_fixture(const ColourSearch& colour, const Eigen::Isometry3d& T, const TablePlane& table,
+                      FrameResult& out) const;
+  pcl::PointCloud<pcl::PointXYZ>::Ptr height_cut(const TablePlane& table, int k, const cv::Mat& fixture_mask,
+                                                 const cv::Mat& colour_half, FrameResult& out) const;
+  std::vector<Candidate> bolt_candidates(const pcl::PointCloud<pcl::PointXYZ>::Ptr& voxels, const TablePlane& table,
+                                         bool refines) const;
+  std::optional<Detection> measure_bolt(const Candidate& candidate, const Eigen::Isometry3d& T, const TablePlane& table,
+                                        const Images* images, int k, bool refines) const;
+  void register_bolts(const std::vector<Candidate>& bolts, const TablePlane& table, FrameResult& out) const;
+
   struct CadEntry {
     std::shared_ptr<const constraints::TriangleMesh> mesh;
     std::unique_ptr<CadMatcher> matcher;
@@ -141,8 +158,15 @@ struct PartDetector::Impl {
     const double fb = c.focal_px() * c.baseline_m();
     full_band = cfg.disparity;
     full_band.min_disparity = std::max(0, static_cast<int>(std::floor(fb / cfg.max_depth_m)));
-    full_band.num_disparities =
-        round_up_16(static_cast<int>(std::ceil(fb / cfg.min_depth_m)) - full_band.min_disparity);
+    const double needed = std::ceil(fb / cfg.min_depth_m) - full_band.min_disparity;
+    if (!(needed <= kMaxDisparities)) {
+      throw std::invalid_argument(
+          "perception.min_depth_m " + std::to_string(cfg.min_depth_m) + " m with this calibration (focal x baseline " +
+          std::to_string(fb) + " px m) needs " + std::to_string(static_cast<long long>(needed)) +
+          " disparities; at most " + std::to_string(kMaxDisparities) +
+          ": min_depth_m >= " + std::to_string(fb / (kMaxDisparities + full_band.min_disparity)) + " m");
+    }
+    full_band.num_disparities = round_up_16(static_cast<int>(needed));
   }
 
   double fb() const { return calib.focal_px() * calib.baseline_m(); }
@@ -472,74 +496,111 @@ FrameResult PartDetector::detect_in_cloud(const OrganizedCloud& input, const std
 
 void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int k, const Images* images,
                                  Stopwatch& clock, FrameResult& out) {
-  Impl& s = *this;
-  const auto& cloud = s.last_cloud;
-  auto full_pixel = [k](int i) { return full_resolution_pixel(k, i); };
   const bool refines = images != nullptr && k > 1;  // the coarse test may be looser: the fine one decides
-  const cv::Mat left_grey = images ? *images->left_grey : cv::Mat(),
-                right_grey = images ? *images->right_grey : cv::Mat();
-  // Table plane: RANSAC on a strided (every 8th full-resolution pixel), voxelized copy, normal
-  // oriented towards the camera; plenty for a plane that fills most of the view.
-  {
-    pcl::PointCloud<pcl::PointXYZ>::Ptr xyz(new pcl::PointCloud<pcl::PointXYZ>);
-    const std::uint32_t stride = static_cast<std::uint32_t>(std::max(1, 8 / k));
-    for (std::uint32_t r = 0; r < cloud.height; r += stride)
-      for (std::uint32_t c = 0; c < cloud.width; c += stride) {
-        const auto& p = cloud.points[r * cloud.width + c];
-        if (std::isfinite(p.x)) xyz->push_back(pcl::PointXYZ(p.x, p.y, p.z));
-      }
-    const pcl::PointCloud<pcl::PointXYZ>::Ptr sparse = voxelized(xyz, cfg.plane_voxel_m);
-    if (sparse->size() >= 50) {
-      pcl::SACSegmentation<pcl::PointXYZ> sac;
-      sac.setOptimizeCoefficients(true);
-      if (have_pose) {
-        sac.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);
-        sac.setAxis(Eigen::Vector3f::UnitZ());
-        sac.setEpsAngle(cfg.max_table_tilt_deg * M_PI / 180.0);
-      } else {
-        sac.setModelType(pcl::SACMODEL_PLANE);
-      }
-      sac.setMethodType(pcl::SAC_RANSAC);
-      sac.setDistanceThreshold(cfg.plane_threshold_m);
-      sac.setMaxIterations(300);
-      sac.setInputCloud(sparse);
-      pcl::PointIndices inliers;
-      pcl::ModelCoefficients coefficients;
-      sac.segment(inliers, coefficients);
-      if (coefficients.values.size() == 4 && inliers.indices.size() > sparse->size() / 5) {
-        Eigen::Vector4d plane(coefficients.values[0], coefficients.values[1], coefficients.values[2],
-                              coefficients.values[3]);
-        plane /= plane.head<3>().norm();
-        if (plane.head<3>().dot(T.translation()) + plane[3] < 0) plane = -plane;
-        out.table_plane_base = plane;
-        out.table_found = true;
-      }
-    }
+  if (const auto plane = fit_table(T, have_pose, k)) {
+    out.table_plane_base = *plane;
+    out.table_found = true;
   }
   out.times.plane_ms = clock.lap();
-  Impl::ColourSearch colour;
+  ColourSearch colour;
   if (images) {
     colour = images->colour->get();
     clock.lap();  // waiting for it is in neither stage (the frame's wall time has it)
   }
   if (!out.table_found) {
-    s.last_table.reset();
+    last_table.reset();
     return;
   }
-  s.last_table = out.table_plane_base;
+  last_table = out.table_plane_base;
   const TablePlane table(out.table_plane_base);
 
-  // The colour-marked fixture, first: its pixels are kept out of the clusters. Its footprint is
-  // where the blob's rays meet both the plane of its top and the table (see colour_blob.hpp).
-  cv::Mat fixture_mask;
-  const cv::Mat& colour_half = colour.colour_half;
-  if (colour.blob) {
-    cv::dilate(colour.blob->mask, fixture_mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(15, 15)));
-    if (auto det = s.fixture_from_blob(*colour.blob, fixture_mask, T, table)) out.detections.push_back(std::move(*det));
-  }
+  // The colour-marked fixture, first: its pixels are kept out of the clusters.
+  const cv::Mat fixture_mask = add_fixture(colour, T, table, out);
   out.times.colour_ms = colour.ms + clock.lap();
 
-  // Height cut.
+  const pcl::PointCloud<pcl::PointXYZ>::Ptr voxels = height_cut(table, k, fixture_mask, colour.colour_half, out);
+  out.times.cut_ms = clock.lap();
+
+  const std::vector<Candidate> bolts = bolt_candidates(voxels, table, refines);
+  out.times.clusters_ms = clock.lap();
+
+  // The candidates' regions are matched independently: both cores take a share.
+  std::vector<std::optional<Detection>> measured(bolts.size());
+  std::vector<std::exception_ptr> failures(bolts.size());
+  cv::parallel_for_(cv::Range(0, static_cast<int>(bolts.size())), [&](const cv::Range& range) {
+    for (int i = range.start; i < range.end; ++i) {
+      try {
+        measured[i] = measure_bolt(bolts[i], T, table, images, k, refines);
+      } catch (...) {
+        failures[i] = std::current_exception();
+      }
+    }
+  });
+  for (std::size_t i = 0; i < bolts.size(); ++i) {
+    if (failures[i]) std::rethrow_exception(failures[i]);
+    if (measured[i]) out.detections.push_back(std::move(*measured[i]));
+  }
+  out.times.refine_ms = clock.lap();
+
+  register_bolts(bolts, table, out);
+  out.times.cad_ms = clock.lap();
+}
+
+// Table plane: RANSAC on a strided (every 8th full-resolution pixel), voxelized copy, normal
+// oriented towards the camera; plenty for a plane that fills most of the view.
+std::optional<Eigen::Vector4d> PartDetector::Impl::fit_table(const Eigen::Isometry3d& T, bool have_pose, int k) const {
+  const auto& cloud = last_cloud;
+  pcl::PointCloud<pcl::PointXYZ>::Ptr xyz(new pcl::PointCloud<pcl::PointXYZ>);
+  const std::uint32_t stride = static_cast<std::uint32_t>(std::max(1, 8 / k));
+  for (std::uint32_t r = 0; r < cloud.height; r += stride)
+    for (std::uint32_t c = 0; c < cloud.width; c += stride) {
+      const auto& p = cloud.points[r * cloud.width + c];
+      if (std::isfinite(p.x)) xyz->push_back(pcl::PointXYZ(p.x, p.y, p.z));
+    }
+  const pcl::PointCloud<pcl::PointXYZ>::Ptr sparse = voxelized(xyz, cfg.plane_voxel_m);
+  if (sparse->size() < 50) return std::nullopt;
+  pcl::SACSegmentation<pcl::PointXYZ> sac;
+  sac.setOptimizeCoefficients(true);
+  if (have_pose) {
+    sac.setModelType(pcl::SACMODEL_PERPENDICULAR_PLANE);
+    sac.setAxis(Eigen::Vector3f::UnitZ());
+    sac.setEpsAngle(cfg.max_table_tilt_deg * M_PI / 180.0);
+  } else {
+    sac.setModelType(pcl::SACMODEL_PLANE);
+  }
+  sac.setMethodType(pcl::SAC_RANSAC);
+  sac.setDistanceThreshold(cfg.plane_threshold_m);
+  sac.setMaxIterations(300);
+  sac.setInputCloud(sparse);
+  pcl::PointIndices inliers;
+  pcl::ModelCoefficients coefficients;
+  sac.segment(inliers, coefficients);
+  if (coefficients.values.size() != 4 || inliers.indices.size() <= sparse->size() / 5) return std::nullopt;
+  Eigen::Vector4d plane(coefficients.values[0], coefficients.values[1], coefficients.values[2], coefficients.values[3]);
+  plane /= plane.head<3>().norm();
+  if (plane.head<3>().dot(T.translation()) + plane[3] < 0) plane = -plane;
+  return plane;
+}
+
+// The colour-marked fixture from the colour search's blob: its footprint is where the blob's rays
+// meet both the plane of its top and the table (see colour_blob.hpp). Returns the blob's mask,
+// grown, whose pixels the clusters leave out (empty without a blob).
+cv::Mat PartDetector::Impl::add_fixture(const ColourSearch& colour, const Eigen::Isometry3d& T, const TablePlane& table,
+                                        FrameResult& out) const {
+  cv::Mat fixture_mask;
+  if (!colour.blob) return fixture_mask;
+  cv::dilate(colour.blob->mask, fixture_mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(15, 15)));
+  if (auto det = fixture_from_blob(*colour.blob, fixture_mask, T, table)) out.detections.push_back(std::move(*det));
+  return fixture_mask;
+}
+
+// The points between cut_min and cut_max above the table: all of them into the frame's result
+// (mask and cut cloud, for the occupancy octree), and, voxelized, those not of the fixture's
+// colour (also of a fixture partly out of view, which has no blob) for the clusters.
+pcl::PointCloud<pcl::PointXYZ>::Ptr PartDetector::Impl::height_cut(const TablePlane& table, int k,
+                                                                   const cv::Mat& fixture_mask,
+                                                                   const cv::Mat& colour_half, FrameResult& out) const {
+  const auto& cloud = last_cloud;
   out.height_cut_mask = cv::Mat::zeros(static_cast<int>(cloud.height), static_cast<int>(cloud.width), CV_8U);
   pcl::PointCloud<pcl::PointXYZ>::Ptr cut(new pcl::PointCloud<pcl::PointXYZ>);
   for (std::uint32_t r = 0; r < cloud.height; ++r)
@@ -550,23 +611,20 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
       if (h < cfg.cut_min_m || h > cfg.cut_max_m) continue;
       out.height_cut_mask.at<uchar>(static_cast<int>(r), static_cast<int>(c)) = 255;
       out.cut_points_base.emplace_back(p.x, p.y, p.z);
-      const int u = static_cast<int>(full_pixel(static_cast<int>(c))),
-                v = static_cast<int>(full_pixel(static_cast<int>(r)));
+      const int u = static_cast<int>(full_resolution_pixel(k, static_cast<int>(c))),
+                v = static_cast<int>(full_resolution_pixel(k, static_cast<int>(r)));
       if (!fixture_mask.empty() && fixture_mask.at<uchar>(v, u)) continue;
-      // Any pixel of the fixture's colour, also of a fixture partly out of view (no blob then).
       if (!colour_half.empty() &&
           colour_half.at<uchar>(std::min(v / 2, colour_half.rows - 1), std::min(u / 2, colour_half.cols - 1)))
         continue;
       cut->push_back(pcl::PointXYZ(p.x, p.y, p.z));
     }
-  const pcl::PointCloud<pcl::PointXYZ>::Ptr voxels = voxelized(cut, cfg.voxel_m);
-  out.times.cut_ms = clock.lap();
+  return voxelized(cut, cfg.voxel_m);
+}
 
-  // Clusters, and which of them are bolts (on the coarse cloud).
-  struct Candidate {
-    TopFace top;
-    std::vector<Vector3d> points;  // the cluster's (coarse) points, for CAD registration
-  };
+// Clusters of the cut cloud, and which of them are bolts (on the coarse cloud).
+std::vector<PartDetector::Impl::Candidate> PartDetector::Impl::bolt_candidates(
+    const pcl::PointCloud<pcl::PointXYZ>::Ptr& voxels, const TablePlane& table, bool refines) const {
   std::vector<Candidate> candidates;
   if (voxels->size() >= static_cast<std::size_t>(cfg.min_cluster_points)) {
     pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
@@ -584,7 +642,7 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
       points.reserve(cluster.indices.size());
       for (int i : cluster.indices) points.push_back(voxels->points[i].getVector3fMap().cast<double>());
       const auto top = measure_top_face(points, table, cfg);
-      if (top && (refines ? has_bolt_size(*top, cfg, Impl::kCoarseSlack) : looks_like_bolt(*top, cfg))) {
+      if (top && (refines ? has_bolt_size(*top, cfg, kCoarseSlack) : looks_like_bolt(*top, cfg))) {
         candidates.push_back({*top, std::move(points)});
       }
     }
@@ -601,116 +659,103 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
     }
     if (!under_another) bolts.push_back(std::move(c));
   }
-  out.times.clusters_ms = clock.lap();
+  return bolts;
+}
 
-  // Each candidate's top again at full resolution, in a small region around its head with a band
-  // from the table to just above the head: the coarse grid finds, the fine one measures and
-  // applies the strict shape test.
+// A candidate's top again at full resolution, in a small region around its head with a band from
+// the table to just above the head: the coarse grid finds, the fine one measures and applies the
+// strict shape test.
+std::optional<Detection> PartDetector::Impl::measure_bolt(const Candidate& candidate, const Eigen::Isometry3d& T,
+                                                          const TablePlane& table, const Images* images, int k,
+                                                          bool refines) const {
   const Eigen::Isometry3d T_camera_base = T.inverse();
-  const double f = s.calib.focal_px(), cx = s.calib.left.P(0, 2), cy = s.calib.left.P(1, 2);
-  const auto cad = s.cad.find(cfg.bolt_class);
-  auto measure = [&](const Candidate& candidate) -> std::optional<Detection> {
-    const TopFace& coarse_top = candidate.top;
-    const Vector3d pc = T_camera_base * coarse_top.centre;
-    // The region reaches past the largest head the coarse test let through, so a wider top (a
-    // box's) is seen whole and fails the strict test.
-    const double gather_m = 0.5 * cfg.bolt_max_head_m * Impl::kCoarseSlack + 0.004;
-    const double half_px = f * gather_m / pc.z();
-    const cv::Point centre_px(static_cast<int>(f * pc.x() / pc.z() + cx), static_cast<int>(f * pc.y() / pc.z() + cy));
-    const cv::Rect roi = cv::Rect(centre_px.x - static_cast<int>(half_px), centre_px.y - static_cast<int>(half_px),
-                                  2 * static_cast<int>(half_px) + 1, 2 * static_cast<int>(half_px) + 1) &
-                         cv::Rect(0, 0, left_grey.cols, left_grey.rows);
-    Detection det;
-    det.class_name = cfg.bolt_class;
-    det.p_base = coarse_top.centre;
-    det.support = coarse_top.support;
-    det.image_box = roi;
-    // With images, the full-resolution measurement decides: a candidate it cannot measure at
-    // least as well as the coarse grid did is not taken on the coarse grid's word.
-    bool accepted = !refines && looks_like_bolt(coarse_top, cfg);
-    double top_extent_m = coarse_top.extent;
-    if (images && k > 1 && roi.area() > 0) {
-      const double z_top = pc.z(),
-                   z_table = z_top + coarse_top.height / std::max(0.3, std::abs(T.linear().col(2).dot(-table.n)));
-      const cv::Mat fine =
-          s.region_disparity(left_grey, right_grey, roi, static_cast<int>(s.fb() / z_table) - Impl::kBandMarginPx,
-                             static_cast<int>(s.fb() / z_top) + Impl::kBandMarginPx);
-      std::vector<Vector3d> near_top;
-      for (int y = 0; y < fine.rows; ++y)
-        for (int x = 0; x < fine.cols; ++x) {
-          const float d = fine.at<float>(y, x);
-          if (!(d > 0)) continue;
-          const Vector3d q = s.point(T, roi.x + x, roi.y + y, d);
-          if (std::abs(table.height(q) - coarse_top.height) <= cfg.bolt_shoulder_depth_m &&
-              (table.coords(q) - table.coords(coarse_top.centre)).norm() <= gather_m) {
-            near_top.push_back(q);
-          }
+  const double f = calib.focal_px(), cx = calib.left.P(0, 2), cy = calib.left.P(1, 2);
+  const cv::Mat left_grey = images ? *images->left_grey : cv::Mat(),
+                right_grey = images ? *images->right_grey : cv::Mat();
+  const TopFace& coarse_top = candidate.top;
+  const Vector3d pc = T_camera_base * coarse_top.centre;
+  // The region reaches past the largest head the coarse test let through, so a wider top (a
+  // box's) is seen whole and fails the strict test.
+  const double gather_m = 0.5 * cfg.bolt_max_head_m * kCoarseSlack + 0.004;
+  const double half_px = f * gather_m / pc.z();
+  const cv::Point centre_px(static_cast<int>(f * pc.x() / pc.z() + cx), static_cast<int>(f * pc.y() / pc.z() + cy));
+  const cv::Rect roi = cv::Rect(centre_px.x - static_cast<int>(half_px), centre_px.y - static_cast<int>(half_px),
+                                2 * static_cast<int>(half_px) + 1, 2 * static_cast<int>(half_px) + 1) &
+                       cv::Rect(0, 0, left_grey.cols, left_grey.rows);
+  Detection det;
+  det.class_name = cfg.bolt_class;
+  det.p_base = coarse_top.centre;
+  det.support = coarse_top.support;
+  det.image_box = roi;
+  // With images, the full-resolution measurement decides: a candidate it cannot measure at
+  // least as well as the coarse grid did is not taken on the coarse grid's word.
+  bool accepted = !refines && looks_like_bolt(coarse_top, cfg);
+  double top_extent_m = coarse_top.extent;
+  if (images && k > 1 && roi.area() > 0) {
+    const double z_top = pc.z(),
+                 z_table = z_top + coarse_top.height / std::max(0.3, std::abs(T.linear().col(2).dot(-table.n)));
+    const cv::Mat fine = region_disparity(left_grey, right_grey, roi, static_cast<int>(fb() / z_table) - kBandMarginPx,
+                                          static_cast<int>(fb() / z_top) + kBandMarginPx);
+    std::vector<Vector3d> near_top;
+    for (int y = 0; y < fine.rows; ++y)
+      for (int x = 0; x < fine.cols; ++x) {
+        const float d = fine.at<float>(y, x);
+        if (!(d > 0)) continue;
+        const Vector3d q = point(T, roi.x + x, roi.y + y, d);
+        if (std::abs(table.height(q) - coarse_top.height) <= cfg.bolt_shoulder_depth_m &&
+            (table.coords(q) - table.coords(coarse_top.centre)).norm() <= gather_m) {
+          near_top.push_back(q);
         }
-      const auto fine_top = measure_top_face(near_top, table, cfg);
-      if (fine_top && fine_top->support >= coarse_top.support) {
-        // One point per pixel here: a textured flat top is nearly full, while a textureless box
-        // whose few matches happen to make a head-sized top is mostly empty. A top with holes
-        // looks narrower than it is, so only a well-filled one is compared with its flanks (a
-        // ball's cap is dense: 1.0; a far M8 head matched at 0.47 measured 1.5 times narrower
-        // than its flanks).
-        constexpr double kTopWidthTrustedFill = 0.6;
-        const double top_px = f * fine_top->extent / (T_camera_base * fine_top->centre).z();
-        const double fill = fine_top->support / (0.25 * M_PI * top_px * top_px);
-        accepted = has_bolt_size(*fine_top, cfg) && fill >= cfg.bolt_min_top_fill &&
-                   (fill < kTopWidthTrustedFill || !widens_below_top(*fine_top, cfg));
-        det.p_base = fine_top->centre;
-        det.support = fine_top->support;
-        top_extent_m = fine_top->extent;
       }
-      // A head that either camera sees only in part is measured off-centre (the matches stop at
-      // the image's edge): the part is left to a later frame.
-      accepted = accepted && s.whole_in_both_images(T_camera_base * det.p_base, 0.5 * top_extent_m);
+    const auto fine_top = measure_top_face(near_top, table, cfg);
+    if (fine_top && fine_top->support >= coarse_top.support) {
+      // One point per pixel here: a textured flat top is nearly full, while a textureless box
+      // whose few matches happen to make a head-sized top is mostly empty. A top with holes
+      // looks narrower than it is, so only a well-filled one is compared with its flanks (a
+      // ball's cap is dense: 1.0; a far M8 head matched at 0.47 measured 1.5 times narrower
+      // than its flanks).
+      constexpr double kTopWidthTrustedFill = 0.6;
+      const double top_px = f * fine_top->extent / (T_camera_base * fine_top->centre).z();
+      const double fill = fine_top->support / (0.25 * M_PI * top_px * top_px);
+      accepted = has_bolt_size(*fine_top, cfg) && fill >= cfg.bolt_min_top_fill &&
+                 (fill < kTopWidthTrustedFill || !widens_below_top(*fine_top, cfg));
+      det.p_base = fine_top->centre;
+      det.support = fine_top->support;
+      top_extent_m = fine_top->extent;
     }
-    return accepted ? std::optional<Detection>(det) : std::nullopt;
-  };
-  // The candidates' regions are matched independently: both cores take a share.
-  std::vector<std::optional<Detection>> measured(bolts.size());
-  std::vector<std::exception_ptr> failures(bolts.size());
-  cv::parallel_for_(cv::Range(0, static_cast<int>(bolts.size())), [&](const cv::Range& range) {
-    for (int i = range.start; i < range.end; ++i) {
-      try {
-        measured[i] = measure(bolts[i]);
-      } catch (...) {
-        failures[i] = std::current_exception();
-      }
-    }
-  });
-  for (std::size_t i = 0; i < bolts.size(); ++i) {
-    if (failures[i]) std::rethrow_exception(failures[i]);
-    if (measured[i]) out.detections.push_back(std::move(*measured[i]));
+    // A head that either camera sees only in part is measured off-centre (the matches stop at
+    // the image's edge): the part is left to a later frame.
+    accepted = accepted && whole_in_both_images(T_camera_base * det.p_base, 0.5 * top_extent_m);
   }
-  out.times.refine_ms = clock.lap();
+  return accepted ? std::optional<Detection>(det) : std::nullopt;
+}
 
-  // CAD registration of the bolts, when the task gives a model: ICP from the model standing
-  // upright (its z along the table normal) with its top on the measured top.
-  if (cad != s.cad.end()) {
-    for (Detection& det : out.detections) {
-      if (det.class_name != cfg.bolt_class) continue;
-      const Candidate* source = nullptr;
-      for (const Candidate& c : bolts) {
-        if (!source || (c.top.centre - det.p_base).norm() < (source->top.centre - det.p_base).norm()) source = &c;
-      }
-      if (!source) continue;
-      Eigen::Isometry3d guess = Eigen::Isometry3d::Identity();
-      guess.linear() = Eigen::Quaterniond::FromTwoVectors(Vector3d::UnitZ(), table.n).toRotationMatrix();
-      guess.translation() = det.p_base - cad->second.height_m * table.n;
-      std::vector<Eigen::Vector3f> scene;
-      for (const Vector3d& q : source->points) scene.push_back(q.cast<float>());
-      if (const auto m = cad->second.matcher->match(scene, guess)) {
-        det.T_base_part = m->T_scene_model;
-        det.mesh = cad->second.mesh;
-        det.registered = true;
-        det.cad_rmse_m = m->rmse_m;
-        det.cad_inlier_ratio = m->inlier_ratio;
-      }
+// CAD registration of the bolts, when the task gives a model: ICP from the model standing upright
+// (its z along the table normal) with its top on the measured top.
+void PartDetector::Impl::register_bolts(const std::vector<Candidate>& bolts, const TablePlane& table,
+                                        FrameResult& out) const {
+  const auto model = cad.find(cfg.bolt_class);
+  if (model == cad.end()) return;
+  for (Detection& det : out.detections) {
+    if (det.class_name != cfg.bolt_class) continue;
+    const Candidate* source = nullptr;
+    for (const Candidate& c : bolts) {
+      if (!source || (c.top.centre - det.p_base).norm() < (source->top.centre - det.p_base).norm()) source = &c;
+    }
+    if (!source) continue;
+    Eigen::Isometry3d guess = Eigen::Isometry3d::Identity();
+    guess.linear() = Eigen::Quaterniond::FromTwoVectors(Vector3d::UnitZ(), table.n).toRotationMatrix();
+    guess.translation() = det.p_base - model->second.height_m * table.n;
+    std::vector<Eigen::Vector3f> scene;
+    for (const Vector3d& q : source->points) scene.push_back(q.cast<float>());
+    if (const auto m = model->second.matcher->match(scene, guess)) {
+      det.T_base_part = m->T_scene_model;
+      det.mesh = model->second.mesh;
+      det.registered = true;
+      det.cad_rmse_m = m->rmse_m;
+      det.cad_inlier_ratio = m->inlier_ratio;
     }
   }
-  out.times.cad_ms = clock.lap();
 }
 
 void PartDetector::save_last_cloud(const std::string& path) const {

@@ -1,12 +1,16 @@
 #include "vfix/perception/stereo_calibration.hpp"
 
+#include "vfix/core/yaml_file.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/core/persistence.hpp>
 #include <stdexcept>
+#include <tuple>
 
 namespace vfix::perception {
 namespace {
@@ -45,12 +49,10 @@ std::vector<double> read_matrix(const YAML::Node& root, const std::string& sourc
 
 CameraInfo read_camera_info(const std::string& path) {
   if (!std::filesystem::exists(path)) throw std::runtime_error(path + ": no such calibration file");
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(path + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML (" + e.msg + ")");
-  }
+  const YAML::Node root = core::parse_yaml_strictly(
+      core::read_text_file(path), path,
+      {"image_width", "image_height", "camera_name", "camera_matrix", "distortion_model", "distortion_coefficients",
+       "rectification_matrix", "projection_matrix", "binning_x", "binning_y", "roi"});
   if (!root.IsMap()) fail(path, "(top level)", "expected a camera_info mapping");
   CameraInfo c;
   try {
@@ -140,6 +142,44 @@ void StereoCalibration::validate(const std::string& source) const {
   if (left.image_size != right.image_size) {
     throw std::invalid_argument(source + ": left and right image sizes differ");
   }
+  if (left.image_size.width < 8 || left.image_size.height < 8) {
+    throw std::invalid_argument(source + ": image size " + std::to_string(left.image_size.width) + "x" +
+                                std::to_string(left.image_size.height) + " is not a camera's");
+  }
+  for (const CameraInfo* c : {&left, &right}) {
+    const std::string which = c == &left ? "left" : "right";
+    auto finite = [](const auto& m) {
+      for (int i = 0; i < m.rows * m.cols; ++i)
+        if (!std::isfinite(m.val[i])) return false;
+      return true;
+    };
+    if (!finite(c->K) || !finite(c->R) || !finite(c->P))
+      throw std::invalid_argument(source + ": " + which + " camera_matrix, rectification or projection is not finite");
+    for (std::size_t i = 0; i < c->D.size(); ++i) {
+      if (!(std::abs(c->D[i]) < kMaxDistortionCoefficient)) {
+        char value[32];
+        std::snprintf(value, sizeof value, "%g", c->D[i]);
+        throw std::invalid_argument(source + ": " + which + " distortion_coefficients[" + std::to_string(i) +
+                                    "] = " + value + " is not a lens's (|D| < " +
+                                    std::to_string(static_cast<int>(kMaxDistortionCoefficient)) + ")");
+      }
+    }
+    const double w = c->image_size.width, h = c->image_size.height;
+    for (const auto& [cx, cy, what] :
+         {std::tuple<double, double, const char*>{c->K(0, 2), c->K(1, 2), "camera_matrix"},
+          std::tuple<double, double, const char*>{c->P(0, 2), c->P(1, 2), "projection_matrix"}}) {
+      if (!(cx >= 0 && cx < w && cy >= 0 && cy < h)) {
+        throw std::invalid_argument(source + ": " + which + " " + what + " principal point (" + std::to_string(cx) +
+                                    ", " + std::to_string(cy) + ") lies outside the " +
+                                    std::to_string(c->image_size.width) + "x" + std::to_string(c->image_size.height) +
+                                    " image");
+      }
+    }
+    const cv::Matx33d RtR = c->R.t() * c->R;
+    if (cv::norm(RtR - cv::Matx33d::eye()) > 1e-4 || cv::determinant(c->R) < 0) {
+      throw std::invalid_argument(source + ": " + which + " rectification_matrix is not a rotation");
+    }
+  }
   for (const CameraInfo* c : {&left, &right}) {
     const std::string which = c == &left ? "left" : "right";
     if (!(c->K(0, 0) > 0 && c->K(1, 1) > 0 && c->P(0, 0) > 0 && c->P(1, 1) > 0)) {
@@ -152,7 +192,12 @@ void StereoCalibration::validate(const std::string& source) const {
   }
   if (!(baseline_m() > 0.0)) {
     throw std::invalid_argument(source + ": right projection_matrix Tx must be negative (Tx = -fx * baseline), got " +
-                                std::to_string(right.P(0, 3)));
+                                std::to_string(right.P(0, 3)) + " (are left and right swapped?)");
+  }
+  if (!(baseline_m() >= kMinBaselineM && baseline_m() <= kMaxBaselineM)) {
+    throw std::invalid_argument(source + ": baseline " + std::to_string(baseline_m()) + " m is not a stereo rig's (" +
+                                std::to_string(kMinBaselineM) + ".." + std::to_string(kMaxBaselineM) +
+                                " m; the same camera twice?)");
   }
 }
 

@@ -26,8 +26,8 @@ class DatasetStereo final : public devices::StereoSource {
           std::chrono::steady_clock::time_point(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
               std::chrono::duration<double>(start_s_ + f.stamp_s))));
     }
-    out.left = cv::imread(f.left_path, cv::IMREAD_COLOR);
-    out.right = cv::imread(f.right_path, cv::IMREAD_COLOR);
+    out.left = perception::read_image(f.left_path, cv::IMREAD_COLOR);
+    out.right = perception::read_image(f.right_path, cv::IMREAD_COLOR);
     if (out.left.empty() || out.right.empty())
       throw std::runtime_error("dataset: cannot read " + (out.left.empty() ? f.left_path : f.right_path));
     out.stamp_s = f.stamp_s;

@@ -51,14 +51,143 @@ void set_self_filter(const sim::SimWorldConfig& w, const sim::StereoRigSpec& rig
   d->self_filter_max_camera_m = mx;
 }
 
-}  // namespace
-
-TrialSummary run_trial(const ExperimentConfig& c) {
+void check(const ExperimentConfig& c) {
   if (c.out_dir.empty()) throw std::runtime_error("teleop: an output folder is required");
   if (c.task_path.empty()) throw std::runtime_error("teleop: a task file is required");
   if (!(c.delay_s >= 0) || !(c.loss >= 0 && c.loss < 1) || !(c.camera_hz > 0) || !(c.max_duration_s > 0)) {
     throw std::runtime_error("teleop: need delay >= 0, 0 <= loss < 1, camera rate > 0 and a positive duration");
   }
+}
+
+// Ground truth, for evaluation only: nothing in the loop reads it.
+void write_ground_truth(const sim::SimScene& scene, const fs::path& file) {
+  std::ofstream truth(file);
+  truth << "id,class,x,y,z\n";
+  for (const sim::SimBolt& b : scene.bolts) {
+    const Vector3d p = b.top_centre_base();
+    truth << b.id << ",bolt," << p.x() << "," << p.y() << "," << p.z() << "\n";
+  }
+  const Vector3d f = scene.fixture.top_centre_base();
+  truth << scene.fixture.id << ",fixture," << f.x() << "," << f.y() << "," << f.z() << "\n";
+  if (!truth.flush()) throw std::runtime_error(file.string() + ": cannot write");
+}
+
+// The scripted pick-and-place operator, or a recorded trajectory when the configuration names one.
+std::unique_ptr<Operator> make_operator(const ExperimentConfig& c, const sim::SimScene& scene,
+                                        const teleop::MasterSlaveMapping& mapping, int* target_bolt) {
+  *target_bolt = -1;
+  if (!c.operator_trajectory.empty()) return std::make_unique<TrajectoryOperator>(c.operator_trajectory);
+  PickAndPlaceConfig pc;
+  pc.seed = c.seed;
+  pc.settle_s = 0.1 + 2 * c.delay_s;  // the operator knows the round trip and waits it out
+  auto scripted = std::make_unique<PickAndPlaceOperator>(scene, mapping, c.position_scale, pc);
+  *target_bolt = scripted->target_bolt_id();
+  return scripted;
+}
+
+// The roles the task gives: free, every bolt attracts and the fixture does nothing; holding, the
+// held bolt does nothing, the other bolts repel and the fixture attracts.
+bool roles_right(const constraints::FixtureSet* f, const constraints::TaskState& state,
+                 const perception::DetectorConfig& detector) {
+  if (!f) return false;
+  int bolts = 0;
+  bool ok = true, fixture_seen = false;
+  for (const constraints::Fixture& fx : f->fixtures()) {
+    const constraints::Role role = fx.role(state);
+    if (fx.class_name == detector.bolt_class) {
+      ++bolts;
+      if (state.phase == constraints::TaskState::Phase::kFree)
+        ok = ok && role == constraints::Role::kAttract;
+      else
+        ok = ok && (fx.track_id == state.held_track_id ? role == constraints::Role::kNone
+                                                       : role == constraints::Role::kRepel);
+    } else if (fx.class_name == detector.fixture_class) {
+      fixture_seen = true;
+      ok = ok && role == (state.phase == constraints::TaskState::Phase::kFree ? constraints::Role::kNone
+                                                                              : constraints::Role::kAttract);
+    }
+  }
+  return ok && bolts > 0 && (state.phase == constraints::TaskState::Phase::kFree || fixture_seen);
+}
+
+// Success, from the world's ground truth: the target bolt let go, upright, inside the hole.
+bool bolt_placed(const sim::SimWorld& world, const sim::SimScene& scene, int target) {
+  if (target < 0) return false;
+  const Eigen::Isometry3d T_bolt = world.T_base_bolt(target);
+  const sim::SimFixture& f = scene.fixture;
+  const double off_axis = (T_bolt.translation().head<2>() - f.top_centre_base().head<2>()).norm();
+  return world.grasped_bolt() < 0 && off_axis < f.hole_radius_m &&
+         T_bolt.translation().z() < f.top_centre_base().z() - 0.005 && T_bolt.linear()(2, 2) > 0.95;
+}
+
+// The tool's path, its closest approach to the other bolts, and when the target was grasped and let go.
+void observe_tool(double t, const Vector3d& tool, const Vector3d& last_tool, int held, const sim::SimScene& scene,
+                  int target, TrialSummary* summary) {
+  summary->path_length_m += (tool - last_tool).norm();
+  for (const sim::SimBolt& b : scene.bolts) {
+    if (b.id != target)
+      summary->closest_other_bolt_m = std::min(summary->closest_other_bolt_m, (tool - b.top_centre_base()).norm());
+  }
+  if (held >= 0 && held == target && summary->grasp_time_s < 0) summary->grasp_time_s = t;
+  if (held < 0 && summary->grasp_time_s >= 0 && summary->place_time_s < 0) summary->place_time_s = t;
+}
+
+// The energy, tank and safety figures of the finished session, into the trial's summary.
+void add_session_outcome(const teleop::SessionRecord& r, TrialSummary* summary) {
+  summary->delivered_to_operator_J = r.log.delivered_J;
+  summary->absorbed_from_operator_J = r.log.absorbed_J;
+  summary->max_net_to_operator_J = r.log.max_net_J;
+  summary->max_F_vf_holding_N = r.log.max_F_vf_holding_N;
+  summary->median_F_ext_holding_N = r.log.median_F_ext_holding_N;
+  summary->tank_master_min_J = r.log.tank_master_min_J;
+  summary->tank_slave_min_J = r.log.tank_slave_min_J;
+  summary->vf_ext_ratio =
+      summary->median_F_ext_holding_N > 0 ? summary->max_F_vf_holding_N / summary->median_F_ext_holding_N : 0;
+  summary->passive = teleop::passive(r);
+  summary->channel_sent_J = r.channel.sent_energy_J();
+  summary->channel_received_J = r.channel.received_energy_J();
+  summary->overruns = static_cast<long>(r.stats.loop.overruns);
+  summary->nonfinite_commands = static_cast<long>(r.stats.nonfinite_commands);
+  summary->implausible_commands = static_cast<long>(r.stats.implausible_commands);
+  summary->tank_master_overdrawn_cycles = static_cast<long>(r.stats.tank_overdrawn_cycles);
+  summary->tank_slave_overdrawn_cycles = r.slave.tank().overdrawn_cycles();
+  summary->stale_slave_cycles = static_cast<long>(r.stats.slave_stale_cycles);
+}
+
+// summary.json: the trial's own keys, then the session's (teleop/session_summary.hpp).
+void write_trial_summary(const ExperimentConfig& c, const TrialSummary& summary, const teleop::SessionRecord& record,
+                         const fs::path& file) {
+  nlohmann::ordered_json j;
+  j["seed"] = summary.seed;
+  j["fixtures"] = summary.fixtures;
+  j["scheme"] = summary.scheme;
+  j["delay_s"] = c.delay_s;
+  j["loss"] = c.loss;
+  j["transfer"] = c.level_aware_transfer ? "level-aware" : "threshold";
+  j["lockstep"] = c.lockstep;
+  j["target_bolt"] = summary.target_bolt;
+  j["success"] = summary.success;
+  j["grasp_time_s"] = summary.grasp_time_s;
+  j["holding_phase_at_s"] = summary.holding_phase_at_s;
+  j["held_track_id"] = summary.held_track_id;
+  j["place_time_s"] = summary.place_time_s;
+  j["duration_s"] = summary.duration_s;
+  j["path_length_m"] = summary.path_length_m;
+  j["closest_approach_other_bolts_m"] = summary.closest_other_bolt_m;
+  j["vf_to_ext_ratio"] = summary.vf_ext_ratio;
+  j["roles_free_ok"] = summary.roles_free_ok;
+  j["roles_holding_ok"] = summary.roles_holding_ok;
+  teleop::add_session_figures(j, record);
+  j["perception"] = {{"frames", summary.perception_frames},
+                     {"detect_ms_median", summary.perception_ms_median},
+                     {"render_ms_median", summary.render_ms_median}};
+  teleop::write_summary_json(j, file.string());
+}
+
+}  // namespace
+
+TrialSummary run_trial(const ExperimentConfig& c) {
+  check(c);
   fs::create_directories(c.out_dir);
   const fs::path out(c.out_dir);
   const constraints::TaskConfig task = constraints::load_task_config(c.task_path);
@@ -74,17 +203,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   T_start.translation() =
       Vector3d(scene.table_centre_xy.x() - 0.16, scene.table_centre_xy.y(), scene.table_height_m + 0.15);
   sim::SimWorld world(scene, rig, world_config, T_start, (out / "world").string());
-  {
-    // Ground truth, for evaluation only: nothing in the loop reads it.
-    std::ofstream truth(out / "scene.csv");
-    truth << "id,class,x,y,z\n";
-    for (const sim::SimBolt& b : scene.bolts) {
-      const Vector3d p = b.top_centre_base();
-      truth << b.id << ",bolt," << p.x() << "," << p.y() << "," << p.z() << "\n";
-    }
-    const Vector3d f = scene.fixture.top_centre_base();
-    truth << scene.fixture.id << ",fixture," << f.x() << "," << f.y() << "," << f.z() << "\n";
-  }
+  write_ground_truth(scene, out / "scene.csv");
   if (!detector.has_self_filter()) set_self_filter(world_config, rig, &detector);
 
   sim::SimMasterConfig master_config;
@@ -118,19 +237,8 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   }
   auto roles_reader = fixtures.subscribe();
 
-  std::unique_ptr<Operator> op;
-  PickAndPlaceOperator* scripted = nullptr;
-  if (c.operator_trajectory.empty()) {
-    PickAndPlaceConfig pc;
-    pc.seed = c.seed;
-    pc.settle_s = 0.1 + 2 * c.delay_s;  // the operator knows the round trip and waits it out
-    auto p = std::make_unique<PickAndPlaceOperator>(scene, mapping, c.position_scale, pc);
-    scripted = p.get();
-    op = std::move(p);
-  } else {
-    op = std::make_unique<TrajectoryOperator>(c.operator_trajectory);
-  }
-  const int target = scripted ? scripted->target_bolt_id() : -1;
+  int target = -1;
+  const std::unique_ptr<Operator> op = make_operator(c, scene, mapping, &target);
 
   teleop::SessionConfig session_config;
   session_config.loop.lockstep = c.lockstep;
@@ -161,29 +269,6 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   bool checked_free_roles = false, checked_holding_roles = false, perception_failed = false;
   Vector3d last_tool = world.T_base_tool().translation();
 
-  const auto check_roles = [&](const constraints::TaskState& state) {
-    const constraints::FixtureSet* f = roles_reader->latest();
-    if (!f) return false;
-    int bolts = 0;
-    bool ok = true, fixture_seen = false;
-    for (const constraints::Fixture& fx : f->fixtures()) {
-      const constraints::Role role = fx.role(state);
-      if (fx.class_name == detector.bolt_class) {
-        ++bolts;
-        if (state.phase == constraints::TaskState::Phase::kFree)
-          ok = ok && role == constraints::Role::kAttract;
-        else
-          ok = ok && (fx.track_id == state.held_track_id ? role == constraints::Role::kNone
-                                                         : role == constraints::Role::kRepel);
-      } else if (fx.class_name == detector.fixture_class) {
-        fixture_seen = true;
-        ok = ok && role == (state.phase == constraints::TaskState::Phase::kFree ? constraints::Role::kNone
-                                                                                : constraints::Role::kAttract);
-      }
-    }
-    return ok && bolts > 0 && (state.phase == constraints::TaskState::Phase::kFree || fixture_seen);
-  };
-
   const auto world_step = [&](std::int64_t cycle, double dt) {
     const double t = static_cast<double>(cycle) * dt;
     if (cycle > 0) {  // the previous cycle, as the loop saw and commanded it
@@ -197,11 +282,11 @@ TrialSummary run_trial(const ExperimentConfig& c) {
         summary.held_track_id = s.phase.held_track_id;
       }
       if (!checked_free_roles && s.t_s >= 0.45 && s.phase.phase == constraints::TaskState::Phase::kFree) {
-        summary.roles_free_ok = check_roles(s.phase);
+        summary.roles_free_ok = roles_right(roles_reader->latest(), s.phase, detector);
         checked_free_roles = true;
       }
       if (!checked_holding_roles && s.phase.phase == constraints::TaskState::Phase::kHolding) {
-        summary.roles_holding_ok = check_roles(s.phase);
+        summary.roles_holding_ok = roles_right(roles_reader->latest(), s.phase, detector);
         checked_holding_roles = true;
       }
     }
@@ -218,16 +303,9 @@ TrialSummary run_trial(const ExperimentConfig& c) {
     world.step();
 
     const Vector3d tool = world.T_base_tool().translation();
-    summary.path_length_m += (tool - last_tool).norm();
+    observe_tool(t, tool, last_tool, world.grasped_bolt(), scene, target, &summary);
     last_tool = tool;
     if (tool_path.size() < tool_path.capacity()) tool_path.push_back(tool);
-    for (const sim::SimBolt& b : scene.bolts) {
-      if (b.id != target)
-        summary.closest_other_bolt_m = std::min(summary.closest_other_bolt_m, (tool - b.top_centre_base()).norm());
-    }
-    const int held = world.grasped_bolt();
-    if (held >= 0 && held == target && summary.grasp_time_s < 0) summary.grasp_time_s = t;
-    if (held < 0 && summary.grasp_time_s >= 0 && summary.place_time_s < 0) summary.place_time_s = t;
 
     if (worker) {
       if (t + 1e-9 >= next_camera_t) {
@@ -259,7 +337,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
 
   const teleop::SessionStats stats =
       session.run([&](const teleop::LoopState& s, double dt) { return transparency(s, dt); }, world_step);
-  logger.reset();  // drains log.csv
+  logger->close();  // drains log.csv; a failed write is an error
   if (worker) {
     worker->stop();
     if (perception_failed) throw std::runtime_error("teleop: the perception thread failed: " + worker->error());
@@ -271,60 +349,12 @@ TrialSummary run_trial(const ExperimentConfig& c) {
 
   // Outcome (ground truth) and the log's figures.
   summary.duration_s = records.empty() ? 0 : records.back().t_s;
-  if (target >= 0) {
-    const Eigen::Isometry3d T_bolt = world.T_base_bolt(target);
-    const sim::SimFixture& f = scene.fixture;
-    const double off_axis = (T_bolt.translation().head<2>() - f.top_centre_base().head<2>()).norm();
-    summary.success = world.grasped_bolt() < 0 && off_axis < f.hole_radius_m &&
-                      T_bolt.translation().z() < f.top_centre_base().z() - 0.005 && T_bolt.linear()(2, 2) > 0.95;
-  }
+  summary.success = bolt_placed(world, scene, target);
   const teleop::LogFigures figures = teleop::log_figures(records);
-  summary.delivered_to_operator_J = figures.delivered_J;
-  summary.absorbed_from_operator_J = figures.absorbed_J;
-  summary.max_net_to_operator_J = figures.max_net_J;
-  summary.max_F_vf_holding_N = figures.max_F_vf_holding_N;
-  summary.median_F_ext_holding_N = figures.median_F_ext_holding_N;
-  summary.tank_master_min_J = figures.tank_master_min_J;
-  summary.tank_slave_min_J = figures.tank_slave_min_J;
-  summary.vf_ext_ratio =
-      summary.median_F_ext_holding_N > 0 ? summary.max_F_vf_holding_N / summary.median_F_ext_holding_N : 0;
   const teleop::SessionRecord record{
-      stats, figures, slave, channel, summary.initial_tanks_J, summary.tank_min_allowed_J};
-  summary.passive = teleop::passive(record);
-  summary.channel_sent_J = channel.sent_energy_J();
-  summary.channel_received_J = channel.received_energy_J();
-  summary.overruns = static_cast<long>(stats.loop.overruns);
-  summary.nonfinite_commands = static_cast<long>(stats.nonfinite_commands);
-  summary.implausible_commands = static_cast<long>(stats.implausible_commands);
-  summary.tank_master_overdrawn_cycles = static_cast<long>(stats.tank_overdrawn_cycles);
-  summary.tank_slave_overdrawn_cycles = slave.tank().overdrawn_cycles();
-  summary.stale_slave_cycles = static_cast<long>(stats.slave_stale_cycles);
-
-  nlohmann::ordered_json j;
-  j["seed"] = summary.seed;
-  j["fixtures"] = summary.fixtures;
-  j["scheme"] = summary.scheme;
-  j["delay_s"] = c.delay_s;
-  j["loss"] = c.loss;
-  j["transfer"] = c.level_aware_transfer ? "level-aware" : "threshold";
-  j["lockstep"] = c.lockstep;
-  j["target_bolt"] = summary.target_bolt;
-  j["success"] = summary.success;
-  j["grasp_time_s"] = summary.grasp_time_s;
-  j["holding_phase_at_s"] = summary.holding_phase_at_s;
-  j["held_track_id"] = summary.held_track_id;
-  j["place_time_s"] = summary.place_time_s;
-  j["duration_s"] = summary.duration_s;
-  j["path_length_m"] = summary.path_length_m;
-  j["closest_approach_other_bolts_m"] = summary.closest_other_bolt_m;
-  j["vf_to_ext_ratio"] = summary.vf_ext_ratio;
-  j["roles_free_ok"] = summary.roles_free_ok;
-  j["roles_holding_ok"] = summary.roles_holding_ok;
-  teleop::add_session_figures(j, record);
-  j["perception"] = {{"frames", summary.perception_frames},
-                     {"detect_ms_median", summary.perception_ms_median},
-                     {"render_ms_median", summary.render_ms_median}};
-  teleop::write_summary_json(j, (out / "summary.json").string());
+      stats, figures, slave, channel, summary.initial_tanks_J, summary.tank_min_allowed_J, logger.get()};
+  add_session_outcome(record, &summary);
+  write_trial_summary(c, summary, record, out / "summary.json");
 
   if (c.write_plots) {
     PlotInput in;

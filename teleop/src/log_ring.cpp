@@ -5,7 +5,7 @@
 
 namespace vfix::teleop {
 
-CsvLogger::CsvLogger(const std::string& path) : ring_(std::make_unique<Ring>()), out_(path) {
+CsvLogger::CsvLogger(const std::string& path) : path_(path), ring_(std::make_unique<Ring>()), out_(path) {
   if (!out_) throw std::runtime_error(path + ": cannot write the log");
   out_ << "t,phase,x_m,y_m,z_m,vx_m,vy_m,vz_m,x_s,y_s,z_s,fx_vf,fy_vf,fz_vf,fx_fb,fy_fb,fz_fb,fx_cmd,fy_cmd,fz_cmd,"
           "fx_ext,fy_ext,fz_ext,tank_master,tank_slave,gripper\n";
@@ -13,14 +13,22 @@ CsvLogger::CsvLogger(const std::string& path) : ring_(std::make_unique<Ring>()),
   thread_ = std::thread([this] { drain(); });
 }
 
-CsvLogger::~CsvLogger() {
+CsvLogger::~CsvLogger() { stop(); }
+
+void CsvLogger::stop() noexcept {
   running_.store(false);
-  thread_.join();
+  if (thread_.joinable()) thread_.join();
+}
+
+void CsvLogger::close() {
+  stop();
+  if (failed_.load()) throw std::runtime_error(path_ + ": writing the log failed (disk full?)");
 }
 
 void CsvLogger::drain() {
   LogRecord r;
   auto write3 = [&](const double* v) { out_ << ',' << v[0] << ',' << v[1] << ',' << v[2]; };
+  auto last_flush = std::chrono::steady_clock::now();
   for (;;) {
     const bool stopping = !running_.load();
     bool any = false;
@@ -43,10 +51,17 @@ void CsvLogger::drain() {
       out_ << ',' << r.master_tank_J << ',' << r.slave_tank_J << ',' << r.gripper_closure << '\n';
       written_.fetch_add(1);
     }
+    // Flushed twice a second, so a crash or a kill loses at most half a second of the log.
+    if (std::chrono::steady_clock::now() - last_flush > std::chrono::milliseconds(500)) {
+      out_.flush();
+      last_flush = std::chrono::steady_clock::now();
+    }
+    if (!out_) failed_.store(true);
     if (stopping) break;  // everything pushed before stop() has been written
     if (!any) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   out_.flush();
+  if (!out_) failed_.store(true);
 }
 
 }  // namespace vfix::teleop

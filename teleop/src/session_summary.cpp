@@ -1,5 +1,7 @@
 #include "vfix/teleop/session_summary.hpp"
 
+#include "vfix/core/write_file.hpp"
+
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -37,23 +39,11 @@ void add_session_figures(nlohmann::ordered_json& j, const SessionRecord& r) {
                {"warning", r.stats.loop.warning},
                {"lateness_p99_s", r.stats.loop.lateness_p99_s},
                {"body_p99_s", r.stats.loop.body_p99_s}};
+  if (r.logger) j["log"] = {{"rows_written", r.logger->written()}, {"rows_dropped", r.logger->dropped()}};
 }
 
 void write_summary_json(const nlohmann::ordered_json& summary, const std::string& path) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << summary.dump(2) << "\n";
-    out.close();
-    if (!out) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error(path + ": cannot write the session summary");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error(path + ": cannot write the session summary (rename from " + tmp + " failed)");
-  }
+  core::write_file_whole(path, summary.dump(2) + "\n");
 }
 
 }  // namespace vfix::teleop

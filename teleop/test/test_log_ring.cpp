@@ -39,5 +39,18 @@ TEST(CsvLogger, WritesEveryRecordWithTheIssuesColumns) {
   EXPECT_EQ(last.rfind("2.999,holding:3,", 0), 0u) << last;
 }
 
+TEST(CsvLogger, AFailedWriteIsAnErrorNamingTheFile) {
+  // /dev/full accepts the open and fails every write, as a full disk does.
+  CsvLogger logger("/dev/full");
+  LogRecord r;
+  for (int k = 0; k < 5000; ++k) logger.log(r);
+  try {
+    logger.close();
+    FAIL() << "a log that could not be written was closed without an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("/dev/full"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace vfix::teleop

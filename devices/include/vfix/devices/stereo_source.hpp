@@ -19,7 +19,10 @@ struct StereoSourceFigures {
   std::uint64_t pairs = 0;
   std::uint64_t unpaired = 0;  ///< Frames dropped because no partner came within the tolerance.
   std::uint64_t failed = 0;    ///< Frames the transport delivered broken or not at all (per side, summed).
-  double max_skew_s = 0;       ///< Largest left-right time difference of a delivered pair.
+  /// Triggered sources: frames of each camera that arrived before the trigger they would have
+  /// answered (a camera that ignores its trigger shows here); included in `unpaired`.
+  std::uint64_t stale_left = 0, stale_right = 0;
+  double max_skew_s = 0;  ///< Largest left-right time difference of a delivered pair.
 };
 
 class StereoSource {

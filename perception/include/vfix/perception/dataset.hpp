@@ -6,6 +6,7 @@
 //   ground_truth.csv    optional, evaluation only: stamp,id,class,x,y,z (base frame)
 
 #include <Eigen/Geometry>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -44,5 +45,9 @@ Dataset load_dataset(const std::string& dir);
 void write_frames_csv(const std::string& path, const std::vector<DatasetFrame>& frames, const std::string& dir);
 void write_camera_poses(const std::string& path, const std::vector<DatasetFrame>& frames);
 void write_ground_truth(const std::string& path, const std::vector<GroundTruthPart>& parts);
+
+/// An image file, decoded with OpenCV's `flags` (cv::IMREAD_*); throws std::runtime_error naming
+/// the file when it cannot be read, is a truncated JPEG or PNG, or cannot be decoded.
+cv::Mat read_image(const std::string& path, int flags);
 
 }  // namespace vfix::perception

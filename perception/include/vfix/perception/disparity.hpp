@@ -17,11 +17,16 @@ const char* to_string(StereoAlgorithm algorithm);
 /// Defaults measured on Middlebury Aloe (opencv-doc), see README "Stereo": grey images, a
 /// stricter uniqueness check, fine speckle filtering, and the left border padded so pixels
 /// closer than numDisparities to it still get a disparity.
+/// OpenCV stores disparities as 16-bit fixed point (1/16 px): beyond ~2047 px they overflow.
+constexpr int kMaxDisparities = 1024;
+/// The largest cost volume MODE_HH may allocate [bytes].
+constexpr double kMaxCostVolumeBytes = 4e9;
+
 struct DisparityConfig {
   StereoAlgorithm algorithm = StereoAlgorithm::kSGBM3Way;
   int min_disparity = 0;      ///< [px]
-  int num_disparities = 224;  ///< [px], a positive multiple of 16
-  int block_size = 5;         ///< odd; BM needs >= 5
+  int num_disparities = 224;  ///< [px], a positive multiple of 16, at most kMaxDisparities
+  int block_size = 5;         ///< odd, 1..255; BM needs >= 5
   int uniqueness_ratio = 15;  ///< [%]
   int speckle_window = 200;   ///< [px]; 0 disables speckle filtering
   int speckle_range = 1;      ///< [px]

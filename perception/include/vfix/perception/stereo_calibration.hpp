@@ -9,6 +9,11 @@
 
 namespace vfix::perception {
 
+/// Plausibility bounds a calibration must meet (validate()): a lens's distortion coefficients, a
+/// stereo rig's baseline [m].
+constexpr double kMaxDistortionCoefficient = 1000.0;
+constexpr double kMinBaselineM = 0.001, kMaxBaselineM = 10.0;
+
 /// One camera of a rectified pair, in ROS camera_info terms (pixels; REP 103 optical frame:
 /// x right, y down, z forward).
 struct CameraInfo {

@@ -48,9 +48,10 @@ struct TrialSummary {
   bool roles_holding_ok = false;  ///< At grasp the other bolts repel and the fixture attracts.
   double tank_master_min_J = 0, tank_slave_min_J = 0, tank_min_allowed_J = 0;
   double initial_tanks_J = 0;           ///< Master + slave at start.
-  double delivered_to_operator_J = 0;   ///< Sum of the positive F_cmd(k-1) . dx_m(k), from the log.
+  double delivered_to_operator_J = 0;   ///< Sum of the positive F_cmd(k-1) . dp_master(k), from the log.
   double absorbed_from_operator_J = 0;  ///< ...and of the negative ones.
-  double max_net_to_operator_J = 0;     ///< Largest running sum of F_cmd(k-1) . dx_m(k): passive if <= initial_tanks_J.
+  double max_net_to_operator_J =
+      0;  ///< Largest running sum of F_cmd(k-1) . dp_master(k): passive if <= initial_tanks_J.
   bool passive = false;
   double channel_sent_J = 0, channel_received_J = 0;
   long overruns = 0;

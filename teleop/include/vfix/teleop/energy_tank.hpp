@@ -53,9 +53,9 @@ class EnergyTank {
  public:
   explicit EnergyTank(const TankConfig& config);
 
-  /// Books the work done on the device since the last call at position x_m [m]. The first call
+  /// Books the work done on the device since the last call at position p_port_m [m]. The first call
   /// only records the position.
-  void exchange(const Eigen::Vector3d& x_m) noexcept;
+  void exchange(const Eigen::Vector3d& p_port_m) noexcept;
 
   /// The force to apply this cycle [N]: F_desired scaled down so that the most energy it could
   /// deliver over the next cycle leaves the tank at or above H_min; remembered as F(k) for the

@@ -1,7 +1,7 @@
 #pragma once
 // The figures a session's summary takes from its log, computed from the logged forces and
 // positions (not from the tanks' own books): the energy delivered to the operator,
-// sum F_cmd(k-1) . (x_m(k) - x_m(k-1)), its largest running net, and the forces while holding.
+// sum F_cmd(k-1) . (p_master(k) - p_master(k-1)), its largest running net, and the forces while holding.
 
 #include <vector>
 

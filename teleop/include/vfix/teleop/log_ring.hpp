@@ -35,7 +35,10 @@ class CsvLogger {
 
   /// Opens the file and writes the header; throws std::runtime_error naming the file.
   explicit CsvLogger(const std::string& path);
-  ~CsvLogger();  ///< Drains what is left and closes.
+  ~CsvLogger();  ///< Drains what is left and closes (without reporting: see close()).
+  /// Drains what is left and closes the file; throws std::runtime_error naming the file when a
+  /// write failed. Records dropped by a full ring are counted (dropped()), not an error here.
+  void close();
   CsvLogger(const CsvLogger&) = delete;
   CsvLogger& operator=(const CsvLogger&) = delete;
 
@@ -46,9 +49,11 @@ class CsvLogger {
 
  private:
   void drain();
+  void stop() noexcept;
+  std::string path_;
   std::unique_ptr<Ring> ring_;  // ~3 MB: on the heap, allocated before the loop starts
   std::ofstream out_;
-  std::atomic<bool> running_{true};
+  std::atomic<bool> running_{true}, failed_{false};
   std::atomic<std::uint64_t> written_{0};
   std::thread thread_;
 };

@@ -56,7 +56,7 @@ struct LoopState {
 struct LoopCommand {
   Eigen::Isometry3d T_base_tool_desired = Eigen::Isometry3d::Identity();
   Eigen::Vector3d F_master_N = Eigen::Vector3d::Zero();  ///< Desired master force, before the passivity layer.
-  /// A master force that only takes energy from the operator (a damper, -B v_m): applied in full
+  /// A master force that only takes energy from the operator (a damper, -B v_master): applied in full
   /// besides F_master_N, and the energy it dissipates fills the master tank.
   Eigen::Vector3d F_master_damping_N = Eigen::Vector3d::Zero();
 };

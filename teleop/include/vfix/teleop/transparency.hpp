@@ -7,9 +7,9 @@
 // Schemes:
 // - position-force (default): F_fb = force_scale * F_ext, the filtered wrist force, felt in the
 //   master frame (the environment's force on the tool, in the direction it acts);
-// - position-position: F_fb = K (x_slave - x_desired) / scale - B v_m in the master frame: the
+// - position-position: F_fb = K (x_slave - x_desired) / scale - B v_master in the master frame: the
 //   master is pulled towards where the slave is.
-// Both add a damper on the handle, -B_m v_m, returned as the command's dissipative force.
+// Both add a damper on the handle, -B_master v_master, returned as the command's dissipative force.
 // F_vf is the session's guidance at the slave tool, turned into the master frame.
 
 #include <Eigen/Geometry>
