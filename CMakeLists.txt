@@ -12,6 +12,12 @@ endif()
 # -O2, never -march=native: Eigen's alignment assumptions break when our flags differ from PCL's.
 set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
 
+option(VFIX_FUZZ "Build the libFuzzer targets (fuzz/; clang only, see scripts/fuzz.sh)" OFF)
+if(VFIX_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g -O1)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 set(VFIX_SANITIZE "" CACHE STRING "Sanitizers for a dedicated build tree: thread, or address,undefined, or empty")
 if(VFIX_SANITIZE)
   # Any finding fails the test: no recovery from undefined behaviour either.
@@ -57,4 +63,7 @@ add_subdirectory(teleop)
 add_subdirectory(sim)
 add_subdirectory(live)
 add_subdirectory(tools)
+if(VFIX_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 add_subdirectory(tests)

@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake pkg-config clang-format
+  build-essential cmake pkg-config clang-format clang libclang-rt-14-dev  # clang: the fuzz targets
   libeigen3-dev           # linear algebra everywhere
   libfcl-dev libccd-dev   # collision/distance geometry (constraints, tests against FCL)
   liboctomap-dev          # occupancy octree (constraints)

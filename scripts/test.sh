@@ -5,7 +5,9 @@
 #     against the protocol peers) under ThreadSanitizer (build-tsan/, those targets only);
 #  3. every `unit`-labelled test under AddressSanitizer + UndefinedBehaviorSanitizer, asserts on
 #     (no NDEBUG: Eigen's and vfix's own asserts run) (build-asan/);
-#  4. every CTest test of the Release tree (build/): `unit` and `e2e`.
+#  4. every libFuzzer target for a few seconds: 20000 inputs from a fixed seed each (build-fuzz/,
+#     clang; VFIX_FUZZ_RUNS);
+#  5. every CTest test of the Release tree (build/): `unit` and `e2e`.
 # A developer runs the fast ones alone with: ctest --test-dir build -L unit
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -38,6 +40,9 @@ echo "== AddressSanitizer + UndefinedBehaviorSanitizer: unit tests"
   export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1" LSAN_OPTIONS="suppressions=$root/scripts/lsan.supp" &&
   ASAN_OPTIONS="detect_leaks=1:halt_on_error=1" ctest -L unit -E '^VideoCaptureStereo' -j2 --output-on-failure &&
   ASAN_OPTIONS="detect_leaks=0:halt_on_error=1" ctest -L unit -R '^VideoCaptureStereo' --output-on-failure)
+
+echo "== Fuzzing: every parser and decoder for a few seconds (scripts/fuzz.sh; docs/fuzzing.md)"
+VFIX_FUZZ_RUNS="${VFIX_FUZZ_RUNS:-20000}" "$root/scripts/fuzz.sh"
 
 echo "== Release tree: all tests"
 cd "$root/build"

@@ -1,5 +1,5 @@
 // The live session end to end against every protocol peer at once (the hardware-in-the-loop dry
-// run of issue 5): a simulated KRC over FRI/UDP, the fake libdhd.so, a simulated Net F/T over RDT,
+// run): a simulated KRC over FRI/UDP, the fake libdhd.so, a simulated Net F/T over RDT,
 // a simulated Robotiq behind Modbus TCP, a GigE Vision fake camera on loopback with Aravis's
 // Fake_1. vfix devices probes them; vfix teleop --config runs 5 s of the real-time loop on them.
 #include <gtest/gtest.h>

@@ -95,7 +95,7 @@ std::function<int()> add_detect_command(CLI::App& app) {
       "inlier_ratio): the fixture's from its footprint, a bolt's when the task gives a CAD model (perception: "
       "cad_models:);\n"
       "rmse_mm and inlier_ratio (of the registration) are empty for a pose that no registration made.\n"
-      "The dataset layout is documented in data/README.md; the task file's perception: section in README.");
+      "The dataset layout is documented in data/README.md; the task file's perception: section in docs/perception.md.");
   cmd->add_option("DATASET", o->dataset, "Dataset folder")->required()->check(CLI::ExistingDirectory);
   cmd->add_option("--task", o->task, "Task YAML file (its perception: section)")->check(CLI::ExistingFile);
   cmd->add_option("--out", o->out, "Output folder")->required();

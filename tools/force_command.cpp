@@ -37,7 +37,8 @@ struct ForceOptions {
 std::string parameters_in_force() {
   const TaskConfig d = TaskConfig::defaults();
   std::ostringstream os;
-  os << "Default parameters (a --task file's `fixtures:` section overrides them; README documents every key):\n"
+  os << "Default parameters (a --task file's `fixtures:` section overrides them; docs/constraints.md documents every "
+        "key):\n"
      << "  K (gain_N) = " << d.profile.gain_N << " N, lambda (length_m) = " << d.profile.length_m
      << " m, core radius = " << d.profile.core_radius_m << " m (core spring " << d.profile.core_stiffness_N_per_m()
      << " N/m), range = " << d.profile.range_m << " m\n"

@@ -153,7 +153,7 @@ std::function<int()> add_teleop_command(CLI::App& app) {
       "each with and without fixtures, one folder per trial, a table on stdout and DIR/trials.csv; exit status\n"
       "2 when a trial with fixtures failed or a trial was not passive.");
   cmd->add_flag("--sim", o->sim, "Simulated devices and world");
-  cmd->add_option("--config", o->config, "live.yaml: the live session on devices (README: The live session)")
+  cmd->add_option("--config", o->config, "live.yaml: the live session on devices (docs/hardware.md: The live session)")
       ->check(CLI::ExistingFile);
   auto* duration = cmd->add_option("--duration", o->duration_s,
                                    "Live session: seconds to run (default: live.yaml's duration_s; 0 until Ctrl-C)");

@@ -4,11 +4,13 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/core/persistence.hpp>
+#include <regex>
 #include <stdexcept>
 #include <tuple>
 
@@ -231,9 +233,39 @@ void write_ros_camera_info(const CameraInfo& c, const std::string& path) {
   if (!file) throw std::runtime_error(path + ": cannot write");
 }
 
+namespace {
+
+// cv::FileStorage allocates whatever rows x cols a file claims before reading a number: a
+// calibration's matrices are at most 4x4 (Q) and 1x14 (distortion), so a larger claim, or a file
+// larger than any calibration, is refused before OpenCV sees it.
+void refuse_oversized_matrices(const std::string& path) {
+  constexpr std::uintmax_t kMaxCalibrationFileBytes = 1 << 20;
+  if (std::filesystem::file_size(path) > kMaxCalibrationFileBytes)
+    throw std::runtime_error(path + ": " + std::to_string(std::filesystem::file_size(path)) +
+                             " bytes is no calibration file (at most 1 MiB)");
+  const std::string text = core::read_text_file(path);
+  // YAML "rows: 3", JSON "\"rows\": 3", XML "<rows>3</rows>".
+  static const std::regex dimension("\\b(rows|cols)\"?\\s*[:=>]\\s*\"?\\s*");
+  if (text.find("opencv-nd-matrix") != std::string::npos)
+    throw std::runtime_error(path + ": an n-dimensional matrix is no calibration matrix");
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), dimension); it != std::sregex_iterator(); ++it) {
+    const std::size_t at = static_cast<std::size_t>(it->position(0) + it->length(0));
+    std::size_t digits = 0;
+    while (at + digits < text.size() && std::isdigit(static_cast<unsigned char>(text[at + digits]))) ++digits;
+    if (digits == 0 || digits > 2 || std::stoi(text.substr(at, digits)) > 16) {
+      throw std::runtime_error(path + ": " + std::string((*it)[1]) + " '" +
+                               text.substr(at, std::min<std::size_t>(8, text.size() - at)) +
+                               "' is no calibration matrix's (an integer 1..16)");
+    }
+  }
+}
+
+}  // namespace
+
 StereoCalibration load_opencv_stereo(const std::string& intrinsics_yml, const std::string& extrinsics_yml) {
   for (const auto& p : {intrinsics_yml, extrinsics_yml}) {
     if (!std::filesystem::exists(p)) throw std::runtime_error(p + ": no such calibration file");
+    refuse_oversized_matrices(p);
   }
   cv::FileStorage fi, fe;
   try {

@@ -13,7 +13,7 @@ SlaveStateMessage SlaveSide::cycle(const SlaveCommandMessage* arrived) noexcept 
   const Eigen::Vector3d x = out.state.T_base_tool.translation();
   if (out.state.valid) tank_.exchange(x);
   if (arrived) {
-    tank_.receive(arrived->energy_J);
+    tank_.receive(from_master_.receive(arrived->energy));
     master_level_J_ = arrived->level_J;
     if (arrived->has_command && arrived->T_base_tool_desired.matrix().allFinite()) {
       desired_ = arrived->T_base_tool_desired;
@@ -36,7 +36,7 @@ SlaveStateMessage SlaveSide::cycle(const SlaveCommandMessage* arrived) noexcept 
     last_x_ = x;
     has_last_ = true;
   }
-  out.energy_J = tank_.send_to(master_level_J_);
+  out.energy = to_master_.send(tank_.send_to(master_level_J_));
   out.level_J = tank_.level_J();
   return out;
 }
@@ -51,19 +51,20 @@ InProcessChannel::InProcessChannel(SlaveSide& slave, int delay_cycles, double lo
 
 void InProcessChannel::cycle() noexcept {
   // Every message repeats the latest command (as FRI's command packets do) and carries the
-  // energy sent since the last one.
+  // master tank's energy sent so far.
+  outgoing_.energy = master_sender_.send(pending_energy_J_);
+  pending_energy_J_ = 0;
   const std::optional<SlaveCommandMessage> at_slave = to_slave_.cycle(outgoing_);
-  sent_J_ += outgoing_.energy_J;
-  outgoing_.energy_J = 0;
-  if (at_slave) received_J_ += at_slave->energy_J;
+  const double credited_at_slave_before = slave_.credited_energy_J();
   const SlaveStateMessage reply = slave_.cycle(at_slave ? &*at_slave : nullptr);
-  sent_J_ += reply.energy_J;
+  received_J_ += slave_.credited_energy_J() - credited_at_slave_before;
   const std::optional<SlaveStateMessage> at_master = to_master_.cycle(reply);
   if (at_master) {
     latest_state_ = at_master->state;
     slave_level_J_ = at_master->level_J;
-    arrived_energy_J_ += at_master->energy_J;
-    received_J_ += at_master->energy_J;
+    const double credit = from_slave_.receive(at_master->energy);
+    arrived_energy_J_ += credit;
+    received_J_ += credit;
   }
 }
 

@@ -1,6 +1,12 @@
 // The master-slave channel and the slave side's passivity layer.
 #include <gtest/gtest.h>
 
+#include <vector>
+
+#include <random>
+
+#include <limits>
+
 #include "vfix/teleop/bilateral_channel.hpp"
 
 namespace vfix::teleop {
@@ -114,31 +120,67 @@ TEST(InProcessChannel, DelaysCommandsAndStatesByTheSameCyclesEachWay) {
   EXPECT_EQ(channel.read().stamp_s, 100);
 }
 
-TEST(InProcessChannel, EnergyIsConservedWithoutLossAndOnlyLostWithIt) {
-  for (const double loss : {0.0, 0.3}) {
+TEST(InProcessChannel, LossDelaysEnergyButLosesNone) {
+  for (const double loss : {0.0, 0.3, 0.5}) {
     RecordingArm arm;
     SlaveSide slave(arm, SlaveSideConfig{});
     InProcessChannel channel(slave, 3, loss, 9);
-    double received_at_master = 0;
-    for (int k = 0; k < 200; ++k) {
+    double received_at_master = 0, slave_sent_by_k100 = 0;
+    for (int k = 0; k < 400; ++k) {
       if (k < 100) channel.send_energy(0.01);
       channel.cycle();
       received_at_master += channel.receive_energy();
+      if (k == 99) slave_sent_by_k100 = slave.sent_energy_J();
+      // Nothing is ever credited that was not sent.
+      ASSERT_LE(channel.received_energy_J(), channel.sent_energy_J() + 1e-12) << "loss " << loss << " cycle " << k;
     }
-    EXPECT_GE(channel.sent_energy_J(), 1.0 - 1e-9);  // the master's 1 J, and what the slave sent back
-    if (loss == 0.0) {
-      EXPECT_NEAR(channel.received_energy_J(), channel.sent_energy_J(), 1e-9);
-    } else {
-      EXPECT_LT(channel.received_energy_J(), channel.sent_energy_J() - 0.1);
-    }
-    EXPECT_LE(slave.tank().level_J(), SlaveSideConfig{}.tank.max_J + 1e-12);
-    // What reached the master is what the slave sent back (all of it without loss), never more.
-    const double sent_by_slave = channel.sent_energy_J() - 1.0;
+    EXPECT_NEAR(slave.credited_energy_J(), 1.0, 1e-9) << "the master's 1 J all reached the slave, loss " << loss;
+    // What reached the master is what the slave sent, less at most what it sent in the last few
+    // cycles (still in flight, or in a packet whose successors were all lost).
+    const double sent_by_slave = slave.sent_energy_J();
     EXPECT_LE(received_at_master, sent_by_slave + 1e-9);
-    if (loss == 0.0) {
-      EXPECT_NEAR(received_at_master, sent_by_slave, 1e-9);
-    }
+    EXPECT_GE(received_at_master, slave_sent_by_k100 - 1e-9) << "loss " << loss;
+    EXPECT_LE(slave.tank().level_J(), SlaveSideConfig{}.tank.max_J + 1e-12);
   }
+}
+
+// The receiver's side of the transfer over a channel that loses, repeats and reorders packets.
+TEST(EnergyTransfer, CreditsEachJouleOnceWhateverTheChannelDoes) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  EnergySender sender;
+  EnergyReceiver receiver;
+  std::vector<EnergyPacket> in_flight;
+  double credited = 0;
+  for (int k = 0; k < 20000; ++k) {
+    in_flight.push_back(sender.send(0.001 * u(rng)));
+    if (k % 500 < 100) in_flight.clear();             // a burst of 100 lost packets every 500
+    if (u(rng) < 0.5 || in_flight.empty()) continue;  // 50 % loss
+    // Deliver one packet of those in flight at random (reordering), and sometimes twice.
+    const std::size_t i = static_cast<std::size_t>(u(rng) * in_flight.size()) % in_flight.size();
+    credited += receiver.receive(in_flight[i]);
+    if (u(rng) < 0.2) credited += receiver.receive(in_flight[i]);
+    ASSERT_LE(credited, sender.sent_J() + 1e-12) << "cycle " << k;
+    in_flight.erase(in_flight.begin(), in_flight.begin() + static_cast<std::ptrdiff_t>(i) + 1);
+  }
+  EXPECT_NEAR(credited, receiver.credited_J(), 1e-12);
+  // The next packet that arrives settles everything sent before it.
+  credited += receiver.receive(sender.send(0.0));
+  EXPECT_NEAR(credited, sender.sent_J(), 1e-9);
+}
+
+TEST(EnergyTransfer, StalePacketsAndBrokenTotalsCreditNothing) {
+  EnergySender sender;
+  EnergyReceiver receiver;
+  const EnergyPacket a = sender.send(0.5), b = sender.send(0.25);
+  EXPECT_DOUBLE_EQ(receiver.receive(b), 0.75);
+  EXPECT_DOUBLE_EQ(receiver.receive(a), 0.0) << "older than the newest";
+  EXPECT_DOUBLE_EQ(receiver.receive(b), 0.0) << "a duplicate";
+  EnergyPacket broken = sender.send(0.1);
+  broken.sent_total_J = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_DOUBLE_EQ(receiver.receive(broken), 0.0);
+  EXPECT_DOUBLE_EQ(sender.send(-5.0).sent_total_J, 0.85) << "a negative send adds nothing";
+  EXPECT_NEAR(receiver.receive(sender.send(0.0)), 0.1, 1e-12);
 }
 
 TEST(EnergyTank, LevelAwareTransferSendsFromTheFullerSideOnly) {

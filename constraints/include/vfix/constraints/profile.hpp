@@ -3,7 +3,7 @@
 //
 // The paper's point potential is P(x) = sum_i exp(-|x - x0_i|) with F = K dP/dx: a force of
 // magnitude K exp(-d) along the line to the point. vfix keeps that shape with three changes, each
-// documented in README (section "Virtual fixtures"):
+// documented in docs/constraints.md:
 //  - a length scale lambda [m]: magnitude K exp(-d / lambda), so parts a few centimetres apart can
 //    be told apart (lambda = 1 m is the paper's unitless form);
 //  - a smooth core: inside core_radius the magnitude is a linear spring k_core * d whose value

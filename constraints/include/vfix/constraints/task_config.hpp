@@ -1,6 +1,6 @@
 #pragma once
 // What each class of part does in each task phase, and the fixture parameters: the `fixtures:`
-// section of a task file (YAML). README's "Task file" section documents every key and default.
+// section of a task file (YAML). docs/constraints.md ("Task file") documents every key and default.
 
 #include <map>
 #include <string>

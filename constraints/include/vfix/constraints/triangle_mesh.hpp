@@ -29,4 +29,10 @@ struct TriangleMesh {
 /// holds no triangles.
 TriangleMesh load_triangle_mesh(const std::string& path, double scale = 1.0);
 
+/// vfix's checks of a mesh file before assimp reads it (load_triangle_mesh calls it): a size no CAD
+/// model here has, a binary byte in a text format, a PLY header without an end_header line or with
+/// more elements than bytes, a binary STL whose triangle count disagrees with its size. Throws
+/// std::runtime_error naming the file.
+void check_mesh_file(const std::string& path);
+
 }  // namespace vfix::constraints

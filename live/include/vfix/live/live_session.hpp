@@ -1,5 +1,5 @@
 #pragma once
-// The live session: vfix teleop --config live.yaml on devices (README "The live session" documents
+// The live session: vfix teleop --config live.yaml on devices (docs/hardware.md, "The live session", documents
 // live.yaml). Each device is either the real one or a simulated peer that vfix starts in-process
 // and talks to through the same driver and protocol (the hardware-in-the-loop dry run):
 //   arm      fri (KUKA LWR4+, FRI 1.0 over UDP)          | sim-krc (SimKrc on loopback)

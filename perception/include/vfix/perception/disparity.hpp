@@ -14,7 +14,7 @@ enum class StereoAlgorithm { kBM, kSGBM, kSGBM3Way, kHH };
 StereoAlgorithm parse_stereo_algorithm(const std::string& name);  ///< bm, sgbm, sgbm3way, hh
 const char* to_string(StereoAlgorithm algorithm);
 
-/// Defaults measured on Middlebury Aloe (opencv-doc), see README "Stereo": grey images, a
+/// Defaults measured on Middlebury Aloe (opencv-doc), see docs/perception.md ("Stereo and calibration"): grey images, a
 /// stricter uniqueness check, fine speckle filtering, and the left border padded so pixels
 /// closer than numDisparities to it still get a disparity.
 /// OpenCV stores disparities as 16-bit fixed point (1/16 px): beyond ~2047 px they overflow.

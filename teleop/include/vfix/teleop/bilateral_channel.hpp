@@ -3,8 +3,9 @@
 //
 // The master side (Session) sees the slave through the channel as a devices::SlaveRobot: the
 // latest slave state that arrived, and a command that leaves with the next message. Energy packets
-// of the two tanks travel in the same messages (subtracted at the sender, added at the receiver:
-// delay or loss can only lose energy).
+// of the two tanks travel in the same messages as cumulative, sequence-numbered totals
+// (energy_transfer.hpp): subtracted at the sender, credited at the receiver once; loss delays
+// energy, it does not destroy it, and nothing is credited twice.
 //
 // The slave side wraps the arm's Cartesian impedance controller: its tank books the force the
 // controller applies, F = K (x_d - x) - D v, under zero-order hold. The spring is paid for (a
@@ -21,6 +22,7 @@
 #include "vfix/devices/slave_robot.hpp"
 #include "vfix/teleop/delayed_channel.hpp"
 #include "vfix/teleop/energy_tank.hpp"
+#include "vfix/teleop/energy_transfer.hpp"
 
 namespace vfix::teleop {
 
@@ -39,14 +41,14 @@ class EnergyLink {
 struct SlaveCommandMessage {
   Eigen::Isometry3d T_base_tool_desired = Eigen::Isometry3d::Identity();
   bool has_command = false;
-  double energy_J = 0;
-  double level_J = 0;  ///< The master tank's level when sent.
+  EnergyPacket energy;  ///< The master tank's energy sent so far.
+  double level_J = 0;   ///< The master tank's level when sent.
 };
 
 struct SlaveStateMessage {
   devices::SlaveState state;
-  double energy_J = 0;
-  double level_J = 0;  ///< The slave tank's level when sent.
+  EnergyPacket energy;  ///< The slave tank's energy sent so far.
+  double level_J = 0;   ///< The slave tank's level when sent.
 };
 
 struct SlaveSideConfig {
@@ -70,6 +72,9 @@ class SlaveSide {
   SlaveStateMessage cycle(const SlaveCommandMessage* arrived) noexcept;
 
   const EnergyTank& tank() const noexcept { return tank_; }
+  /// Energy the slave tank put into packets, and energy it was credited from the master's [J].
+  double sent_energy_J() const noexcept { return to_master_.sent_J(); }
+  double credited_energy_J() const noexcept { return from_master_.credited_J(); }
   /// Cycles in which the tank held the set-point back.
   long limited_cycles() const noexcept { return tank_.limited_cycles(); }
 
@@ -82,6 +87,8 @@ class SlaveSide {
   bool has_last_ = false;
   Eigen::Vector3d last_x_ = Eigen::Vector3d::Zero();
   double master_level_J_;
+  EnergySender to_master_;
+  EnergyReceiver from_master_;
 };
 
 /// The in-process channel: a fixed delay (cycles) and random loss each way, and the slave side
@@ -99,7 +106,7 @@ class InProcessChannel final : public devices::SlaveRobot, public EnergyLink {
     outgoing_.T_base_tool_desired = T_base_tool_desired;
     outgoing_.has_command = true;
   }
-  void send_energy(double energy_J) noexcept override { outgoing_.energy_J += energy_J; }
+  void send_energy(double energy_J) noexcept override { pending_energy_J_ += energy_J; }
   double receive_energy() noexcept override {
     const double e = arrived_energy_J_;
     arrived_energy_J_ = 0;
@@ -108,9 +115,8 @@ class InProcessChannel final : public devices::SlaveRobot, public EnergyLink {
   void report_level(double level_J) noexcept override { outgoing_.level_J = level_J; }
   double peer_level_J() const noexcept override { return slave_level_J_; }
 
-  /// Energy put into packets and energy that arrived, both ways [J]; the difference was lost or
-  /// is still in flight.
-  double sent_energy_J() const noexcept { return sent_J_; }
+  /// Energy put into packets and energy credited, both ways [J]; the difference is in flight.
+  double sent_energy_J() const noexcept { return master_sender_.sent_J() + slave_.sent_energy_J(); }
   double received_energy_J() const noexcept { return received_J_; }
 
  private:
@@ -119,9 +125,11 @@ class InProcessChannel final : public devices::SlaveRobot, public EnergyLink {
   DelayedChannel<SlaveStateMessage> to_master_;
   SlaveCommandMessage outgoing_;
   devices::SlaveState latest_state_;
-  double arrived_energy_J_ = 0;
+  double arrived_energy_J_ = 0, pending_energy_J_ = 0;
   double slave_level_J_;
-  double sent_J_ = 0, received_J_ = 0;
+  EnergySender master_sender_;
+  EnergyReceiver from_slave_;
+  double received_J_ = 0;
 };
 
 }  // namespace vfix::teleop

@@ -1,0 +1,25 @@
+# The task of the simulated teleoperation session (vfix teleop --sim): the default task with the
+# guidance scaled to what the operator should feel next to the wrist force, and no occupancy
+# fixture (the session builds no octree yet). Units: N, m, s. Base frame: x forward, y left, z up.
+fixtures:
+  saturation_N: 0.9        # total guidance; while holding it stays under 10 % of the ~9 N the wrist carries
+  capture_radius_m: 0.02
+  blend_time_s: 0.2
+  tool_radius_m: 0.01
+  profile:
+    gain_N: 0.8
+    length_m: 0.02
+    core_radius_m: 0.004
+    range_m: 0.08
+  classes:
+    bolt:
+      free: attract
+      holding: repel
+      graspable: true
+    fixture:
+      free: none
+      holding: attract
+      graspable: false
+      exclusion_radius_m: 0.045
+  occupancy:
+    enabled: false

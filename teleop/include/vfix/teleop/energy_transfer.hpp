@@ -1,0 +1,54 @@
+#pragma once
+// Energy packets that nothing can lose, over a channel that loses, reorders and repeats: each
+// message carries the sender's cumulative total of energy sent so far with a sequence number, and
+// the receiver credits the newest total minus what it has already credited. A lost message costs
+// latency (the next one carries its energy), a late or repeated one credits nothing, and the
+// energy credited never exceeds the energy sent. The sender's tank pays when it sends; what is in
+// flight at the end of a session counts as lost.
+//
+// Real-time safe: no allocation, no lock, no I/O.
+
+#include <cmath>
+#include <cstdint>
+
+namespace vfix::teleop {
+
+struct EnergyPacket {
+  std::uint64_t sequence = 0;  ///< 1, 2, ... per sender; 0: no packet yet.
+  double sent_total_J = 0;     ///< Energy the sender has sent so far, this one included [J].
+};
+
+class EnergySender {
+ public:
+  /// Adds `energy_J` (negative or non-finite: nothing) to the total and stamps the next packet.
+  EnergyPacket send(double energy_J) noexcept {
+    if (std::isfinite(energy_J) && energy_J > 0) total_J_ += energy_J;
+    return {++sequence_, total_J_};
+  }
+  double sent_J() const noexcept { return total_J_; }
+
+ private:
+  std::uint64_t sequence_ = 0;
+  double total_J_ = 0;
+};
+
+class EnergyReceiver {
+ public:
+  /// The energy this packet brings that no earlier one did [J]: 0 for a packet older than the
+  /// newest seen (late, or a duplicate), or one whose total is not finite.
+  double receive(const EnergyPacket& p) noexcept {
+    if (p.sequence <= newest_sequence_ || !std::isfinite(p.sent_total_J)) return 0.0;
+    newest_sequence_ = p.sequence;
+    const double credit = p.sent_total_J - credited_J_;
+    if (!(credit > 0)) return 0.0;
+    credited_J_ = p.sent_total_J;
+    return credit;
+  }
+  double credited_J() const noexcept { return credited_J_; }
+
+ private:
+  std::uint64_t newest_sequence_ = 0;
+  double credited_J_ = 0;
+};
+
+}  // namespace vfix::teleop
