@@ -38,11 +38,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::uint8_t* b = a == end ? end : std::find(a + 1, end, 0);
   std::filesystem::remove(dir + "/camera_poses.txt");
   std::filesystem::remove(dir + "/ground_truth.csv");
-  {
-    std::ofstream(dir + "/frames.csv", std::ios::binary).write(reinterpret_cast<const char*>(data), a - data);
-  }
-  if (a != end) std::ofstream(dir + "/camera_poses.txt", std::ios::binary).write(reinterpret_cast<const char*>(a + 1), (b - a) - 1);
-  if (b != end) std::ofstream(dir + "/ground_truth.csv", std::ios::binary).write(reinterpret_cast<const char*>(b + 1), (end - b) - 1);
+  { std::ofstream(dir + "/frames.csv", std::ios::binary).write(reinterpret_cast<const char*>(data), a - data); }
+  if (a != end)
+    std::ofstream(dir + "/camera_poses.txt", std::ios::binary).write(reinterpret_cast<const char*>(a + 1), (b - a) - 1);
+  if (b != end)
+    std::ofstream(dir + "/ground_truth.csv", std::ios::binary)
+        .write(reinterpret_cast<const char*>(b + 1), (end - b) - 1);
   try {
     vfix::perception::load_dataset(dir);
   } catch (const std::exception&) {
