@@ -15,7 +15,7 @@ struct FixturePipeline::Impl {
   Impl(const perception::StereoCalibration& calibration, const perception::DetectorConfig& d,
        const constraints::TaskConfig& task, core::SnapshotChannel<constraints::FixtureSet>& o,
        const std::string& csv_path)
-      : config(d), detector(calibration, d), builder(task), out(o), csv(csv_path) {
+      : config(d), detector(calibration, d), builder(task), out(o), csv_path(csv_path), csv(csv_path) {
     // Voxels of half the distance grid's cell: the grid interpolates between them.
     if (task.occupancy.enabled) tree = std::make_unique<octomap::OcTree>(0.5 * task.occupancy.cell_m);
   }
@@ -24,6 +24,7 @@ struct FixturePipeline::Impl {
   perception::PartTracker tracker;
   constraints::FixtureSetBuilder builder;
   core::SnapshotChannel<constraints::FixtureSet>& out;
+  std::string csv_path;
   std::ofstream csv;
   std::unique_ptr<octomap::OcTree> tree;
   std::vector<Eigen::Vector3d> cut;
@@ -34,7 +35,8 @@ FixturePipeline::FixturePipeline(const perception::StereoCalibration& calibratio
                                  core::SnapshotChannel<constraints::FixtureSet>& out, const std::string& fixtures_csv)
     : impl_(std::make_unique<Impl>(calibration, detector, task, out, fixtures_csv)) {
   if (!impl_->csv) throw std::runtime_error(fixtures_csv + ": cannot write");
-  impl_->csv << "stamp,version,track_id,class,x,y,z,role_free,role_holding\n";
+  impl_->csv << "stamp,version,track_id,class,x,y,z,role_free,role_holding\n" << std::flush;
+  if (!impl_->csv) throw std::runtime_error(fixtures_csv + ": cannot write (disk full?)");
 }
 
 FixturePipeline::~FixturePipeline() = default;
@@ -61,6 +63,10 @@ std::shared_ptr<const constraints::FixtureSet> FixturePipeline::process(double s
           << f.p_base.x() << "," << f.p_base.y() << "," << f.p_base.z() << "," << constraints::to_string(f.role_free)
           << "," << constraints::to_string(f.role_holding) << "\n";
   }
+  // Flushed every frame (the perception thread's rate, never the loop's): a failed write is
+  // known at once, and a crash loses at most one frame's rows.
+  s.csv.flush();
+  if (!s.csv) throw std::runtime_error(s.csv_path + ": writing the fixtures failed (disk full?)");
   return fixtures;
 }
 

@@ -108,5 +108,17 @@ TEST(FixturePipeline, TheSceneOctreeRepelsFromOccupiedSpaceThatIsNoPart) {
   EXPECT_GT(pushed_up, away * 8 / 10) << pushed_up << " of " << away;
 }
 
+TEST(FixturePipeline, AFixturesFileThatCannotBeWrittenIsAnErrorNamingIt) {
+  const perception::Dataset data = perception::load_dataset(VFIX_DATA_DIR "/datasets/table_a");
+  core::SnapshotChannel<constraints::FixtureSet> channel;
+  try {
+    FixturePipeline pipeline(data.calibration, perception::DetectorConfig{}, constraints::TaskConfig::defaults(),
+                             channel, "/dev/full");  // accepts the open, fails every write
+    FAIL() << "a fixtures.csv that cannot be written was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("/dev/full"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace vfix::pipeline
