@@ -64,12 +64,12 @@ std::function<int()> add_eval_stereo_command(CLI::App& app) {
       throw std::runtime_error(o->ground_truth + ": no pixel has a ground-truth disparity (all are 0, unknown)");
     }
     o->config.validate();
-    const int needed = o->config.min_disparity + o->config.num_disparities + o->config.block_size;
-    if (left.cols <= needed - (o->config.pad_left_border ? o->config.num_disparities : 0) ||
-        left.rows < o->config.block_size) {
-      throw std::runtime_error(
-          "eval-stereo: " + std::to_string(left.cols) + "x" + std::to_string(left.rows) +
-          " images are too small for min-disparity + num-disparities + block-size = " + std::to_string(needed) + " px");
+    if (!o->config.can_match(left.size())) {
+      throw std::runtime_error("eval-stereo: " + std::to_string(left.cols) + "x" + std::to_string(left.rows) +
+                               " images are too small to match over min-disparity " +
+                               std::to_string(o->config.min_disparity) + ", num-disparities " +
+                               std::to_string(o->config.num_disparities) + ", block-size " +
+                               std::to_string(o->config.block_size));
     }
     perception::DisparityMatcher matcher(o->config);
     const auto t0 = std::chrono::steady_clock::now();

@@ -208,12 +208,6 @@ TaskConfig parse_task_config(const std::string& yaml_text, const std::string& so
   return c;
 }
 
-TaskConfig load_task_config(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("task file " + path + ": cannot open it");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_task_config(ss.str(), path);
-}
+TaskConfig load_task_config(const std::string& path) { return parse_task_config(core::read_text_file(path), path); }
 
 }  // namespace vfix::constraints

@@ -205,11 +205,7 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
 }
 
 DetectorConfig load_detector_config(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("task file " + path + ": cannot open it");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_detector_config(ss.str(), path);
+  return parse_detector_config(core::read_text_file(path), path);
 }
 
 }  // namespace vfix::perception

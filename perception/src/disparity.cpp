@@ -97,8 +97,7 @@ cv::Mat DisparityMatcher::compute(const cv::Mat& left_rect, const cv::Mat& right
   }
   // OpenCV 4.6's SGBM asserts in its buffer cleanup (and aborts the program from a destructor)
   // when no column is left to match: such an image has no disparity at all.
-  if (left.cols <= config_.min_disparity + config_.num_disparities + config_.block_size ||
-      left.rows < config_.block_size) {
+  if (!config_.can_match(left_rect.size())) {
     return cv::Mat(left_rect.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
   }
   cv::Mat fixed16;

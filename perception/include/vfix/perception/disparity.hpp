@@ -36,6 +36,12 @@ struct DisparityConfig {
       true;  ///< Match the leftmost columns too (from min_disparity on; left of it nothing can match).
   /// Throws std::invalid_argument naming the field.
   void validate() const;
+  /// Whether an image of `size` leaves any column to match over this band (OpenCV 4.6 aborts on
+  /// one that does not; DisparityMatcher returns no disparity for it instead).
+  bool can_match(cv::Size size) const noexcept {
+    const int padded = size.width + (pad_left_border ? num_disparities : 0);
+    return padded > min_disparity + num_disparities + block_size && size.height >= block_size;
+  }
 };
 
 /// Computes disparity maps; keeps OpenCV's matcher between calls (one per thread).
