@@ -233,12 +233,7 @@ void write_ros_camera_info(const CameraInfo& c, const std::string& path) {
   if (!file) throw std::runtime_error(path + ": cannot write");
 }
 
-namespace {
-
-// cv::FileStorage allocates whatever rows x cols a file claims before reading a number: a
-// calibration's matrices are at most 4x4 (Q) and 1x14 (distortion), so a larger claim, or a file
-// larger than any calibration, is refused before OpenCV sees it.
-void refuse_oversized_matrices(const std::string& path) {
+void check_opencv_calibration_file(const std::string& path) {
   constexpr std::uintmax_t kMaxCalibrationFileBytes = 1 << 20;
   if (std::filesystem::file_size(path) > kMaxCalibrationFileBytes)
     throw std::runtime_error(path + ": " + std::to_string(std::filesystem::file_size(path)) +
@@ -260,12 +255,10 @@ void refuse_oversized_matrices(const std::string& path) {
   }
 }
 
-}  // namespace
-
 StereoCalibration load_opencv_stereo(const std::string& intrinsics_yml, const std::string& extrinsics_yml) {
   for (const auto& p : {intrinsics_yml, extrinsics_yml}) {
     if (!std::filesystem::exists(p)) throw std::runtime_error(p + ": no such calibration file");
-    refuse_oversized_matrices(p);
+    check_opencv_calibration_file(p);
   }
   cv::FileStorage fi, fe;
   try {

@@ -52,6 +52,10 @@ void write_ros_camera_info(const CameraInfo& camera, const std::string& path);
 
 /// Reads OpenCV stereo_calib files: intrinsics.yml (M1 D1 M2 D2) and extrinsics.yml (R T R1 R2 P1 P2 Q).
 StereoCalibration load_opencv_stereo(const std::string& intrinsics_yml, const std::string& extrinsics_yml);
+/// vfix's check of an OpenCV calibration file before cv::FileStorage reads it (load_opencv_stereo
+/// calls it): at most 1 MiB, no n-dimensional matrix, every rows/cols an integer 1..16 (FileStorage
+/// allocates what a file claims). Throws std::runtime_error naming the file.
+void check_opencv_calibration_file(const std::string& path);
 void write_opencv_stereo(const StereoCalibration& calib, const std::string& intrinsics_yml,
                          const std::string& extrinsics_yml);
 
