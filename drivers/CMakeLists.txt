@@ -13,6 +13,7 @@ vfix_warnings(vfix_drivers_net)
 
 add_library(vfix_drivers
   src/force_dimension.cpp
+  src/peer_fault.cpp
   src/fri/fri_arm.cpp
   src/fri/sim_krc.cpp
   src/netft.cpp

@@ -3,7 +3,7 @@
 # the session (safety rules, guidance), the log ring and the session summary. Links the device
 # interfaces (vfix::devices), the hand-off primitives and constraints; never OpenCV, PCL, MuJoCo
 # or a driver.
-add_library(vfix_teleop src/bilateral_channel.cpp src/energy_tank.cpp src/log_figures.cpp src/log_ring.cpp src/mapping.cpp src/realtime_loop.cpp src/session.cpp src/session_summary.cpp
+add_library(vfix_teleop src/bilateral_channel.cpp src/energy_tank.cpp src/log_figures.cpp src/log_record.cpp src/log_ring.cpp src/mapping.cpp src/realtime_loop.cpp src/session.cpp src/session_summary.cpp
   src/transparency.cpp)
 add_library(vfix::teleop ALIAS vfix_teleop)
 target_include_directories(vfix_teleop PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -15,10 +15,10 @@ vfix_test(test_teleop
   LIBS vfix::teleop vfix::sim_devices Threads::Threads
   LABELS unit)
 
-# The CSV logger alone (std only), so the ThreadSanitizer tree (scripts/test.sh) builds just this.
+# The CSV logger alone (std and Eigen only), so the ThreadSanitizer tree (scripts/test.sh) builds just this.
 vfix_test(test_log_ring
-  SOURCES test/test_log_ring.cpp src/log_ring.cpp
-  LIBS vfix::core Threads::Threads
+  SOURCES test/test_log_ring.cpp src/log_ring.cpp src/log_record.cpp
+  LIBS vfix::core Eigen3::Eigen Threads::Threads
   LABELS unit)
 target_include_directories(test_log_ring PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 

@@ -109,6 +109,7 @@ struct RobotiqGripper::Impl {
     const double period = 1.0 / config.poll_hz;
     double next = net::now_s();
     int sent_position = -1, errors_in_a_row = 0;
+    double last_reconnect = 0;
     while (running.load(std::memory_order_relaxed)) {
       next += period;
       if (next < net::now_s() - period) next = net::now_s();
@@ -139,7 +140,16 @@ struct RobotiqGripper::Impl {
         state_box.write(g);
       } else {
         ++fig.errors;
+        modbus_flush(ctx);                               // a garbled reply's leftovers would desynchronise the next one
         if (++errors_in_a_row >= 3) state_box.write(g);  // invalid
+        // The gripper (or its adapter) rebooted or dropped the connection: connect again, at most
+        // twice a second, and send the position request again once it answers.
+        if (errors_in_a_row >= 3 && net::now_s() - last_reconnect > 0.5) {
+          last_reconnect = net::now_s();
+          modbus_close(ctx);
+          if (modbus_connect(ctx) == 0) ++fig.reconnects;
+          sent_position = -1;
+        }
       }
       figures.publish(fig);
     }

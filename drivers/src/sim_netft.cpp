@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstring>
+#include <memory>
 #include <mutex>
 #include <random>
 #include <stdexcept>
@@ -18,9 +19,14 @@ using Eigen::Vector3d;
 
 // The simulated sensor.
 struct SimNetFt::Impl {
-  Impl(double rate, double cpf, double cpt)
-      : socket("127.0.0.1", 0, "simulated net f/t"), rate_hz(rate), cpf(cpf), cpt(cpt) {}
-  net::UdpSocket socket;
+  Impl(double rate, double cpf, double cpt, std::uint16_t port)
+      : socket(std::make_unique<net::UdpSocket>("127.0.0.1", port, "simulated net f/t")),
+        port(socket->port()),
+        rate_hz(rate),
+        cpf(cpf),
+        cpt(cpt) {}
+  std::unique_ptr<net::UdpSocket> socket;  // the sensor's thread's; none while closed
+  const std::uint16_t port;
   double rate_hz, cpf, cpt;
   std::atomic<bool> running{true};
   std::thread thread;
@@ -28,7 +34,8 @@ struct SimNetFt::Impl {
   Vector3d force = Vector3d::Zero(), torque = Vector3d::Zero();
   double bias[6] = {0, 0, 0, 0, 0, 0};
   double drop = 0;
-  bool silent = false, streaming = false, has_client = false;
+  bool streaming = false, has_client = false;
+  PeerFault fault = PeerFault::kNone;
   std::uint32_t status = 0;
   sockaddr_in client{};
   std::uint64_t sent = 0;
@@ -42,11 +49,26 @@ struct SimNetFt::Impl {
     unsigned char buffer[64];
     while (running.load(std::memory_order_relaxed)) {
       next += period;
+      PeerFault now_fault;
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        now_fault = fault;
+      }
+      if (now_fault == PeerFault::kClosed) {
+        if (socket) {
+          socket.reset();
+          std::lock_guard<std::mutex> lock(mutex);
+          streaming = has_client = false;  // rebooted: the client must ask again
+        }
+        net::sleep_until_s(next);
+        continue;
+      }
+      if (!socket) socket = std::make_unique<net::UdpSocket>("127.0.0.1", port, "simulated net f/t");
       // Requests until the next record is due.
       for (;;) {
         sockaddr_in from{};
         const double left = next - net::now_s();
-        const long n = socket.receive(buffer, sizeof buffer, std::max(0.0, left), &from);
+        const long n = socket->receive(buffer, sizeof buffer, std::max(0.0, left), &from);
         if (n < 0) {
           if (left <= 0) break;
           continue;
@@ -68,9 +90,16 @@ struct SimNetFt::Impl {
       if (next < net::now_s() - period) next = net::now_s();
       std::lock_guard<std::mutex> lock(mutex);
       ++ft_seq;
-      if (!streaming || !has_client || silent) continue;
+      if (!streaming || !has_client || fault == PeerFault::kSilent) continue;
       ++rdt_seq;
       if (uniform(rng) < drop) continue;
+      if (fault == PeerFault::kGarbage) {
+        unsigned char noise[64];
+        const std::size_t size = 1 + rng() % sizeof noise;
+        for (std::size_t i = 0; i < size; ++i) noise[i] = static_cast<unsigned char>(rng());
+        if (socket->send_to(noise, size, client)) ++sent;
+        continue;
+      }
       rdt::Record rec;
       rec.rdt_sequence = rdt_seq;
       rec.ft_sequence = ft_seq;
@@ -81,19 +110,20 @@ struct SimNetFt::Impl {
       }
       unsigned char bytes[rdt::kRecordSize];
       rdt::encode(rec, bytes);
-      if (socket.send_to(bytes, sizeof bytes, client)) ++sent;
+      if (socket->send_to(bytes, sizeof bytes, client)) ++sent;
     }
   }
 };
 
-SimNetFt::SimNetFt(double rate_hz, double cpf, double cpt) : impl_(std::make_unique<Impl>(rate_hz, cpf, cpt)) {
+SimNetFt::SimNetFt(double rate_hz, double cpf, double cpt, std::uint16_t port)
+    : impl_(std::make_unique<Impl>(rate_hz, cpf, cpt, port)) {
   impl_->thread = std::thread([this] { impl_->run(); });
 }
 SimNetFt::~SimNetFt() {
   impl_->running = false;
   impl_->thread.join();
 }
-std::uint16_t SimNetFt::port() const noexcept { return impl_->socket.port(); }
+std::uint16_t SimNetFt::port() const noexcept { return impl_->port; }
 void SimNetFt::set_wrench(const Vector3d& f, const Vector3d& t) {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   impl_->force = f;
@@ -103,9 +133,10 @@ void SimNetFt::set_drop_probability(double p) {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   impl_->drop = p;
 }
-void SimNetFt::set_silent(bool silent) {
+void SimNetFt::set_silent(bool silent) { set_fault(silent ? PeerFault::kSilent : PeerFault::kNone); }
+void SimNetFt::set_fault(PeerFault fault) {
   std::lock_guard<std::mutex> lock(impl_->mutex);
-  impl_->silent = silent;
+  impl_->fault = fault;
 }
 void SimNetFt::set_status(std::uint32_t status) {
   std::lock_guard<std::mutex> lock(impl_->mutex);

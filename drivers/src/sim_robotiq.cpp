@@ -11,8 +11,10 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <mutex>
 #include <stdexcept>
+#include <string>
 #include <thread>
 
 #include "net/udp_socket.hpp"
@@ -28,7 +30,23 @@ struct SimRobotiq::Impl {
   std::thread thread;
   mutable std::mutex mutex;
   double closure = 0, object_at = -1, activation_started = -1, last_step = -1;
-  bool activated = false, silent = false, stopped_by_object = false;
+  bool activated = false, stopped_by_object = false;
+  PeerFault fault = PeerFault::kNone;
+  unsigned noise_seed = 11;
+
+  void listen() {
+    if (ctx) modbus_free(ctx);
+    ctx = modbus_new_tcp("127.0.0.1", port);
+    if (!ctx) throw std::runtime_error("simulated robotiq: cannot set up the Modbus server");
+    server = modbus_tcp_listen(ctx, 1);
+    if (server < 0)
+      throw std::runtime_error("simulated robotiq: cannot listen on 127.0.0.1:" + std::to_string(port) + ": " +
+                               modbus_strerror(errno));
+    sockaddr_in a{};
+    socklen_t len = sizeof a;
+    getsockname(server, reinterpret_cast<sockaddr*>(&a), &len);
+    port = ntohs(a.sin_port);
+  }
 
   std::uint16_t& reg(int address) { return map->tab_registers[address - robotiq::kCommandRegister]; }
 
@@ -74,6 +92,27 @@ struct SimRobotiq::Impl {
     std::uint8_t query[MODBUS_TCP_MAX_ADU_LENGTH];
     int client = -1;
     while (running.load(std::memory_order_relaxed)) {
+      PeerFault now_fault;
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        now_fault = fault;
+      }
+      if (now_fault == PeerFault::kClosed) {
+        if (client >= 0) close(client);
+        if (server >= 0) close(server);
+        client = server = -1;
+        step(net::now_s());
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        continue;
+      }
+      if (server < 0) {
+        try {
+          listen();
+        } catch (const std::exception&) {  // the port not yet free again: next round
+          std::this_thread::sleep_for(std::chrono::milliseconds(20));
+          continue;
+        }
+      }
       fd_set fds;
       FD_ZERO(&fds);
       FD_SET(server, &fds);
@@ -95,14 +134,14 @@ struct SimRobotiq::Impl {
           client = -1;
           continue;
         }
-        bool quiet;
-        {
-          std::lock_guard<std::mutex> lock(mutex);
-          quiet = silent;
-        }
-        if (rc > 0 && !quiet) {
+        if (rc > 0 && now_fault == PeerFault::kNone) {
           std::lock_guard<std::mutex> lock(mutex);
           modbus_reply(ctx, query, rc, map);
+        } else if (rc > 0 && now_fault == PeerFault::kGarbage) {
+          std::uint8_t noise[32];
+          const std::size_t size = 1 + rand_r(&noise_seed) % sizeof noise;
+          for (std::size_t i = 0; i < size; ++i) noise[i] = static_cast<std::uint8_t>(rand_r(&noise_seed));
+          (void)!send(client, noise, size, MSG_NOSIGNAL);
         }
       }
     }
@@ -110,27 +149,29 @@ struct SimRobotiq::Impl {
   }
 };
 
-SimRobotiq::SimRobotiq() : impl_(std::make_unique<Impl>()) {
+SimRobotiq::SimRobotiq(int port) : impl_(std::make_unique<Impl>()) {
   Impl& s = *impl_;
-  s.ctx = modbus_new_tcp("127.0.0.1", 0);
+  if (port < 0 || port > 65535)
+    throw std::invalid_argument("simulated robotiq: port must be within 0..65535, not " + std::to_string(port));
+  s.port = port;
   s.map = modbus_mapping_new_start_address(0, 0, 0, 0, robotiq::kCommandRegister,
                                            robotiq::kStatusRegister + robotiq::kRegisters - robotiq::kCommandRegister,
                                            0, 0);
-  if (!s.ctx || !s.map) throw std::runtime_error("simulated robotiq: cannot set up the Modbus server");
-  s.server = modbus_tcp_listen(s.ctx, 1);
-  if (s.server < 0)
-    throw std::runtime_error(std::string("simulated robotiq: cannot listen: ") + modbus_strerror(errno));
-  sockaddr_in a{};
-  socklen_t len = sizeof a;
-  getsockname(s.server, reinterpret_cast<sockaddr*>(&a), &len);
-  s.port = ntohs(a.sin_port);
+  if (!s.map) throw std::runtime_error("simulated robotiq: cannot set up the Modbus server");
+  try {
+    s.listen();
+  } catch (...) {
+    modbus_mapping_free(s.map);
+    if (s.ctx) modbus_free(s.ctx);
+    throw;
+  }
   s.thread = std::thread([this] { impl_->run(); });
 }
 
 SimRobotiq::~SimRobotiq() {
   impl_->running = false;
   impl_->thread.join();
-  close(impl_->server);
+  if (impl_->server >= 0) close(impl_->server);
   modbus_mapping_free(impl_->map);
   modbus_free(impl_->ctx);
 }
@@ -148,9 +189,10 @@ bool SimRobotiq::activated() const {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   return impl_->activated;
 }
-void SimRobotiq::set_silent(bool silent) {
+void SimRobotiq::set_silent(bool silent) { set_fault(silent ? PeerFault::kSilent : PeerFault::kNone); }
+void SimRobotiq::set_fault(PeerFault fault) {
   std::lock_guard<std::mutex> lock(impl_->mutex);
-  impl_->silent = silent;
+  impl_->fault = fault;
 }
 
 }  // namespace vfix::drivers

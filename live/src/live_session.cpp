@@ -8,9 +8,11 @@
 #include <iomanip>
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
 #include <ostream>
 #include <stdexcept>
 #include <thread>
+#include <vector>
 #include "vfix/teleop/session_summary.hpp"
 
 #include "vfix/constraints/task_config.hpp"
@@ -45,7 +47,11 @@ namespace fs = std::filesystem;
 namespace {
 
 std::atomic<bool> g_stop_requested{false};
-void on_stop_signal(int) { g_stop_requested.store(true); }
+std::atomic<int> g_stop_signal{0};
+void on_stop_signal(int sig) {
+  g_stop_signal.store(sig);
+  g_stop_requested.store(true);
+}
 
 double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
@@ -326,7 +332,11 @@ nlohmann::ordered_json device_figures(const LiveConfig& c, const Devices& d) {
   const drivers::NetFtFigures w = d.wrist->figures();
   j["wrist"] = {{"driver", c.wrist.driver}, {"records", w.records}, {"lost", w.lost}, {"bad_status", w.bad_status}};
   const drivers::RobotiqFigures g = d.gripper->figures();
-  j["gripper"] = {{"driver", c.gripper.driver}, {"polls", g.polls}, {"errors", g.errors}, {"commands", g.commands}};
+  j["gripper"] = {{"driver", c.gripper.driver},
+                  {"polls", g.polls},
+                  {"errors", g.errors},
+                  {"commands", g.commands},
+                  {"reconnects", g.reconnects}};
   const devices::StereoSourceFigures cam = d.cameras->figures();
   j["cameras"] = {{"driver", c.cameras.driver},
                   {"pairs", cam.pairs},
@@ -337,12 +347,10 @@ nlohmann::ordered_json device_figures(const LiveConfig& c, const Devices& d) {
 }
 
 // The loop's configuration of a live session: real time, the file's limits and the task's capture.
-teleop::SessionConfig live_session_config(const LiveConfig& c, const constraints::TaskConfig& task,
-                                          std::size_t recorded_cycles) {
+teleop::SessionConfig live_session_config(const LiveConfig& c, const constraints::TaskConfig& task) {
   teleop::SessionConfig session_config;
   session_config.loop.lockstep = false;
   session_config.loop.realtime_priority = true;
-  session_config.loop.recorded_cycles = recorded_cycles;
   session_config.slave_timeout_s = c.slave_timeout_s;
   session_config.capture_radius_m = task.capture_radius_m;
   session_config.blend_time_s = task.blend_time_s;
@@ -350,24 +358,128 @@ teleop::SessionConfig live_session_config(const LiveConfig& c, const constraints
   return session_config;
 }
 
-}  // namespace
+// Spells of silence of one device, counted in the loop (no allocation): how many, the longest.
+struct SilentSpells {
+  int cycles = 0;  // of the current spell
+  std::int64_t spells = 0;
+  double longest_s = 0, began_s = 0;
+  void update(bool silent, double t_s) noexcept {
+    if (silent) {
+      if (cycles++ == 0) {
+        ++spells;
+        began_s = t_s;
+      }
+      longest_s = std::max(longest_s, t_s - began_s);
+    } else {
+      cycles = 0;
+    }
+  }
+};
 
-int run_live_session(const LiveConfig& c, const LiveOptions& o) {
-  if (o.out_dir.empty()) throw std::runtime_error("teleop: an output folder is required (--out)");
-  fs::create_directories(o.out_dir);
+// The process's resident memory [bytes], from /proc/self/statm (0 when it cannot be read).
+double resident_bytes() {
+  std::ifstream statm("/proc/self/statm");
+  double pages_total = 0, pages_resident = 0;
+  if (!(statm >> pages_total >> pages_resident)) return 0;
+  return pages_resident * static_cast<double>(sysconf(_SC_PAGESIZE));
+}
+
+// Off the loop, once a second: resident memory, and a progress line now and then.
+class SessionWatch {
+ public:
+  SessionWatch(double duration_s, std::function<void(const std::string&)> report, std::function<std::string()> status)
+      : report_(std::move(report)), status_(std::move(status)) {
+    const double every = duration_s > 0 && duration_s <= 120 ? 10.0 : 60.0;
+    thread_ = std::thread([this, every] {
+      const double start = now_s();
+      double next_report = every;
+      for (int k = 1; running_.load(); ++k) {
+        while (running_.load() && now_s() < start + k) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        if (!running_.load()) break;
+        samples_.push_back({static_cast<double>(k), resident_bytes() / 1e6});
+        if (k >= next_report) {
+          next_report += every;
+          if (report_)
+            report_(std::to_string(k) + " s: resident memory " + fixed(samples_.back().rss_MB, 1) + " MB, " +
+                    status_());
+        }
+      }
+    });
+  }
+  ~SessionWatch() { stop(); }
+  void stop() {
+    running_ = false;
+    if (thread_.joinable()) thread_.join();
+  }
+  /// After stop(): resident memory at 10 s (the first sample before that), at the end, its
+  /// maximum, and its growth from 10 s on (least squares) [MB/min].
+  nlohmann::ordered_json figures() const {
+    nlohmann::ordered_json j;
+    j["samples"] = samples_.size();
+    if (samples_.empty()) return j;
+    const Sample& settled = samples_[std::min<std::size_t>(samples_.size() - 1, 9)];
+    double max_MB = 0, n = 0, st = 0, sm = 0, stt = 0, stm = 0;
+    for (const Sample& x : samples_) {
+      max_MB = std::max(max_MB, x.rss_MB);
+      if (x.t_s < settled.t_s) continue;
+      n += 1;
+      st += x.t_s;
+      sm += x.rss_MB;
+      stt += x.t_s * x.t_s;
+      stm += x.t_s * x.rss_MB;
+    }
+    const double denominator = n * stt - st * st;
+    j["rss_MB_at_10s"] = settled.rss_MB;
+    j["rss_MB_end"] = samples_.back().rss_MB;
+    j["rss_MB_max"] = max_MB;
+    j["rss_growth_MB_per_min"] = n >= 2 && denominator > 0 ? 60.0 * (n * stm - st * sm) / denominator : 0.0;
+    return j;
+  }
+
+ private:
+  static std::string fixed(double v, int digits) {
+    std::ostringstream os;
+    os << std::fixed << std::setprecision(digits) << v;
+    return os.str();
+  }
+  struct Sample {
+    double t_s, rss_MB;
+  };
+  std::function<void(const std::string&)> report_;
+  std::function<std::string()> status_;
+  std::vector<Sample> samples_;  // the watch thread's until stop()
+  std::atomic<bool> running_{true};
+  std::thread thread_;
+};
+
+// Perception's side of the session: pairs from the cameras into FixtureSets, on its own thread.
+// A gap in the pairs (a camera dropping frames, one camera only) is not a failure: the loop
+// fades the guidance out, and the pairs that come again bring it back. Anything else ends it.
+struct PerceptionThread {
+  std::atomic<bool> running{true}, failed{false};
+  std::atomic<long> frames{0};
+  std::string error;         // after join()
+  long gaps = 0;             // after join(): spells without a pair for camera_timeout_s
+  double longest_gap_s = 0;  // after join()
+  std::thread thread;
+  void join() {
+    running = false;
+    if (thread.joinable()) thread.join();
+  }
+};
+
+// The session itself, once the output folder exists; fills `j` (summary.json) as it goes and
+// writes it at the end. An exception thrown from here leaves j["stop"] unset unless the summary
+// was written: run_live_session then writes one naming the fault.
+int run_session(const LiveConfig& c, const LiveOptions& o, nlohmann::ordered_json& j) {
   const fs::path out(o.out_dir);
   const double duration = o.duration_s >= 0 ? o.duration_s : c.duration_s;
-  const constraints::TaskConfig task = constraints::load_task_config(c.task_path);
-  const perception::DetectorConfig detector = perception::load_detector_config(c.task_path);
-  const perception::StereoCalibration calib = perception::load_stereo_calibration(c.calibration_dir);
-
-  // Ctrl-C ends the loop; the drivers' own handlers (the master's) zero the force first.
-  g_stop_requested = false;
-  std::signal(SIGINT, on_stop_signal);
-  std::signal(SIGTERM, on_stop_signal);
   const auto report = [&](const std::string& m) {
     if (o.progress) o.progress(m);
   };
+  const constraints::TaskConfig task = constraints::load_task_config(c.task_path);
+  const perception::DetectorConfig detector = perception::load_detector_config(c.task_path);
+  const perception::StereoCalibration calib = perception::load_stereo_calibration(c.calibration_dir);
 
   Devices d;
   report("opening the devices");
@@ -393,81 +505,102 @@ int run_live_session(const LiveConfig& c, const LiveOptions& o) {
     Eigen::Map<Eigen::Matrix4d>(p.T) = T_base_tool_start.matrix();
     tool_pose.write(p);
   }
-  std::atomic<bool> perceiving{true}, perception_failed{false};
-  std::atomic<long> frames{0};
-  std::string perception_error;
-  std::thread perception([&] {
+  PerceptionThread perception;
+  perception.thread = std::thread([&] {
     try {
       pipeline::FixturePipeline fixture_pipeline(calib, detector, task, fixtures, (out / "fixtures.csv").string());
       devices::StereoFrame f;
-      while (perceiving.load()) {
-        if (!d.cameras->next(f, c.camera_timeout_s))
-          throw std::runtime_error(describe("cameras", c.cameras) + ": no pair within the camera timeout");
+      double last_pair = now_s();
+      bool in_gap = false;
+      while (perception.running.load()) {
+        if (!d.cameras->next(f, c.camera_timeout_s)) {
+          if (!in_gap) {
+            ++perception.gaps;
+            report(describe("cameras", c.cameras) + ": no stereo pair for " + std::to_string(c.camera_timeout_s) +
+                   " s: the guidance fades out");
+          }
+          in_gap = true;
+          perception.longest_gap_s = std::max(perception.longest_gap_s, now_s() - last_pair);
+          continue;
+        }
+        const double gap = now_s() - last_pair;
+        last_pair = now_s();
+        if (in_gap) {
+          perception.longest_gap_s = std::max(perception.longest_gap_s, gap);
+          report(describe("cameras", c.cameras) + ": pairs again after " + std::to_string(gap) + " s");
+          in_gap = false;
+        }
         const ToolPose* p = tool_pose.latest();  // written once before this thread starts: never null
         Eigen::Isometry3d T_base_tool;
         T_base_tool.matrix() = Eigen::Map<const Eigen::Matrix4d>(p->T);
         fixture_pipeline.process(f.stamp_s, f.left, f.right, T_base_tool * c.T_tool_camera);
-        frames.fetch_add(1);
+        perception.frames.fetch_add(1);
       }
     } catch (const std::exception& e) {
-      perception_error = e.what();
-      perception_failed = true;
+      perception.error = e.what();
+      perception.failed = true;
     }
   });
 
-  const std::size_t kept = static_cast<std::size_t>(std::min(duration > 0 ? duration : 600.0, 600.0) * 1000) + 100;
-  const teleop::SessionConfig session_config = live_session_config(c, task, kept);
+  const teleop::SessionConfig session_config = live_session_config(c, task);
   teleop::Session session(*d.master, channel, fixtures, session_config, &channel);
   teleop::TransparencyLayer transparency(teleop::TransparencyConfig{}, mapping, T_base_tool_start.linear(),
                                          c.position_scale);
 
-  std::vector<teleop::LogRecord> records;
-  records.reserve(kept);
   auto logger = std::make_unique<teleop::CsvLogger>((out / "log.csv").string());
   const char* stop_reason = "duration reached";  // set inside the loop: a pointer, no allocation
   int stop_code = 0;
   // A device that stays silent is a fault that ends the session (its force is already zero: the
   // session zeroes the master force within the slave timeout).
-  constexpr int kSilentCyclesToStop = 500;
-  int arm_silent = 0, master_silent = 0;
+  constexpr double kSilentToStop_s = 0.5;
+  SilentSpells arm_silent, master_silent;
   report(duration > 0 ? "running for " + std::to_string(duration) + " s (Ctrl-C ends it)" : "running until Ctrl-C");
+  SessionWatch watch(duration, report, [&] {
+    return "log rows " + std::to_string(logger->written()) + " (" + std::to_string(logger->dropped()) +
+           " dropped), perception frames " + std::to_string(perception.frames.load());
+  });
 
   const teleop::SessionStats stats =
       session.run([&](const teleop::LoopState& s, double dt) { return transparency(s, dt); },
-                  [&](std::int64_t cycle, double dt) {
-                    const double t = static_cast<double>(cycle) * dt;
+                  [&](std::int64_t cycle, double) {
                     if (cycle > 0) {
                       const teleop::LoopState& s = session.last_state();
                       const teleop::LogRecord r = log_record(s, session.last_master_force(), transparency,
                                                              session.master_tank_J(), slave_side.tank().level_J());
                       logger->log(r);
-                      if (records.size() < records.capacity()) records.push_back(r);
                       ToolPose p{};
                       Eigen::Map<Eigen::Matrix4d>(p.T) = s.slave.T_base_tool.matrix();
                       if (s.slave.valid) tool_pose.write(p);
                       d.gripper->command(s.master.gripper_closure);  // a mailbox write: the gripper's thread sends it
-                      arm_silent = s.slave_fresh ? 0 : arm_silent + 1;
-                      master_silent = s.master.valid ? 0 : master_silent + 1;
-                      if (arm_silent > kSilentCyclesToStop || master_silent > kSilentCyclesToStop) {
-                        stop_reason = arm_silent > kSilentCyclesToStop
-                                          ? "fault: the arm (or its wrist sensor) stopped answering for 0.5 s"
-                                          : "fault: the master stopped answering for 0.5 s";
+                      arm_silent.update(!s.slave_fresh, s.t_s);
+                      master_silent.update(!s.master.valid, s.t_s);
+                      if (arm_silent.longest_s > kSilentToStop_s && arm_silent.cycles > 0) {
+                        stop_reason = "fault: the arm (or its wrist sensor) stopped answering for 0.5 s";
                         stop_code = 1;
                         return false;
                       }
+                      if (master_silent.longest_s > kSilentToStop_s && master_silent.cycles > 0) {
+                        stop_reason = "fault: the master stopped answering for 0.5 s";
+                        stop_code = 1;
+                        return false;
+                      }
+                      if (duration > 0 && s.t_s >= duration) return false;
                     }
                     channel.cycle();
                     if (g_stop_requested.load()) {
-                      stop_reason = "stopped by a signal (Ctrl-C)";
+                      stop_reason = g_stop_signal.load() == SIGINT ? "stopped by a signal (Ctrl-C)"
+                                                                   : "stopped by a signal (SIGTERM or SIGHUP)";
                       return false;
                     }
-                    if (perception_failed.load()) {
-                      stop_reason = "perception failed";
+                    if (perception.failed.load()) {
+                      stop_reason = "fault: perception failed";
                       stop_code = 1;
                       return false;
                     }
-                    return duration <= 0 || t < duration;
+                    return true;
                   });
+  d.master->command_force(Vector3d::Zero());
+  watch.stop();
   // The log's failure is reported after the devices are at zero force and the summary is written.
   std::string log_error;
   try {
@@ -475,27 +608,59 @@ int run_live_session(const LiveConfig& c, const LiveOptions& o) {
   } catch (const std::exception& e) {
     log_error = e.what();
   }
-  perceiving = false;
   perception.join();
-  d.master->command_force(Vector3d::Zero());
 
-  const teleop::LogFigures figures = teleop::log_figures(records);
+  const teleop::LogFigures figures = logger->figures();
   const double initial = session_config.master_tank.initial_J + slave_config.tank.initial_J;
-  nlohmann::ordered_json j;
-  j["config"] = c.file;
   j["stop"] = stop_reason;
-  if (perception_failed) j["perception_error"] = perception_error;
+  if (perception.failed) j["perception_error"] = perception.error;
   j["duration_s"] = figures.duration_s;
-  j["perception_frames"] = frames.load();
+  j["t0_monotonic_s"] = session.start_monotonic_s();
+  j["perception_frames"] = perception.frames.load();
   teleop::add_session_figures(j, teleop::SessionRecord{stats, figures, slave_side, channel, initial,
                                                        session_config.master_tank.min_J, logger.get()});
+  j["faults"] = {{"arm_silent_spells", arm_silent.spells},
+                 {"arm_silent_longest_s", arm_silent.longest_s},
+                 {"master_silent_spells", master_silent.spells},
+                 {"master_silent_longest_s", master_silent.longest_s},
+                 {"camera_gaps", perception.gaps},
+                 {"camera_longest_gap_s", perception.longest_gap_s}};
+  j["memory"] = watch.figures();
   j["devices"] = device_figures(c, d);
   if (!log_error.empty()) j["log_error"] = log_error;
   teleop::write_summary_json(j, (out / "summary.json").string());
-  if (perception_failed) throw std::runtime_error("teleop: " + perception_error);
+  if (perception.failed) throw std::runtime_error("teleop: " + perception.error);
   if (!log_error.empty()) throw std::runtime_error("teleop: " + log_error);
   report(std::string(stop_reason) + "; outputs in " + o.out_dir + " (log.csv, fixtures.csv, summary.json)");
   return stop_code;
+}
+
+}  // namespace
+
+int run_live_session(const LiveConfig& c, const LiveOptions& o) {
+  if (o.out_dir.empty()) throw std::runtime_error("teleop: an output folder is required (--out)");
+  fs::create_directories(o.out_dir);
+  // Ctrl-C, SIGTERM and SIGHUP end the loop; the drivers' own handlers (the master's) zero the
+  // force first.
+  g_stop_requested = false;
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+  std::signal(SIGHUP, on_stop_signal);
+  nlohmann::ordered_json j;
+  j["config"] = c.file;
+  try {
+    return run_session(c, o, j);
+  } catch (const std::exception& e) {
+    if (!j.contains("stop")) {  // summary.json on every exit path: this one names the fault
+      j["stop"] = std::string("fault: ") + e.what();
+      j["duration_s"] = 0;
+      try {
+        teleop::write_summary_json(j, (fs::path(o.out_dir) / "summary.json").string());
+      } catch (const std::exception&) {  // the fault itself is the message that matters
+      }
+    }
+    throw;
+  }
 }
 
 }  // namespace vfix::live

@@ -243,7 +243,6 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   teleop::SessionConfig session_config;
   session_config.loop.lockstep = c.lockstep;
   session_config.loop.realtime_priority = !c.lockstep;
-  session_config.loop.recorded_cycles = static_cast<std::size_t>(c.max_duration_s * 1000) + 100;
   session_config.capture_radius_m = task.capture_radius_m;
   session_config.blend_time_s = task.blend_time_s;
   session_config.master_tank.level_aware_transfer = c.level_aware_transfer;

@@ -25,16 +25,11 @@ std::int64_t now_ns() {
   return to_ns(t);
 }
 
-void percentiles(std::vector<double> v, double* p50, double* p99, double* p999, double* max) {
-  if (v.empty()) return;
-  std::sort(v.begin(), v.end());
-  auto at = [&](double q) {
-    return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
-  };
-  *p50 = at(0.5);
-  *p99 = at(0.99);
-  *p999 = at(0.999);
-  *max = v.back();
+void percentiles(const core::LogHistogram& h, double* p50, double* p99, double* p999, double* max) {
+  *p50 = h.quantile(0.5);
+  *p99 = h.quantile(0.99);
+  *p999 = h.quantile(0.999);
+  *max = h.max();
 }
 
 }  // namespace
@@ -42,8 +37,6 @@ void percentiles(std::vector<double> v, double* p50, double* p99, double* p999, 
 RealtimeLoop::RealtimeLoop(const LoopConfig& config) : config_(config) {
   if (!(config.period_s > 0) || !std::isfinite(config.period_s))
     throw std::invalid_argument("RealtimeLoop: period must be > 0");
-  lateness_.reserve(config.recorded_cycles);
-  body_.reserve(config.recorded_cycles);
 }
 
 LoopStats RealtimeLoop::run(const Body& body) {
@@ -73,10 +66,8 @@ LoopStats RealtimeLoop::run(const Body& body) {
       const std::int64_t woke = now_ns();
       const bool keep_going = body(cycle, config_.period_s);
       const std::int64_t done = now_ns();
-      if (lateness_.size() < lateness_.capacity()) {
-        lateness_.push_back(config_.lockstep ? 0.0 : static_cast<double>(woke - deadline) * 1e-9);
-        body_.push_back(static_cast<double>(done - woke) * 1e-9);
-      }
+      lateness_.add(config_.lockstep ? 0.0 : static_cast<double>(woke - deadline) * 1e-9);
+      body_.add(static_cast<double>(done - woke) * 1e-9);
       ++stats.cycles;
       if (!config_.lockstep && done > deadline + period) {
         // Late: skip the periods already gone rather than running them back to back.

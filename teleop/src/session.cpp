@@ -1,10 +1,16 @@
 #include "vfix/teleop/session.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 
 namespace vfix::teleop {
+namespace {
+double monotonic_s() noexcept {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+}  // namespace
 
 Session::Session(devices::HapticDevice& master, devices::SlaveRobot& slave,
                  core::SnapshotChannel<constraints::FixtureSet>& fixtures, const SessionConfig& config,
@@ -31,14 +37,23 @@ SessionStats Session::run(const Controller& controller, const World& world) {
   stats.loop = loop_.run([&](std::int64_t cycle, double dt) {
     if (world && !world(cycle, dt)) return false;
     LoopState& s = state_;
-    s.t_s = static_cast<double>(cycle) * dt;
+    // Real time is measured, not counted: after an overrun the periods skipped still count
+    // towards every timeout.
+    if (config_.loop.lockstep) {
+      s.t_s = static_cast<double>(cycle) * dt;
+    } else {
+      const double now = monotonic_s();
+      if (cycle == 0) start_monotonic_s_ = now;
+      s.t_s = now - start_monotonic_s_;
+    }
     s.master = master_.read();
     s.slave = slave_.read();
     if (s.slave.valid && s.slave.stamp_s != last_slave_stamp) {
       last_slave_stamp = s.slave.stamp_s;
       slave_changed_at = s.t_s;
     }
-    s.slave_fresh = s.slave.valid && s.t_s - slave_changed_at <= config_.slave_timeout_s + 1e-9;
+    s.slave_age_s = s.t_s - slave_changed_at;
+    s.slave_fresh = s.slave.valid && s.slave.following && s.slave_age_s <= config_.slave_timeout_s + 1e-9;
 
     const constraints::FixtureSet* fixtures = fixtures_->latest();
     if (fixtures && fixtures->version() != last_version) {

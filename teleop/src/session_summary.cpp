@@ -35,10 +35,19 @@ void add_session_figures(nlohmann::ordered_json& j, const SessionRecord& r) {
   j["nonfinite_commands"] = r.stats.nonfinite_commands;
   j["implausible_commands"] = r.stats.implausible_commands;
   j["stale_slave_cycles"] = r.stats.slave_stale_cycles;
-  j["loop"] = {{"realtime_granted", r.stats.loop.realtime_granted},
-               {"warning", r.stats.loop.warning},
-               {"lateness_p99_s", r.stats.loop.lateness_p99_s},
-               {"body_p99_s", r.stats.loop.body_p99_s}};
+  const LoopStats& l = r.stats.loop;
+  j["loop"] = {{"realtime_granted", l.realtime_granted},
+               {"warning", l.warning},
+               {"cycles", l.cycles},
+               {"overruns", l.overruns},
+               {"lateness_p50_s", l.lateness_p50_s},
+               {"lateness_p99_s", l.lateness_p99_s},
+               {"lateness_p999_s", l.lateness_p999_s},
+               {"lateness_max_s", l.lateness_max_s},
+               {"body_p50_s", l.body_p50_s},
+               {"body_p99_s", l.body_p99_s},
+               {"body_p999_s", l.body_p999_s},
+               {"body_max_s", l.body_max_s}};
   if (r.logger) j["log"] = {{"rows_written", r.logger->written()}, {"rows_dropped", r.logger->dropped()}};
 }
 

@@ -51,6 +51,7 @@ struct ArmSample {
   double stamp_s;
   float frame[12];
   float tcp_ft[6];
+  bool command_mode;
 };
 
 struct ArmCommand {
@@ -103,6 +104,7 @@ void FriArm::Impl::run() noexcept {
     sample.stamp_s = t;
     std::copy(std::begin(m->data.msr_cart_pos), std::end(m->data.msr_cart_pos), sample.frame);
     std::copy(std::begin(m->data.est_ext_tcp_ft), std::end(m->data.est_ext_tcp_ft), sample.tcp_ft);
+    sample.command_mode = static_cast<fri::Mode>(m->interface.state) == fri::Mode::kCommand;
     state_box.write(sample);
 
     const ArmCommand* command = command_box.latest();
@@ -176,6 +178,7 @@ devices::SlaveState FriArm::read() noexcept {
   const Vector3d f_tool(s->tcp_ft[0], s->tcp_ft[1], s->tcp_ft[2]);
   out.F_ext_base_N = out.T_base_tool.linear() * f_tool;
   out.valid = net::now_s() - s->stamp_s <= impl_->config.state_timeout_s;
+  out.following = s->command_mode;
   return out;
 }
 

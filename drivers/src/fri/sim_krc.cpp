@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cmath>
 #include <ctime>
+#include <memory>
 #include <mutex>
 #include <random>
 #include <stdexcept>
@@ -60,12 +61,12 @@ struct Window {
 struct SimKrc::Impl {
   explicit Impl(const SimKrcConfig& c)
       : config(c),
-        socket("127.0.0.1", 0, "simulated KRC"),
+        socket(std::make_unique<net::UdpSocket>("127.0.0.1", 0, "simulated KRC")),
         remote(net::ipv4(c.remote_host, c.remote_port, "simulated KRC remote")),
         rng(c.seed) {}
 
   SimKrcConfig config;
-  net::UdpSocket socket;
+  std::unique_ptr<net::UdpSocket> socket;  // the KRC thread's; none while closed
   sockaddr_in remote;
   std::mt19937 rng;
   std::atomic<bool> running{true};
@@ -73,7 +74,7 @@ struct SimKrc::Impl {
 
   mutable std::mutex mutex;  // everything below, between the KRC thread and the test
   double drop_probability = 0, send_delay_s = 0;
-  bool silent = false;
+  PeerFault fault = PeerFault::kNone;
   Vector3d F_ext_base = Vector3d::Zero();
   fri::Mode mode = fri::Mode::kMonitor;
   fri::Quality quality = fri::Quality::kUnacceptable;
@@ -98,17 +99,19 @@ void SimKrc::Impl::run() {
   alignas(8) unsigned char buffer[2048];
   const double start = net::now_s();
   for (std::int64_t k = 0; running.load(std::memory_order_relaxed); ++k) {
+    // Cycles already gone (the process was stopped, or starved) are skipped, not sent in a burst.
+    k = std::max(k, static_cast<std::int64_t>((net::now_s() - start) / config.cycle_s));
     const double t0 = start + static_cast<double>(k) * config.cycle_s;
     net::sleep_until_s(t0);
     double drop_p, delay;
-    bool is_silent;
+    PeerFault now_fault;
     Vector3d F_env;
     fri::Mode m;
     {
       std::lock_guard<std::mutex> lock(mutex);
       drop_p = drop_probability;
       delay = send_delay_s;
-      is_silent = silent;
+      now_fault = fault;
       F_env = F_ext_base;
       m = mode;
     }
@@ -159,12 +162,30 @@ void SimKrc::Impl::run() {
     const Vector3d F_tool = R.transpose() * F_env;
     for (int a = 0; a < 3; ++a) out.data.est_ext_tcp_ft[a] = static_cast<float>(F_tool[a]);
 
-    const bool drop = is_silent || uniform(rng) < drop_p;
+    if (now_fault == PeerFault::kClosed) {
+      socket.reset();
+    } else if (!socket) {
+      socket = std::make_unique<net::UdpSocket>("127.0.0.1", 0, "simulated KRC");  // a new source port
+    }
+    const bool drop = now_fault != PeerFault::kNone || uniform(rng) < drop_p;
     double sent_at = 0;
     if (!drop) {
       if (delay > 0) net::sleep_until_s(t0 + delay);
       sent_at = net::now_s();
-      socket.send_to(&out, sizeof out, remote);
+      socket->send_to(&out, sizeof out, remote);
+    } else if (now_fault == PeerFault::kGarbage) {
+      // Random bytes, now and then of a measurement packet's size.
+      const std::size_t size = rng() % 4 == 0 ? sizeof out : 1 + rng() % sizeof buffer;
+      for (std::size_t i = 0; i < size; ++i) buffer[i] = static_cast<unsigned char>(rng());
+      socket->send_to(buffer, size, remote);
+    }
+    if (!socket) {
+      net::sleep_until_s(t0 + config.cycle_s);
+      window.push(false, 0);
+      std::lock_guard<std::mutex> lock(mutex);
+      ++counters.dropped;
+      seq = static_cast<std::uint16_t>(seq + 1);
+      continue;
     }
 
     // The answer, until the next cycle starts.
@@ -172,7 +193,7 @@ void SimKrc::Impl::run() {
     double latency = 0;
     for (;;) {  // answers that arrive after the cycle are still read, and counted late
       const double left = t0 + config.cycle_s - net::now_s();
-      const long n = socket.receive(buffer, sizeof buffer, std::max(0.0, left));
+      const long n = socket->receive(buffer, sizeof buffer, std::max(0.0, left));
       if (n < 0) {
         if (left <= 0) break;
         continue;
@@ -242,9 +263,10 @@ void SimKrc::set_send_delay(double delay_s) {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   impl_->send_delay_s = delay_s;
 }
-void SimKrc::set_silent(bool silent) {
+void SimKrc::set_silent(bool silent) { set_fault(silent ? PeerFault::kSilent : PeerFault::kNone); }
+void SimKrc::set_fault(PeerFault fault) {
   std::lock_guard<std::mutex> lock(impl_->mutex);
-  impl_->silent = silent;
+  impl_->fault = fault;
 }
 void SimKrc::set_external_force(const Vector3d& F) {
   std::lock_guard<std::mutex> lock(impl_->mutex);

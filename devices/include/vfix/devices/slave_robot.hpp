@@ -14,6 +14,9 @@ struct SlaveState {
   /// an object); false for a gripper that cannot tell.
   bool gripper_holds_object = false;
   bool valid = false;  ///< False when the arm did not answer.
+  /// The arm follows the commanded pose (FRI: command mode); false while it holds still under its
+  /// own controller (FRI monitor mode, after a bad link), when the loop must not act on it.
+  bool following = true;
 };
 
 /// Both calls are real-time safe.

@@ -68,6 +68,7 @@ struct GripperState {
 
 struct RobotiqFigures {
   std::uint64_t polls = 0, errors = 0, commands = 0;
+  std::uint64_t reconnects = 0;  ///< Connections made again after three failed polls in a row.
 };
 
 class RobotiqGripper {

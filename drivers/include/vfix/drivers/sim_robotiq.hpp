@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <memory>
 
+#include "vfix/drivers/peer_fault.hpp"
 #include "vfix/drivers/robotiq.hpp"
 
 namespace vfix::drivers {
@@ -12,7 +13,8 @@ namespace vfix::drivers {
 /// part placed between them stops a closing motion with gOBJ = 2.
 class SimRobotiq {
  public:
-  SimRobotiq();
+  /// Listens on 127.0.0.1:port (0: any free port); throws std::runtime_error naming the port.
+  explicit SimRobotiq(int port = 0);
   ~SimRobotiq();
   int port() const noexcept;
   /// A part that stops the fingers at this closure (0..1); negative: nothing between them.
@@ -21,6 +23,8 @@ class SimRobotiq {
   bool activated() const;
   /// Stops answering (the connection stays open, requests time out).
   void set_silent(bool silent);
+  /// kClosed drops the connection and stops listening; the fault's end listens again on the port.
+  void set_fault(PeerFault fault);
 
  private:
   struct Impl;

@@ -1,7 +1,7 @@
 #pragma once
 // Logging out of the 1 kHz loop: the loop pushes fixed-size records into a single-producer,
 // single-consumer ring (wait-free, no allocation; a full ring drops the record and counts it), and
-// a logger thread drains it to a CSV file.
+// a logger thread drains it to a CSV file and computes the log's figures on the way.
 
 #include <atomic>
 #include <cstdint>
@@ -11,21 +11,9 @@
 #include <thread>
 
 #include "vfix/core/spsc_ring.hpp"
+#include "vfix/teleop/log_record.hpp"
 
 namespace vfix::teleop {
-
-/// One cycle of the session log, SI units (the columns of DIR/log.csv).
-struct LogRecord {
-  double t_s = 0;
-  static constexpr int kFree = -1;
-  int held_part = kFree;  ///< kFree: phase free; TaskState::kUnseenPart: holding:unseen; otherwise holding:<id>
-  double master_p_m[3] = {0, 0, 0};      ///< Handle position, master frame.
-  double master_v_m_s[3] = {0, 0, 0};    ///< Handle velocity, master frame.
-  double slave_p_base_m[3] = {0, 0, 0};  ///< Tool position, base frame.
-  double F_vf_master_N[3] = {0, 0, 0}, F_fb_master_N[3] = {0, 0, 0}, F_cmd_master_N[3] = {0, 0, 0};
-  double F_ext_base_N[3] = {0, 0, 0};  ///< The wrist's (untared) force, base frame.
-  double master_tank_J = 0, slave_tank_J = 0, gripper_closure = 0;
-};
 
 /// Drains a ring of LogRecords into a CSV file on a thread of its own.
 class CsvLogger {
@@ -46,6 +34,9 @@ class CsvLogger {
   bool log(const LogRecord& r) noexcept { return ring_->push(r); }
   std::uint64_t dropped() const noexcept { return ring_->dropped(); }
   std::uint64_t written() const noexcept { return written_.load(); }
+  /// The figures of every record written (computed on the logger's thread, so a run of any
+  /// length needs no copy of its log); complete after close().
+  LogFigures figures() const;
 
  private:
   void drain();
@@ -55,6 +46,7 @@ class CsvLogger {
   std::ofstream out_;
   std::atomic<bool> running_{true}, failed_{false};
   std::atomic<std::uint64_t> written_{0};
+  LogFiguresAccumulator figures_;  // the logger thread's until it is joined
   std::thread thread_;
 };
 

@@ -14,14 +14,15 @@
 #include <string>
 #include <vector>
 
+#include "vfix/core/log_histogram.hpp"
+
 namespace vfix::teleop {
 
 struct LoopConfig {
   double period_s = 0.001;
-  bool lockstep = false;                 ///< Run as fast as possible, no sleeping (tests, CI).
-  bool realtime_priority = true;         ///< Try SCHED_FIFO and mlockall; warn when refused.
-  int priority = 80;                     ///< SCHED_FIFO priority when granted.
-  std::size_t recorded_cycles = 600000;  ///< Timing samples kept for the statistics (preallocated).
+  bool lockstep = false;          ///< Run as fast as possible, no sleeping (tests, CI).
+  bool realtime_priority = true;  ///< Try SCHED_FIFO and mlockall; warn when refused.
+  int priority = 80;              ///< SCHED_FIFO priority when granted.
 };
 
 struct LoopStats {
@@ -29,7 +30,8 @@ struct LoopStats {
   std::int64_t overruns = 0;      ///< Periods skipped because a wake-up came after the next deadline.
   bool realtime_granted = false;  ///< SCHED_FIFO and locked memory were both granted.
   std::string warning;            ///< Why not, when not.
-  /// Wake-up lateness against the deadline and the body's compute time [s]: p50, p99, p99.9, max.
+  /// Wake-up lateness against the deadline and the body's compute time [s] over the whole run:
+  /// p50, p99, p99.9 (each within 1 %, core::LogHistogram), max.
   double lateness_p50_s = 0, lateness_p99_s = 0, lateness_p999_s = 0, lateness_max_s = 0;
   double body_p50_s = 0, body_p99_s = 0, body_p999_s = 0, body_max_s = 0;
 };
@@ -50,7 +52,7 @@ class RealtimeLoop {
  private:
   LoopConfig config_;
   std::atomic<bool> stop_{false};
-  std::vector<double> lateness_, body_;
+  core::LogHistogram lateness_, body_;
 };
 
 }  // namespace vfix::teleop

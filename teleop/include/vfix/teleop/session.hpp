@@ -43,7 +43,8 @@ struct SessionConfig {
 
 /// What the controller sees each cycle.
 struct LoopState {
-  double t_s = 0;
+  double t_s = 0;          ///< Since the first cycle: the loop's clock in lockstep, CLOCK_MONOTONIC in real time.
+  double slave_age_s = 0;  ///< Since the slave's state last changed (1e9 before it first arrives).
   devices::HapticState master;
   devices::SlaveState slave;
   bool slave_fresh = false;
@@ -92,6 +93,9 @@ class Session {
   const LoopState& last_state() const noexcept { return state_; }
   /// The master tank's level after the last cycle [J].
   double master_tank_J() const noexcept { return tank_level_J_; }
+  /// CLOCK_MONOTONIC [s] at the first cycle of a real-time run (LoopState::t_s = 0 there), so that
+  /// a log can be lined up with what other processes saw; 0 before the run and in lockstep.
+  double start_monotonic_s() const noexcept { return start_monotonic_s_; }
 
  private:
   devices::HapticDevice& master_;
@@ -103,6 +107,7 @@ class Session {
   Eigen::Vector3d last_force_ = Eigen::Vector3d::Zero();
   EnergyLink* energy_ = nullptr;
   double tank_level_J_ = 0;
+  double start_monotonic_s_ = 0;
 };
 
 }  // namespace vfix::teleop

@@ -22,6 +22,7 @@
 #include <string>
 
 #include "vfix/drivers/fri/packets.hpp"
+#include "vfix/drivers/peer_fault.hpp"
 
 namespace vfix::drivers {
 
@@ -58,6 +59,9 @@ class SimKrc {
   void set_send_delay(double delay_s);
   /// A silent KRC sends nothing at all (cable pulled).
   void set_silent(bool silent);
+  /// A silent or garbling KRC counts its cycles as unanswered (the quality falls, command mode
+  /// ends once it is below OK); a closed one comes back on a new source port.
+  void set_fault(PeerFault fault);
   /// A force on the tool from the environment [N], base frame: moves the arm and is reported as
   /// the estimated external TCP force.
   void set_external_force(const Eigen::Vector3d& F_base_N);
