@@ -20,3 +20,24 @@ target_compile_definitions(test_cli_live PRIVATE VFIX_BINARY="$<TARGET_FILE:vfix
                                                  VFIX_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
                                                  VFIX_FAKE_DHD="$<TARGET_FILE:fake_dhd>")
 add_dependencies(test_cli_live vfix fake_dhd)
+
+# Faults injected into the dry run: every peer a process of its own (vfix peer), stopped, garbled
+# or closed from outside while the session runs.
+vfix_test(test_live_faults
+  SOURCES test_live_faults.cpp
+  LIBS vfix_test_support nlohmann_json::nlohmann_json
+  PROPERTIES RESOURCE_LOCK gige_loopback
+  LABELS e2e)
+target_compile_definitions(test_live_faults PRIVATE VFIX_BINARY="$<TARGET_FILE:vfix>"
+                                                    VFIX_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+                                                    VFIX_FAKE_DHD="$<TARGET_FILE:fake_dhd>")
+add_dependencies(test_live_faults vfix fake_dhd)
+
+# The long run in real time (2 minutes here; ./scripts/soak.sh MINUTES for longer).
+vfix_test(test_live_soak
+  SOURCES test_live_soak.cpp
+  LIBS vfix_test_support nlohmann_json::nlohmann_json
+  PROPERTIES RESOURCE_LOCK gige_loopback TIMEOUT 600
+  LABELS e2e)
+target_compile_definitions(test_live_soak PRIVATE VFIX_BINARY="$<TARGET_FILE:vfix>" VFIX_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+add_dependencies(test_live_soak vfix fake_dhd)

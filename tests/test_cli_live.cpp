@@ -79,7 +79,7 @@ TEST(CliLive, FiveSecondsOnAllProtocolPeersLogAndSummariseLikeTheSimulatedSessio
       if (col >= 17 && col <= 19) v.push_back(std::stod(cell));
       ++col;
     }
-    ASSERT_EQ(col, 30) << line;
+    ASSERT_EQ(col, 31) << line;
     finite = finite && std::isfinite(v[0] + v[1] + v[2]);
     largest = std::max(largest, std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
     ++rows;

@@ -41,7 +41,8 @@ LogFigures read_log(const fs::path& dir) {
   std::getline(in, line);
   EXPECT_EQ(line,
             "t,phase,x_m,y_m,z_m,vx_m,vy_m,vz_m,x_s,y_s,z_s,fx_vf,fy_vf,fz_vf,fx_fb,fy_fb,fz_fb,fx_cmd,fy_cmd,fz_cmd,"
-            "fx_ext,fy_ext,fz_ext,tank_master,tank_slave,gripper,slave_age_s,slave_fresh,master_valid,guidance_weight");
+            "fx_ext,fy_ext,fz_ext,tank_master,tank_slave,gripper,slave_age_s,slave_fresh,master_valid,guidance_weight,"
+            "fixtures_age_s");
   LogFigures f;
   double prev_x[3] = {0, 0, 0}, prev_F[3] = {0, 0, 0}, net = 0;
   while (std::getline(in, line)) {
@@ -49,7 +50,7 @@ LogFigures read_log(const fs::path& dir) {
     std::string cell;
     std::vector<std::string> cells;
     while (std::getline(ss, cell, ',')) cells.push_back(cell);
-    if (cells.size() != 30) {
+    if (cells.size() != 31) {
       ADD_FAILURE() << "log row with " << cells.size() << " cells: " << line;
       break;
     }

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
       {"export-models", vfix::tools::add_export_models_command(app)},
       {"teleop", vfix::tools::add_teleop_command(app)},
       {"devices", vfix::tools::add_devices_command(app)},
+      {"peer", vfix::tools::add_peer_command(app)},
   };
   CLI11_PARSE(app, argc, argv);
   try {

@@ -256,7 +256,7 @@ devices::HapticState ForceDimensionMaster::read() noexcept {
   out.v_master_handle_m_s = Vector3d(s->v[0], s->v[1], s->v[2]);
   out.gripper_closure = s->closure;
   // A haptic thread that stopped delivering is as good as a lost device.
-  out.valid = s->valid && net::now_s() - s->stamp_s <= 10.0 / impl_->config.haptic_rate_hz + 0.005;
+  out.valid = s->valid && net::now_s() - s->stamp_s <= 10.0 / impl_->config.haptic_rate_hz + 0.003;
   return out;
 }
 

@@ -115,11 +115,19 @@ struct NetFtSensor::Impl {
     std::uint32_t last_seq = 0;
     double last_request = net::now_s();
     unsigned char buffer[512];
+    const auto publish = [&](double t, std::uint32_t status) {
+      WrenchSample s{};
+      s.stamp_s = t;
+      std::copy(y, y + 6, s.f);
+      s.status = status;
+      box.write(s);
+      figures.publish(fig);
+    };
     while (running.load(std::memory_order_relaxed)) {
       const long n = socket.receive(buffer, sizeof buffer, 0.05);
       const double t = net::now_s();
       if (n < 0) {
-        if (t - last_request > 0.5) {  // the sensor restarted or missed the request: ask again
+        if (t - last_request > 0.1) {  // the sensor restarted or missed the request: ask again
           request(rdt::kStartRealtime);
           last_request = t;
         }
@@ -131,23 +139,26 @@ struct NetFtSensor::Impl {
         figures.publish(fig);
         continue;
       }
-      if (has_seq && r.rdt_sequence != last_seq + 1) fig.lost += r.rdt_sequence - last_seq - 1;
+      if (r.status != 0) {
+        // A record the sensor flags (or one that only looks like a record) never reaches the
+        // filter: its counts would linger in the output after it.
+        ++fig.bad_status;
+        publish(t, r.status);
+        continue;
+      }
+      // A sequence that went back is a restarted sensor, not four billion lost records.
+      const std::uint32_t gap = r.rdt_sequence - last_seq - 1;
+      if (has_seq && gap != 0 && gap < 0x80000000u) fig.lost += gap;
       last_seq = r.rdt_sequence;
       has_seq = true;
       ++fig.records;
-      if (r.status != 0) ++fig.bad_status;
       for (int i = 0; i < 6; ++i) {
         const double x = r.counts[i] / (i < 3 ? config.counts_per_force : config.counts_per_torque);
         y[i] = started ? y[i] + filter.alpha * (x - y[i]) : x;  // no ramp from zero at start
       }
       started = true;
       last_request = t;
-      WrenchSample s{};
-      s.stamp_s = t;
-      std::copy(y, y + 6, s.f);
-      s.status = r.status;
-      box.write(s);
-      figures.publish(fig);
+      publish(t, r.status);
     }
   }
 };

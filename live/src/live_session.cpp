@@ -186,8 +186,9 @@ void open_cameras(const LiveConfig& c, const perception::StereoCalibration& cali
     a.width = c.cameras.width ? c.cameras.width : size.width;
     a.height = c.cameras.height ? c.cameras.height : size.height;
     if (c.cameras.driver == "sim-gige") {
-      d.gige_peer = std::make_unique<drivers::FakeGigECamera>("VFIX_LIVE");
-      a.left_id = d.gige_peer->id();
+      // The left camera in-process, or a peer of its own (vfix peer gige) when left_id names it.
+      if (c.cameras.left_id.empty()) d.gige_peer = std::make_unique<drivers::FakeGigECamera>("VFIX_LIVE");
+      a.left_id = d.gige_peer ? d.gige_peer->id() : c.cameras.left_id;
       a.right_id = "Fake_1";
       a.enable_fake_interface = true;
       a.trigger = drivers::CameraTrigger::kNone;
@@ -552,8 +553,10 @@ int run_session(const LiveConfig& c, const LiveOptions& o, nlohmann::ordered_jso
   int stop_code = 0;
   // A device that stays silent is a fault that ends the session (its force is already zero: the
   // session zeroes the master force within the slave timeout).
-  constexpr double kSilentToStop_s = 0.5;
-  SilentSpells arm_silent, master_silent;
+  // An arm that answers but left command mode (FRI's link quality fell below OK) holds still under
+  // the KRC's controller and comes back once the link is PERFECT again: it is waited for longer.
+  constexpr double kSilentToStop_s = 1.0, kNotFollowingToStop_s = 5.0;
+  SilentSpells arm_silent, arm_not_following, master_silent;
   report(duration > 0 ? "running for " + std::to_string(duration) + " s (Ctrl-C ends it)" : "running until Ctrl-C");
   SessionWatch watch(duration, report, [&] {
     return "log rows " + std::to_string(logger->written()) + " (" + std::to_string(logger->dropped()) +
@@ -572,15 +575,22 @@ int run_session(const LiveConfig& c, const LiveOptions& o, nlohmann::ordered_jso
                       Eigen::Map<Eigen::Matrix4d>(p.T) = s.slave.T_base_tool.matrix();
                       if (s.slave.valid) tool_pose.write(p);
                       d.gripper->command(s.master.gripper_closure);  // a mailbox write: the gripper's thread sends it
-                      arm_silent.update(!s.slave_fresh, s.t_s);
+                      const bool arm_answers = s.slave.valid && s.slave_age_s <= session_config.slave_timeout_s + 1e-9;
+                      arm_silent.update(!arm_answers, s.t_s);
+                      arm_not_following.update(arm_answers && !s.slave.following, s.t_s);
                       master_silent.update(!s.master.valid, s.t_s);
                       if (arm_silent.longest_s > kSilentToStop_s && arm_silent.cycles > 0) {
-                        stop_reason = "fault: the arm (or its wrist sensor) stopped answering for 0.5 s";
+                        stop_reason = "fault: the arm (or its wrist sensor) stopped answering for 1 s";
+                        stop_code = 1;
+                        return false;
+                      }
+                      if (arm_not_following.longest_s > kNotFollowingToStop_s && arm_not_following.cycles > 0) {
+                        stop_reason = "fault: the arm stayed out of FRI command mode for 5 s";
                         stop_code = 1;
                         return false;
                       }
                       if (master_silent.longest_s > kSilentToStop_s && master_silent.cycles > 0) {
-                        stop_reason = "fault: the master stopped answering for 0.5 s";
+                        stop_reason = "fault: the master stopped answering for 1 s";
                         stop_code = 1;
                         return false;
                       }
@@ -621,6 +631,8 @@ int run_session(const LiveConfig& c, const LiveOptions& o, nlohmann::ordered_jso
                                                        session_config.master_tank.min_J, logger.get()});
   j["faults"] = {{"arm_silent_spells", arm_silent.spells},
                  {"arm_silent_longest_s", arm_silent.longest_s},
+                 {"arm_not_following_spells", arm_not_following.spells},
+                 {"arm_not_following_longest_s", arm_not_following.longest_s},
                  {"master_silent_spells", master_silent.spells},
                  {"master_silent_longest_s", master_silent.longest_s},
                  {"camera_gaps", perception.gaps},

@@ -27,6 +27,7 @@ LogRecord log_record(const LoopState& s, const Eigen::Vector3d& F_cmd, const Tra
   r.slave_fresh = s.slave_fresh;
   r.master_valid = s.master.valid;
   r.guidance_weight = s.guidance_weight;
+  r.fixtures_age_s = std::min(s.fixtures_age_s, 1e9);
   return r;
 }
 

@@ -8,7 +8,8 @@ namespace vfix::teleop {
 CsvLogger::CsvLogger(const std::string& path) : path_(path), ring_(std::make_unique<Ring>()), out_(path) {
   if (!out_) throw std::runtime_error(path + ": cannot write the log");
   out_ << "t,phase,x_m,y_m,z_m,vx_m,vy_m,vz_m,x_s,y_s,z_s,fx_vf,fy_vf,fz_vf,fx_fb,fy_fb,fz_fb,fx_cmd,fy_cmd,fz_cmd,"
-          "fx_ext,fy_ext,fz_ext,tank_master,tank_slave,gripper,slave_age_s,slave_fresh,master_valid,guidance_weight\n";
+          "fx_ext,fy_ext,fz_ext,tank_master,tank_slave,gripper,slave_age_s,slave_fresh,master_valid,guidance_weight,"
+          "fixtures_age_s\n";
   out_.precision(9);
   thread_ = std::thread([this] { drain(); });
 }
@@ -51,7 +52,8 @@ void CsvLogger::drain() {
       write3(r.F_cmd_master_N);
       write3(r.F_ext_base_N);
       out_ << ',' << r.master_tank_J << ',' << r.slave_tank_J << ',' << r.gripper_closure << ',' << r.slave_age_s << ','
-           << (r.slave_fresh ? 1 : 0) << ',' << (r.master_valid ? 1 : 0) << ',' << r.guidance_weight << '\n';
+           << (r.slave_fresh ? 1 : 0) << ',' << (r.master_valid ? 1 : 0) << ',' << r.guidance_weight << ','
+           << r.fixtures_age_s << '\n';
       figures_.add(r);
       written_.fetch_add(1);
     }

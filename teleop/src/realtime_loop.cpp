@@ -4,6 +4,9 @@
 #include <sched.h>
 #include <sys/mman.h>
 #include <time.h>
+#if defined(__SSE__)
+#include <xmmintrin.h>
+#endif
 
 #include <algorithm>
 #include <cerrno>
@@ -45,6 +48,11 @@ LoopStats RealtimeLoop::run(const Body& body) {
   lateness_.clear();
   body_.clear();
   std::thread worker([&] {
+#if defined(__SSE__)
+    // Denormals flushed to zero: a filter decaying towards zero would otherwise run into them and
+    // make the body many times slower (and print as 1e-320 in the log).
+    _mm_setcsr(_mm_getcsr() | 0x8040);  // FTZ | DAZ
+#endif
     if (config_.realtime_priority && !config_.lockstep) {
       sched_param param{};
       param.sched_priority = config_.priority;

@@ -61,6 +61,7 @@ SessionStats Session::run(const Controller& controller, const World& world) {
       fixtures_changed_at = s.t_s;
     }
     const double age = s.t_s - fixtures_changed_at;
+    s.fixtures_age_s = fixtures ? age : 1e9;
     s.guidance_weight =
         fixtures ? std::clamp(1.0 - (age - config_.fixture_timeout_s) / config_.fixture_fade_s, 0.0, 1.0) : 0.0;
     const Eigen::Vector3d p_tool = s.slave.T_base_tool.translation();

@@ -53,7 +53,9 @@ struct NetFtConfig {
   double counts_per_torque = 1e6;
   double sample_rate_hz = 1000.0;  ///< The RDT output rate configured on the sensor.
   double cutoff_hz = 100.0;        ///< The paper's low-pass.
-  double timeout_s = 0.05;         ///< No record for this long: read() is invalid.
+  /// No record for this long: read() is invalid (and the master force zero within 10 ms of a
+  /// silent sensor: eight records at 1 kHz).
+  double timeout_s = 0.008;
   /// Throws std::invalid_argument naming the field.
   void validate() const;
 };

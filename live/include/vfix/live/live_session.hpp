@@ -8,6 +8,10 @@
 //   gripper  robotiq (2F-85, Modbus TCP or RTU)           | sim-robotiq (a Modbus TCP server)
 //   cameras  aravis (two GigE Vision cameras)             | sim-gige (Aravis's GigE fake on lo + Fake_1)
 //            | video (two V4L2 devices) | dataset (a recorded dataset played back)
+// Each simulated peer can also run as a process of its own (vfix peer krc|netft|robotiq|gige), the
+// session reaching it through the real driver on loopback (fri, netft, robotiq; sim-gige with
+// left_id naming the peer's camera), so that faults can be injected from outside: SIGSTOP, or the
+// peer's --fault schedule.
 // Every device is checked before the loop starts (a message naming the device and what failed),
 // inconsistent frames or limits are refused, and every device is brought to zero force on Ctrl-C,
 // on any fault and at the end.

@@ -20,6 +20,7 @@ struct LogRecord {
   bool slave_fresh = false;    ///< Valid, following and younger than the slave timeout.
   bool master_valid = false;   ///< The master's state was valid.
   double guidance_weight = 0;  ///< 1 with fresh fixtures, fading to 0 when perception stops.
+  double fixtures_age_s = 0;   ///< Since the last new FixtureSet.
 };
 
 /// The figures a session's summary takes from its log, computed from the logged forces and

@@ -51,6 +51,7 @@ struct LoopState {
   constraints::TaskState phase;
   Eigen::Vector3d F_vf_base_N = Eigen::Vector3d::Zero();  ///< Guidance at the slave tool, base frame.
   double guidance_weight = 0;                             ///< 1 with fresh fixtures, 0 after the fade (or before any).
+  double fixtures_age_s = 1e9;                            ///< Since the last new FixtureSet (1e9 before the first).
 };
 
 /// What the controller returns.
