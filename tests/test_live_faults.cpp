@@ -294,7 +294,7 @@ TEST(LiveFaults, ArmStoppedFor2sEndsTheSessionNamingTheArm) {
   });
   expect_clean_books(o);
   EXPECT_EQ(o.exit_status, 1);
-  EXPECT_EQ(o.summary["stop"], "fault: the arm (or its wrist sensor) stopped answering for 1 s");
+  EXPECT_EQ(o.summary["stop"], "fault: the arm stopped answering for 1 s");
   EXPECT_NE(o.session_output.find("stopped answering"), std::string::npos) << o.session_output;
   const double zero_after = zero_force_after(o, log_time(o, stopped_at));
   const double zero_after_missed = zero_force_after_missed_packet(o, log_time(o, stopped_at));
@@ -357,23 +357,43 @@ TEST(LiveFaults, WristSensorStoppedGarbledOrRestartedIsRiddenThrough) {
                     " ms; recovered");
 }
 
+TEST(LiveFaults, WristSensorStoppedFor2sEndsTheSessionNamingIt) {
+  DryRun run;
+  run.duration_s = 10;
+  double stopped_at = 0;
+  const Outcome o = run.run([&](DryRun& r) {
+    sleep_s(2.0);
+    stopped_at = stop_peer_for(r.netft, 2.0);
+  });
+  expect_clean_books(o);
+  EXPECT_EQ(o.exit_status, 1);
+  EXPECT_EQ(o.summary["stop"], "fault: the wrist sensor stopped answering for 1 s");
+  const double zero_after = zero_force_after(o, log_time(o, stopped_at));
+  EXPECT_LE(zero_after, 0.010);
+  EXPECT_NEAR(o.rows.back().t - log_time(o, stopped_at), 1.0, 0.03);
+  print_figures("wrist SIGSTOP 2 s", "force zero " + std::to_string(1000 * zero_after) + " ms after the stop; " +
+                                         o.summary["stop"].get<std::string>());
+}
+
 TEST(LiveFaults, GripperStoppedGarbledOrClosedIsReconnected) {
   DryRun run;
-  run.duration_s = 9;
-  run.robotiq_faults = {"garbage@4+1", "closed@6+1"};
+  run.duration_s = 11;
+  run.robotiq_faults = {"garbage@6+1", "closed@8+1"};  // after the SIGSTOPs (the peer is ready ~2 s before the loop)
   const Outcome o = run.run([&](DryRun& r) {
-    sleep_s(1.0);
+    sleep_s(0.5);
+    stop_peer_for(r.robotiq, 0.3);
+    sleep_s(0.5);
     stop_peer_for(r.robotiq, 2.0);
   });
   expect_clean_books(o);
   EXPECT_EQ(o.exit_status, 0) << o.session_output;
   EXPECT_EQ(o.summary["stop"], "duration reached");
   const nlohmann::json& g = o.summary["devices"]["gripper"];
-  EXPECT_GT(g["errors"].get<long>(), 50) << "4 s of faults at 50 Hz";
+  EXPECT_GT(g["errors"].get<long>(), 50) << "4.3 s of faults at 50 Hz";
   EXPECT_GE(g["reconnects"].get<long>(), 1) << "after the closed connection";
   // Polled again after the last fault: 2 s at 50 Hz, most of them answered.
   EXPECT_GT(g["polls"].get<long>() - g["errors"].get<long>(), 100);
-  print_figures("gripper SIGSTOP 2 s, garbage 1 s, closed 1 s",
+  print_figures("gripper SIGSTOP 0.3 s and 2 s, garbage 1 s, closed 1 s",
                 std::to_string(g["errors"].get<long>()) + " failed polls of " + std::to_string(g["polls"].get<long>()) +
                     ", " + std::to_string(g["reconnects"].get<long>()) + " reconnects; session ran to the end");
 }

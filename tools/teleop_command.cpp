@@ -39,7 +39,7 @@ sim::ExperimentConfig experiment(const Options& o, unsigned seed, bool fixtures,
   c.fixtures = fixtures;
   c.transparency.scheme = teleop::parse_bilateral_scheme(o.scheme);
   c.transparency.force_scale = o.force_scale;
-  c.level_aware_transfer = o.transfer == "level-aware";
+  c.transfer = teleop::parse_energy_transfer(o.transfer);
   c.position_scale = o.position_scale;
   c.max_duration_s = o.max_duration_s;
   c.camera_hz = o.camera_hz;
@@ -178,9 +178,11 @@ std::function<int()> add_teleop_command(CLI::App& app) {
   cmd->add_option("--scheme", o->scheme, "Bilateral scheme")
       ->capture_default_str()
       ->check(CLI::IsMember({"position-force", "position-position"}));
-  cmd->add_option("--transfer", o->transfer, "Tank energy transfer protocol")
+  cmd->add_option("--transfer", o->transfer,
+                  "Tank energy transfer: threshold (beta of the level above 0.5 J, both ways), level-aware, or "
+                  "request (a side asks for what it lacks below H_desired)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"threshold", "level-aware"}));
+      ->check(CLI::IsMember({"threshold", "level-aware", "request"}));
   cmd->add_option("--force-scale", o->force_scale, "Position-force: master force per wrist force")
       ->capture_default_str();
   cmd->add_option("--position-scale", o->position_scale, "Tool motion per master motion")->capture_default_str();

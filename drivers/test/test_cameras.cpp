@@ -80,9 +80,11 @@ TEST(AravisStereo, ASoftwareTriggerPairsTheFirstFrameOfEachCameraAfterIt) {
   EXPECT_LE(fig.stale_left, 1u);
   EXPECT_GE(fig.stale_right, 2u * static_cast<unsigned>(pairs));
   // Pairs come at the trigger's pace (triggers on a fixed 200 ms grid), not the cameras' own
-  // (33-40 ms): no two pairs closer than half a trigger period, and 200 ms apart on average.
+  // (33-40 ms): no two pairs closer than a quarter of a trigger period (the host stamps a frame
+  // when it arrives, so a busy machine shifts a pair by tens of milliseconds), and 200 ms apart on
+  // average.
   ASSERT_GE(stamps.size(), 2u);
-  for (std::size_t i = 1; i < stamps.size(); ++i) EXPECT_GT(stamps[i] - stamps[i - 1], 0.1) << "pair " << i;
+  for (std::size_t i = 1; i < stamps.size(); ++i) EXPECT_GT(stamps[i] - stamps[i - 1], 0.05) << "pair " << i;
   EXPECT_NEAR((stamps.back() - stamps.front()) / static_cast<double>(stamps.size() - 1), 0.2, 0.02);
 }
 

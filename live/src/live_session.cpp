@@ -580,7 +580,8 @@ int run_session(const LiveConfig& c, const LiveOptions& o, nlohmann::ordered_jso
                       arm_not_following.update(arm_answers && !s.slave.following, s.t_s);
                       master_silent.update(!s.master.valid, s.t_s);
                       if (arm_silent.longest_s > kSilentToStop_s && arm_silent.cycles > 0) {
-                        stop_reason = "fault: the arm (or its wrist sensor) stopped answering for 1 s";
+                        stop_reason = d.wrist->read().valid ? "fault: the arm stopped answering for 1 s"
+                                                            : "fault: the wrist sensor stopped answering for 1 s";
                         stop_code = 1;
                         return false;
                       }

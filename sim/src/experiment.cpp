@@ -163,7 +163,7 @@ void write_trial_summary(const ExperimentConfig& c, const TrialSummary& summary,
   j["scheme"] = summary.scheme;
   j["delay_s"] = c.delay_s;
   j["loss"] = c.loss;
-  j["transfer"] = c.level_aware_transfer ? "level-aware" : "threshold";
+  j["transfer"] = teleop::to_string(c.transfer);
   j["lockstep"] = c.lockstep;
   j["target_bolt"] = summary.target_bolt;
   j["success"] = summary.success;
@@ -223,7 +223,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   slave_config.damping_Ns_m =
       2 * world_config.damping_ratio *
       std::sqrt(world_config.stiffness_N_m * (world_config.arm_mass_kg + world_config.gripper_mass_kg));
-  slave_config.tank.level_aware_transfer = c.level_aware_transfer;
+  slave_config.tank.transfer = c.transfer;
   teleop::SlaveSide slave(world.arm(), slave_config);
   teleop::InProcessChannel channel(slave, static_cast<int>(std::lround(c.delay_s / 0.001)), c.loss, c.seed);
 
@@ -245,7 +245,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   session_config.loop.realtime_priority = !c.lockstep;
   session_config.capture_radius_m = task.capture_radius_m;
   session_config.blend_time_s = task.blend_time_s;
-  session_config.master_tank.level_aware_transfer = c.level_aware_transfer;
+  session_config.master_tank.transfer = c.transfer;
   teleop::Session session(master, channel, fixtures, session_config, &channel);
   teleop::TransparencyLayer transparency(c.transparency, mapping, world.T_base_tool().linear(), c.position_scale);
 

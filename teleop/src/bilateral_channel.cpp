@@ -36,7 +36,8 @@ SlaveStateMessage SlaveSide::cycle(const SlaveCommandMessage* arrived) noexcept 
     last_x_ = x;
     has_last_ = true;
   }
-  out.energy = to_master_.send(tank_.send_to(master_level_J_));
+  out.energy =
+      to_master_.send(tank_.send_to(master_level_J_, from_master_.peer_requested_J()), tank_.requested_total_J());
   out.level_J = tank_.level_J();
   return out;
 }
@@ -52,7 +53,7 @@ InProcessChannel::InProcessChannel(SlaveSide& slave, int delay_cycles, double lo
 void InProcessChannel::cycle() noexcept {
   // Every message repeats the latest command (as FRI's command packets do) and carries the
   // master tank's energy sent so far.
-  outgoing_.energy = master_sender_.send(pending_energy_J_);
+  outgoing_.energy = master_sender_.send(pending_energy_J_, master_requested_J_);
   pending_energy_J_ = 0;
   const std::optional<SlaveCommandMessage> at_slave = to_slave_.cycle(outgoing_);
   const double credited_at_slave_before = slave_.credited_energy_J();

@@ -7,6 +7,21 @@
 
 namespace vfix::teleop {
 
+EnergyTransfer parse_energy_transfer(const std::string& word) {
+  for (EnergyTransfer t : {EnergyTransfer::kThreshold, EnergyTransfer::kLevelAware, EnergyTransfer::kRequest})
+    if (word == to_string(t)) return t;
+  throw std::invalid_argument("the energy transfer is threshold, level-aware or request, not '" + word + "'");
+}
+
+const char* to_string(EnergyTransfer transfer) noexcept {
+  switch (transfer) {
+    case EnergyTransfer::kThreshold: return "threshold";
+    case EnergyTransfer::kLevelAware: return "level-aware";
+    case EnergyTransfer::kRequest: return "request";
+  }
+  return "threshold";
+}
+
 void TankConfig::validate() const {
   auto fail = [](const std::string& m) { throw std::invalid_argument("energy tank: " + m); };
   for (const double v : {initial_J, min_J, desired_J, max_J, beta, max_force_N, transfer_threshold_J, level_aware_rate,
@@ -95,22 +110,38 @@ double EnergyTank::send() noexcept {
   if (surplus <= 0) return 0.0;
   const double packet = config_.beta * surplus;
   level_ -= packet;
+  sent_total_ += packet;
   return packet;
 }
 
-double EnergyTank::send_to(double peer_level_J) noexcept {
-  if (!config_.level_aware_transfer) return send();
-  if (!std::isfinite(peer_level_J)) return 0.0;
-  const double wanted = config_.level_aware_rate * 0.5 * (level_ - peer_level_J);
-  const double packet = std::min(wanted, level_ - config_.transfer_threshold_J);
+double EnergyTank::send_to(double peer_level_J, double peer_requested_total_J) noexcept {
+  double packet = 0;
+  switch (config_.transfer) {
+    case EnergyTransfer::kThreshold: return send();
+    case EnergyTransfer::kLevelAware:
+      if (!std::isfinite(peer_level_J)) return 0.0;
+      packet =
+          std::min(config_.level_aware_rate * 0.5 * (level_ - peer_level_J), level_ - config_.transfer_threshold_J);
+      break;
+    case EnergyTransfer::kRequest: {
+      const double outstanding = requested_total_ - credited_total_;
+      const double lacking = config_.desired_J - level_ - std::max(0.0, outstanding);
+      if (lacking > 0) requested_total_ += lacking;
+      const double owed = std::isfinite(peer_requested_total_J) ? peer_requested_total_J - sent_total_ : 0.0;
+      packet = std::min(owed, level_ - config_.transfer_threshold_J);
+      break;
+    }
+  }
   if (!(packet > 0)) return 0.0;
   level_ -= packet;
+  sent_total_ += packet;
   return packet;
 }
 
 void EnergyTank::receive(double energy_J) noexcept {
   if (!(energy_J > 0) || !std::isfinite(energy_J)) return;
   level_ += energy_J;
+  credited_total_ += energy_J;
   clamp_top();
 }
 

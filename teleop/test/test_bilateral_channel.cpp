@@ -1,6 +1,8 @@
 // The master-slave channel and the slave side's passivity layer.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <vector>
 
 #include <random>
@@ -183,9 +185,20 @@ TEST(EnergyTransfer, StalePacketsAndBrokenTotalsCreditNothing) {
   EXPECT_NEAR(receiver.receive(sender.send(0.0)), 0.1, 1e-12);
 }
 
+// The master side of the energy exchange as Session runs it, for `cycles` cycles.
+void run_master_side(InProcessChannel& channel, EnergyTank& master, int cycles) {
+  for (int k = 0; k < cycles; ++k) {
+    channel.cycle();
+    master.receive(channel.receive_energy());
+    channel.send_energy(master.send_to(channel.peer_level_J(), channel.peer_requested_J()));
+    channel.report_level(master.level_J());
+    channel.report_request(master.requested_total_J());
+  }
+}
+
 TEST(EnergyTank, LevelAwareTransferSendsFromTheFullerSideOnly) {
   TankConfig c;
-  c.level_aware_transfer = true;
+  c.transfer = EnergyTransfer::kLevelAware;
   c.initial_J = 2.0;
   EnergyTank full(c);
   c.initial_J = 1.0;
@@ -208,23 +221,126 @@ TEST(EnergyTank, LevelAwareTransferSendsFromTheFullerSideOnly) {
 TEST(InProcessChannel, LevelAwareTanksEqualizeWithoutSloshing) {
   RecordingArm arm;
   SlaveSideConfig config;
-  config.tank.level_aware_transfer = true;
+  config.tank.transfer = EnergyTransfer::kLevelAware;
   config.tank.initial_J = 0.6;
   SlaveSide slave(arm, config);
   InProcessChannel channel(slave, 5, 0.0);
   TankConfig master_config;
-  master_config.level_aware_transfer = true;
+  master_config.transfer = EnergyTransfer::kLevelAware;
   master_config.initial_J = 2.4;
   EnergyTank master(master_config);
-  for (int k = 0; k < 3000; ++k) {
-    channel.cycle();
-    master.receive(channel.receive_energy());
-    channel.send_energy(master.send_to(channel.peer_level_J()));
-    channel.report_level(master.level_J());
-  }
+  run_master_side(channel, master, 3000);
   EXPECT_NEAR(master.level_J(), slave.tank().level_J(), 0.05);
   EXPECT_NEAR(master.level_J() + slave.tank().level_J(), 3.0, 0.02);  // a little still in flight
   EXPECT_LT(channel.sent_energy_J(), 1.2) << "about the 0.9 J that had to move, not kilojoules";
+}
+
+TEST(EnergyTank, RequestTransferAsksOnceForWhatItLacksAndSendsOnlyWhatWasAsked) {
+  TankConfig c;
+  c.transfer = EnergyTransfer::kRequest;  // desired 1.5 J, threshold 0.5 J
+  c.initial_J = 1.0;
+  EnergyTank low(c);
+  EXPECT_EQ(low.send_to(1.5, 0.0), 0.0) << "the peer asked for nothing";
+  EXPECT_NEAR(low.requested_total_J(), 0.5, 1e-12) << "lacks 0.5 J below H_desired";
+  EXPECT_EQ(low.send_to(1.5, 0.0), 0.0);
+  EXPECT_NEAR(low.requested_total_J(), 0.5, 1e-12) << "not asked again while it is on its way";
+  low.receive(0.2);
+  low.send_to(1.5, 0.0);
+  EXPECT_NEAR(low.requested_total_J(), 0.5, 1e-12) << "0.3 J still outstanding covers the lack";
+
+  c.initial_J = 2.0;
+  EnergyTank full(c);
+  EXPECT_NEAR(full.send_to(1.0, 0.3), 0.3, 1e-12) << "sends what was asked";
+  EXPECT_EQ(full.send_to(1.0, 0.3), 0.0) << "once";
+  EXPECT_NEAR(full.send_to(1.0, 5.0), 2.0 - 0.3 - 0.5, 1e-12) << "never from below the threshold";
+  EXPECT_NEAR(full.level_J(), 0.5, 1e-12);
+  EXPECT_EQ(full.send_to(1.0, std::numeric_limits<double>::quiet_NaN()), 0.0);
+}
+
+TEST(InProcessChannel, RequestTanksAtTheirDesiredLevelSendNothing) {
+  RecordingArm arm;
+  SlaveSideConfig config;
+  config.tank.transfer = EnergyTransfer::kRequest;
+  SlaveSide slave(arm, config);
+  InProcessChannel channel(slave, 100, 0.1);  // 100 ms each way, 10 % loss
+  TankConfig master_config;
+  master_config.transfer = EnergyTransfer::kRequest;
+  EnergyTank master(master_config);
+  run_master_side(channel, master, 3000);
+  EXPECT_EQ(channel.sent_energy_J(), 0.0) << "no sloshing: the budget stays in the tanks";
+  EXPECT_EQ(master.level_J(), 1.5);
+  EXPECT_EQ(slave.tank().level_J(), 1.5);
+}
+
+TEST(InProcessChannel, RequestTransferRefillsTheEmptierTankUnderDelayAndLossWithNothingLost) {
+  for (const double loss : {0.0, 0.5}) {
+    RecordingArm arm;
+    SlaveSideConfig config;
+    config.tank.transfer = EnergyTransfer::kRequest;
+    config.tank.initial_J = 2.4;
+    SlaveSide slave(arm, config);
+    InProcessChannel channel(slave, 100, loss);
+    TankConfig master_config;
+    master_config.transfer = EnergyTransfer::kRequest;
+    master_config.initial_J = 0.6;
+    EnergyTank master(master_config);
+    run_master_side(channel, master, 4000);
+    EXPECT_NEAR(master.level_J(), 1.5, 1e-9) << "loss " << loss;
+    EXPECT_NEAR(slave.tank().level_J(), 1.5, 1e-9) << "loss " << loss;
+    EXPECT_NEAR(channel.sent_energy_J(), 0.9, 1e-9) << "exactly what was lacking, once";
+    EXPECT_NEAR(channel.received_energy_J(), channel.sent_energy_J(), 1e-9) << "none lost, loss " << loss;
+  }
+}
+
+// Requests and grants through a channel that loses half the messages, in bursts, and delivers the
+// rest late, out of order and twice: the energy credited never exceeds the energy sent, nothing is
+// credited twice, and once the channel is kind again every request is met exactly.
+TEST(EnergyTransfer, RequestsAndGrantsSurviveLossBurstsReorderingAndDuplication) {
+  TankConfig c;
+  c.transfer = EnergyTransfer::kRequest;
+  c.initial_J = 0.6;
+  EnergyTank a(c);
+  c.initial_J = 2.9;
+  EnergyTank b(c);
+  EnergySender a_out, b_out;
+  EnergyReceiver a_in, b_in;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<EnergyPacket> to_a, to_b;  // in flight, in no particular order
+  bool burst = false;
+  const auto deliver = [&](std::vector<EnergyPacket>& flight, EnergyReceiver& in, EnergyTank& tank, bool kind) {
+    std::shuffle(flight.begin(), flight.end(), rng);
+    std::vector<EnergyPacket> kept;
+    for (const EnergyPacket& p : flight) {
+      if (kind || u(rng) < 0.3) {
+        tank.receive(in.receive(p));
+        if (!kind && u(rng) < 0.3) kept.push_back(p);  // delivered again later
+      } else {
+        kept.push_back(p);
+      }
+    }
+    flight = kept;
+  };
+  for (int k = 0; k < 6000; ++k) {
+    const bool kind = k >= 5000;
+    if (k % 200 == 0) burst = u(rng) < 0.3;
+    // Each grants what the other's packets asked for (its own receiver knows the largest request).
+    const EnergyPacket pa = a_out.send(a.send_to(b.level_J(), a_in.peer_requested_J()), a.requested_total_J());
+    const EnergyPacket pb = b_out.send(b.send_to(a.level_J(), b_in.peer_requested_J()), b.requested_total_J());
+    if (kind || (!burst && u(rng) >= 0.5)) to_b.push_back(pa);
+    if (kind || (!burst && u(rng) >= 0.5)) to_a.push_back(pb);
+    deliver(to_a, a_in, a, kind);
+    deliver(to_b, b_in, b, kind);
+    ASSERT_LE(a_in.credited_J(), b_out.sent_J() + 1e-12);
+    ASSERT_LE(b_in.credited_J(), a_out.sent_J() + 1e-12);
+    ASSERT_NEAR(a.level_J() + b.level_J() + (b_out.sent_J() - a_in.credited_J()) + (a_out.sent_J() - b_in.credited_J()),
+                3.5, 1e-9)
+        << "energy is in a tank or in flight, never made or lost";
+  }
+  EXPECT_NEAR(a.level_J(), 1.5, 1e-9);
+  EXPECT_NEAR(b.level_J(), 2.0, 1e-9) << "gave what was asked, kept the rest";
+  EXPECT_NEAR(b_out.sent_J(), 0.9, 1e-9) << "sent once, whatever the channel did";
+  EXPECT_EQ(a_out.sent_J(), 0.0);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <functional>
 #include <string>
 
+#include "vfix/teleop/energy_tank.hpp"
 #include "vfix/teleop/transparency.hpp"
 
 namespace vfix::sim {
@@ -17,8 +18,8 @@ struct ExperimentConfig {
   double loss = 0.0;     ///< Packet loss probability, each way.
   bool fixtures = true;  ///< false: no guidance (perception is not run).
   teleop::TransparencyConfig transparency;
-  bool level_aware_transfer = false;  ///< The tanks' level-aware transfer protocol (see teleop::TankConfig).
-  double position_scale = 4.5;        ///< Tool motion per master motion (the layout within the Omega 7's reach).
+  teleop::EnergyTransfer transfer = teleop::EnergyTransfer::kThreshold;  ///< The tanks' transfer rule.
+  double position_scale = 4.5;  ///< Tool motion per master motion (the layout within the Omega 7's reach).
   double max_duration_s = 40.0;
   double camera_hz = 30.0;
   double perception_latency_s = 0.03;  ///< Lockstep: a frame's fixtures are published this long after capture.

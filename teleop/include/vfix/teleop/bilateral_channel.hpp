@@ -36,6 +36,10 @@ class EnergyLink {
   /// This side's tank level, sent with the next message; the peer's last level that arrived [J].
   virtual void report_level(double level_J) noexcept = 0;
   virtual double peer_level_J() const noexcept = 0;
+  /// This side's requests so far (EnergyTransfer::kRequest), sent with the next message; the
+  /// peer's largest request total that arrived [J].
+  virtual void report_request(double requested_total_J) noexcept = 0;
+  virtual double peer_requested_J() const noexcept = 0;
 };
 
 struct SlaveCommandMessage {
@@ -114,6 +118,8 @@ class InProcessChannel final : public devices::SlaveRobot, public EnergyLink {
   }
   void report_level(double level_J) noexcept override { outgoing_.level_J = level_J; }
   double peer_level_J() const noexcept override { return slave_level_J_; }
+  void report_request(double requested_total_J) noexcept override { master_requested_J_ = requested_total_J; }
+  double peer_requested_J() const noexcept override { return from_slave_.peer_requested_J(); }
 
   /// Energy put into packets and energy credited, both ways [J]; the difference is in flight.
   double sent_energy_J() const noexcept { return master_sender_.sent_J() + slave_.sent_energy_J(); }
@@ -125,7 +131,7 @@ class InProcessChannel final : public devices::SlaveRobot, public EnergyLink {
   DelayedChannel<SlaveStateMessage> to_master_;
   SlaveCommandMessage outgoing_;
   devices::SlaveState latest_state_;
-  double arrived_energy_J_ = 0, pending_energy_J_ = 0;
+  double arrived_energy_J_ = 0, pending_energy_J_ = 0, master_requested_J_ = 0;
   double slave_level_J_;
   EnergySender master_sender_;
   EnergyReceiver from_slave_;

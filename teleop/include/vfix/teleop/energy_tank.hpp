@@ -6,8 +6,19 @@
 // Units: J, N, m, s. Real-time safe: no allocation, no lock, no I/O.
 
 #include <Eigen/Core>
+#include <string>
 
 namespace vfix::teleop {
+
+/// How the two tanks share energy (each message carries one packet; see EnergyTank::send_to).
+enum class EnergyTransfer {
+  kThreshold,   ///< Each side sends beta of its level above transfer_threshold every packet (both ways).
+  kLevelAware,  ///< Only the fuller side sends, level_aware_rate of half the difference.
+  kRequest,     ///< A side below desired asks for what it lacks; the other sends what was asked.
+};
+/// "threshold", "level-aware" or "request"; throws std::invalid_argument naming the valid words.
+EnergyTransfer parse_energy_transfer(const std::string& word);
+const char* to_string(EnergyTransfer transfer) noexcept;
 
 struct TankConfig {
   double initial_J = 1.5;  ///< Level at start.
@@ -18,10 +29,9 @@ struct TankConfig {
   /// The transfer protocol sends beta times the level above this; below H_desired, so that both
   /// sides keep sending and energy flows from the fuller tank to the emptier one.
   double transfer_threshold_J = 0.5;
-  /// Level-aware transfer instead: messages carry the sender's level and only the fuller side
-  /// sends, `level_aware_rate` of half the difference per packet (never from below the threshold).
-  /// Slower and one-way, so less energy is in flight or lost under delay and loss.
-  bool level_aware_transfer = false;
+  EnergyTransfer transfer = EnergyTransfer::kThreshold;
+  /// kLevelAware: messages carry the sender's level and only the fuller side sends,
+  /// `level_aware_rate` of half the difference per packet (never from below the threshold).
   double level_aware_rate = 0.01;
   double max_force_N = 12.0;  ///< Absolute limit on the force to the device (Omega 7: 12 N).
   /// The bound that makes H_min hold exactly: the device's velocity changes by at most this much
@@ -73,11 +83,21 @@ class EnergyTank {
 
   /// Energy leaving in a packet to the other side: beta times the level above the transfer threshold.
   double send() noexcept;
-  /// The packet for a peer whose last reported level is `peer_level_J`: the level-aware rule when
-  /// configured, otherwise send().
-  double send_to(double peer_level_J) noexcept;
+  /// The packet for a peer whose last reported level is `peer_level_J` and whose requests so far
+  /// total `peer_requested_total_J`, by the configured rule:
+  ///  - kThreshold: send();
+  ///  - kLevelAware: the fuller side sends level_aware_rate of half the difference;
+  ///  - kRequest: this side first asks for what it lacks below H_desired that it has not already
+  ///    asked for and not yet been credited (requested_total_J() grows by it; it travels in every
+  ///    message as a cumulative total, so a lost or repeated message changes nothing), then sends
+  ///    what the peer asked for and has not yet been sent, from what it holds above the transfer
+  ///    threshold. Nothing moves while both sides are at H_desired, and what is in flight is only
+  ///    what a side lacked.
+  double send_to(double peer_level_J, double peer_requested_total_J = 0) noexcept;
   /// Energy arriving in a packet (negative or non-finite quanta are ignored).
   void receive(double energy_J) noexcept;
+  /// kRequest: everything this side asked its peer for so far [J].
+  double requested_total_J() const noexcept { return requested_total_; }
 
   double level_J() const noexcept { return level_; }
   /// Energy delivered to the device's operator so far (sum of positive F . dx) [J].
@@ -98,6 +118,7 @@ class EnergyTank {
   TankConfig config_;
   double level_;
   double delivered_ = 0, absorbed_ = 0, dissipated_ = 0;
+  double sent_total_ = 0, credited_total_ = 0, requested_total_ = 0;  // the transfer's books
   long limited_ = 0, overdrawn_ = 0;
   double allowed_J_ = 0;  ///< The most the force applied last cycle was allowed to deliver.
   bool has_position_ = false;

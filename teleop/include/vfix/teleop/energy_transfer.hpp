@@ -8,6 +8,7 @@
 //
 // Real-time safe: no allocation, no lock, no I/O.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 
@@ -16,14 +17,18 @@ namespace vfix::teleop {
 struct EnergyPacket {
   std::uint64_t sequence = 0;  ///< 1, 2, ... per sender; 0: no packet yet.
   double sent_total_J = 0;     ///< Energy the sender has sent so far, this one included [J].
+  /// Energy the sender has asked the receiver for so far (EnergyTransfer::kRequest) [J]: a
+  /// cumulative total too, so the receiver keeps the largest it has seen.
+  double requested_total_J = 0;
 };
 
 class EnergySender {
  public:
-  /// Adds `energy_J` (negative or non-finite: nothing) to the total and stamps the next packet.
-  EnergyPacket send(double energy_J) noexcept {
+  /// Adds `energy_J` (negative or non-finite: nothing) to the total and stamps the next packet,
+  /// with the sender's requests so far.
+  EnergyPacket send(double energy_J, double requested_total_J = 0) noexcept {
     if (std::isfinite(energy_J) && energy_J > 0) total_J_ += energy_J;
-    return {++sequence_, total_J_};
+    return {++sequence_, total_J_, std::isfinite(requested_total_J) ? requested_total_J : 0.0};
   }
   double sent_J() const noexcept { return total_J_; }
 
@@ -37,6 +42,7 @@ class EnergyReceiver {
   /// The energy this packet brings that no earlier one did [J]: 0 for a packet older than the
   /// newest seen (late, or a duplicate), or one whose total is not finite.
   double receive(const EnergyPacket& p) noexcept {
+    if (std::isfinite(p.requested_total_J)) peer_requested_J_ = std::max(peer_requested_J_, p.requested_total_J);
     if (p.sequence <= newest_sequence_ || !std::isfinite(p.sent_total_J)) return 0.0;
     newest_sequence_ = p.sequence;
     const double credit = p.sent_total_J - credited_J_;
@@ -45,10 +51,12 @@ class EnergyReceiver {
     return credit;
   }
   double credited_J() const noexcept { return credited_J_; }
+  /// The largest request total any packet carried [J].
+  double peer_requested_J() const noexcept { return peer_requested_J_; }
 
  private:
   std::uint64_t newest_sequence_ = 0;
-  double credited_J_ = 0;
+  double credited_J_ = 0, peer_requested_J_ = 0;
 };
 
 }  // namespace vfix::teleop
