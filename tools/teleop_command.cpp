@@ -27,6 +27,7 @@ struct Options {
   double duration_s = -1;
   unsigned seed = 1;
   int trials = 0;
+  double low_tank_damping_Ns_m = 0;
   double delay_ms = 0, loss = 0, camera_hz = 30, max_duration_s = 40, force_scale = 1.0, position_scale = 4.5;
 };
 
@@ -40,6 +41,7 @@ sim::ExperimentConfig experiment(const Options& o, unsigned seed, bool fixtures,
   c.transparency.scheme = teleop::parse_bilateral_scheme(o.scheme);
   c.transparency.force_scale = o.force_scale;
   c.transfer = teleop::parse_energy_transfer(o.transfer);
+  c.low_tank_damping_Ns_m = o.low_tank_damping_Ns_m;
   c.position_scale = o.position_scale;
   c.max_duration_s = o.max_duration_s;
   c.camera_hz = o.camera_hz;
@@ -183,6 +185,10 @@ std::function<int()> add_teleop_command(CLI::App& app) {
                   "request (a side asks for what it lacks below H_desired)")
       ->capture_default_str()
       ->check(CLI::IsMember({"threshold", "level-aware", "request"}));
+  cmd->add_option("--low-tank-damping", o->low_tank_damping_Ns_m,
+                  "A handle damper [Ns/m] blended in as the master tank falls below H_desired (0: off)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 200.0));
   cmd->add_option("--force-scale", o->force_scale, "Position-force: master force per wrist force")
       ->capture_default_str();
   cmd->add_option("--position-scale", o->position_scale, "Tool motion per master motion")->capture_default_str();

@@ -164,6 +164,7 @@ void write_trial_summary(const ExperimentConfig& c, const TrialSummary& summary,
   j["delay_s"] = c.delay_s;
   j["loss"] = c.loss;
   j["transfer"] = teleop::to_string(c.transfer);
+  j["low_tank_damping_Ns_m"] = c.low_tank_damping_Ns_m;
   j["lockstep"] = c.lockstep;
   j["target_bolt"] = summary.target_bolt;
   j["success"] = summary.success;
@@ -246,6 +247,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   session_config.capture_radius_m = task.capture_radius_m;
   session_config.blend_time_s = task.blend_time_s;
   session_config.master_tank.transfer = c.transfer;
+  session_config.low_tank_damping_Ns_m = c.low_tank_damping_Ns_m;
   teleop::Session session(master, channel, fixtures, session_config, &channel);
   teleop::TransparencyLayer transparency(c.transparency, mapping, world.T_base_tool().linear(), c.position_scale);
 

@@ -25,7 +25,7 @@ const char* to_string(EnergyTransfer transfer) noexcept {
 void TankConfig::validate() const {
   auto fail = [](const std::string& m) { throw std::invalid_argument("energy tank: " + m); };
   for (const double v : {initial_J, min_J, desired_J, max_J, beta, max_force_N, transfer_threshold_J, level_aware_rate,
-                         max_acceleration_m_s2, cycle_s}) {
+                         request_below_J, max_acceleration_m_s2, cycle_s}) {
     if (!std::isfinite(v)) fail("every parameter must be finite");
   }
   if (!(min_J >= 0 && min_J < desired_J && desired_J <= max_J)) fail("need 0 <= min_J < desired_J <= max_J");
@@ -34,6 +34,7 @@ void TankConfig::validate() const {
   if (!(transfer_threshold_J >= min_J && transfer_threshold_J <= max_J))
     fail("need min_J <= transfer_threshold_J <= max_J");
   if (!(level_aware_rate >= 0 && level_aware_rate <= 1)) fail("level_aware_rate must be in [0, 1]");
+  if (!(request_below_J >= min_J && request_below_J <= desired_J)) fail("need min_J <= request_below_J <= desired_J");
   if (!(max_force_N > 0)) fail("max_force_N must be > 0");
   if (!(max_acceleration_m_s2 > 0)) fail("max_acceleration_m_s2 must be > 0");
   if (!(cycle_s > 0)) fail("cycle_s must be > 0");
@@ -126,7 +127,7 @@ double EnergyTank::send_to(double peer_level_J, double peer_requested_total_J) n
     case EnergyTransfer::kRequest: {
       const double outstanding = requested_total_ - credited_total_;
       const double lacking = config_.desired_J - level_ - std::max(0.0, outstanding);
-      if (lacking > 0) requested_total_ += lacking;
+      if (level_ < config_.request_below_J && lacking > 0) requested_total_ += lacking;
       const double owed = std::isfinite(peer_requested_total_J) ? peer_requested_total_J - sent_total_ : 0.0;
       packet = std::min(owed, level_ - config_.transfer_threshold_J);
       break;

@@ -22,6 +22,8 @@ Session::Session(devices::HapticDevice& master, devices::SlaveRobot& slave,
       loop_(config.loop),
       energy_(energy) {
   config_.master_tank.validate();
+  if (!(config_.low_tank_damping_Ns_m >= 0) || !std::isfinite(config_.low_tank_damping_Ns_m))
+    throw std::invalid_argument("session: low_tank_damping_Ns_m must be finite and >= 0");
   if (!(config_.implausible_force_N > config_.master_tank.max_force_N))
     throw std::invalid_argument("session: implausible_force_N must exceed the master tank's max_force_N");
 }
@@ -84,6 +86,11 @@ SessionStats Session::run(const Controller& controller, const World& world) {
       F.setZero();
       F_damping.setZero();
       ++stats.implausible_commands;
+    }
+    if (config_.low_tank_damping_Ns_m > 0) {
+      const TankConfig& t = config_.master_tank;
+      const double blend = std::clamp((t.desired_J - tank.level_J()) / (t.desired_J - t.min_J), 0.0, 1.0);
+      F_damping -= config_.low_tank_damping_Ns_m * blend * s.master.v_master_handle_m_s;
     }
     if (!s.slave_fresh || !s.master.valid) {
       F.setZero();

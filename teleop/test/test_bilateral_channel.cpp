@@ -237,16 +237,20 @@ TEST(InProcessChannel, LevelAwareTanksEqualizeWithoutSloshing) {
 
 TEST(EnergyTank, RequestTransferAsksOnceForWhatItLacksAndSendsOnlyWhatWasAsked) {
   TankConfig c;
-  c.transfer = EnergyTransfer::kRequest;  // desired 1.5 J, threshold 0.5 J
-  c.initial_J = 1.0;
+  c.transfer = EnergyTransfer::kRequest;  // desired 1.5 J, asks below 1 J, threshold 0.5 J
+  c.initial_J = 1.2;
+  EnergyTank fair(c);
+  fair.send_to(1.5, 0.0);
+  EXPECT_EQ(fair.requested_total_J(), 0.0) << "above request_below: asks for nothing";
+  c.initial_J = 1.0 - 1e-9;
   EnergyTank low(c);
   EXPECT_EQ(low.send_to(1.5, 0.0), 0.0) << "the peer asked for nothing";
-  EXPECT_NEAR(low.requested_total_J(), 0.5, 1e-12) << "lacks 0.5 J below H_desired";
+  EXPECT_NEAR(low.requested_total_J(), 0.5, 1e-6) << "lacks 0.5 J below H_desired";
   EXPECT_EQ(low.send_to(1.5, 0.0), 0.0);
-  EXPECT_NEAR(low.requested_total_J(), 0.5, 1e-12) << "not asked again while it is on its way";
+  EXPECT_NEAR(low.requested_total_J(), 0.5, 1e-6) << "not asked again while it is on its way";
   low.receive(0.2);
   low.send_to(1.5, 0.0);
-  EXPECT_NEAR(low.requested_total_J(), 0.5, 1e-12) << "0.3 J still outstanding covers the lack";
+  EXPECT_NEAR(low.requested_total_J(), 0.5, 1e-6) << "0.3 J still outstanding covers the lack";
 
   c.initial_J = 2.0;
   EnergyTank full(c);

@@ -19,7 +19,8 @@ struct ExperimentConfig {
   bool fixtures = true;  ///< false: no guidance (perception is not run).
   teleop::TransparencyConfig transparency;
   teleop::EnergyTransfer transfer = teleop::EnergyTransfer::kThreshold;  ///< The tanks' transfer rule.
-  double position_scale = 4.5;  ///< Tool motion per master motion (the layout within the Omega 7's reach).
+  double low_tank_damping_Ns_m = 0.0;  ///< teleop::SessionConfig::low_tank_damping_Ns_m.
+  double position_scale = 4.5;         ///< Tool motion per master motion (the layout within the Omega 7's reach).
   double max_duration_s = 40.0;
   double camera_hz = 30.0;
   double perception_latency_s = 0.03;  ///< Lockstep: a frame's fixtures are published this long after capture.

@@ -33,6 +33,10 @@ struct TankConfig {
   /// kLevelAware: messages carry the sender's level and only the fuller side sends,
   /// `level_aware_rate` of half the difference per packet (never from below the threshold).
   double level_aware_rate = 0.01;
+  /// kRequest: a side asks only once its level is below this, and then for what it lacks below
+  /// H_desired. The gap keeps a grant from being asked back at once (which would keep energy
+  /// circling between the tanks), so energy moves in a few large packets, not every cycle.
+  double request_below_J = 1.0;
   double max_force_N = 12.0;  ///< Absolute limit on the force to the device (Omega 7: 12 N).
   /// The bound that makes H_min hold exactly: the device's velocity changes by at most this much
   /// acceleration from one cycle to the next, so its next displacement lies within
@@ -43,8 +47,8 @@ struct TankConfig {
   double max_acceleration_m_s2 = 100.0;
   double cycle_s = 0.001;  ///< The control period the tank is used at.
   /// Throws std::invalid_argument naming the field unless 0 <= min < desired <= max, min <= initial
-  /// <= max, min <= transfer_threshold <= max, 0 <= beta <= 1, max_force > 0, max_acceleration > 0
-  /// and cycle > 0, all finite.
+  /// <= max, min <= transfer_threshold <= max, min <= request_below <= desired, 0 <= beta <= 1, max_force > 0,
+  /// max_acceleration > 0 and cycle > 0, all finite.
   void validate() const;
 };
 
@@ -87,12 +91,11 @@ class EnergyTank {
   /// total `peer_requested_total_J`, by the configured rule:
   ///  - kThreshold: send();
   ///  - kLevelAware: the fuller side sends level_aware_rate of half the difference;
-  ///  - kRequest: this side first asks for what it lacks below H_desired that it has not already
-  ///    asked for and not yet been credited (requested_total_J() grows by it; it travels in every
-  ///    message as a cumulative total, so a lost or repeated message changes nothing), then sends
-  ///    what the peer asked for and has not yet been sent, from what it holds above the transfer
-  ///    threshold. Nothing moves while both sides are at H_desired, and what is in flight is only
-  ///    what a side lacked.
+  ///  - kRequest: this side, when below request_below, first asks for what it lacks below
+  ///    H_desired that it has not already asked for and not yet been credited (requested_total_J() grows by it; it
+  ///    travels in every message as a cumulative total, so a lost or repeated message changes nothing), then sends what
+  ///    the peer asked for and has not yet been sent, from what it holds above the transfer threshold. Nothing moves
+  ///    while both sides are at H_desired, and what is in flight is only what a side lacked.
   double send_to(double peer_level_J, double peer_requested_total_J = 0) noexcept;
   /// Energy arriving in a packet (negative or non-finite quanta are ignored).
   void receive(double energy_J) noexcept;

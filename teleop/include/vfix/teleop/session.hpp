@@ -39,6 +39,10 @@ struct SessionConfig {
   /// A desired master force above this is a fault (a broken sensor reading, a bad gain), not a
   /// strong wish: zeroed and counted. Forces between the tank's max_force and this are saturated.
   double implausible_force_N = 100.0;
+  /// A damper on the master handle blended in as the master tank falls below H_desired (full at
+  /// H_min), -B (H_d - H) / (H_d - H_min) v: it takes energy from the operator into the tank where
+  /// otherwise the feedback would be cut (Heck et al. 2018). 0: off.
+  double low_tank_damping_Ns_m = 0.0;
 };
 
 /// What the controller sees each cycle.
