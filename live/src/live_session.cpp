@@ -8,6 +8,7 @@
 #include <iomanip>
 #include <nlohmann/json.hpp>
 
+#include <malloc.h>
 #include <unistd.h>
 #include <ostream>
 #include <stdexcept>
@@ -434,6 +435,10 @@ class SessionWatch {
     j["rss_MB_end"] = samples_.back().rss_MB;
     j["rss_MB_max"] = max_MB;
     j["rss_growth_MB_per_min"] = n >= 2 && denominator > 0 ? 60.0 * (n * stm - st * sm) / denominator : 0.0;
+    // The shape of any growth (a leak keeps growing, a fragmenting heap levels off): one sample a minute.
+    nlohmann::ordered_json per_minute = nlohmann::ordered_json::array();
+    for (std::size_t k = 59; k < samples_.size(); k += 60) per_minute.push_back(samples_[k].rss_MB);
+    j["rss_MB_each_minute"] = per_minute;
     return j;
   }
 
@@ -653,6 +658,10 @@ int run_session(const LiveConfig& c, const LiveOptions& o, nlohmann::ordered_jso
 int run_live_session(const LiveConfig& c, const LiveOptions& o) {
   if (o.out_dir.empty()) throw std::runtime_error("teleop: an output folder is required (--out)");
   fs::create_directories(o.out_dir);
+  // A fixed mmap threshold: image buffers (megabytes each, allocated and freed every frame) are
+  // mapped and unmapped rather than kept in the heap, where glibc's adaptive threshold would let
+  // them fragment it and the resident memory of a long session creep up in steps.
+  mallopt(M_MMAP_THRESHOLD, 512 * 1024);
   // Ctrl-C, SIGTERM and SIGHUP end the loop; the drivers' own handlers (the master's) zero the
   // force first.
   g_stop_requested = false;
