@@ -76,8 +76,10 @@ void zero_every_device() noexcept {
     const Sdk* sdk = d.sdk.load();
     if (!sdk) continue;
     const char id = static_cast<char>(d.id.load());
-    sdk->set_force_and_gripper_force(0, 0, 0, 0, id);
+    // Disabled first: the haptic thread may still send its last force between the two calls,
+    // and a disabled device applies none.
     sdk->enable_force(0, id);
+    sdk->set_force_and_gripper_force(0, 0, 0, 0, id);
   }
 }
 
