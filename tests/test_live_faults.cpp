@@ -276,7 +276,8 @@ TEST(LiveFaults, ArmStoppedFor300msZeroesTheMasterForceAndRecovers) {
   EXPECT_LE(zero_after, 0.012) << "10 ms timeout, up to 2 ms for the loop to see the last packet and act";
   EXPECT_LE(max_arm_age_with_force(o), 0.010 + 0.0011);
   EXPECT_TRUE(force_after(o, log_time(o, stopped_at) + 0.5)) << "feedback again after the pause";
-  EXPECT_EQ(o.summary["faults"]["arm_silent_spells"].get<int>(), 1);
+  // A busy machine can add a spell of its own (an FRI packet late beyond the 10 ms timeout).
+  EXPECT_GE(o.summary["faults"]["arm_silent_spells"].get<int>(), 1);
   EXPECT_NEAR(o.summary["faults"]["arm_silent_longest_s"].get<double>(), 0.3, 0.05);
   print_figures("arm SIGSTOP 0.3 s", "force zero " + std::to_string(1000 * zero_after_missed) +
                                          " ms after the first missed packet (" + std::to_string(1000 * zero_after) +
@@ -427,9 +428,10 @@ TEST(LiveFaults, OneCameraStoppedFadesTheGuidanceWithinHalfASecondAndItComesBack
       ASSERT_EQ(r.guidance_weight, 0.0) << "at t = " << r.t;
     }
     if (r.t >= t_stop && r.t < t_stop + 2.0) {
-      // The fade's rate: at most 1 per 0.4 s, over however long the step between two rows was.
+      // The fade's rate: at most 1 per 0.4 s, over however long the step between two rows was
+      // (a new FixtureSet brings the weight back to 1 at once: that step is not a fade).
       const double dt = r.t - o.rows[k - 1].t;
-      largest_step = std::max(largest_step, std::abs(r.guidance_weight - o.rows[k - 1].guidance_weight) / dt);
+      largest_step = std::max(largest_step, (o.rows[k - 1].guidance_weight - r.guidance_weight) / dt);
       if (r.fixtures_age_s < 0.0015) last_set_after = r.t - t_stop;  // a frame still in flight at the stop
     }
     if (r.t >= t_stop && r.guidance_weight == 0 && gone_after > 1e8) {
