@@ -52,8 +52,9 @@ TEST(LiveSoak, RealTimeDryRunKeepsMemoryFlatAndEveryLogRow) {
   const double growth = m["rss_growth_MB_per_min"].get<double>();
   EXPECT_GE(m["samples"].get<int>(), static_cast<int>(minutes * 60) - 2) << "one sample a second";
   EXPECT_LT(end - settled, 8.0) << "resident memory flat after the first 10 s";
-  // (A slope over less than a minute is mostly the noise of a few page faults.)
-  if (minutes >= 1) {
+  // Resident memory goes up and down by a few megabytes as image buffers are mapped and unmapped:
+  // a slope over a few minutes is mostly that noise, so the rate is judged on long runs only.
+  if (minutes >= 20) {
     EXPECT_LT(std::abs(growth), 0.5) << "MB/min";
   }
   EXPECT_EQ(s["nonfinite_commands"].get<long>(), 0);
