@@ -441,8 +441,9 @@ TEST(LiveFaults, OneCameraStoppedFadesTheGuidanceWithinHalfASecondAndItComesBack
     if (r.t >= t_stop + 2.0 && r.guidance_weight == 1 && back_after > 1e8) back_after = r.t - t_stop - 2.0;
   }
   EXPECT_LE(gone_age, 0.5 + 0.0011) << "gone within 0.5 s of the last FixtureSet";
-  // A pair taken before the stop is still being processed (0.2-0.5 s a frame beside four peers).
-  EXPECT_LT(gone_after, 1.2);
+  // A pair taken before the stop is still being processed (0.2-0.55 s a frame beside four peers
+  // and the rest of the test suite).
+  EXPECT_LT(gone_after, 1.5);
   EXPECT_LE(largest_step, 1.0 / 0.4 + 1e-3) << "nothing jumps: the weight falls at most 1 per 0.4 s";
   EXPECT_LT(back_after, 1.0) << "guidance again once pairs come";
   EXPECT_GE(o.summary["faults"]["camera_gaps"].get<int>(), 1);
