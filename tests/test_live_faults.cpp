@@ -256,17 +256,24 @@ double stop_peer_for(Child& peer, double seconds) {
   return at;
 }
 
+// A dry run of `duration_s` in which `peer` is stopped for `for_s` once the loop has run `at_s`;
+// the stop's CLOCK_MONOTONIC time goes to *stopped_at.
+Outcome stop_mid_session(Child DryRun::*peer, double at_s, double for_s, double duration_s, double* stopped_at) {
+  DryRun run;
+  run.duration_s = duration_s;
+  return run.run([&](DryRun& r) {
+    sleep_s(at_s);
+    *stopped_at = stop_peer_for(r.*peer, for_s);
+  });
+}
+
 void print_figures(const std::string& fault, const std::string& figures) {
   std::printf("FIGURES %s: %s\n", fault.c_str(), figures.c_str());
 }
 
 TEST(LiveFaults, ArmStoppedFor300msZeroesTheMasterForceAndRecovers) {
-  DryRun run;
   double stopped_at = 0;
-  const Outcome o = run.run([&](DryRun& r) {
-    sleep_s(2.5);
-    stopped_at = stop_peer_for(r.krc, 0.3);
-  });
+  const Outcome o = stop_mid_session(&DryRun::krc, 2.5, 0.3, 6, &stopped_at);
   expect_clean_books(o);
   EXPECT_EQ(o.exit_status, 0) << o.session_output;
   EXPECT_EQ(o.summary["stop"], "duration reached");
@@ -286,13 +293,8 @@ TEST(LiveFaults, ArmStoppedFor300msZeroesTheMasterForceAndRecovers) {
 }
 
 TEST(LiveFaults, ArmStoppedFor2sEndsTheSessionNamingTheArm) {
-  DryRun run;
-  run.duration_s = 10;
   double stopped_at = 0;
-  const Outcome o = run.run([&](DryRun& r) {
-    sleep_s(2.0);
-    stopped_at = stop_peer_for(r.krc, 2.0);
-  });
+  const Outcome o = stop_mid_session(&DryRun::krc, 2.0, 2.0, 10, &stopped_at);
   expect_clean_books(o);
   EXPECT_EQ(o.exit_status, 1);
   EXPECT_EQ(o.summary["stop"], "fault: the arm stopped answering for 1 s");
@@ -359,13 +361,8 @@ TEST(LiveFaults, WristSensorStoppedGarbledOrRestartedIsRiddenThrough) {
 }
 
 TEST(LiveFaults, WristSensorStoppedFor2sEndsTheSessionNamingIt) {
-  DryRun run;
-  run.duration_s = 10;
   double stopped_at = 0;
-  const Outcome o = run.run([&](DryRun& r) {
-    sleep_s(2.0);
-    stopped_at = stop_peer_for(r.netft, 2.0);
-  });
+  const Outcome o = stop_mid_session(&DryRun::netft, 2.0, 2.0, 10, &stopped_at);
   expect_clean_books(o);
   EXPECT_EQ(o.exit_status, 1);
   EXPECT_EQ(o.summary["stop"], "fault: the wrist sensor stopped answering for 1 s");
