@@ -17,6 +17,9 @@ add_library(vfix_sim
   src/stereo_camera.cpp
   src/experiment.cpp
   src/operator.cpp
+  src/operator_eyes.cpp
+  src/human_operator.cpp
+  src/paired_comparison.cpp
   src/perception_worker.cpp
   src/plots.cpp)
 add_library(vfix::sim ALIAS vfix_sim)
@@ -27,6 +30,6 @@ vfix_warnings(vfix_sim)
 
 vfix_test(test_sim_devices SOURCES test/test_haptic_master.cpp LIBS vfix::sim_devices LABELS unit)
 vfix_test(test_sim
-  SOURCES test/test_stereo_camera.cpp test/test_world.cpp
+  SOURCES test/test_stereo_camera.cpp test/test_world.cpp test/test_human_operator.cpp
   LIBS vfix::sim vfix::perception opencv_imgproc opencv_calib3d
   LABELS unit)

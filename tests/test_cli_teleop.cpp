@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <unistd.h>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -72,11 +73,14 @@ LogFigures read_log(const fs::path& dir) {
   return f;
 }
 
+// The regression tests below run the oracle operator (told the true positions): its trajectories
+// are repeatable whatever the human model becomes.
+
 // The paper's outcome: attraction to all bolts at start, roles switched at grasp, the bolt in the
 // hole, guidance small next to the wrist force, tanks above H_min, passive by the log.
 TEST(CliTeleop, PickAndPlaceWithFixturesSucceedsAsInThePaper) {
   const fs::path dir = out_dir("paper");
-  const RunResult r = run_vfix("teleop --sim --lockstep --seed 2 --out " + dir.string());
+  const RunResult r = run_vfix("teleop --sim --lockstep --operator oracle --seed 2 --out " + dir.string());
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("success: yes"), std::string::npos) << r.out;
   const nlohmann::json s = summary(dir);
@@ -121,7 +125,8 @@ TEST(CliTeleop, PickAndPlaceWithFixturesSucceedsAsInThePaper) {
 TEST(CliTeleop, PassiveUnderDelayAndLossWhileTanksMayDipBelowHMinByStatedMargins) {
   const fs::path dir = out_dir("delay");
   const RunResult r = run_vfix(
-      "teleop --sim --lockstep --seed 2 --delay-ms 100 --loss 0.1 --camera-hz 10 --no-plots --out " + dir.string());
+      "teleop --sim --lockstep --operator oracle --seed 2 --delay-ms 100 --loss 0.1 --camera-hz 10 --no-plots --out " +
+      dir.string());
   ASSERT_EQ(r.status, 0) << r.out;
   const nlohmann::json s = summary(dir);
   const LogFigures log = read_log(dir);
@@ -142,7 +147,8 @@ TEST(CliTeleop, PassiveUnderDelayAndLossWhileTanksMayDipBelowHMinByStatedMargins
 TEST(CliTeleop, WithoutFixturesAndPositionPositionTheTaskIsStillDone) {
   const fs::path dir = out_dir("pp");
   const RunResult r = run_vfix(
-      "teleop --sim --lockstep --seed 3 --no-fixtures --scheme position-position --no-plots --out " + dir.string());
+      "teleop --sim --lockstep --operator oracle --seed 3 --no-fixtures --scheme position-position --no-plots --out " +
+      dir.string());
   ASSERT_EQ(r.status, 0) << r.out;
   const nlohmann::json s = summary(dir);
   EXPECT_TRUE(s["success"].get<bool>()) << r.out;
@@ -180,6 +186,67 @@ TEST(CliTeleop, ARecordedOperatorTrajectoryIsReplayed) {
   fs::remove_all(dir);
 }
 
+// The default operator is the human model: it sees only the left image (its beliefs are off the
+// truth by a person's errors), and with the fixtures it still does the task, passively.
+TEST(CliTeleop, TheHumanOperatorModelDoesTheTaskFromTheImageAlone) {
+  const fs::path dir = out_dir("human");
+  const RunResult r = run_vfix("teleop --sim --lockstep --seed 2 --no-plots --out " + dir.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  const nlohmann::json s = summary(dir);
+  EXPECT_EQ(s["operator"], "human");
+  EXPECT_TRUE(s["success"].get<bool>()) << r.out;
+  EXPECT_GE(s["grasp_attempts"].get<int>(), 1);
+  EXPECT_GE(s["place_attempts"].get<int>(), 1);
+  // Its belief of the bolt's head when it closed the gripper: never the truth, within a person's
+  // errors (centimetres at most).
+  const double grasp_error = s["perception_error_grasp_m"].get<double>();
+  EXPECT_GT(grasp_error, 1e-4) << "the model is not told the true position";
+  EXPECT_LT(grasp_error, 0.03);
+  EXPECT_GT(s["perception_error_release_m"].get<double>(), 1e-4);
+  EXPECT_TRUE(s["energy"]["passive"].get<bool>());
+  EXPECT_LE(read_log(dir).max_net_to_operator_J, s["energy"]["initial_tanks_J"].get<double>());
+  fs::remove_all(dir);
+}
+
+// A batch resumes where it stopped, keeps its finished rows, and refuses to mix in other options.
+TEST(CliTeleop, ATrialBatchResumesAndRefusesOtherOptions) {
+  const fs::path dir = out_dir("batch");
+  const std::string batch =
+      "teleop --sim --lockstep --operator oracle --trials 1 --seed 4 --max-duration 1.5 --no-plots --out " +
+      dir.string();
+  RunResult r = run_vfix(batch);
+  EXPECT_EQ(r.status, 2) << "a 1.5 s trial cannot finish the task: " << r.out;
+  EXPECT_NE(r.out.find("paired over 1 seeds"), std::string::npos) << r.out;
+  std::ifstream first(dir / "trials.csv");
+  std::stringstream table_stream;
+  table_stream << first.rdbuf();
+  const std::string table = table_stream.str();
+  const std::string header = table.substr(0, table.find('\n'));
+  EXPECT_EQ(header.rfind("seed,fixtures,success,target_bolt,grasp_time_s,place_time_s", 0), 0u) << header;
+  for (const char* column : {",grasp_attempts,", ",place_attempts,", ",parts_disturbed,", ",contacts_other_parts,",
+                             ",closest_other_part_m,", ",max_net_energy_J,", ",perception_error_release_m"})
+    EXPECT_NE(header.find(column), std::string::npos) << column;
+  EXPECT_EQ(std::count(table.begin(), table.end(), '\n'), 3) << "header and two trials";
+
+  r = run_vfix(batch);
+  EXPECT_EQ(r.status, 2);
+  std::size_t skipped = 0;
+  for (std::size_t at = r.out.find("finished before"); at != std::string::npos;
+       at = r.out.find("finished before", at + 1))
+    ++skipped;
+  EXPECT_EQ(skipped, 2u) << "both trials of the seed were skipped: " << r.out;
+  std::ifstream again(dir / "trials.csv");
+  std::stringstream table_again;
+  table_again << again.rdbuf();
+  EXPECT_EQ(table_again.str(), table) << "nothing rerun, nothing lost";
+
+  r = run_vfix("teleop --sim --lockstep --operator human --trials 1 --seed 4 --max-duration 1.5 --no-plots --out " +
+               dir.string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.out.find("batch.txt: this folder holds a batch run with other options"), std::string::npos) << r.out;
+  fs::remove_all(dir);
+}
+
 TEST(CliTeleop, BadInputIsNamed) {
   const std::string bad = write_temp_file("bad_operator.csv", "t,x,y,z,gripper\n0,0,0,0,0\n0.5,0,0,oops,0\n");
   RunResult r = run_vfix("teleop --sim --lockstep --operator-trajectory " + bad + " --out " + out_dir("bad").string());
@@ -189,6 +256,11 @@ TEST(CliTeleop, BadInputIsNamed) {
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.out.find("choose --sim"), std::string::npos) << r.out;
   r = run_vfix("teleop --sim --scheme push-pull --out " + out_dir("bad").string());
+  EXPECT_NE(r.status, 0);
+  r = run_vfix("teleop --sim --operator telepath --out " + out_dir("bad").string());
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.out.find("telepath"), std::string::npos) << r.out;
+  r = run_vfix("teleop --sim --trust 1.5 --out " + out_dir("bad").string());
   EXPECT_NE(r.status, 0);
   fs::remove_all(out_dir("bad"));
 }

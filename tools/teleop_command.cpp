@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -15,6 +16,7 @@
 #include "vfix/core/write_file.hpp"
 #include "vfix/live/live_session.hpp"
 #include "vfix/sim/experiment.hpp"
+#include "vfix/sim/paired_comparison.hpp"
 
 namespace vfix::tools {
 
@@ -24,6 +26,9 @@ struct Options {
   bool sim = false, lockstep = false, no_fixtures = false, no_plots = false, quiet = false;
   std::string scenario = "pick-and-place", out, task = VFIX_SOURCE_DIR "/data/tasks/pick_and_place.yaml";
   std::string operator_trajectory, scheme = "position-force", config, transfer = "threshold";
+  std::string operator_model = "human";
+  double trust = sim::HumanOperatorConfig{}.trust;
+  double depth_bias_mm = 1e3 * sim::EyesConfig{}.depth_bias_sd_m;
   double duration_s = -1;
   unsigned seed = 1;
   int trials = 0;
@@ -47,6 +52,9 @@ sim::ExperimentConfig experiment(const Options& o, unsigned seed, bool fixtures,
   c.camera_hz = o.camera_hz;
   c.task_path = o.task;
   c.operator_trajectory = o.operator_trajectory;
+  c.operator_model = o.operator_model;
+  c.human.trust = o.trust;
+  c.human.eyes.depth_bias_sd_m = o.depth_bias_mm / 1000.0;
   c.out_dir = out;
   c.write_plots = !o.no_plots;
   return c;
@@ -57,6 +65,12 @@ void print_summary(const sim::TrialSummary& s, const std::string& out) {
   std::printf("grasp_time_s: %.2f\nplace_time_s: %.2f\nduration_s: %.2f\npath_length_m: %.3f\n", s.grasp_time_s,
               s.place_time_s, s.duration_s, s.path_length_m);
   std::printf("closest_other_bolt_m: %.4f\n", s.closest_other_bolt_m);
+  std::printf(
+      "operator: %s; grasp attempts %d, place attempts %d%s, other bolts disturbed %d, contacts with other parts %d\n",
+      s.operator_model.c_str(), s.grasp_attempts, s.place_attempts, s.operator_gave_up ? " (gave up)" : "",
+      s.parts_disturbed, s.contacts_other_parts);
+  std::printf("operator's perception error: at grasp %.4f m, at release %.4f m (-1: not reached)\n",
+              s.perception_error_grasp_m, s.perception_error_release_m);
   const std::string held =
       s.held_track_id == constraints::TaskState::kUnseenPart ? "unseen" : std::to_string(s.held_track_id);
   std::printf("phase: holding from %.2f s (track %s); roles at start %s, at grasp %s\n", s.holding_phase_at_s,
@@ -80,66 +94,253 @@ void print_summary(const sim::TrialSummary& s, const std::string& out) {
   std::printf("outputs: %s/log.csv, fixtures.csv, summary.json; plots in %s/plots/\n", out.c_str(), out.c_str());
 }
 
+// trials.csv: one row per trial, in this order of columns (the first twenty are the older table's).
+const std::vector<std::string> kTrialColumns = {"seed",
+                                                "fixtures",
+                                                "success",
+                                                "target_bolt",
+                                                "grasp_time_s",
+                                                "place_time_s",
+                                                "duration_s",
+                                                "path_length_m",
+                                                "closest_other_bolt_m",
+                                                "roles_free_ok",
+                                                "roles_holding_ok",
+                                                "max_F_vf_holding_N",
+                                                "median_F_ext_holding_N",
+                                                "vf_to_ext_ratio",
+                                                "tank_master_min_J",
+                                                "tank_slave_min_J",
+                                                "max_net_to_operator_J",
+                                                "initial_tanks_J",
+                                                "passive",
+                                                "overruns",
+                                                "operator",
+                                                "grasp_attempts",
+                                                "place_attempts",
+                                                "operator_gave_up",
+                                                "parts_disturbed",
+                                                "contacts_other_parts",
+                                                "closest_other_part_m",
+                                                "max_net_energy_J",
+                                                "perception_error_grasp_m",
+                                                "perception_error_release_m"};
+
+using TrialRow = std::map<std::string, std::string>;
+
+std::string csv_line(const TrialRow& row) {
+  std::string line;
+  for (const std::string& c : kTrialColumns) line += (line.empty() ? "" : ",") + row.at(c);
+  return line + "\n";
+}
+
+TrialRow trial_row(const sim::TrialSummary& s) {
+  const auto num = [](double v) {
+    std::ostringstream o;
+    o.precision(9);
+    o << v;
+    return o.str();
+  };
+  const auto flag = [](bool b) { return std::string(b ? "1" : "0"); };
+  return {{"seed", std::to_string(s.seed)},
+          {"fixtures", flag(s.fixtures)},
+          {"success", flag(s.success)},
+          {"target_bolt", std::to_string(s.target_bolt)},
+          {"grasp_time_s", num(s.grasp_time_s)},
+          {"place_time_s", num(s.place_time_s)},
+          {"duration_s", num(s.duration_s)},
+          {"path_length_m", num(s.path_length_m)},
+          {"closest_other_bolt_m", num(s.closest_other_bolt_m)},
+          {"roles_free_ok", flag(s.roles_free_ok)},
+          {"roles_holding_ok", flag(s.roles_holding_ok)},
+          {"max_F_vf_holding_N", num(s.max_F_vf_holding_N)},
+          {"median_F_ext_holding_N", num(s.median_F_ext_holding_N)},
+          {"vf_to_ext_ratio", num(s.vf_ext_ratio)},
+          {"tank_master_min_J", num(s.tank_master_min_J)},
+          {"tank_slave_min_J", num(s.tank_slave_min_J)},
+          {"max_net_to_operator_J", num(s.max_net_to_operator_J)},
+          {"initial_tanks_J", num(s.initial_tanks_J)},
+          {"passive", flag(s.passive)},
+          {"overruns", std::to_string(s.overruns)},
+          {"operator", s.operator_model},
+          {"grasp_attempts", std::to_string(s.grasp_attempts)},
+          {"place_attempts", std::to_string(s.place_attempts)},
+          {"operator_gave_up", flag(s.operator_gave_up)},
+          {"parts_disturbed", std::to_string(s.parts_disturbed)},
+          {"contacts_other_parts", std::to_string(s.contacts_other_parts)},
+          {"closest_other_part_m", num(s.closest_other_bolt_m)},
+          {"max_net_energy_J", num(s.max_net_to_operator_J)},
+          {"perception_error_grasp_m", num(s.perception_error_grasp_m)},
+          {"perception_error_release_m", num(s.perception_error_release_m)}};
+}
+
+// The rows of an earlier run of the same batch (a batch resumes where it stopped).
+std::vector<TrialRow> read_finished_trials(const std::string& path) {
+  std::vector<TrialRow> rows;
+  std::ifstream in(path);
+  if (!in) return rows;
+  std::string line;
+  std::string header;
+  for (const std::string& c : kTrialColumns) header += (header.empty() ? "" : ",") + c;
+  if (!std::getline(in, line) || line != header) {
+    throw std::runtime_error(path + ":1: not the trial table of this version (expected the header " + header +
+                             "); move it away or choose another --out to start a new batch");
+  }
+  for (int number = 2; std::getline(in, line); ++number) {
+    if (line.empty()) continue;
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+    if (cells.size() != kTrialColumns.size()) {
+      throw std::runtime_error(path + ":" + std::to_string(number) + ": " + std::to_string(cells.size()) +
+                               " cells, expected " + std::to_string(kTrialColumns.size()));
+    }
+    TrialRow row;
+    for (std::size_t i = 0; i < cells.size(); ++i) row[kTrialColumns[i]] = cells[i];
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+double number_in(const TrialRow& row, const std::string& column) {
+  try {
+    return std::stod(row.at(column));
+  } catch (const std::exception&) {
+    return std::nan("");
+  }
+}
+
+// The paired table: each seed's trial with fixtures against its trial without.
+void print_paired_table(const std::vector<TrialRow>& rows, const Options& o) {
+  std::map<unsigned, const TrialRow*> with, without;
+  for (const TrialRow& r : rows) (r.at("fixtures") == "1" ? with : without)[std::stoul(r.at("seed"))] = &r;
+  std::vector<unsigned> seeds;
+  for (const auto& [seed, row] : with)
+    if (without.count(seed)) seeds.push_back(seed);
+  std::printf("\npaired over %zu seeds (with fixtures - without; Wilcoxon signed-rank, exact two-sided p):\n",
+              seeds.size());
+  std::printf("%-28s %12s %12s %12s %6s %9s\n", "", "median with", "without", "median diff", "n", "p");
+  struct Metric {
+    const char* column;
+    const char* label;
+  };
+  for (const Metric m :
+       {Metric{"success", "success (1/0)"}, Metric{"place_time_s", "place time [s] (fail: limit)"},
+        Metric{"grasp_attempts", "grasp attempts"}, Metric{"place_attempts", "place attempts"},
+        Metric{"contacts_other_parts", "contacts with other parts"}, Metric{"parts_disturbed", "other bolts disturbed"},
+        Metric{"closest_other_part_m", "closest other bolt [m]"}, Metric{"path_length_m", "path length [m]"},
+        Metric{"perception_error_release_m", "belief error at release [m]"},
+        Metric{"max_net_energy_J", "largest net energy out [J]"}}) {
+    std::vector<double> a, b;
+    for (unsigned seed : seeds) {
+      double x = number_in(*with[seed], m.column), y = number_in(*without[seed], m.column);
+      if (std::string(m.column) == "place_time_s") {
+        // A trial that failed counts as taking the whole time limit (a censored time).
+        if (number_in(*with[seed], "success") != 1) x = o.max_duration_s;
+        if (number_in(*without[seed], "success") != 1) y = o.max_duration_s;
+      }
+      if (std::string(m.column) == "perception_error_release_m") {
+        if (x < 0) x = std::nan("");
+        if (y < 0) y = std::nan("");
+      }
+      a.push_back(x);
+      b.push_back(y);
+    }
+    const sim::PairedComparison c = sim::compare_paired(a, b);
+    std::printf("%-28s %12.4g %12.4g %12.4g %6zu %9.3g\n", m.label, c.median_a, c.median_b, c.median_difference,
+                c.nonzero, c.p_two_sided);
+  }
+}
+
+// What makes a batch's trials comparable: a resumed batch must have been started with the same.
+std::string batch_description(const Options& o) {
+  std::ostringstream d;
+  d.precision(9);
+  d << "operator: " << (o.operator_trajectory.empty() ? o.operator_model : "trajectory " + o.operator_trajectory)
+    << "\ntrust: " << o.trust << "\ndepth_bias_mm: " << o.depth_bias_mm << "\ndelay_ms: " << o.delay_ms
+    << "\nloss: " << o.loss << "\nscheme: " << o.scheme << "\ntransfer: " << o.transfer
+    << "\nlow_tank_damping: " << o.low_tank_damping_Ns_m << "\nforce_scale: " << o.force_scale
+    << "\nposition_scale: " << o.position_scale << "\ncamera_hz: " << o.camera_hz
+    << "\nmax_duration_s: " << o.max_duration_s << "\nlockstep: " << o.lockstep << "\ntask: " << o.task << "\n";
+  return d.str();
+}
+
 int run_trials(const Options& o) {
   namespace fs = std::filesystem;
   fs::create_directories(o.out);
+  const std::string batch_path = (fs::path(o.out) / "batch.txt").string();
+  if (std::ifstream earlier{batch_path}) {
+    std::stringstream was;
+    was << earlier.rdbuf();
+    if (was.str() != batch_description(o)) {
+      throw std::runtime_error(batch_path + ": this folder holds a batch run with other options:\n" + was.str() +
+                               "this run has:\n" + batch_description(o) + "choose another --out");
+    }
+  } else {
+    core::write_file_whole(batch_path, batch_description(o));
+  }
   const std::string table_path = (fs::path(o.out) / "trials.csv").string();
-  // Rewritten whole after every trial: a reader (or a crash) never sees half a row.
-  std::ostringstream table;
-  table.precision(9);
-  table << "seed,fixtures,success,target_bolt,grasp_time_s,place_time_s,duration_s,path_length_m,closest_other_bolt_m,"
-           "roles_free_ok,roles_holding_ok,max_F_vf_holding_N,median_F_ext_holding_N,vf_to_ext_ratio,tank_master_min_J,"
-           "tank_slave_min_J,max_net_to_operator_J,initial_tanks_J,passive,overruns\n";
-  struct Totals {
-    int n = 0, success = 0, roles = 0, passive = 0;
-    double time = 0, path = 0, closest = 0, max_ratio = 0, tank_min = 1e9;
-  } with, without;
-  std::printf("%5s %4s %7s %6s %7s %7s %8s %6s %6s %7s %8s\n", "seed", "vf", "success", "bolt", "place_s", "path_m",
-              "closest", "roles", "ratio", "tank_J", "passive");
+  std::vector<TrialRow> rows = read_finished_trials(table_path);
+  const auto finished = [&](unsigned seed, bool fixtures) {
+    for (const TrialRow& r : rows)
+      if (r.at("seed") == std::to_string(seed) && r.at("fixtures") == (fixtures ? "1" : "0")) return &r;
+    return static_cast<const TrialRow*>(nullptr);
+  };
+  std::printf("%5s %4s %7s %6s %7s %5s %5s %7s %8s %6s %6s %8s\n", "seed", "vf", "success", "bolt", "place_s", "grasp",
+              "place", "path_m", "closest", "roles", "ratio", "passive");
   for (int i = 0; i < o.trials; ++i) {
     const unsigned seed = o.seed + static_cast<unsigned>(i);
     for (const bool fixtures : {true, false}) {
+      if (const TrialRow* done = finished(seed, fixtures)) {
+        std::printf("%5u %4s %7s (finished before: %s)\n", seed, fixtures ? "yes" : "no",
+                    done->at("success") == "1" ? "yes" : "NO", table_path.c_str());
+        continue;
+      }
       const std::string dir =
           (fs::path(o.out) / ("seed" + std::to_string(seed) + (fixtures ? "_vf" : "_novf"))).string();
       const sim::TrialSummary s = sim::run_trial(experiment(o, seed, fixtures, dir));
-      Totals& t = fixtures ? with : without;
-      ++t.n;
-      t.success += s.success;
-      t.roles += s.roles_free_ok && s.roles_holding_ok;
-      t.passive += s.passive;
-      t.time += s.place_time_s;
-      t.path += s.path_length_m;
-      t.closest += s.closest_other_bolt_m;
-      t.max_ratio = std::max(t.max_ratio, s.vf_ext_ratio);
-      t.tank_min = std::min({t.tank_min, s.tank_master_min_J, s.tank_slave_min_J});
-      std::printf("%5u %4s %7s %6d %7.2f %7.3f %8.4f %6s %6.3f %7.3f %8s\n", seed, fixtures ? "yes" : "no",
-                  s.success ? "yes" : "NO", s.target_bolt, s.place_time_s, s.path_length_m, s.closest_other_bolt_m,
+      std::printf("%5u %4s %7s %6d %7.2f %5d %5d %7.3f %8.4f %6s %6.3f %8s\n", seed, fixtures ? "yes" : "no",
+                  s.success ? "yes" : "NO", s.target_bolt, s.place_time_s, s.grasp_attempts, s.place_attempts,
+                  s.path_length_m, s.closest_other_bolt_m,
                   !fixtures                                 ? "-"
                   : (s.roles_free_ok && s.roles_holding_ok) ? "ok"
                                                             : "WRONG",
-                  s.vf_ext_ratio, std::min(s.tank_master_min_J, s.tank_slave_min_J), s.passive ? "yes" : "NO");
+                  s.vf_ext_ratio, s.passive ? "yes" : "NO");
       std::fflush(stdout);
-      table << seed << "," << fixtures << "," << s.success << "," << s.target_bolt << "," << s.grasp_time_s << ","
-            << s.place_time_s << "," << s.duration_s << "," << s.path_length_m << "," << s.closest_other_bolt_m << ","
-            << s.roles_free_ok << "," << s.roles_holding_ok << "," << s.max_F_vf_holding_N << ","
-            << s.median_F_ext_holding_N << "," << s.vf_ext_ratio << "," << s.tank_master_min_J << ","
-            << s.tank_slave_min_J << "," << s.max_net_to_operator_J << "," << s.initial_tanks_J << "," << s.passive
-            << "," << s.overruns << "\n";
-      core::write_file_whole(table_path, table.str());
+      rows.push_back(trial_row(s));
+      // Rewritten whole after every trial: a reader (or a crash) never sees half a row.
+      std::string table;
+      for (const std::string& c : kTrialColumns) table += (table.empty() ? "" : ",") + c;
+      table += "\n";
+      for (const TrialRow& r : rows) table += csv_line(r);
+      core::write_file_whole(table_path, table);
     }
   }
-  for (const auto* t : {&with, &without}) {
-    const double n = std::max(1, t->n);
-    std::printf(
-        "%s fixtures: success %d/%d (%.0f %%), mean place time %.2f s, mean path %.3f m, mean closest approach "
-        "%.4f m, passive %d/%d, lowest tank %.3f J\n",
-        t == &with ? "with" : "without", t->success, t->n, 100.0 * t->success / n, t->time / n, t->path / n,
-        t->closest / n, t->passive, t->n, t->tank_min);
+  // The figures of this batch's seeds (rows of other seeds in the table are kept, not counted).
+  std::vector<TrialRow> batch;
+  for (const TrialRow& r : rows) {
+    const unsigned seed = static_cast<unsigned>(std::stoul(r.at("seed")));
+    if (seed >= o.seed && seed < o.seed + static_cast<unsigned>(o.trials)) batch.push_back(r);
   }
+  int with_n = 0, with_ok = 0, without_n = 0, without_ok = 0, passive = 0, roles = 0;
+  double max_ratio = 0;
+  for (const TrialRow& r : batch) {
+    const bool vf = r.at("fixtures") == "1", ok = r.at("success") == "1";
+    (vf ? with_n : without_n)++;
+    (vf ? with_ok : without_ok) += ok;
+    passive += r.at("passive") == "1";
+    if (vf) {
+      roles += r.at("roles_free_ok") == "1" && r.at("roles_holding_ok") == "1";
+      max_ratio = std::max(max_ratio, number_in(r, "vf_to_ext_ratio"));
+    }
+  }
+  std::printf("with fixtures: success %d/%d; without: %d/%d; passive %d/%d\n", with_ok, with_n, without_ok, without_n,
+              passive, with_n + without_n);
   std::printf("with fixtures: roles right in %d/%d trials; largest max|F_vf| / median|F_ext| while holding %.3f\n",
-              with.roles, with.n, with.max_ratio);
+              roles, with_n, max_ratio);
+  print_paired_table(batch, o);
   std::printf("table: %s\n", table_path.c_str());
-  return with.success == with.n && without.passive == without.n && with.passive == with.n ? 0 : 2;
+  return with_ok == with_n && passive == with_n + without_n ? 0 : 2;
 }
 
 }  // namespace
@@ -149,11 +350,13 @@ std::function<int()> add_teleop_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("teleop", "Run a teleoperation session (--sim: the simulated pick-and-place)");
   cmd->footer(
       "The simulated session: a seeded MuJoCo table scene, the slave tool under Cartesian impedance, a\n"
-      "scripted operator on a simulated Omega 7 who picks a random bolt and puts it into the fixture's hole;\n"
+      "simulated operator on a simulated Omega 7 who picks a bolt and puts it into the fixture's hole (by\n"
+      "default a model of a person who sees only the left camera image; --operator oracle is told the truth);\n"
       "perception runs on the rendered eye-in-hand images and the fixtures follow on-line. Writes DIR/log.csv\n"
       "(1 kHz), DIR/fixtures.csv, DIR/summary.json and DIR/plots/*.png. With --trials N: N seeds from --seed,\n"
-      "each with and without fixtures, one folder per trial, a table on stdout and DIR/trials.csv; exit status\n"
-      "2 when a trial with fixtures failed or a trial was not passive.");
+      "each with and without fixtures, one folder per trial, a table on stdout, DIR/trials.csv and the paired\n"
+      "comparison (medians, Wilcoxon signed-rank); a batch resumes where it stopped (trials.csv's finished\n"
+      "rows are kept). Exit status 2 when a trial with fixtures failed or a trial was not passive.");
   cmd->add_flag("--sim", o->sim, "Simulated devices and world");
   cmd->add_option("--config", o->config, "live.yaml: the live session on devices (docs/hardware.md: The live session)")
       ->check(CLI::ExistingFile);
@@ -174,8 +377,19 @@ std::function<int()> add_teleop_command(CLI::App& app) {
   cmd->add_option("--trials", o->trials, "Run N seeded trials with and without fixtures")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--task", o->task, "Task file")->capture_default_str()->check(CLI::ExistingFile);
-  cmd->add_option("--operator-trajectory", o->operator_trajectory,
-                  "CSV t,x,y,z,gripper replacing the scripted operator")
+  cmd->add_option("--operator", o->operator_model,
+                  "human: a model of a person who sees only the left camera image on a monitor (docs/teleop.md); "
+                  "oracle: the scripted operator told the true positions")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"human", "oracle"}));
+  cmd->add_option("--trust", o->trust, "Human operator: how far the hand yields to a pull towards its goal (0..1)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--depth-bias-mm", o->depth_bias_mm,
+                  "Human operator: SD of its per-part depth misjudgement along the viewing ray [mm]")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 50.0));
+  cmd->add_option("--operator-trajectory", o->operator_trajectory, "CSV t,x,y,z,gripper replacing the operator model")
       ->check(CLI::ExistingFile);
   cmd->add_option("--scheme", o->scheme, "Bilateral scheme")
       ->capture_default_str()

@@ -72,17 +72,25 @@ void write_ground_truth(const sim::SimScene& scene, const fs::path& file) {
   if (!truth.flush()) throw std::runtime_error(file.string() + ": cannot write");
 }
 
-// The scripted pick-and-place operator, or a recorded trajectory when the configuration names one.
+// The operator: a recorded trajectory when the configuration names one, else the human model (which
+// sees only the left image) or the oracle (the scripted operator told the true positions).
 std::unique_ptr<Operator> make_operator(const ExperimentConfig& c, const sim::SimScene& scene,
-                                        const teleop::MasterSlaveMapping& mapping, int* target_bolt) {
-  *target_bolt = -1;
+                                        const teleop::MasterSlaveMapping& mapping, const SimWorld& world) {
   if (!c.operator_trajectory.empty()) return std::make_unique<TrajectoryOperator>(c.operator_trajectory);
+  if (c.operator_model == "human") {
+    HumanOperatorConfig hc = c.human;
+    hc.seed = c.seed;
+    hc.eyes.seed = c.seed;
+    hc.video_delay_s = c.delay_s;
+    return std::make_unique<HumanOperator>(mapping, c.position_scale, world.T_base_camera().linear(),
+                                           world.config().T_tool_camera.inverse().translation(), hc);
+  }
+  if (c.operator_model != "oracle")
+    throw std::runtime_error("teleop: unknown operator '" + c.operator_model + "' (valid: human, oracle)");
   PickAndPlaceConfig pc;
   pc.seed = c.seed;
   pc.settle_s = 0.1 + 2 * c.delay_s;  // the operator knows the round trip and waits it out
-  auto scripted = std::make_unique<PickAndPlaceOperator>(scene, mapping, c.position_scale, pc);
-  *target_bolt = scripted->target_bolt_id();
-  return scripted;
+  return std::make_unique<PickAndPlaceOperator>(scene, mapping, c.position_scale, pc);
 }
 
 // The roles the task gives: free, every bolt attracts and the fixture does nothing; holding, the
@@ -120,13 +128,15 @@ bool bolt_placed(const sim::SimWorld& world, const sim::SimScene& scene, int tar
          T_bolt.translation().z() < f.top_centre_base().z() - 0.005 && T_bolt.linear()(2, 2) > 0.95;
 }
 
-// The tool's path, its closest approach to the other bolts, and when the target was grasped and let go.
-void observe_tool(double t, const Vector3d& tool, const Vector3d& last_tool, int held, const sim::SimScene& scene,
-                  int target, TrialSummary* summary) {
+// The tool's path, its closest approach to each bolt (the target is known only once the operator
+// chose it), and when the target was grasped and let go.
+void observe_tool(double t, const Vector3d& tool, const Vector3d& last_tool, int held, const sim::SimWorld& world,
+                  int target, std::vector<double>* closest_per_bolt, TrialSummary* summary) {
   summary->path_length_m += (tool - last_tool).norm();
-  for (const sim::SimBolt& b : scene.bolts) {
-    if (b.id != target)
-      summary->closest_other_bolt_m = std::min(summary->closest_other_bolt_m, (tool - b.top_centre_base()).norm());
+  const std::vector<SimBolt>& bolts = world.scene().bolts;
+  for (std::size_t i = 0; i < bolts.size(); ++i) {
+    const Vector3d top = world.T_base_bolt(bolts[i].id) * Vector3d(0, 0, bolts[i].height_m());
+    (*closest_per_bolt)[i] = std::min((*closest_per_bolt)[i], (tool - top).norm());
   }
   if (held >= 0 && held == target && summary->grasp_time_s < 0) summary->grasp_time_s = t;
   if (held < 0 && summary->grasp_time_s >= 0 && summary->place_time_s < 0) summary->place_time_s = t;
@@ -166,6 +176,7 @@ void write_trial_summary(const ExperimentConfig& c, const TrialSummary& summary,
   j["transfer"] = teleop::to_string(c.transfer);
   j["low_tank_damping_Ns_m"] = c.low_tank_damping_Ns_m;
   j["lockstep"] = c.lockstep;
+  j["operator"] = summary.operator_model;
   j["target_bolt"] = summary.target_bolt;
   j["success"] = summary.success;
   j["grasp_time_s"] = summary.grasp_time_s;
@@ -175,6 +186,13 @@ void write_trial_summary(const ExperimentConfig& c, const TrialSummary& summary,
   j["duration_s"] = summary.duration_s;
   j["path_length_m"] = summary.path_length_m;
   j["closest_approach_other_bolts_m"] = summary.closest_other_bolt_m;
+  j["grasp_attempts"] = summary.grasp_attempts;
+  j["place_attempts"] = summary.place_attempts;
+  j["operator_gave_up"] = summary.operator_gave_up;
+  j["parts_disturbed"] = summary.parts_disturbed;
+  j["contacts_other_parts"] = summary.contacts_other_parts;
+  j["perception_error_grasp_m"] = summary.perception_error_grasp_m;
+  j["perception_error_release_m"] = summary.perception_error_release_m;
   j["vf_to_ext_ratio"] = summary.vf_ext_ratio;
   j["roles_free_ok"] = summary.roles_free_ok;
   j["roles_holding_ok"] = summary.roles_holding_ok;
@@ -238,8 +256,9 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   }
   auto roles_reader = fixtures.subscribe();
 
-  int target = -1;
-  const std::unique_ptr<Operator> op = make_operator(c, scene, mapping, &target);
+  int target = -1;  // the operator's choice, once it made it
+  const std::unique_ptr<Operator> op = make_operator(c, scene, mapping, world);
+  auto* const human = dynamic_cast<HumanOperator*>(op.get());
 
   teleop::SessionConfig session_config;
   session_config.loop.lockstep = c.lockstep;
@@ -254,7 +273,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   TrialSummary summary;
   summary.seed = c.seed;
   summary.fixtures = c.fixtures;
-  summary.target_bolt = target;
+  summary.operator_model = c.operator_trajectory.empty() ? c.operator_model : "trajectory";
   summary.scheme = to_string(c.transparency.scheme);
   summary.tank_min_allowed_J = session_config.master_tank.min_J;
   summary.initial_tanks_J = session_config.master_tank.initial_J + slave_config.tank.initial_J;
@@ -269,6 +288,10 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   double next_camera_t = 0, pending_frame = -1, done_at = -1, next_progress = 1.0;
   bool checked_free_roles = false, checked_holding_roles = false, perception_failed = false;
   Vector3d last_tool = world.T_base_tool().translation();
+  std::vector<double> closest_per_bolt(scene.bolts.size(), 1e9);
+  std::vector<Eigen::Isometry3d> T_base_bolt_start;
+  for (const SimBolt& b : scene.bolts) T_base_bolt_start.push_back(world.T_base_bolt(b.id));
+  double last_gripper = 0;
 
   const auto world_step = [&](std::int64_t cycle, double dt) {
     const double t = static_cast<double>(cycle) * dt;
@@ -298,22 +321,44 @@ TrialSummary run_trial(const ExperimentConfig& c) {
     view.grasped_bolt = world.grasped_bolt();
     if (view.grasped_bolt >= 0) view.p_held_bolt_end_base = world.T_base_bolt(view.grasped_bolt).translation();
     op->act(view, master);
+    target = op->target_bolt_id();
     master.step(dt);
+    const double gripper = master.read().gripper_closure;
+    if (gripper >= 0.5 && last_gripper < 0.5) {
+      ++summary.grasp_attempts;
+      if (summary.perception_error_grasp_m < 0 && target >= 0) {
+        const SimBolt& b =
+            *std::find_if(scene.bolts.begin(), scene.bolts.end(), [&](const SimBolt& x) { return x.id == target; });
+        const Vector3d top = world.T_base_bolt(target) * Vector3d(0, 0, b.height_m());
+        const auto believed = human ? human->believed_base(target) : std::optional<Vector3d>(top);
+        if (believed) summary.perception_error_grasp_m = (*believed - top).norm();
+      }
+    }
+    if (gripper < 0.5 && last_gripper >= 0.5 && world.grasped_bolt() == target && target >= 0) {
+      const Vector3d hole = scene.fixture.top_centre_base();
+      const auto believed = human ? human->believed_base(scene.fixture.id) : std::optional<Vector3d>(hole);
+      if (believed) summary.perception_error_release_m = (*believed - hole).norm();
+    }
+    last_gripper = gripper;
     world.set_gripper(master.read().gripper_closure);  // the gripper command bypasses the channel
     channel.cycle();
     world.step();
 
     const Vector3d tool = world.T_base_tool().translation();
-    observe_tool(t, tool, last_tool, world.grasped_bolt(), scene, target, &summary);
+    observe_tool(t, tool, last_tool, world.grasped_bolt(), world, target, &closest_per_bolt, &summary);
     last_tool = tool;
     if (tool_path.size() < tool_path.capacity()) tool_path.push_back(tool);
 
-    if (worker) {
-      if (t + 1e-9 >= next_camera_t) {
+    if (t + 1e-9 >= next_camera_t) {
+      // The operator's monitor shows the left image after the video's delay (the channel's).
+      op->show(what_the_left_image_shows(world, rig, t, c.delay_s));
+      if (worker) {
         worker->offer(t, world);
         pending_frame = t;
-        next_camera_t += camera_period;
       }
+      next_camera_t += camera_period;
+    }
+    if (worker) {
       if (c.lockstep && pending_frame >= 0 && t + 1e-9 >= pending_frame + c.perception_latency_s) {
         worker->wait_processed(pending_frame);
         pending_frame = -1;
@@ -350,7 +395,30 @@ TrialSummary run_trial(const ExperimentConfig& c) {
 
   // Outcome (ground truth) and the log's figures.
   summary.duration_s = records.empty() ? 0 : records.back().t_s;
+  summary.target_bolt = target;
   summary.success = bolt_placed(world, scene, target);
+  for (std::size_t i = 0; i < scene.bolts.size(); ++i) {
+    if (scene.bolts[i].id == target) continue;
+    summary.closest_other_bolt_m = std::min(summary.closest_other_bolt_m, closest_per_bolt[i]);
+    const Eigen::Isometry3d T_now = world.T_base_bolt(scene.bolts[i].id), &T0 = T_base_bolt_start[i];
+    const double moved = (T_now.translation() - T0.translation()).norm();
+    const double turned = Eigen::AngleAxisd(T0.linear().transpose() * T_now.linear()).angle();
+    if (moved > 0.005 || turned > 10.0 * M_PI / 180.0) ++summary.parts_disturbed;
+  }
+  {
+    const std::size_t fixture_index = scene.bolts.size();
+    for (std::size_t k = 0; k < world.gripper_contact_events().size(); ++k) {
+      if (k < scene.bolts.size() && scene.bolts[k].id == target) continue;
+      summary.contacts_other_parts += world.gripper_contact_events()[k];
+      if (k != fixture_index) summary.contacts_other_parts += world.held_bolt_contact_events()[k];
+    }
+  }
+  if (human) {
+    summary.place_attempts = human->place_attempts();
+    summary.operator_gave_up = human->gave_up();
+  } else {
+    summary.place_attempts = summary.place_time_s >= 0 ? 1 : 0;
+  }
   const teleop::LogFigures figures = teleop::log_figures(records);
   const teleop::SessionRecord record{
       stats, figures, slave, channel, summary.initial_tanks_J, summary.tank_min_allowed_J, logger.get()};

@@ -45,17 +45,16 @@ void SimHapticMaster::step(double dt) noexcept {
   const double w = 2.0 * M_PI * config_.tremor_hz * t_;
   const Eigen::Vector3d tremor =
       config_.tremor_amplitude_m * Eigen::Vector3d(std::sin(w), std::sin(1.3 * w + 1.0), std::sin(0.7 * w + 2.0));
-  const Eigen::Vector3d aim =
-      reach_.position(t_) + tremor + config_.noise_m * Eigen::Vector3d(noise_(rng_), noise_(rng_), noise_(rng_));
+  const Eigen::Vector3d aim = reach_.position(t_) + yield_ + tremor +
+                              config_.noise_m * Eigen::Vector3d(noise_(rng_), noise_(rng_), noise_(rng_));
   hand_integral_ += dt * (aim - p_);
   // A person's sustained effort is bounded: the integral holds at most the device's force.
   if (config_.hand_integral_N_per_m_s > 0) {
     const double most = config_.max_force_N / config_.hand_integral_N_per_m_s, n = hand_integral_.norm();
     if (n > most) hand_integral_ *= most / n;
   }
-  const Eigen::Vector3d hand = config_.hand_stiffness_N_m * (aim - p_) +
-                               config_.hand_damping_Ns_m * (reach_.velocity(t_) - v_) +
-                               config_.hand_integral_N_per_m_s * hand_integral_;
+  hand_ = config_.hand_stiffness_N_m * (aim - p_) + config_.hand_damping_Ns_m * (reach_.velocity(t_) - v_) +
+          config_.hand_integral_N_per_m_s * hand_integral_;
   Eigen::Vector3d wall = Eigen::Vector3d::Zero();
   const double r = p_.norm();
   if (r > config_.workspace_radius_m) {
@@ -64,7 +63,7 @@ void SimHapticMaster::step(double dt) noexcept {
            2.0 * std::sqrt(config_.wall_stiffness_N_m * config_.handle_mass_kg) * std::max(0.0, v_.dot(out)) * out;
   }
   applied_ = commanded_;
-  const Eigen::Vector3d a = (hand + applied_ + wall) / config_.handle_mass_kg;
+  const Eigen::Vector3d a = (hand_ + applied_ + wall) / config_.handle_mass_kg;
   v_ += dt * a;
   p_ += dt * v_;
   t_ += dt;

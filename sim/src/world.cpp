@@ -2,9 +2,11 @@
 
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 namespace vfix::sim {
 
@@ -92,6 +94,9 @@ struct SimWorld::Impl final : devices::SlaveRobot {
   int tcp_site = -1, ft_site = -1, ft_force_adr = -1, finger_act[2] = {-1, -1};
   int tool_dof = -1;  // first of the six tool dofs
   std::vector<int> bolt_body, bolt_weld;
+  int fixture_body = -1;
+  std::vector<int> part_of_body;   // body id -> part index (bolts, fixture, distractors) or -1
+  std::vector<char> gripper_body;  // body id -> part of the gripper (flange, palm, fingers)
   std::vector<mjtNum> jacp, jacr;
   Eigen::Isometry3d T_desired = Eigen::Isometry3d::Identity();
   devices::SlaveState state;
@@ -145,6 +150,28 @@ SimWorld::SimWorld(const SimScene& scene, const StereoRigSpec& rig, const SimWor
     s.bolt_body.push_back(mj_name2id(s.model, mjOBJ_BODY, ("bolt" + std::to_string(b.id)).c_str()));
     s.bolt_weld.push_back(mj_name2id(s.model, mjOBJ_EQUALITY, ("grasp" + std::to_string(b.id)).c_str()));
   }
+  s.fixture_body = mj_name2id(s.model, mjOBJ_BODY, "fixture");
+  s.part_of_body.assign(static_cast<std::size_t>(s.model->nbody), -1);
+  s.gripper_body.assign(static_cast<std::size_t>(s.model->nbody), 0);
+  for (std::size_t i = 0; i < s.bolt_body.size(); ++i)
+    s.part_of_body[static_cast<std::size_t>(s.bolt_body[i])] = static_cast<int>(i);
+  const std::size_t n_parts = scene.bolts.size() + 1 + scene.distractors.size();
+  if (s.fixture_body >= 0)
+    s.part_of_body[static_cast<std::size_t>(s.fixture_body)] = static_cast<int>(scene.bolts.size());
+  for (std::size_t i = 0; i < scene.distractors.size(); ++i) {
+    const int b = mj_name2id(s.model, mjOBJ_BODY, ("distractor" + std::to_string(i)).c_str());
+    if (b >= 0) s.part_of_body[static_cast<std::size_t>(b)] = static_cast<int>(scene.bolts.size() + 1 + i);
+  }
+  for (const char* name : {"flange", "gripper", "finger_a", "finger_b"}) {
+    const int b = mj_name2id(s.model, mjOBJ_BODY, name);
+    if (b >= 0) s.gripper_body[static_cast<std::size_t>(b)] = 1;
+  }
+  gripper_events_.assign(n_parts, 0);
+  held_events_.assign(n_parts, 0);
+  gripper_touching_.assign(n_parts, 0);
+  held_touching_.assign(n_parts, 0);
+  touching_now_gripper_.assign(n_parts, 0);
+  touching_now_held_.assign(n_parts, 0);
   s.jacp.resize(3 * s.model->nv);
   s.jacr.resize(3 * s.model->nv);
   mj_forward(s.model, s.data);
@@ -182,6 +209,19 @@ Eigen::Isometry3d SimWorld::T_base_bolt(int bolt_id) const {
     return T;
   }
   throw std::invalid_argument("SimWorld: no bolt with id " + std::to_string(bolt_id));
+}
+
+bool SimWorld::line_of_sight(const Vector3d& from, const Vector3d& to, int part_id) const {
+  const Impl& s = *impl_;
+  int exclude = part_id == scene_.fixture.id ? s.fixture_body : -1;
+  for (std::size_t i = 0; i < scene_.bolts.size(); ++i)
+    if (scene_.bolts[i].id == part_id) exclude = s.bolt_body[i];
+  const Vector3d ray = to - from;
+  const mjtByte drawn[mjNGROUP] = {1, 1, 1, 0, 0, 0};
+  int geom = -1;
+  // mj_ray measures along `ray` in multiples of its length: below 1, something lies in between.
+  const mjtNum x = mj_ray(s.model, s.data, from.data(), ray.data(), drawn, 1, exclude, &geom);
+  return x < 0 || x >= 1.0 - 1e-6;
 }
 
 void SimWorld::copy_joint_positions(std::vector<double>* qpos) const {
@@ -269,6 +309,27 @@ void SimWorld::step() noexcept {
   }
 
   mj_step(m, d);
+
+  // Contact events: a part touched by the gripper or by the held bolt that was not touched by it
+  // in the step before.
+  std::fill(touching_now_gripper_.begin(), touching_now_gripper_.end(), 0);
+  std::fill(touching_now_held_.begin(), touching_now_held_.end(), 0);
+  const int held_body = grasped_ >= 0 ? s.bolt_body[static_cast<std::size_t>(grasped_)] : -1;
+  for (int i = 0; i < d->ncon; ++i) {
+    const int b1 = m->geom_bodyid[d->contact[i].geom1], b2 = m->geom_bodyid[d->contact[i].geom2];
+    for (const auto& [own, other] : {std::pair{b1, b2}, std::pair{b2, b1}}) {
+      const int part = s.part_of_body[static_cast<std::size_t>(other)];
+      if (part < 0 || other == held_body) continue;
+      if (s.gripper_body[static_cast<std::size_t>(own)]) touching_now_gripper_[static_cast<std::size_t>(part)] = 1;
+      if (own == held_body) touching_now_held_[static_cast<std::size_t>(part)] = 1;
+    }
+  }
+  for (std::size_t k = 0; k < gripper_events_.size(); ++k) {
+    gripper_events_[k] += touching_now_gripper_[k] && !gripper_touching_[k];
+    held_events_[k] += touching_now_held_[k] && !held_touching_[k];
+  }
+  gripper_touching_.swap(touching_now_gripper_);
+  held_touching_.swap(touching_now_held_);
 
   // The wrist sensor: MuJoCo gives the force the flange exerts on the gripper, in the sensor's
   // frame; the external force at the wrist is what the gripper exerts on the flange, in the base

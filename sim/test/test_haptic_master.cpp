@@ -62,6 +62,21 @@ TEST(SimHapticMaster, TheHandTakesUpASustainedLoadWithinSeconds) {
   EXPECT_LT(std::abs(master.read().p_master_handle_m.x()), 0.001);  // then back where the hand aims
 }
 
+// A hand that yields lets the handle go where the pull takes it and reports the effort it makes.
+TEST(SimHapticMaster, AYieldingHandMovesItsAimAndReportsItsEffort) {
+  SimHapticMaster master(SimMasterConfig{});
+  master.command_force(Vector3d(0, 1.0, 0));
+  for (int k = 0; k < 6000; ++k) master.step(0.001);
+  EXPECT_LT(std::abs(master.read().p_master_handle_m.y()), 0.001) << "the hand took up the pull";
+  EXPECT_NEAR(master.hand_force().y(), -1.0, 0.05) << "by pushing against it";
+  master.set_yield(Vector3d(0, 0.004, 0));
+  for (int k = 0; k < 4000; ++k) master.step(0.001);
+  EXPECT_NEAR(master.read().p_master_handle_m.y(), 0.004, 0.0007) << "it went along by the yield";
+  EXPECT_NEAR(master.aim().y(), 0.004, 1e-12);
+  master.set_yield(Vector3d(NAN, 0, 0));
+  EXPECT_TRUE(master.aim().allFinite()) << "a non-finite yield is refused";
+}
+
 TEST(SimHapticMaster, SaturatesRejectsNaNAndStaysInItsWorkspace) {
   SimMasterConfig c;
   c.tremor_amplitude_m = 0;

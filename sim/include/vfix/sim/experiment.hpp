@@ -6,6 +6,7 @@
 #include <functional>
 #include <string>
 
+#include "vfix/sim/human_operator.hpp"
 #include "vfix/teleop/energy_tank.hpp"
 #include "vfix/teleop/transparency.hpp"
 
@@ -25,8 +26,12 @@ struct ExperimentConfig {
   double camera_hz = 30.0;
   double perception_latency_s = 0.03;  ///< Lockstep: a frame's fixtures are published this long after capture.
   std::string task_path;               ///< Task file (fixtures: and perception: sections); required.
-  std::string operator_trajectory;     ///< CSV t,x,y,z,gripper; empty: the scripted pick-and-place operator.
-  std::string out_dir;                 ///< log.csv, fixtures.csv, summary.json, plots/*.png, world/.
+  std::string operator_trajectory;     ///< CSV t,x,y,z,gripper; replaces the operator model when set.
+  /// "human": HumanOperator (sees only the left image); "oracle": the scripted operator that is
+  /// told the true positions (regression tests).
+  std::string operator_model = "human";
+  HumanOperatorConfig human;  ///< seed and video delay are set from the trial's.
+  std::string out_dir;        ///< log.csv, fixtures.csv, summary.json, plots/*.png, world/.
   bool write_plots = true;
   /// Called about once per simulated second, lock-stepped only (in real time the loop does no I/O).
   std::function<void(const std::string&)> progress;
@@ -45,6 +50,16 @@ struct TrialSummary {
   double duration_s = 0;
   double path_length_m = 0;           ///< Of the tool centre point.
   double closest_other_bolt_m = 1e9;  ///< Tool centre to the top of any other bolt.
+  std::string operator_model;
+  int grasp_attempts = 0, place_attempts = 0;  ///< Closings of the gripper; lowerings into the hole.
+  bool operator_gave_up = false;
+  int parts_disturbed = 0;
+  /// Contacts that began between the gripper or the held bolt and any part but the target (the
+  /// held bolt touching the fixture is placing, not counted).
+  int contacts_other_parts = 0;  ///< Other bolts that ended > 5 mm or 10 degrees from where they stood.
+  /// The operator's belief against the truth [m]: the target's head at the first closing, the
+  /// hole at the release (-1: not reached; the oracle is told the truth: 0).
+  double perception_error_grasp_m = -1, perception_error_release_m = -1;
   double max_F_vf_holding_N = 0, median_F_ext_holding_N = 0, vf_ext_ratio = 0;
   bool roles_free_ok = false;     ///< At start every bolt attracts (the fixture does nothing).
   bool roles_holding_ok = false;  ///< At grasp the other bolts repel and the fixture attracts.

@@ -45,6 +45,11 @@ class SimHapticMaster final : public devices::HapticDevice {
   /// The hand's next reach (it keeps its aim after the reach ends) and its gripper command.
   void reach(const MinimumJerkReach& reach) noexcept { reach_ = reach; }
   void set_gripper(double closure) noexcept { gripper_ = closure < 0 ? 0 : closure > 1 ? 1 : closure; }
+  /// An offset [m] the hand adds to its aim: where it lets a felt pull take it (the operator's
+  /// choice; zero by default).
+  void set_yield(const Eigen::Vector3d& offset_m) noexcept {
+    yield_ = offset_m.allFinite() ? offset_m : Eigen::Vector3d::Zero();
+  }
   /// Advances the handle by dt_s [s] (semi-implicit Euler) under the hand, the commanded force and
   /// the workspace wall.
   void step(double dt_s) noexcept;
@@ -52,6 +57,11 @@ class SimHapticMaster final : public devices::HapticDevice {
   double time_s() const noexcept { return t_; }
   /// The force the device applied in the last step after saturation [N].
   const Eigen::Vector3d& applied_force() const noexcept { return applied_; }
+  /// The force the hand exerted on the handle in the last step [N] (what the operator feels
+  /// as their own effort).
+  const Eigen::Vector3d& hand_force() const noexcept { return hand_; }
+  /// Where the hand aims now, without tremor and noise [m].
+  Eigen::Vector3d aim() const noexcept { return reach_.position(t_) + yield_; }
 
  private:
   SimMasterConfig config_;
@@ -62,6 +72,7 @@ class SimHapticMaster final : public devices::HapticDevice {
   Eigen::Vector3d p_ = Eigen::Vector3d::Zero(), v_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d hand_integral_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d commanded_ = Eigen::Vector3d::Zero(), applied_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d yield_ = Eigen::Vector3d::Zero(), hand_ = Eigen::Vector3d::Zero();
 };
 
 }  // namespace vfix::sim

@@ -10,12 +10,14 @@
 #include <vector>
 
 #include "vfix/sim/haptic_master.hpp"
+#include "vfix/sim/operator_eyes.hpp"
 #include "vfix/sim/scene.hpp"
 #include "vfix/teleop/mapping.hpp"
 
 namespace vfix::sim {
 
-/// What the operator sees each millisecond.
+/// What the oracle operator is told each millisecond (true positions); the human model reads only
+/// `t_s` and whether the gripper reports an object.
 struct OperatorView {
   double t_s = 0;
   Eigen::Vector3d p_tool_base = Eigen::Vector3d::Zero();           ///< The tool centre point.
@@ -26,12 +28,16 @@ struct OperatorView {
 class Operator {
  public:
   virtual ~Operator() = default;
+  /// A left image reaches the operator's monitor (operators that watch it use it).
+  virtual void show(const ImageContent& /*image*/) {}
   /// Moves the hand and the gripper for this millisecond.
   virtual void act(const OperatorView& view, sim::SimHapticMaster& master) = 0;
   /// The task is over (the operator lets go and rests).
   virtual bool done() const = 0;
   /// A short description of what it is doing, for progress output.
   virtual const char* activity() const = 0;
+  /// The bolt it means to move (-1: none chosen yet, or a recorded trajectory).
+  virtual int target_bolt_id() const { return -1; }
 };
 
 /// The paper's pick-and-place: pick one bolt (drawn at random from the seed), carry it to the
@@ -61,7 +67,7 @@ class PickAndPlaceOperator final : public Operator {
   bool done() const override { return step_ >= steps_.size(); }
   const char* activity() const override;
 
-  int target_bolt_id() const { return target_bolt_id_; }
+  int target_bolt_id() const override { return target_bolt_id_; }
   /// When the gripper closed on the bolt and when it opened over the hole [s] (-1 before).
   double grasp_command_s() const { return grasp_s_; }
   double release_command_s() const { return release_s_; }

@@ -72,9 +72,19 @@ class SimWorld {
   int grasped_bolt() const noexcept { return grasped_ >= 0 ? scene_.bolts[grasped_].id : -1; }
   /// Ground truth: a bolt's pose (its frame at the centre of the shank's end).
   Eigen::Isometry3d T_base_bolt(int bolt_id) const;
+  /// True when no drawn geometry (geom groups 0-2: what the cameras render) lies on the segment
+  /// from `from_base` to `to_base` [m], the body of part `part_id` (a bolt id or the fixture's id)
+  /// excepted: the camera sees that point of the part.
+  bool line_of_sight(const Eigen::Vector3d& from_base, const Eigen::Vector3d& to_base, int part_id) const;
   const SimScene& scene() const noexcept { return scene_; }
   const SimWorldConfig& config() const noexcept { return config_; }
   const std::string& mjcf_path() const noexcept { return mjcf_path_; }
+  /// Contact events (contacts that begin) between the gripper (palm, fingers, flange) and each
+  /// part, and between the held bolt and each part, counted since the start. Parts are indexed
+  /// as: the scene's bolts in order, then the fixture, then the distractors.
+  const std::vector<int>& gripper_contact_events() const noexcept { return gripper_events_; }
+  const std::vector<int>& held_bolt_contact_events() const noexcept { return held_events_; }
+
   /// The joint positions, for a SimStereoCamera that loaded mjcf_path() to render this state.
   void copy_joint_positions(std::vector<double>* qpos) const;
 
@@ -86,6 +96,8 @@ class SimWorld {
   std::string mjcf_path_;
   double gripper_cmd_ = 0;
   int grasped_ = -1;
+  std::vector<int> gripper_events_, held_events_;
+  std::vector<char> gripper_touching_, held_touching_, touching_now_gripper_, touching_now_held_;
   Eigen::Vector3d F_filtered_ = Eigen::Vector3d::Zero();
 };
 

@@ -1,0 +1,350 @@
+#include "vfix/sim/human_operator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace vfix::sim {
+
+using Eigen::Vector3d;
+
+namespace {
+
+const Vector3d kUp = Vector3d::UnitZ();
+constexpr double kDt = 0.001;
+// A view the eyes judge: the hand held still over this window before the image was taken.
+constexpr double kStillWindowS = 0.15;
+constexpr double kStillHandM = 0.0003;
+// How long the hand waits after a blind move (the part out of view) before it goes on.
+constexpr double kBlindSettleS = 0.25;
+
+}  // namespace
+
+HumanOperator::HumanOperator(const teleop::MasterSlaveMapping& mapping, double position_scale,
+                             const Eigen::Matrix3d& R_base_camera, const Vector3d& p_camera_tool_m,
+                             const HumanOperatorConfig& config)
+    : mapping_(mapping),
+      scale_(position_scale),
+      R_base_camera_(R_base_camera),
+      p_camera_tool_(p_camera_tool_m),
+      config_(config),
+      eyes_(config.eyes),
+      rng_(config.seed * 2246822519u + 3) {
+  if (!(position_scale > 0)) throw std::invalid_argument("HumanOperator: position_scale must be > 0");
+  if (!(config.trust >= 0 && config.trust <= 1)) throw std::invalid_argument("HumanOperator: trust must be in [0, 1]");
+  if (!(config.fitts_a_s >= 0 && config.fitts_b_s_per_bit >= 0 && config.endpoint_spread >= 0 &&
+        config.video_delay_s >= 0)) {
+    throw std::invalid_argument("HumanOperator: Fitts constants, end-point spread and delay must be >= 0");
+  }
+}
+
+const char* HumanOperator::activity() const {
+  switch (stage_) {
+    case Stage::kRest: return "looking at the scene";
+    case Stage::kViewBolt: return "bringing the bolt into view";
+    case Stage::kOverBolt: return "reaching over the bolt";
+    case Stage::kDownToBolt: return "going down to the bolt";
+    case Stage::kClose: return "closing the gripper";
+    case Stage::kCheckGrasp: return "checking the grasp";
+    case Stage::kOpenFailed: return "opening a grasp that holds nothing";
+    case Stage::kLift: return "lifting the bolt";
+    case Stage::kViewHole: return "bringing the hole into view";
+    case Stage::kOverHole: return "carrying it over the hole";
+    case Stage::kLower: return "lowering it into the hole";
+    case Stage::kLiftBlocked: return "lifting off a blocked insertion";
+    case Stage::kOpen: return "releasing";
+    case Stage::kLetGo: return "letting go";
+    case Stage::kRetreat: return "retreating";
+    case Stage::kDone: return "done";
+  }
+  return "?";
+}
+
+Vector3d HumanOperator::hand_at(double t) const {
+  if (samples_ == 0) return Vector3d::Zero();
+  const auto n = static_cast<std::int64_t>(handle_history_.size());
+  std::int64_t k = static_cast<std::int64_t>(std::lround((t - t_first_) / kDt));
+  k = std::clamp(k, std::max<std::int64_t>(0, samples_ - n), samples_ - 1);
+  return handle_history_[static_cast<std::size_t>(k % n)];
+}
+
+Vector3d HumanOperator::hand_delta(const Vector3d& d_base) const { return mapping_.to_master(d_base) / scale_; }
+
+Vector3d HumanOperator::hand_goal(int id, const Vector3d& offset_base) const {
+  return goal_hand_.at(id) + hand_delta(offset_base);
+}
+
+std::optional<Vector3d> HumanOperator::believed_base(int id) const {
+  const auto it = goal_hand_.find(id);
+  if (it == goal_hand_.end()) return std::nullopt;
+  return mapping_.tool_position(it->second);
+}
+
+void HumanOperator::take_percept(double t) {
+  (void)t;
+  const Percept* p = eyes_.latest();
+  if (!p) return;
+  // The image shows the tool where the commands of one delay earlier put it: the hand then.
+  const double anchor = p->capture_s - config_.video_delay_s;
+  const Vector3d hand = hand_at(anchor);
+  if ((hand - hand_at(anchor - kStillWindowS)).norm() > kStillHandM) return;  // a moving view is not judged
+  for (const auto& [id, p_camera] : p->p_camera_m) {
+    goal_hand_[id] = hand + hand_delta(R_base_camera_ * (p_camera - p_camera_tool_));
+    seen_s_[id] = p->capture_s;
+  }
+  for (const auto& [id, h] : p->height_m) height_m_[id] = h;
+}
+
+void HumanOperator::submove(const Vector3d& to, double t, double tolerance_m, sim::SimHapticMaster& master,
+                            bool with_noise, double min_duration_s) {
+  // The hand keeps where a pull took it: the next movement starts there.
+  const Vector3d from = aim_ + yield_;
+  yield_.setZero();
+  master.set_yield(yield_);
+  const double distance_tool = (to - from).norm() * scale_;
+  const double bits = std::log2(std::max(1.0, distance_tool / std::max(1e-4, tolerance_m)));
+  const double duration = std::max(min_duration_s, config_.fitts_a_s + config_.fitts_b_s_per_bit * bits);
+  Vector3d end = to;
+  if (with_noise) {
+    const double sd = config_.endpoint_spread * (to - from).norm();
+    end += sd * Vector3d(unit_(rng_), unit_(rng_), unit_(rng_));
+  }
+  master.reach({from, end, t, duration});
+  aim_ = end;
+  move_end_s_ = t + duration;
+}
+
+void HumanOperator::update_yield(double t, bool allowed, sim::SimHapticMaster& master) {
+  (void)t;
+  const Vector3d felt = master.applied_force();
+  if (!baseline_set_) {
+    load_baseline_ = felt;
+    baseline_set_ = true;
+  }
+  if (!allowed) {
+    // What the hand has got used to (the weight it carries, a steady pull): a slow average.
+    load_baseline_ += (kDt / 3.0) * (felt - load_baseline_);
+    return;
+  }
+  const Vector3d handle = hand_at(t);
+  const Vector3d to_goal = stage_goal_ - handle;
+  const Vector3d pull = felt - load_baseline_;
+  Vector3d wanted = Vector3d::Zero();
+  const bool near = to_goal.norm() * scale_ < config_.yield_radius_m;
+  const bool away = to_goal.norm() > 1e-5 && pull.dot(to_goal.normalized()) < -0.3 * pull.norm();
+  if (near && !away) {
+    // The grip's stiffness: a pull of F displaces a yielding hand by F / k.
+    constexpr double kHandStiffness = 300.0;
+    wanted = config_.trust * pull / kHandStiffness;
+  }
+  yield_ += (kDt / 0.15) * (wanted - yield_);
+  master.set_yield(yield_);
+}
+
+void HumanOperator::enter(Stage s, double t, const OperatorView& view, sim::SimHapticMaster& master) {
+  (void)view;
+  stage_ = s;
+  stage_t0_ = t;
+  corrections_ = 0;
+  blocked_since_ = -1;
+  const double end_below_tool = (height_m_.count(target_) ? height_m_.at(target_) : 0.05) - config_.pads_below_top_m;
+  const int fixture = fixture_id_;
+  // The point on a part's optical axis the camera frames it from: the part at the image centre.
+  const Vector3d view_offset = R_base_camera_ * (p_camera_tool_ - Vector3d(0, 0, 0.3));
+  switch (s) {
+    case Stage::kViewBolt:
+      stage_goal_ = hand_goal(target_, view_offset);
+      submove(stage_goal_, t, config_.gross_tolerance_m, master);
+      break;
+    case Stage::kOverBolt:
+      stage_goal_ = hand_goal(target_, (config_.approach_height_m - config_.pads_below_top_m) * kUp);
+      submove(stage_goal_, t, config_.gross_tolerance_m, master);
+      break;
+    case Stage::kDownToBolt:
+      stage_goal_ = hand_goal(target_, -config_.pads_below_top_m * kUp);
+      submove(stage_goal_, t, config_.fine_tolerance_m, master, true, 0.8);  // the last centimetres, carefully
+      break;
+    case Stage::kClose: ++grasp_attempts_; break;
+    case Stage::kLift:
+      stage_goal_ = aim_ + yield_ + hand_delta(0.06 * kUp);
+      submove(stage_goal_, t, config_.gross_tolerance_m, master, false);
+      break;
+    case Stage::kOpenFailed: break;
+    case Stage::kViewHole:
+      search_offset_.setZero();
+      stage_goal_ = hand_goal(fixture, view_offset);
+      submove(stage_goal_, t, config_.gross_tolerance_m, master);
+      break;
+    case Stage::kOverHole:
+      stage_goal_ = hand_goal(fixture, (end_below_tool + 0.03) * kUp) + search_offset_;
+      submove(stage_goal_, t, config_.fine_tolerance_m, master);
+      break;
+    case Stage::kLower: {
+      stage_goal_ = hand_goal(fixture, (end_below_tool - config_.insert_depth_m) * kUp) + search_offset_;
+      ++place_attempts_;
+      submove(stage_goal_, t, config_.fine_tolerance_m, master, false, 1.2);
+      effort_baseline_ = -mapping_.to_base(master.hand_force()).z();
+      break;
+    }
+    case Stage::kLiftBlocked: {
+      // Search around the believed hole: each try a little farther out, turning by the golden angle.
+      const double k = place_attempts_ % 3 == 0 ? 0 : place_attempts_;
+      const double radius = 0.002 * std::sqrt(k), angle = 2.39996 * k;
+      search_offset_ = hand_delta(radius * Vector3d(std::cos(angle), std::sin(angle), 0));
+      stage_goal_ = aim_ + yield_ + hand_delta(0.012 * kUp);
+      submove(stage_goal_, t, config_.gross_tolerance_m, master, false);
+      break;
+    }
+    case Stage::kRetreat:
+      stage_goal_ = aim_ + yield_ + hand_delta(0.06 * kUp);
+      submove(stage_goal_, t, config_.gross_tolerance_m, master, false);
+      break;
+    default: break;
+  }
+}
+
+void HumanOperator::act(const OperatorView& view, sim::SimHapticMaster& master) {
+  const double t = view.t_s;
+  const Vector3d handle = master.read().p_master_handle_m;
+  if (samples_ == 0) {
+    t_first_ = t;
+    aim_ = handle;
+    handle_history_.fill(handle);
+  }
+  handle_history_[static_cast<std::size_t>(samples_ % static_cast<std::int64_t>(handle_history_.size()))] = handle;
+  ++samples_;
+  if (eyes_.update(t)) take_percept(t);
+  if (done()) return;
+
+  const double in_stage = t - stage_t0_;
+  const double settle = kBlindSettleS + 2 * config_.video_delay_s;
+  const bool moved = t >= move_end_s_ + settle;
+  const Percept* p = eyes_.latest();
+  // An image taken after the hand came to rest at the end of its move.
+  const bool fresh_look = p && p->capture_s - config_.video_delay_s >= move_end_s_ + kStillWindowS;
+  const bool yielding = stage_ == Stage::kDownToBolt || stage_ == Stage::kLower || stage_ == Stage::kClose;
+  update_yield(t, yielding, master);
+
+  switch (stage_) {
+    case Stage::kRest: {
+      if (in_stage < config_.rest_s || !p) break;
+      std::vector<int> bolts;
+      for (const auto& [id, unused] : p->height_m) bolts.push_back(id);
+      for (const auto& [id, unused] : p->p_camera_m)
+        if (!p->height_m.count(id)) fixture_id_ = id;
+      if (bolts.empty() || fixture_id_ < 0 || !goal_hand_.count(bolts.front())) break;
+      target_ = bolts[std::uniform_int_distribution<std::size_t>(0, bolts.size() - 1)(rng_)];
+      enter(Stage::kViewBolt, t, view, master);
+      break;
+    }
+    case Stage::kViewBolt:
+      if (!fresh_look) break;
+      if (p->p_camera_m.count(target_)) {
+        enter(Stage::kOverBolt, t, view, master);
+      } else if (++corrections_ > config_.max_corrections) {
+        gave_up_ = true;
+        stage_ = Stage::kDone;
+      } else {
+        move_end_s_ = t;  // look again
+      }
+      break;
+    case Stage::kOverBolt:
+      if (moved) enter(Stage::kDownToBolt, t, view, master);
+      break;
+    case Stage::kDownToBolt:
+      if (moved) enter(Stage::kClose, t, view, master);
+      break;
+    case Stage::kClose: {
+      const double a = std::clamp(in_stage / 0.4, 0.0, 1.0);
+      master.set_gripper(a);
+      if (in_stage >= 0.7) enter(Stage::kCheckGrasp, t, view, master);
+      break;
+    }
+    case Stage::kCheckGrasp:
+      if (view.grasped_bolt >= 0) {
+        enter(Stage::kLift, t, view, master);
+      } else {
+        enter(Stage::kOpenFailed, t, view, master);
+      }
+      break;
+    case Stage::kOpenFailed: {
+      master.set_gripper(1.0 - std::clamp(in_stage / 0.3, 0.0, 1.0));
+      if (in_stage < 0.4) break;
+      if (grasp_attempts_ >= config_.max_grasp_attempts) {
+        gave_up_ = true;
+        enter(Stage::kRetreat, t, view, master);
+      } else {
+        enter(Stage::kViewBolt, t, view, master);
+      }
+      break;
+    }
+    case Stage::kLift:
+      if (view.grasped_bolt < 0) {
+        enter(Stage::kOpenFailed, t, view, master);
+      } else if (moved) {
+        enter(Stage::kViewHole, t, view, master);
+      }
+      break;
+    case Stage::kViewHole:
+      if (view.grasped_bolt < 0) {  // dropped on the way
+        enter(Stage::kOpenFailed, t, view, master);
+        break;
+      }
+      if (!fresh_look) break;
+      if (p->p_camera_m.count(fixture_id_) || ++corrections_ > config_.max_corrections) {
+        enter(Stage::kOverHole, t, view, master);
+      } else {
+        move_end_s_ = t;
+      }
+      break;
+    case Stage::kOverHole:
+      if (moved) enter(Stage::kLower, t, view, master);
+      break;
+    case Stage::kLower: {
+      const double push = -mapping_.to_base(master.hand_force()).z() - effort_baseline_;
+      if (push > config_.blocked_force_N) {
+        if (blocked_since_ < 0) blocked_since_ = t;
+      } else {
+        blocked_since_ = -1;
+      }
+      // How far down the hand believes the bolt's end went below the hole's rim.
+      const double end_below_tool =
+          (height_m_.count(target_) ? height_m_.at(target_) : 0.05) - config_.pads_below_top_m;
+      const Vector3d rim = hand_goal(fixture_id_, end_below_tool * kUp) + search_offset_;
+      const double below_rim = -mapping_.to_base(hand_at(t) - rim).z() * scale_;
+      if (blocked_since_ >= 0 && t - blocked_since_ > 0.15) {
+        if (below_rim > 0.004) {
+          enter(Stage::kOpen, t, view, master);  // it went in and reached the bottom
+        } else if (place_attempts_ >= config_.max_place_attempts) {
+          gave_up_ = true;
+          stage_ = Stage::kDone;
+        } else {
+          enter(Stage::kLiftBlocked, t, view, master);
+        }
+      } else if (moved) {
+        enter(Stage::kOpen, t, view, master);  // it went down as far as meant: it is in
+      }
+      break;
+    }
+    case Stage::kLiftBlocked:
+      if (!moved) break;
+      if (place_attempts_ % 3 == 0)
+        enter(Stage::kViewHole, t, view, master);
+      else
+        enter(Stage::kOverHole, t, view, master);
+      break;
+    case Stage::kOpen:
+      master.set_gripper(1.0 - std::clamp(in_stage / 0.3, 0.0, 1.0));
+      if (in_stage >= 0.3) enter(Stage::kLetGo, t, view, master);
+      break;
+    case Stage::kLetGo:
+      if (in_stage >= 0.4) enter(Stage::kRetreat, t, view, master);
+      break;
+    case Stage::kRetreat:
+      if (moved) stage_ = Stage::kDone;
+      break;
+    case Stage::kDone: break;
+  }
+}
+
+}  // namespace vfix::sim

@@ -1,0 +1,199 @@
+// The human operator model's eyes (what a person takes from the monitor, when, and with which
+// errors), what the left image of the world shows, and the paired comparison of a trial series.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+#include <cmath>
+#include <filesystem>
+
+#include "vfix/sim/operator_eyes.hpp"
+#include "vfix/sim/paired_comparison.hpp"
+#include "vfix/sim/stereo_camera.hpp"
+#include "vfix/sim/world.hpp"
+
+namespace vfix::sim {
+namespace {
+
+using Eigen::Vector3d;
+
+ImageContent one_part_at(const Vector3d& p_camera, double capture_s, double delay_s, int id = 7) {
+  ImageContent image;
+  image.capture_s = capture_s;
+  image.display_s = capture_s + delay_s;
+  image.items.push_back({id, p_camera, 0.05});
+  return image;
+}
+
+TEST(OperatorEyes, EstimatesComeAtGlanceRateAfterTheReactionTimeFromTheImageOnScreen) {
+  EyesConfig c;
+  c.glance_hz = 4;
+  c.reaction_s = 0.2;
+  OperatorEyes eyes(c);
+  const double video_delay = 0.1;
+  std::vector<double> known_at, captured;
+  for (int k = 0; k <= 3000; ++k) {
+    const double t = 0.001 * k;
+    if (k % 33 == 0) eyes.show(one_part_at(Vector3d(0, 0, 0.4), t, video_delay));
+    if (eyes.update(t)) {
+      known_at.push_back(t);
+      captured.push_back(eyes.latest()->capture_s);
+    }
+  }
+  // The first glance at t = 0 finds no image on screen yet (the first is shown at 0.1 s).
+  ASSERT_GE(known_at.size(), 10u);
+  for (std::size_t i = 1; i < known_at.size(); ++i) EXPECT_NEAR(known_at[i] - known_at[i - 1], 0.25, 1.5e-3);
+  for (std::size_t i = 0; i < known_at.size(); ++i) {
+    // Known reaction_s after the glance, of an image that was on screen at the glance: captured
+    // at least the video delay before it, and at most one frame (33 ms) older than that.
+    const double glance = known_at[i] - c.reaction_s;
+    EXPECT_LE(captured[i] + video_delay, glance + 1e-9);
+    EXPECT_GT(captured[i] + video_delay, glance - 0.034);
+  }
+}
+
+TEST(OperatorEyes, DepthIsBiasedForTheWholeTrialAcrossTheImageItIsNot) {
+  EyesConfig c;
+  c.glance_hz = 1000;  // a glance each millisecond: many samples of one view
+  c.reaction_s = 0;
+  c.depth_bias_sd_m = 0.006;
+  c.depth_noise_sd_m = 0.002;
+  c.lateral_sd_rad = 0.0025;
+  double worst_bias = 0;
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    c.seed = seed;
+    OperatorEyes eyes(c);
+    const Vector3d p(0.05, -0.02, 0.4);
+    eyes.show(one_part_at(p, 0, 0));
+    const Vector3d ray = p.normalized();
+    double along = 0, along2 = 0, across2 = 0;
+    const int n = 2000;
+    for (int k = 0; k < n; ++k) {
+      eyes.update(0.001 * k);
+      const Vector3d e = eyes.latest()->p_camera_m.at(7) - p;
+      const double a = e.dot(ray);
+      along += a;
+      along2 += a * a;
+      across2 += (e - a * ray).squaredNorm();
+    }
+    const double mean = along / n, sd_along = std::sqrt(along2 / n - mean * mean);
+    const double sd_across = std::sqrt(across2 / (2 * n));
+    EXPECT_NEAR(mean, eyes.depth_bias_m(7), 0.0003) << "seed " << seed << ": the bias stays";
+    EXPECT_NEAR(sd_along, c.depth_noise_sd_m, 0.0003);
+    EXPECT_NEAR(sd_across, c.lateral_sd_rad * p.norm(), 0.0002) << "about a millimetre across at 0.4 m";
+    worst_bias = std::max(worst_bias, std::abs(eyes.depth_bias_m(7)));
+  }
+  EXPECT_GT(worst_bias, 0.005) << "over 20 operators some misjudge depth by more than 5 mm";
+}
+
+TEST(OperatorEyes, APartTheImageDoesNotShowIsNotEstimated) {
+  OperatorEyes eyes(EyesConfig{});
+  ImageContent image = one_part_at(Vector3d(0, 0, 0.4), 0, 0, 3);
+  eyes.show(image);
+  eyes.update(0.0);
+  eyes.update(0.25);
+  ASSERT_NE(eyes.latest(), nullptr);
+  EXPECT_EQ(eyes.latest()->p_camera_m.count(3), 1u);
+  EXPECT_EQ(eyes.latest()->p_camera_m.count(4), 0u);
+  eyes.show(ImageContent{0.3, 0.3, {}});  // the part left the view
+  eyes.update(0.4);
+  eyes.update(0.7);
+  EXPECT_EQ(eyes.latest()->p_camera_m.count(3), 0u);
+}
+
+struct ImageOfTheWorld : ::testing::Test {
+  void SetUp() override {
+    std::mt19937 rng(5);
+    scene = random_scene(SceneRandomization{}, rng);
+    rig.width = 320;
+    rig.height = 240;
+    dir = std::filesystem::temp_directory_path() / ("vfix_test_human_" + std::to_string(::getpid()));
+  }
+  void TearDown() override { std::filesystem::remove_all(dir); }
+  // The world with the tool placed so that the camera frames the layout's centre from `back_m`
+  // behind and `up_m` above it.
+  std::unique_ptr<SimWorld> world_from(double back_m, double up_m) {
+    Eigen::Isometry3d start = Eigen::Isometry3d::Identity();
+    start.translation() =
+        Vector3d(scene.table_centre_xy.x() - back_m, scene.table_centre_xy.y(), scene.table_height_m + up_m);
+    return std::make_unique<SimWorld>(scene, rig, SimWorldConfig{}, start, dir.string());
+  }
+  SimScene scene;
+  StereoRigSpec rig;
+  std::filesystem::path dir;
+};
+
+TEST_F(ImageOfTheWorld, ShowsThePartsInViewWhereTheyAreAndNoneBehindTheCamera) {
+  const auto world = world_from(0.16, 0.15);
+  const ImageContent image = what_the_left_image_shows(*world, rig, 1.0, 0.05);
+  EXPECT_DOUBLE_EQ(image.display_s, 1.05);
+  ASSERT_GE(image.items.size(), 2u) << "the start pose frames the layout";
+  const Eigen::Isometry3d T_camera_base = world->T_base_camera().inverse();
+  for (const ImageItem& item : image.items) {
+    Vector3d truth = scene.fixture.top_centre_base();
+    for (const SimBolt& b : scene.bolts)
+      if (b.id == item.part_id) truth = b.top_centre_base();
+    EXPECT_LT((item.p_camera_m - T_camera_base * truth).norm(), 1e-9) << "part " << item.part_id;
+  }
+  // Tool far ahead of the layout: the camera looks beyond it, nothing is shown.
+  const auto ahead = world_from(-0.30, 0.15);
+  EXPECT_TRUE(what_the_left_image_shows(*ahead, rig, 1.0, 0.0).items.empty());
+}
+
+TEST_F(ImageOfTheWorld, APartHiddenBehindAnotherIsNotShown) {
+  // A tall box between the camera and the first bolt.
+  const auto world0 = world_from(0.16, 0.15);
+  const Eigen::Isometry3d T_base_camera = world0->T_base_camera();
+  const SimBolt& bolt = scene.bolts.front();
+  ASSERT_TRUE(world0->line_of_sight(T_base_camera.translation(), bolt.top_centre_base(), bolt.id));
+  SimDistractor wall;
+  wall.shape = SimDistractor::Shape::kBox;
+  const Vector3d mid = 0.5 * (T_base_camera.translation() + bolt.top_centre_base());
+  wall.p_bottom_base = Vector3d(mid.x(), mid.y(), scene.table_height_m);
+  wall.size_m = Vector3d(0.01, 0.08, mid.z() - scene.table_height_m + 0.05);
+  scene.distractors = {wall};
+  const auto world = world_from(0.16, 0.15);
+  EXPECT_FALSE(world->line_of_sight(T_base_camera.translation(), bolt.top_centre_base(), bolt.id));
+  for (const ImageItem& item : what_the_left_image_shows(*world, rig, 0.0, 0.0).items)
+    EXPECT_NE(item.part_id, bolt.id) << "hidden behind the box";
+}
+
+TEST(PairedComparison, ExactSignedRankProbabilitiesAndMedians) {
+  // Five positive differences: the largest W+ of 2^5 sign patterns, p = 2 / 32.
+  PairedComparison r = compare_paired({2, 3, 4, 5, 6}, {1, 1, 1, 1, 1});
+  EXPECT_EQ(r.pairs, 5u);
+  EXPECT_DOUBLE_EQ(r.w_plus, 15);
+  EXPECT_DOUBLE_EQ(r.p_two_sided, 2.0 / 32);
+  EXPECT_DOUBLE_EQ(r.median_difference, 3);
+  EXPECT_DOUBLE_EQ(r.median_a, 4);
+  // The smallest one negative: W+ = 14; patterns with W+ >= 14: two of 32.
+  r = compare_paired({0, 3, 4, 5, 6}, {1, 1, 1, 1, 1});
+  EXPECT_DOUBLE_EQ(r.w_plus, 14);
+  EXPECT_DOUBLE_EQ(r.p_two_sided, 4.0 / 32);
+  // Zero differences are dropped, non-finite pairs left out; ties share the mid-rank.
+  r = compare_paired({1, 5, 5, NAN, 3}, {1, 4, 6, 2, 3});
+  EXPECT_EQ(r.pairs, 4u);
+  EXPECT_EQ(r.nonzero, 2u);
+  EXPECT_DOUBLE_EQ(r.w_plus, 1.5);
+  EXPECT_DOUBLE_EQ(r.p_two_sided, 1.0);
+  // No difference at all: nothing to test.
+  r = compare_paired({1, 2}, {1, 2});
+  EXPECT_DOUBLE_EQ(r.p_two_sided, 1.0);
+  EXPECT_THROW(compare_paired({1}, {1, 2}), std::invalid_argument);
+}
+
+TEST(PairedComparison, TwentyPairsShiftedByNoiseAreSignificantAndUnshiftedAreNot) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0, 1);
+  std::vector<double> a, b, c;
+  for (int i = 0; i < 20; ++i) {
+    const double base = 10 + 3 * noise(rng);
+    a.push_back(base + 1.5 + 0.5 * noise(rng));
+    b.push_back(base + 0.5 * noise(rng));
+    c.push_back(base + 0.5 * noise(rng));
+  }
+  EXPECT_LT(compare_paired(a, b).p_two_sided, 0.001);
+  EXPECT_GT(compare_paired(c, b).p_two_sided, 0.05);
+}
+
+}  // namespace
+}  // namespace vfix::sim
