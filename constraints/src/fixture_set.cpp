@@ -32,7 +32,9 @@ void FixtureSet::visit_terms(const Vector3d& p, const TaskState& state, Visit&& 
             f.surface_profile.energy(d));
       continue;
     }
-    const Vector3d r = p - f.p_base;
+    // While holding, the goal may pull on the held part's end rather than on the tool centre.
+    const bool on_held_end = role == Role::kAttract && state.phase == TaskState::Phase::kHolding;
+    const Vector3d r = (on_held_end ? Vector3d(p + state.held_end_from_tool_base) : p) - f.p_base;
     const double d = r.norm();
     if (d >= f.profile.range_m) continue;
     const double sign = role == Role::kAttract ? -1.0 : 1.0;
@@ -106,6 +108,7 @@ std::shared_ptr<const FixtureSet> FixtureSetBuilder::build(const PartSet& parts,
   set->stamp_s_ = parts.stamp_s;
   set->saturation_N_ = config_.saturation_N;
   set->tool_radius_m_ = config_.tool_radius_m;
+  set->table_plane_base_ = parts.table_plane_base.allFinite() ? parts.table_plane_base : Eigen::Vector4d::Zero();
   std::set<int> ids;
   for (const Part& part : parts.parts) {
     const std::string what = "part " + std::to_string(part.track_id) + " (" + part.class_name + ")";

@@ -157,13 +157,14 @@ TaskConfig parse_task_config(const std::string& yaml_text, const std::string& so
   if (!root.IsMap()) r.fail(root, "(top level)", "expected a mapping of sections");
   const YAML::Node fx = root["fixtures"];
   if (!fx) return c;
-  r.expect_keys(
-      fx, "fixtures",
-      {"saturation_N", "capture_radius_m", "blend_time_s", "tool_radius_m", "profile", "classes", "occupancy"});
+  r.expect_keys(fx, "fixtures",
+                {"saturation_N", "capture_radius_m", "blend_time_s", "tool_radius_m", "goal_attracts_held_end",
+                 "profile", "classes", "occupancy"});
   r.number(fx, "saturation_N", "fixtures", &c.saturation_N);
   r.number(fx, "capture_radius_m", "fixtures", &c.capture_radius_m);
   r.number(fx, "blend_time_s", "fixtures", &c.blend_time_s);
   r.number(fx, "tool_radius_m", "fixtures", &c.tool_radius_m);
+  r.boolean(fx, "goal_attracts_held_end", "fixtures", &c.goal_attracts_held_end);
   if (const YAML::Node p = fx["profile"]) {
     r.expect_keys(p, "fixtures.profile", {"gain_N", "length_m", "core_radius_m", "range_m"});
     r.profile(p, "fixtures.profile", &c.profile);

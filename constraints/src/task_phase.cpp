@@ -5,8 +5,8 @@
 
 namespace vfix::constraints {
 
-TaskPhaseTracker::TaskPhaseTracker(double capture_radius_m, double blend_time_s) noexcept
-    : capture_radius_m_(capture_radius_m), blend_time_s_(blend_time_s) {
+TaskPhaseTracker::TaskPhaseTracker(double capture_radius_m, double blend_time_s, bool attract_held_end) noexcept
+    : capture_radius_m_(capture_radius_m), blend_time_s_(blend_time_s), attract_held_end_(attract_held_end) {
   slots_[0] = {TaskState::free(), 1.0};
 }
 
@@ -39,10 +39,15 @@ void TaskPhaseTracker::update(double dt_s, bool gripper_closed, bool gripper_hol
   const bool object_arrived = gripper_closed && gripper_holds_object && !object_was_held_;
   if ((closing || object_arrived) && state().phase == TaskState::Phase::kFree) {
     const int id = fixtures.graspable_part_near(p_tool_base, capture_radius_m_);
-    if (id >= 0)
-      switch_to(TaskState::holding(id));
-    else if (gripper_holds_object)
-      switch_to(TaskState::holding_unseen());
+    TaskState next = id >= 0 ? TaskState::holding(id) : TaskState::holding_unseen();
+    const Eigen::Vector4d& table = fixtures.table_plane_base();
+    const double n = table.head<3>().norm();
+    if (attract_held_end_ && n > 1e-9 && p_tool_base.allFinite()) {
+      // The part stood on the table: its lower end is as far below the tool as the table is.
+      const double height = (table.head<3>().dot(p_tool_base) + table.w()) / n;
+      if (height > 0) next.held_end_from_tool_base = -height * table.head<3>() / n;
+    }
+    if (id >= 0 || gripper_holds_object) switch_to(next);
   } else if (!gripper_closed && gripper_was_closed_ && state().phase == TaskState::Phase::kHolding) {
     switch_to(TaskState::free());
   }

@@ -48,7 +48,7 @@ TEST(PointFixture, ForceIsMinusTheGradientOfThePotential) {
   std::mt19937 rng(4);
   std::uniform_real_distribution<double> x(0.44, 0.58), y(-0.07, 0.06), z(0.04, 0.10);
   const double h = 1e-6;
-  for (const TaskState state : {TaskState::free(), TaskState::holding(1), TaskState::holding(3)}) {
+  for (const TaskState& state : {TaskState::free(), TaskState::holding(1), TaskState::holding(3)}) {
     for (int i = 0; i < 200; ++i) {
       const Vector3d p(x(rng), y(rng), z(rng));
       Vector3d grad;
@@ -92,7 +92,7 @@ TEST(PointFixture, FieldsSuperpose) {
   second.parts.erase(second.parts.begin(), second.parts.begin() + 2);
   const auto s_all = build(all), s1 = build(first), s2 = build(second);
   for (const Vector3d& p : {Vector3d(0.5, 0.0, 0.07), Vector3d(0.53, 0.01, 0.065), Vector3d(0.47, -0.03, 0.05)}) {
-    for (const TaskState st : {TaskState::free(), TaskState::holding(2)}) {
+    for (const TaskState& st : {TaskState::free(), TaskState::holding(2)}) {
       const Vector3d sum = s1->unsaturated_force(p, st) + s2->unsaturated_force(p, st);
       EXPECT_LT((s_all->unsaturated_force(p, st) - sum).norm(), 1e-12);
     }

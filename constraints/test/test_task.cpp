@@ -39,6 +39,7 @@ TEST(TaskConfig, TheShippedDefaultTaskFileEqualsTheBuiltInDefaults) {
   EXPECT_EQ(file.capture_radius_m, d.capture_radius_m);
   EXPECT_EQ(file.blend_time_s, d.blend_time_s);
   EXPECT_EQ(file.tool_radius_m, d.tool_radius_m);
+  EXPECT_EQ(file.goal_attracts_held_end, d.goal_attracts_held_end);
   ASSERT_EQ(file.classes.size(), d.classes.size());
   for (const auto& [name, cls] : d.classes) {
     const ClassConfig& f = file.class_config(name);
@@ -234,6 +235,49 @@ TEST_F(PhaseScene, ToggleMidBlendStaysContinuous) {
   EXPECT_LT(largest_step, 1.01 * span * dt / 0.2);
   EXPECT_EQ(tracker.state(), TaskState::holding(1));
   EXPECT_LT((prev - set->force(p, TaskState::holding(1))).norm(), 1e-12);
+}
+
+// Holding a 6 cm bolt by its head, the goal can pull on the bolt's lower end: the field felt at the
+// tool is the goal's field at the end, found from the table the parts stand on.
+TEST(TaskPhase, TheGoalCanPullOnTheHeldPartsEnd) {
+  PartSet s;
+  Part bolt, goal;
+  bolt.track_id = 1;
+  bolt.class_name = "bolt";
+  bolt.p_base = Vector3d(0.50, 0.00, 0.06);
+  goal.track_id = 4;
+  goal.class_name = "fixture";
+  goal.p_base = Vector3d(0.45, -0.05, 0.03);
+  s.parts = {bolt, goal};
+  s.table_plane_base = Eigen::Vector4d(0, 0, 2.0, 0);  // z = 0, normal not unit on purpose
+  FixtureSetBuilder b(TaskConfig::defaults());
+  const std::shared_ptr<const FixtureSet> set = b.build(s);
+  EXPECT_EQ(set->table_plane_base(), s.table_plane_base);
+  const Vector3d grasp(0.50, 0.00, 0.057);  // the pads at the head: 5.7 cm above the table
+  for (const bool on_end : {false, true}) {
+    TaskPhaseTracker tracker(0.02, 0.0, on_end);
+    tracker.update(0.001, true, true, grasp, *set);
+    ASSERT_EQ(tracker.state(), TaskState::holding(1));
+    const Vector3d expected_offset = on_end ? Vector3d(0, 0, -0.057) : Vector3d::Zero();
+    EXPECT_LT((tracker.state().held_end_from_tool_base - expected_offset).norm(), 1e-12);
+    // Carried over the goal with the end 1 cm above it: the pull is the goal's at the end.
+    const Vector3d p_tool = goal.p_base + Vector3d(0.004, 0, 0.01 + 0.057);
+    TaskState end_only = TaskState::holding(1);
+    end_only.held_end_from_tool_base = expected_offset;
+    const Vector3d f = tracker.force(p_tool, *set);
+    EXPECT_LT((f - set->force(p_tool, end_only)).norm(), 1e-12);
+    if (on_end) {
+      // Much stronger than on the tool 6.7 cm away, and centring: its horizontal part points to the goal.
+      EXPECT_GT(f.norm(), 2.0 * set->force(p_tool, TaskState::holding(1)).norm());
+      EXPECT_LT(f.x(), 0.0);
+    }
+  }
+  // Without a known table the pull stays on the tool.
+  s.table_plane_base.setZero();
+  const std::shared_ptr<const FixtureSet> no_table = b.build(s);
+  TaskPhaseTracker tracker(0.02, 0.0, true);
+  tracker.update(0.001, true, true, grasp, *no_table);
+  EXPECT_TRUE(tracker.state().held_end_from_tool_base.isZero());
 }
 
 TEST_F(PhaseScene, ZeroBlendTimeSwitchesAtOnce) {

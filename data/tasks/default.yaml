@@ -5,6 +5,7 @@ fixtures:
   capture_radius_m: 0.02   # closing the gripper this close to a graspable part grasps it
   blend_time_s: 0.2        # a phase switch blends the old field into the new one over this time
   tool_radius_m: 0.01      # the tool is a sphere of this radius for mesh and occupancy fixtures
+  goal_attracts_held_end: false  # holding: the goal pulls on the held part's lower end (its height below the tool)
   profile:                 # every class starts from this profile
     gain_N: 3.0            # K: force at the surface / at the core edge scale
     length_m: 0.02         # lambda: F = K exp(-d / lambda)

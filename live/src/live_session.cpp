@@ -356,6 +356,7 @@ teleop::SessionConfig live_session_config(const LiveConfig& c, const constraints
   session_config.slave_timeout_s = c.slave_timeout_s;
   session_config.capture_radius_m = task.capture_radius_m;
   session_config.blend_time_s = task.blend_time_s;
+  session_config.goal_attracts_held_end = task.goal_attracts_held_end;
   session_config.master_tank.max_force_N = c.max_master_force_N;
   return session_config;
 }

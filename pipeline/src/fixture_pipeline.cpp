@@ -28,6 +28,7 @@ struct FixturePipeline::Impl {
   std::ofstream csv;
   std::unique_ptr<octomap::OcTree> tree;
   std::vector<Eigen::Vector3d> cut;
+  Eigen::Vector4d table_plane_base = Eigen::Vector4d::Zero();  // the last frame's that found it
 };
 
 FixturePipeline::FixturePipeline(const perception::StereoCalibration& calibration,
@@ -55,8 +56,10 @@ std::shared_ptr<const constraints::FixtureSet> FixturePipeline::process(double s
     for (const Eigen::Vector3f& p : result.cut_points_base) s.cut.push_back(p.cast<double>());
     constraints::insert_into_occupancy_tree(*s.tree, s.cut, T.translation(), 2.0);
   }
-  std::shared_ptr<const constraints::FixtureSet> fixtures =
-      s.builder.build(s.tracker.confirmed_parts(stamp_s), s.tree.get());
+  if (result.table_found) s.table_plane_base = result.table_plane_base;
+  constraints::PartSet parts = s.tracker.confirmed_parts(stamp_s);
+  parts.table_plane_base = s.table_plane_base;
+  std::shared_ptr<const constraints::FixtureSet> fixtures = s.builder.build(parts, s.tree.get());
   s.out.publish(fixtures);
   for (const constraints::Fixture& f : fixtures->fixtures()) {
     s.csv << fixtures->stamp_s() << "," << fixtures->version() << "," << f.track_id << "," << f.class_name << ","

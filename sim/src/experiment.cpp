@@ -265,6 +265,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   session_config.loop.realtime_priority = !c.lockstep;
   session_config.capture_radius_m = task.capture_radius_m;
   session_config.blend_time_s = task.blend_time_s;
+  session_config.goal_attracts_held_end = task.goal_attracts_held_end;
   session_config.master_tank.transfer = c.transfer;
   session_config.low_tank_damping_Ns_m = c.low_tank_damping_Ns_m;
   teleop::Session session(master, channel, fixtures, session_config, &channel);

@@ -71,13 +71,25 @@ Vector3d HumanOperator::hand_at(double t) const {
 Vector3d HumanOperator::hand_delta(const Vector3d& d_base) const { return mapping_.to_master(d_base) / scale_; }
 
 Vector3d HumanOperator::hand_goal(int id, const Vector3d& offset_base) const {
-  return goal_hand_.at(id) + hand_delta(offset_base);
+  const Belief* b = belief(id);
+  return (b ? b->goal_hand : aim_) + hand_delta(offset_base);
+}
+
+const HumanOperator::Belief* HumanOperator::belief(int id) const noexcept {
+  for (const Belief& b : beliefs_)
+    if (b.part_id == id) return &b;
+  return nullptr;
+}
+
+double HumanOperator::end_below_tool_m() const noexcept {
+  const Belief* b = belief(target_);
+  return (b && b->height_m > 0 ? b->height_m : 0.05) - config_.pads_below_top_m;
 }
 
 std::optional<Vector3d> HumanOperator::believed_base(int id) const {
-  const auto it = goal_hand_.find(id);
-  if (it == goal_hand_.end()) return std::nullopt;
-  return mapping_.tool_position(it->second);
+  const Belief* b = belief(id);
+  if (!b) return std::nullopt;
+  return mapping_.tool_position(b->goal_hand);
 }
 
 void HumanOperator::take_percept(double t) {
@@ -88,11 +100,20 @@ void HumanOperator::take_percept(double t) {
   const double anchor = p->capture_s - config_.video_delay_s;
   const Vector3d hand = hand_at(anchor);
   if ((hand - hand_at(anchor - kStillWindowS)).norm() > kStillHandM) return;  // a moving view is not judged
-  for (const auto& [id, p_camera] : p->p_camera_m) {
-    goal_hand_[id] = hand + hand_delta(R_base_camera_ * (p_camera - p_camera_tool_));
-    seen_s_[id] = p->capture_s;
+  for (const ImageItem& seen : p->parts) {
+    Belief b;
+    b.part_id = seen.part_id;
+    b.goal_hand = hand + hand_delta(R_base_camera_ * (seen.p_camera_m - p_camera_tool_));
+    b.seen_s = p->capture_s;
+    b.height_m = seen.height_m;
+    bool known = false;
+    for (Belief& old : beliefs_) {
+      if (old.part_id != b.part_id) continue;
+      old = b;
+      known = true;
+    }
+    if (!known) beliefs_.push_back(b);
   }
-  for (const auto& [id, h] : p->height_m) height_m_[id] = h;
 }
 
 void HumanOperator::submove(const Vector3d& to, double t, double tolerance_m, sim::SimHapticMaster& master,
@@ -147,7 +168,7 @@ void HumanOperator::enter(Stage s, double t, const OperatorView& view, sim::SimH
   stage_t0_ = t;
   corrections_ = 0;
   blocked_since_ = -1;
-  const double end_below_tool = (height_m_.count(target_) ? height_m_.at(target_) : 0.05) - config_.pads_below_top_m;
+  const double end_below_tool = end_below_tool_m();
   const int fixture = fixture_id_;
   // The point on a part's optical axis the camera frames it from: the part at the image centre.
   const Vector3d view_offset = R_base_camera_ * (p_camera_tool_ - Vector3d(0, 0, 0.3));
@@ -180,9 +201,10 @@ void HumanOperator::enter(Stage s, double t, const OperatorView& view, sim::SimH
       submove(stage_goal_, t, config_.fine_tolerance_m, master);
       break;
     case Stage::kLower: {
-      stage_goal_ = hand_goal(fixture, (end_below_tool - config_.insert_depth_m) * kUp) + search_offset_;
+      // Down past the rim it believes in until the bolt stops (on the rim, or on the hole's floor).
+      stage_goal_ = hand_goal(fixture, (end_below_tool - config_.lower_past_rim_m) * kUp) + search_offset_;
       ++place_attempts_;
-      submove(stage_goal_, t, config_.fine_tolerance_m, master, false, 1.2);
+      submove(stage_goal_, t, config_.fine_tolerance_m, master, false, 1.5);
       effort_baseline_ = -mapping_.to_base(master.hand_force()).z();
       break;
     }
@@ -228,18 +250,21 @@ void HumanOperator::act(const OperatorView& view, sim::SimHapticMaster& master) 
   switch (stage_) {
     case Stage::kRest: {
       if (in_stage < config_.rest_s || !p) break;
-      std::vector<int> bolts;
-      for (const auto& [id, unused] : p->height_m) bolts.push_back(id);
-      for (const auto& [id, unused] : p->p_camera_m)
-        if (!p->height_m.count(id)) fixture_id_ = id;
-      if (bolts.empty() || fixture_id_ < 0 || !goal_hand_.count(bolts.front())) break;
+      SmallList<int, kMaxSeenParts> bolts;
+      for (const ImageItem& seen : p->parts) {
+        if (seen.height_m > 0)
+          bolts.push_back(seen.part_id);
+        else
+          fixture_id_ = seen.part_id;
+      }
+      if (bolts.empty() || fixture_id_ < 0 || !belief(bolts[0])) break;
       target_ = bolts[std::uniform_int_distribution<std::size_t>(0, bolts.size() - 1)(rng_)];
       enter(Stage::kViewBolt, t, view, master);
       break;
     }
     case Stage::kViewBolt:
       if (!fresh_look) break;
-      if (p->p_camera_m.count(target_)) {
+      if (p->find(target_)) {
         enter(Stage::kOverBolt, t, view, master);
       } else if (++corrections_ > config_.max_corrections) {
         gave_up_ = true;
@@ -291,7 +316,7 @@ void HumanOperator::act(const OperatorView& view, sim::SimHapticMaster& master) 
         break;
       }
       if (!fresh_look) break;
-      if (p->p_camera_m.count(fixture_id_) || ++corrections_ > config_.max_corrections) {
+      if (p->find(fixture_id_) || ++corrections_ > config_.max_corrections) {
         enter(Stage::kOverHole, t, view, master);
       } else {
         move_end_s_ = t;
@@ -303,18 +328,18 @@ void HumanOperator::act(const OperatorView& view, sim::SimHapticMaster& master) 
     case Stage::kLower: {
       const double push = -mapping_.to_base(master.hand_force()).z() - effort_baseline_;
       if (push > config_.blocked_force_N) {
-        if (blocked_since_ < 0) blocked_since_ = t;
+        if (blocked_since_ < 0) {
+          blocked_since_ = t;
+          // How far down the hand believes the bolt's end was below the hole's rim when it stopped.
+          const Vector3d rim = hand_goal(fixture_id_, end_below_tool_m() * kUp) + search_offset_;
+          stopped_below_rim_m_ = -mapping_.to_base(hand_at(t) - rim).z() * scale_;
+        }
       } else {
         blocked_since_ = -1;
       }
-      // How far down the hand believes the bolt's end went below the hole's rim.
-      const double end_below_tool =
-          (height_m_.count(target_) ? height_m_.at(target_) : 0.05) - config_.pads_below_top_m;
-      const Vector3d rim = hand_goal(fixture_id_, end_below_tool * kUp) + search_offset_;
-      const double below_rim = -mapping_.to_base(hand_at(t) - rim).z() * scale_;
       if (blocked_since_ >= 0 && t - blocked_since_ > 0.15) {
-        if (below_rim > 0.004) {
-          enter(Stage::kOpen, t, view, master);  // it went in and reached the bottom
+        if (stopped_below_rim_m_ > config_.in_depth_m) {
+          enter(Stage::kOpen, t, view, master);  // it went in and reached the floor
         } else if (place_attempts_ >= config_.max_place_attempts) {
           gave_up_ = true;
           stage_ = Stage::kDone;
@@ -322,7 +347,7 @@ void HumanOperator::act(const OperatorView& view, sim::SimHapticMaster& master) 
           enter(Stage::kLiftBlocked, t, view, master);
         }
       } else if (moved) {
-        enter(Stage::kOpen, t, view, master);  // it went down as far as meant: it is in
+        enter(Stage::kOpen, t, view, master);  // it went all the way down without a stop: it is in
       }
       break;
     }

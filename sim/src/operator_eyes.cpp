@@ -17,58 +17,80 @@ OperatorEyes::OperatorEyes(const EyesConfig& config) : config_(config), rng_(con
   }
 }
 
-double OperatorEyes::depth_bias_m(int part_id) {
-  auto it = bias_.find(part_id);
-  if (it == bias_.end()) it = bias_.emplace(part_id, config_.depth_bias_sd_m * unit_(rng_)).first;
-  return it->second;
+OperatorEyes::PartErrors& OperatorEyes::errors_of(int part_id) {
+  for (PartErrors& e : errors_)
+    if (e.part_id == part_id) return e;
+  // First sight of a part: its errors for the whole trial.
+  PartErrors e;
+  e.part_id = part_id;
+  e.depth_bias_m = config_.depth_bias_sd_m * unit_(rng_);
+  e.size_error = config_.size_error_sd * unit_(rng_);
+  if (errors_.size() < errors_.capacity()) {
+    errors_.push_back(e);
+    return errors_[errors_.size() - 1];
+  }
+  overflow_ = e;  // more parts than any table holds: drawn afresh for each sight
+  return overflow_;
 }
 
-void OperatorEyes::show(ImageContent image) {
-  monitor_.push_back(std::move(image));
-  // The monitor keeps a few frames: the one on screen and those the video delay holds back.
-  while (monitor_.size() > 64) monitor_.pop_front();
+double OperatorEyes::depth_bias_m(int part_id) { return errors_of(part_id).depth_bias_m; }
+
+void OperatorEyes::show(const ImageContent& image) {
+  if (monitor_count_ == monitor_.size()) {  // the oldest frame has long left the screen
+    monitor_first_ = (monitor_first_ + 1) % monitor_.size();
+    --monitor_count_;
+  }
+  monitor_[(monitor_first_ + monitor_count_) % monitor_.size()] = image;
+  ++monitor_count_;
 }
 
-Percept OperatorEyes::glance(const ImageContent& image) {
-  Percept p;
-  p.capture_s = image.capture_s;
+void OperatorEyes::glance(const ImageContent& image, Percept* p) {
+  p->capture_s = image.capture_s;
+  p->parts.clear();
   for (const ImageItem& item : image.items) {
     const double range = item.p_camera_m.norm();
     if (!(range > 1e-6)) continue;
+    const PartErrors& errors = errors_of(item.part_id);
     const Vector3d ray = item.p_camera_m / range;
     // Two directions across the ray.
     const Vector3d across_a = ray.unitOrthogonal(), across_b = ray.cross(across_a);
-    const double along = depth_bias_m(item.part_id) + config_.depth_noise_sd_m * unit_(rng_);
+    const double along = errors.depth_bias_m + config_.depth_noise_sd_m * unit_(rng_);
     const double sd_across = config_.lateral_sd_rad * range;
-    p.p_camera_m[item.part_id] =
+    ImageItem seen;
+    seen.part_id = item.part_id;
+    seen.p_camera_m =
         item.p_camera_m + along * ray + sd_across * unit_(rng_) * across_a + sd_across * unit_(rng_) * across_b;
-    if (item.height_m > 0) {
-      auto it = size_error_.find(item.part_id);
-      if (it == size_error_.end()) it = size_error_.emplace(item.part_id, config_.size_error_sd * unit_(rng_)).first;
-      p.height_m[item.part_id] = item.height_m * (1.0 + it->second);
-    }
+    seen.height_m = item.height_m > 0 ? item.height_m * (1.0 + errors.size_error) : 0.0;
+    p->parts.push_back(seen);
   }
-  return p;
 }
 
 bool OperatorEyes::update(double t_s) {
   if (t_s + 1e-12 >= next_glance_s_) {
     next_glance_s_ = t_s + 1.0 / config_.glance_hz;
-    // The newest image the monitor shows now.
-    const ImageContent* on_screen = nullptr;
-    for (const ImageContent& image : monitor_)
-      if (image.display_s <= t_s + 1e-12) on_screen = &image;
-    if (on_screen) {
-      Percept p = glance(*on_screen);
+    // The newest image the monitor shows now; older ones are gone from the screen.
+    std::size_t shown = 0;
+    while (shown < monitor_count_ && monitor_[(monitor_first_ + shown) % monitor_.size()].display_s <= t_s + 1e-12)
+      ++shown;
+    if (shown > 0) {
+      monitor_first_ = (monitor_first_ + shown - 1) % monitor_.size();
+      monitor_count_ -= shown - 1;
+      if (pending_count_ == pending_.size()) {  // cannot happen at a few glances per reaction time
+        pending_first_ = (pending_first_ + 1) % pending_.size();
+        --pending_count_;
+      }
+      Percept& p = pending_[(pending_first_ + pending_count_) % pending_.size()];
+      glance(monitor_[monitor_first_], &p);
       p.known_s = t_s + config_.reaction_s;
-      pending_.push_back(std::move(p));
+      ++pending_count_;
     }
-    while (!monitor_.empty() && on_screen && &monitor_.front() != on_screen) monitor_.pop_front();
   }
   bool fresh = false;
-  while (!pending_.empty() && pending_.front().known_s <= t_s + 1e-12) {
-    latest_known_ = std::move(pending_.front());
-    pending_.pop_front();
+  while (pending_count_ > 0 && pending_[pending_first_].known_s <= t_s + 1e-12) {
+    latest_ = pending_[pending_first_];
+    has_latest_ = true;
+    pending_first_ = (pending_first_ + 1) % pending_.size();
+    --pending_count_;
     fresh = true;
   }
   return fresh;
@@ -88,7 +110,11 @@ ImageContent what_the_left_image_shows(const SimWorld& world, const StereoRigSpe
     const double u = 0.5 * rig.width + f * p.x() / p.z(), v = 0.5 * rig.height + f * p.y() / p.z();
     if (u < margin_px || v < margin_px || u > rig.width - margin_px || v > rig.height - margin_px) return;
     if (!world.line_of_sight(T_base_camera.translation(), p_base, id)) return;
-    image.items.push_back({id, p, height});
+    ImageItem item;
+    item.part_id = id;
+    item.p_camera_m = p;
+    item.height_m = height;
+    image.items.push_back(item);
   };
   for (const SimBolt& b : world.scene().bolts) {
     // A person judges a bolt by its head: the head's top centre, at least half a head inside.

@@ -1,15 +1,39 @@
 // The human operator model's eyes (what a person takes from the monitor, when, and with which
 // errors), what the left image of the world shows, and the paired comparison of a trial series.
+// This file replaces the global operator new/delete to count allocations (malloc/free inside);
+// GCC then sees free() on what it thinks came from the built-in operator new.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
 #include <gtest/gtest.h>
 
 #include <unistd.h>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
+#include <new>
+#include <vector>
 
+#include "vfix/sim/haptic_master.hpp"
+#include "vfix/sim/human_operator.hpp"
 #include "vfix/sim/operator_eyes.hpp"
 #include "vfix/sim/paired_comparison.hpp"
 #include "vfix/sim/stereo_camera.hpp"
 #include "vfix/sim/world.hpp"
+
+// Counts the allocations of this thread while counting is on (the model may run in the loop's
+// thread: after construction it must not allocate).
+namespace {
+thread_local bool g_counting = false;
+thread_local long g_allocations = 0;
+}  // namespace
+void* operator new(std::size_t n) {
+  if (g_counting) ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace vfix::sim {
 namespace {
@@ -69,7 +93,7 @@ TEST(OperatorEyes, DepthIsBiasedForTheWholeTrialAcrossTheImageItIsNot) {
     const int n = 2000;
     for (int k = 0; k < n; ++k) {
       eyes.update(0.001 * k);
-      const Vector3d e = eyes.latest()->p_camera_m.at(7) - p;
+      const Vector3d e = eyes.latest()->find(7)->p_camera_m - p;
       const double a = e.dot(ray);
       along += a;
       along2 += a * a;
@@ -92,12 +116,51 @@ TEST(OperatorEyes, APartTheImageDoesNotShowIsNotEstimated) {
   eyes.update(0.0);
   eyes.update(0.25);
   ASSERT_NE(eyes.latest(), nullptr);
-  EXPECT_EQ(eyes.latest()->p_camera_m.count(3), 1u);
-  EXPECT_EQ(eyes.latest()->p_camera_m.count(4), 0u);
+  EXPECT_NE(eyes.latest()->find(3), nullptr);
+  EXPECT_EQ(eyes.latest()->find(4), nullptr);
   eyes.show(ImageContent{0.3, 0.3, {}});  // the part left the view
   eyes.update(0.4);
   eyes.update(0.7);
-  EXPECT_EQ(eyes.latest()->p_camera_m.count(3), 0u);
+  EXPECT_EQ(eyes.latest()->find(3), nullptr);
+}
+
+TEST(HumanOperator, SeesMovesAndActsWithoutAllocating) {
+  teleop::MasterSlaveMapping mapping(teleop::MappingConfig{}, Vector3d::Zero(), Vector3d(0.5, 0, 0.2),
+                                     Eigen::Matrix3d::Identity());
+  HumanOperatorConfig config;
+  HumanOperator op(mapping, 4.5, Eigen::Matrix3d::Identity(), Vector3d(0, 0.1, 0.2), config);
+  SimHapticMaster master(SimMasterConfig{});
+  ImageContent image;
+  image.items.push_back({1, Vector3d(0.01, 0.02, 0.35), 0.046});
+  image.items.push_back({2, Vector3d(-0.03, 0.05, 0.38), 0.052});
+  image.items.push_back({9, Vector3d(0.05, 0.01, 0.40), 0.0});
+  const auto run = [&](int from, int to) {
+    for (int k = from; k < to; ++k) {
+      OperatorView view;
+      view.t_s = 0.001 * k;
+      if (k % 33 == 0) {
+        image.capture_s = image.display_s = view.t_s;
+        op.show(image);
+      }
+      op.act(view, master);
+      master.step(0.001);
+    }
+  };
+  run(0, 100);
+  g_counting = true;
+  g_allocations = 0;
+  {
+    std::vector<int> probe(16, 1);
+    volatile int sink = probe[3];
+    (void)sink;
+  }
+  ASSERT_EQ(g_allocations, 1) << "the counter sees an allocation";
+  g_allocations = 0;
+  run(100, 8000);
+  g_counting = false;
+  EXPECT_EQ(g_allocations, 0);
+  EXPECT_GE(op.target_bolt_id(), 1) << "it chose one of the bolts it saw";
+  EXPECT_NE(std::string(op.activity()), "looking at the scene") << "and went to work";
 }
 
 struct ImageOfTheWorld : ::testing::Test {
@@ -124,7 +187,11 @@ struct ImageOfTheWorld : ::testing::Test {
 
 TEST_F(ImageOfTheWorld, ShowsThePartsInViewWhereTheyAreAndNoneBehindTheCamera) {
   const auto world = world_from(0.16, 0.15);
+  g_counting = true;
+  g_allocations = 0;
   const ImageContent image = what_the_left_image_shows(*world, rig, 1.0, 0.05);
+  g_counting = false;
+  EXPECT_EQ(g_allocations, 0) << "the image's content is built in place";
   EXPECT_DOUBLE_EQ(image.display_s, 1.05);
   ASSERT_GE(image.items.size(), 2u) << "the start pose frames the layout";
   const Eigen::Isometry3d T_camera_base = world->T_base_camera().inverse();

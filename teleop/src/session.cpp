@@ -31,7 +31,7 @@ Session::Session(devices::HapticDevice& master, devices::SlaveRobot& slave,
 SessionStats Session::run(const Controller& controller, const World& world) {
   SessionStats stats;
   EnergyTank tank(config_.master_tank);
-  constraints::TaskPhaseTracker phase(config_.capture_radius_m, config_.blend_time_s);
+  constraints::TaskPhaseTracker phase(config_.capture_radius_m, config_.blend_time_s, config_.goal_attracts_held_end);
   stats.tank_min_J = tank_level_J_ = tank.level_J();
   double last_slave_stamp = -1, slave_changed_at = -1e9;
   std::uint64_t last_version = 0;

@@ -23,6 +23,9 @@ struct TaskState {
   enum class Phase : unsigned char { kFree, kHolding };
   Phase phase = Phase::kFree;
   int held_track_id = -1;  ///< Valid in kHolding only: a track id, or kUnseenPart.
+  /// kHolding: where the point the goal pulls on is, from the tool centre [m] (base frame); zero:
+  /// the tool centre itself (see TaskConfig::goal_attracts_held_end).
+  Eigen::Vector3d held_end_from_tool_base = Eigen::Vector3d::Zero();
 
   /// Holding something vision has no track for: every part takes its holding role.
   static constexpr int kUnseenPart = -2;
@@ -61,6 +64,8 @@ class FixtureSet {
   bool has_occupancy() const noexcept { return occupancy_ != nullptr; }
   double saturation_N() const noexcept { return saturation_N_; }
   double tool_radius_m() const noexcept { return tool_radius_m_; }
+  /// The table under the parts, n . x + d = 0 with n up (base frame); zero: not known.
+  const Eigen::Vector4d& table_plane_base() const noexcept { return table_plane_base_; }
 
   /// Guidance force [N] in the base frame on a tool centred at p_tool_base [m], in that phase,
   /// saturated at saturation_N(). Finite always; zero when p_tool_base is not finite.
@@ -84,6 +89,7 @@ class FixtureSet {
   double stamp_s_ = 0.0;
   double saturation_N_ = 10.0;
   double tool_radius_m_ = 0.01;
+  Eigen::Vector4d table_plane_base_ = Eigen::Vector4d::Zero();
   std::vector<Fixture> fixtures_;
   std::shared_ptr<const DistanceGrid> occupancy_;  ///< Base frame; parts already cut out.
   ExponentialProfile occupancy_profile_;

@@ -22,6 +22,8 @@ struct Part {
 struct PartSet {
   double stamp_s = 0.0;  ///< Capture time of the images the parts come from [s].
   std::vector<Part> parts;
+  /// The table the parts stand on, n . x + d = 0 with n up (base frame); zero: not known.
+  Eigen::Vector4d table_plane_base = Eigen::Vector4d::Zero();
 };
 
 }  // namespace vfix::constraints

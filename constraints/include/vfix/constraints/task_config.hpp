@@ -36,7 +36,11 @@ struct TaskConfig {
   double capture_radius_m = 0.02;  ///< Gripper closing this close to a graspable part grasps it.
   double blend_time_s = 0.2;       ///< A phase switch blends the old and new fields over this time.
   double tool_radius_m = 0.01;     ///< The tool is a sphere of this radius for mesh and occupancy fixtures.
-  ExponentialProfile profile;      ///< Default profile of every class.
+  /// While holding, attracting parts (the goal) pull on the held part's lower end instead of the
+  /// tool centre: the held part stood on the table, so its end is the tool's height above the
+  /// table at the grasp below the tool (needs the table plane from perception).
+  bool goal_attracts_held_end = false;
+  ExponentialProfile profile;  ///< Default profile of every class.
   std::map<std::string, ClassConfig> classes;
   OccupancyConfig occupancy;
 

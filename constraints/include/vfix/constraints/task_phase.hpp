@@ -20,7 +20,9 @@ namespace vfix::constraints {
 class TaskPhaseTracker {
  public:
   /// Preconditions: capture_radius_m >= 0, blend_time_s >= 0 (0: switch at once).
-  TaskPhaseTracker(double capture_radius_m, double blend_time_s) noexcept;
+  /// attract_held_end: at a grasp, the goal's pull moves to the held part's lower end (the tool's
+  /// height above the FixtureSet's table, below the tool), when the table is known.
+  TaskPhaseTracker(double capture_radius_m, double blend_time_s, bool attract_held_end = false) noexcept;
 
   /// Advances by dt_s [s] with the gripper state (closed; an object reported between the
   /// fingers) and the tool centre [m] (base frame).
@@ -44,6 +46,7 @@ class TaskPhaseTracker {
 
   double capture_radius_m_;
   double blend_time_s_;
+  bool attract_held_end_;
   bool gripper_was_closed_ = false, object_was_held_ = false;
   std::array<Slot, 4> slots_{};  // slots_[0] is the target; weights sum to 1
   int count_ = 1;

@@ -13,13 +13,13 @@
 //   against a pull away from it.
 // - Acting: closes the gripper when it believes the pads are around the head; a grasp that holds
 //   nothing is opened, backed off from and tried again; it lowers the bolt where it believes the
-//   hole is, lets go when it feels it go in, and when it is blocked lifts, shifts and tries again.
+//   hole is until it stops, lets go when it stopped deep enough to be in, and when it stopped on
+//   the rim lifts, shifts and tries again.
 // It never reads a true position: the experiment hands it images (what_the_left_image_shows), the
 // gripper's object flag and the handle. Figures and their sources: docs/teleop.md.
 
 #include <Eigen/Core>
 #include <array>
-#include <map>
 #include <optional>
 #include <random>
 
@@ -42,7 +42,8 @@ struct HumanOperatorConfig {
   double gross_tolerance_m = 0.004;  ///< Perceived error that ends a gross move.
   double fine_tolerance_m = 0.0015;  ///< ...and the one the eyes want before closing or lowering.
   double pads_below_top_m = 0.003;   ///< Where it aims the pads: this far below the head's top.
-  double insert_depth_m = 0.008;     ///< How deep it means the bolt's end to go into the hole.
+  double lower_past_rim_m = 0.025;   ///< Lowering aims this far below the rim it believes in...
+  double in_depth_m = 0.006;         ///< ...and a stop this far below it means the bolt is in.
   double blocked_force_N = 1.5;      ///< Extra push down (hand effort) at which lowering is blocked.
   double video_delay_s = 0;          ///< Each way: the image's delay and the command's (known to it).
   int max_corrections = 6;
@@ -117,9 +118,17 @@ class HumanOperator final : public Operator {
   std::int64_t samples_ = 0;
   double t_first_ = 0;
 
-  std::map<int, Eigen::Vector3d> goal_hand_;  ///< Hand position that puts the tool on each part.
-  std::map<int, double> seen_s_;              ///< Capture time of the last image that showed it.
-  std::map<int, double> height_m_;            ///< Believed bolt heights.
+  /// What it believes of a part it has seen.
+  struct Belief {
+    int part_id = -1;
+    Eigen::Vector3d goal_hand = Eigen::Vector3d::Zero();  ///< Hand position that puts the tool on it.
+    double seen_s = 0;                                    ///< Capture time of the last image that showed it.
+    double height_m = 0;                                  ///< Believed bolt height (0: the fixture).
+  };
+  const Belief* belief(int id) const noexcept;
+  /// The believed distance from the tool to the held bolt's lower end.
+  double end_below_tool_m() const noexcept;
+  SmallList<Belief, kMaxSeenParts> beliefs_;
 
   Stage stage_ = Stage::kRest;
   double stage_t0_ = 0, move_end_s_ = 0;
@@ -129,7 +138,7 @@ class HumanOperator final : public Operator {
   Eigen::Vector3d stage_goal_ = Eigen::Vector3d::Zero();  ///< Hand goal of the current stage.
   Eigen::Vector3d search_offset_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d load_baseline_ = Eigen::Vector3d::Zero(), yield_ = Eigen::Vector3d::Zero();
-  double effort_baseline_ = 0, blocked_since_ = -1;
+  double effort_baseline_ = 0, blocked_since_ = -1, stopped_below_rim_m_ = 0;
   bool baseline_set_ = false;
 };
 

@@ -10,18 +10,48 @@
 //   is known reaction_s later;
 // - what the image does not show (out of view, occluded) is not estimated at all.
 // Sources for the figures: docs/teleop.md, "The human operator model".
+// Storage is fixed (no allocation after construction): the simulated session may step this model
+// in the 1 kHz loop's thread.
 
 #include <Eigen/Geometry>
-#include <deque>
-#include <map>
-#include <optional>
+#include <array>
+#include <cstddef>
 #include <random>
-#include <vector>
 
 namespace vfix::sim {
 
 class SimWorld;
 struct StereoRigSpec;
+
+/// A list of at most N values in place (what a scene can hold: a few parts); push_back beyond N
+/// is ignored and counted.
+template <class T, std::size_t N>
+class SmallList {
+ public:
+  void push_back(const T& v) noexcept {
+    if (size_ < N)
+      items_[size_++] = v;
+    else
+      ++dropped_;
+  }
+  std::size_t size() const noexcept { return size_; }
+  bool empty() const noexcept { return size_ == 0; }
+  std::size_t dropped() const noexcept { return dropped_; }
+  static constexpr std::size_t capacity() noexcept { return N; }
+  void clear() noexcept { size_ = 0; }
+  T& operator[](std::size_t i) noexcept { return items_[i]; }
+  const T& operator[](std::size_t i) const noexcept { return items_[i]; }
+  T* begin() noexcept { return items_.data(); }
+  T* end() noexcept { return items_.data() + size_; }
+  const T* begin() const noexcept { return items_.data(); }
+  const T* end() const noexcept { return items_.data() + size_; }
+
+ private:
+  std::array<T, N> items_{};
+  std::size_t size_ = 0, dropped_ = 0;
+};
+
+constexpr std::size_t kMaxSeenParts = 24;
 
 struct EyesConfig {
   double lateral_sd_rad = 0.0025;   ///< Across the image: 1 mm at 0.4 m.
@@ -37,21 +67,27 @@ struct EyesConfig {
 struct ImageItem {
   int part_id = -1;  ///< A bolt id or the fixture's id.
   Eigen::Vector3d p_camera_m = Eigen::Vector3d::Zero();
-  double height_m = 0;  ///< A bolt: from its lower end to its top (the image shows its size).
+  double height_m = 0;  ///< A bolt: from its lower end to its top (the image shows its size); 0 otherwise.
 };
 
 /// One left image: when the camera took it, when the monitor shows it, and what it shows.
 struct ImageContent {
   double capture_s = 0;
   double display_s = 0;  ///< capture_s plus the video's delay.
-  std::vector<ImageItem> items;
+  SmallList<ImageItem, kMaxSeenParts> items;
 };
 
-/// What one glance made of an image, usable from `known_s`.
+/// What one glance made of an image, usable from `known_s`: estimated reference points (and bolt
+/// heights, 0 for the fixture), by part id.
 struct Percept {
   double capture_s = 0, known_s = 0;
-  std::map<int, Eigen::Vector3d> p_camera_m;  ///< Estimated reference points, by part id.
-  std::map<int, double> height_m;             ///< Estimated bolt heights, by part id.
+  SmallList<ImageItem, kMaxSeenParts> parts;
+  /// The estimate of part `id`, or nullptr when this glance did not see it.
+  const ImageItem* find(int id) const noexcept {
+    for (const ImageItem& p : parts)
+      if (p.part_id == id) return &p;
+    return nullptr;
+  }
 };
 
 class OperatorEyes {
@@ -59,24 +95,35 @@ class OperatorEyes {
   explicit OperatorEyes(const EyesConfig& config);
 
   /// The monitor gets an image (images arrive in display order).
-  void show(ImageContent image);
+  void show(const ImageContent& image);
   /// Advances to t_s: takes a glance when one is due; true when a new percept became known.
   bool update(double t_s);
   /// The newest percept whose reaction time has passed, or nullptr before the first.
-  const Percept* latest() const { return latest_known_ ? &*latest_known_ : nullptr; }
+  const Percept* latest() const { return has_latest_ ? &latest_ : nullptr; }
   /// The trial's depth bias of a part [m] along the ray (for evaluation and tests).
   double depth_bias_m(int part_id);
 
  private:
-  Percept glance(const ImageContent& image);
+  struct PartErrors {
+    int part_id = -1;
+    double depth_bias_m = 0, size_error = 0;
+  };
+  void glance(const ImageContent& image, Percept* out);
+  PartErrors& errors_of(int part_id);
 
   EyesConfig config_;
   std::mt19937 rng_;
   std::normal_distribution<double> unit_{0.0, 1.0};
-  std::deque<ImageContent> monitor_;
-  std::deque<Percept> pending_;
-  std::optional<Percept> latest_known_;
-  std::map<int, double> bias_, size_error_;
+  // The monitor: the image on screen and those the video delay holds back (a ring).
+  std::array<ImageContent, 64> monitor_{};
+  std::size_t monitor_first_ = 0, monitor_count_ = 0;
+  // Glances taken, known after the reaction time (a ring: a few per reaction time).
+  std::array<Percept, 16> pending_{};
+  std::size_t pending_first_ = 0, pending_count_ = 0;
+  Percept latest_;
+  bool has_latest_ = false;
+  SmallList<PartErrors, 2 * kMaxSeenParts> errors_;
+  PartErrors overflow_;
   double next_glance_s_ = 0;
 };
 

@@ -33,7 +33,8 @@ struct SessionConfig {
   double fixture_timeout_s = 0.1;  ///< No new FixtureSet for this long: guidance starts to fade...
   double fixture_fade_s = 0.4;     ///< ...and is gone this much later (0.5 s in all).
   double gripper_closed_above = 0.5;
-  double capture_radius_m = 0.02;  ///< Task phase (see constraints::TaskPhaseTracker).
+  double capture_radius_m = 0.02;       ///< Task phase (see constraints::TaskPhaseTracker).
+  bool goal_attracts_held_end = false;  ///< constraints::TaskConfig::goal_attracts_held_end.
   double blend_time_s = 0.2;
   double force_ramp_s = 1.0;  ///< The master force is ramped in from zero over this time at start.
   /// A desired master force above this is a fault (a broken sensor reading, a bad gain), not a
