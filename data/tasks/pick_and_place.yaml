@@ -6,6 +6,7 @@ fixtures:
   capture_radius_m: 0.02
   blend_time_s: 0.2
   tool_radius_m: 0.01
+  goal_attracts_held_end: true  # holding: the fixture pulls on the held bolt's lower end, not on the tool
   profile:
     gain_N: 0.8
     length_m: 0.02
