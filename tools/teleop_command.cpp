@@ -1,6 +1,7 @@
 // vfix teleop: the teleoperation session. Today the simulated one (--sim): the paper's bolt
 // pick-and-place in MuJoCo, single trials or a seeded series with and without fixtures.
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -261,7 +262,12 @@ std::string batch_description(const Options& o) {
     << "\nloss: " << o.loss << "\nscheme: " << o.scheme << "\ntransfer: " << o.transfer
     << "\nlow_tank_damping: " << o.low_tank_damping_Ns_m << "\nforce_scale: " << o.force_scale
     << "\nposition_scale: " << o.position_scale << "\ncamera_hz: " << o.camera_hz
-    << "\nmax_duration_s: " << o.max_duration_s << "\nlockstep: " << o.lockstep << "\ntask: " << o.task << "\n";
+    << "\nmax_duration_s: " << o.max_duration_s << "\nlockstep: " << o.lockstep << "\n";
+  // The task by what it says, not where it lies: a batch resumes in another checkout.
+  std::ifstream task(o.task, std::ios::binary);
+  std::uint64_t fnv = 14695981039346656037ull;
+  for (char c; task.get(c);) fnv = (fnv ^ static_cast<unsigned char>(c)) * 1099511628211ull;
+  d << "task: " << std::filesystem::path(o.task).filename().string() << " (FNV-1a " << std::hex << fnv << ")\n";
   return d.str();
 }
 
