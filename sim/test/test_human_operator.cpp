@@ -22,11 +22,24 @@
 #include "vfix/sim/world.hpp"
 
 // Counts the allocations of this thread while counting is on (the model may run in the loop's
-// thread: after construction it must not allocate).
+// thread: after construction it must not allocate). Under AddressSanitizer the sanitizer's own
+// operator new serves part of the process, so the counting replacement is left out and the
+// counting tests skip (they run in the Release tree).
+#if defined(__SANITIZE_ADDRESS__)
+#define VFIX_COUNT_ALLOCATIONS 0
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define VFIX_COUNT_ALLOCATIONS 0
+#endif
+#endif
+#ifndef VFIX_COUNT_ALLOCATIONS
+#define VFIX_COUNT_ALLOCATIONS 1
+#endif
 namespace {
 thread_local bool g_counting = false;
 thread_local long g_allocations = 0;
 }  // namespace
+#if VFIX_COUNT_ALLOCATIONS
 void* operator new(std::size_t n) {
   if (g_counting) ++g_allocations;
   if (void* p = std::malloc(n ? n : 1)) return p;
@@ -34,6 +47,7 @@ void* operator new(std::size_t n) {
 }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#endif
 
 namespace vfix::sim {
 namespace {
@@ -125,6 +139,7 @@ TEST(OperatorEyes, APartTheImageDoesNotShowIsNotEstimated) {
 }
 
 TEST(HumanOperator, SeesMovesAndActsWithoutAllocating) {
+  if (!VFIX_COUNT_ALLOCATIONS) GTEST_SKIP() << "allocation counting is left out under AddressSanitizer";
   teleop::MasterSlaveMapping mapping(teleop::MappingConfig{}, Vector3d::Zero(), Vector3d(0.5, 0, 0.2),
                                      Eigen::Matrix3d::Identity());
   HumanOperatorConfig config;
@@ -191,7 +206,9 @@ TEST_F(ImageOfTheWorld, ShowsThePartsInViewWhereTheyAreAndNoneBehindTheCamera) {
   g_allocations = 0;
   const ImageContent image = what_the_left_image_shows(*world, rig, 1.0, 0.05);
   g_counting = false;
-  EXPECT_EQ(g_allocations, 0) << "the image's content is built in place";
+  if (VFIX_COUNT_ALLOCATIONS) {
+    EXPECT_EQ(g_allocations, 0) << "the image's content is built in place";
+  }
   EXPECT_DOUBLE_EQ(image.display_s, 1.05);
   ASSERT_GE(image.items.size(), 2u) << "the start pose frames the layout";
   const Eigen::Isometry3d T_camera_base = world->T_base_camera().inverse();
