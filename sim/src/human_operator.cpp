@@ -92,8 +92,7 @@ std::optional<Vector3d> HumanOperator::believed_base(int id) const {
   return mapping_.tool_position(b->goal_hand);
 }
 
-void HumanOperator::take_percept(double t) {
-  (void)t;
+void HumanOperator::take_percept() {
   const Percept* p = eyes_.latest();
   if (!p) return;
   // The image shows the tool where the commands of one delay earlier put it: the hand then.
@@ -104,7 +103,6 @@ void HumanOperator::take_percept(double t) {
     Belief b;
     b.part_id = seen.part_id;
     b.goal_hand = hand + hand_delta(R_base_camera_ * (seen.p_camera_m - p_camera_tool_));
-    b.seen_s = p->capture_s;
     b.height_m = seen.height_m;
     bool known = false;
     for (Belief& old : beliefs_) {
@@ -136,7 +134,6 @@ void HumanOperator::submove(const Vector3d& to, double t, double tolerance_m, si
 }
 
 void HumanOperator::update_yield(double t, bool allowed, sim::SimHapticMaster& master) {
-  (void)t;
   const Vector3d felt = master.applied_force();
   if (!baseline_set_) {
     load_baseline_ = felt;
@@ -162,8 +159,7 @@ void HumanOperator::update_yield(double t, bool allowed, sim::SimHapticMaster& m
   master.set_yield(yield_);
 }
 
-void HumanOperator::enter(Stage s, double t, const OperatorView& view, sim::SimHapticMaster& master) {
-  (void)view;
+void HumanOperator::enter(Stage s, double t, sim::SimHapticMaster& master) {
   stage_ = s;
   stage_t0_ = t;
   corrections_ = 0;
@@ -235,7 +231,7 @@ void HumanOperator::act(const OperatorView& view, sim::SimHapticMaster& master) 
   }
   handle_history_[static_cast<std::size_t>(samples_ % static_cast<std::int64_t>(handle_history_.size()))] = handle;
   ++samples_;
-  if (eyes_.update(t)) take_percept(t);
+  if (eyes_.update(t)) take_percept();
   if (done()) return;
 
   const double in_stage = t - stage_t0_;
@@ -259,13 +255,13 @@ void HumanOperator::act(const OperatorView& view, sim::SimHapticMaster& master) 
       }
       if (bolts.empty() || fixture_id_ < 0 || !belief(bolts[0])) break;
       target_ = bolts[std::uniform_int_distribution<std::size_t>(0, bolts.size() - 1)(rng_)];
-      enter(Stage::kViewBolt, t, view, master);
+      enter(Stage::kViewBolt, t, master);
       break;
     }
     case Stage::kViewBolt:
       if (!fresh_look) break;
       if (p->find(target_)) {
-        enter(Stage::kOverBolt, t, view, master);
+        enter(Stage::kOverBolt, t, master);
       } else if (++corrections_ > config_.max_corrections) {
         gave_up_ = true;
         stage_ = Stage::kDone;
@@ -274,22 +270,22 @@ void HumanOperator::act(const OperatorView& view, sim::SimHapticMaster& master) 
       }
       break;
     case Stage::kOverBolt:
-      if (moved) enter(Stage::kDownToBolt, t, view, master);
+      if (moved) enter(Stage::kDownToBolt, t, master);
       break;
     case Stage::kDownToBolt:
-      if (moved) enter(Stage::kClose, t, view, master);
+      if (moved) enter(Stage::kClose, t, master);
       break;
     case Stage::kClose: {
       const double a = std::clamp(in_stage / 0.4, 0.0, 1.0);
       master.set_gripper(a);
-      if (in_stage >= 0.7) enter(Stage::kCheckGrasp, t, view, master);
+      if (in_stage >= 0.7) enter(Stage::kCheckGrasp, t, master);
       break;
     }
     case Stage::kCheckGrasp:
       if (view.grasped_bolt >= 0) {
-        enter(Stage::kLift, t, view, master);
+        enter(Stage::kLift, t, master);
       } else {
-        enter(Stage::kOpenFailed, t, view, master);
+        enter(Stage::kOpenFailed, t, master);
       }
       break;
     case Stage::kOpenFailed: {
@@ -297,33 +293,33 @@ void HumanOperator::act(const OperatorView& view, sim::SimHapticMaster& master) 
       if (in_stage < 0.4) break;
       if (grasp_attempts_ >= config_.max_grasp_attempts) {
         gave_up_ = true;
-        enter(Stage::kRetreat, t, view, master);
+        enter(Stage::kRetreat, t, master);
       } else {
-        enter(Stage::kViewBolt, t, view, master);
+        enter(Stage::kViewBolt, t, master);
       }
       break;
     }
     case Stage::kLift:
       if (view.grasped_bolt < 0) {
-        enter(Stage::kOpenFailed, t, view, master);
+        enter(Stage::kOpenFailed, t, master);
       } else if (moved) {
-        enter(Stage::kViewHole, t, view, master);
+        enter(Stage::kViewHole, t, master);
       }
       break;
     case Stage::kViewHole:
       if (view.grasped_bolt < 0) {  // dropped on the way
-        enter(Stage::kOpenFailed, t, view, master);
+        enter(Stage::kOpenFailed, t, master);
         break;
       }
       if (!fresh_look) break;
       if (p->find(fixture_id_) || ++corrections_ > config_.max_corrections) {
-        enter(Stage::kOverHole, t, view, master);
+        enter(Stage::kOverHole, t, master);
       } else {
         move_end_s_ = t;
       }
       break;
     case Stage::kOverHole:
-      if (moved) enter(Stage::kLower, t, view, master);
+      if (moved) enter(Stage::kLower, t, master);
       break;
     case Stage::kLower: {
       const double push = -mapping_.to_base(master.hand_force()).z() - effort_baseline_;
@@ -339,31 +335,31 @@ void HumanOperator::act(const OperatorView& view, sim::SimHapticMaster& master) 
       }
       if (blocked_since_ >= 0 && t - blocked_since_ > 0.15) {
         if (stopped_below_rim_m_ > config_.in_depth_m) {
-          enter(Stage::kOpen, t, view, master);  // it went in and reached the floor
+          enter(Stage::kOpen, t, master);  // it went in and reached the floor
         } else if (place_attempts_ >= config_.max_place_attempts) {
           gave_up_ = true;
           stage_ = Stage::kDone;
         } else {
-          enter(Stage::kLiftBlocked, t, view, master);
+          enter(Stage::kLiftBlocked, t, master);
         }
       } else if (moved) {
-        enter(Stage::kOpen, t, view, master);  // it went all the way down without a stop: it is in
+        enter(Stage::kOpen, t, master);  // it went all the way down without a stop: it is in
       }
       break;
     }
     case Stage::kLiftBlocked:
       if (!moved) break;
       if (place_attempts_ % 3 == 0)
-        enter(Stage::kViewHole, t, view, master);
+        enter(Stage::kViewHole, t, master);
       else
-        enter(Stage::kOverHole, t, view, master);
+        enter(Stage::kOverHole, t, master);
       break;
     case Stage::kOpen:
       master.set_gripper(1.0 - std::clamp(in_stage / 0.3, 0.0, 1.0));
-      if (in_stage >= 0.3) enter(Stage::kLetGo, t, view, master);
+      if (in_stage >= 0.3) enter(Stage::kLetGo, t, master);
       break;
     case Stage::kLetGo:
-      if (in_stage >= 0.4) enter(Stage::kRetreat, t, view, master);
+      if (in_stage >= 0.4) enter(Stage::kRetreat, t, master);
       break;
     case Stage::kRetreat:
       if (moved) stage_ = Stage::kDone;

@@ -5,9 +5,9 @@
 //   second, after a reaction time; a part out of view is remembered where it was last seen, in
 //   the hand's own coordinates (proprioception carries it while the hand moves).
 // - Moving: minimum-jerk submovements whose duration follows Fitts' law, whose end point scatters
-//   in proportion to the distance (signal-dependent noise), followed by corrective submovements
-//   from the perceived error; under delay, move and wait: it judges only an image taken after the
-//   tool settled.
+//   in proportion to the distance (signal-dependent noise); each move aims at the newest estimate
+//   from a still view, and under delay it moves and waits: it judges only an image taken after the
+//   tool settled. (No corrective loop at a stage's end: there the part is under the tool, out of view.)
 // - Feeling: the hand holds the handle through its impedance (sim::SimHapticMaster); near where it
 //   means to go it yields to a pull towards its goal (trust: 0 resists, 1 follows) and pushes back
 //   against a pull away from it.
@@ -39,14 +39,14 @@ struct HumanOperatorConfig {
   double rest_s = 0.5;
   double approach_height_m = 0.05;   ///< Above the head before going down, tool frame.
   double view_back_m = 0.14;         ///< How far behind a part the tool goes to have it in view.
-  double gross_tolerance_m = 0.004;  ///< Perceived error that ends a gross move.
-  double fine_tolerance_m = 0.0015;  ///< ...and the one the eyes want before closing or lowering.
+  double gross_tolerance_m = 0.004;  ///< Fitts' target width W of a gross move (at the tool).
+  double fine_tolerance_m = 0.0015;  ///< ...and of the moves before closing or lowering.
   double pads_below_top_m = 0.003;   ///< Where it aims the pads: this far below the head's top.
   double lower_past_rim_m = 0.025;   ///< Lowering aims this far below the rim it believes in...
   double in_depth_m = 0.006;         ///< ...and a stop this far below it means the bolt is in.
   double blocked_force_N = 1.5;      ///< Extra push down (hand effort) at which lowering is blocked.
   double video_delay_s = 0;          ///< Each way: the image's delay and the command's (known to it).
-  int max_corrections = 6;
+  int max_corrections = 6;           ///< Fresh looks for a part that is not in view before it gives up.
   int max_grasp_attempts = 4;
   int max_place_attempts = 9;
 };
@@ -93,8 +93,8 @@ class HumanOperator final : public Operator {
     kRetreat,
     kDone
   };
-  void enter(Stage s, double t, const OperatorView& view, sim::SimHapticMaster& master);
-  void take_percept(double t);
+  void enter(Stage s, double t, sim::SimHapticMaster& master);
+  void take_percept();
   Eigen::Vector3d hand_at(double t) const;
   /// A hand displacement that moves the tool by `d_base` [m].
   Eigen::Vector3d hand_delta(const Eigen::Vector3d& d_base) const;
@@ -122,7 +122,6 @@ class HumanOperator final : public Operator {
   struct Belief {
     int part_id = -1;
     Eigen::Vector3d goal_hand = Eigen::Vector3d::Zero();  ///< Hand position that puts the tool on it.
-    double seen_s = 0;                                    ///< Capture time of the last image that showed it.
     double height_m = 0;                                  ///< Believed bolt height (0: the fixture).
   };
   const Belief* belief(int id) const noexcept;
