@@ -1,7 +1,7 @@
 # vfix::pipeline: the perception thread's wiring, shared by the simulated and the live session:
 # stereo pairs in (a StereoSource, e.g. a recorded dataset), the detector and tracker, FixtureSets
 # published to the loop through a SnapshotChannel. Perception plus constraints; nothing of teleop.
-add_library(vfix_pipeline src/fixture_pipeline.cpp src/dataset_stereo_source.cpp)
+add_library(vfix_pipeline src/part_pipeline.cpp src/fixture_pipeline.cpp src/dataset_stereo_source.cpp)
 add_library(vfix::pipeline ALIAS vfix_pipeline)
 target_include_directories(vfix_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(vfix_pipeline

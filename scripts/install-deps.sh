@@ -19,6 +19,12 @@ packages=(
   libmodbus-dev           # the Robotiq gripper over Modbus TCP/RTU (drivers)
   libaravis-dev           # GigE Vision stereo cameras (drivers)
   libgtest-dev libgmock-dev libbenchmark-dev
+  # ROS 1 (Debian's roscpp 1.15): bags, the perception node, the control side over topics (docs/ros.md)
+  ros-core-dev librosbag-dev libtf2-dev libtf2-ros-dev libcv-bridge-dev libmessage-filters-dev
+  libsensor-msgs-dev libstereo-msgs-dev libvisualization-msgs-dev libgeometry-msgs-dev libtf2-msgs-dev
+  libdiagnostic-msgs-dev pluginlib-dev python3-genmsg python3-gencpp  # pluginlib: rosbag_storage.pc needs it
+  ros-core rosbash python3-rosbag python3-rostopic python3-sensor-msgs python3-tf2-msgs
+  python3-geometry-msgs python3-visualization-msgs
 )
 
 missing=()

@@ -41,3 +41,23 @@ vfix_test(test_live_soak
   LABELS e2e)
 target_compile_definitions(test_live_soak PRIVATE VFIX_BINARY="$<TARGET_FILE:vfix>" VFIX_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 add_dependencies(test_live_soak vfix fake_dhd)
+
+# ROS 1 bags as datasets (built with VFIX_ROS).
+if(VFIX_HAVE_ROS)
+  vfix_test(test_cli_bag
+    SOURCES test_cli_bag.cpp
+    LIBS vfix_test_support
+    LABELS e2e)
+  target_compile_definitions(test_cli_bag PRIVATE VFIX_BINARY="$<TARGET_FILE:vfix>")
+  add_dependencies(test_cli_bag vfix)
+endif()
+if(VFIX_HAVE_ROS)
+  # roscore, rosbag play and rostopic beside vfix perception-node (a master of the test's own on a
+  # free loopback port).
+  vfix_test(test_ros_nodes
+    SOURCES test_ros_nodes.cpp
+    LIBS vfix_test_support vfix::ros1 vfix::msgs
+    LABELS e2e)
+  target_compile_definitions(test_ros_nodes PRIVATE VFIX_BINARY="$<TARGET_FILE:vfix>")
+  add_dependencies(test_ros_nodes vfix)
+endif()

@@ -16,5 +16,6 @@ std::function<int()> add_export_models_command(CLI::App& app);
 std::function<int()> add_teleop_command(CLI::App& app);
 std::function<int()> add_devices_command(CLI::App& app);
 std::function<int()> add_peer_command(CLI::App& app);
+std::function<int()> add_perception_node_command(CLI::App& app);
 
 }  // namespace vfix::tools

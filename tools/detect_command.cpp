@@ -5,9 +5,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
+#include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -20,6 +23,9 @@
 #include "vfix/perception/evaluation.hpp"
 #include "vfix/perception/part_detector.hpp"
 #include "vfix/perception/part_tracker.hpp"
+#if VFIX_HAVE_ROS
+#include "vfix/ros/stereo_bag.hpp"
+#endif
 
 namespace vfix::tools {
 namespace {
@@ -69,6 +75,90 @@ cv::Mat overlay(const perception::FrameResult& r, const std::vector<int>& ids, c
   return out;
 }
 
+/// One stereo pair to detect in, from a dataset folder or a bag.
+struct InputFrame {
+  double stamp_s = 0;
+  std::string stamp_text;  ///< As the output rows carry it.
+  std::string name;        ///< For messages: the left image's file, or the bag and stamp.
+  cv::Mat left, right;
+  std::optional<Eigen::Isometry3d> T_base_camera;
+};
+
+/// A recording's frames in order, whatever holds them.
+struct Recording {
+  perception::StereoCalibration calibration;
+  bool has_camera_poses = false;
+  std::size_t frame_count = 0;  ///< For progress output (an upper bound for a bag).
+  std::vector<perception::GroundTruthPart> ground_truth;
+  std::function<bool(InputFrame*)> next;
+  std::function<std::string()> unpaired_note = [] { return std::string(); };
+};
+
+struct BagOptions {
+  std::string left_image, right_image, left_info, right_info, base_frame;
+  double max_tf_gap_s = 0.2;
+  bool rectified = false;
+};
+
+Recording open_folder(const std::string& dir) {
+  auto ds = std::make_shared<perception::Dataset>(perception::load_dataset(dir));
+  Recording r;
+  r.calibration = ds->calibration;
+  r.has_camera_poses = ds->has_camera_poses;
+  r.frame_count = ds->frames.size();
+  r.ground_truth = ds->ground_truth;
+  r.next = [ds, k = std::size_t{0}](InputFrame* f) mutable {
+    if (k == ds->frames.size()) return false;
+    const auto& frame = ds->frames[k++];
+    std::ostringstream stamp;
+    stamp.precision(9);
+    stamp << frame.stamp_s;
+    f->stamp_s = frame.stamp_s;
+    f->stamp_text = stamp.str();
+    f->name = frame.left_path;
+    f->left = perception::read_image(frame.left_path, cv::IMREAD_UNCHANGED);
+    f->right = perception::read_image(frame.right_path, cv::IMREAD_UNCHANGED);
+    f->T_base_camera = frame.T_base_camera;
+    return true;
+  };
+  return r;
+}
+
+#if VFIX_HAVE_ROS
+Recording open_bag(const std::string& path, const BagOptions& o) {
+  ros_bridge::StereoBagOptions options;
+  options.topics.left_image = o.left_image;
+  options.topics.right_image = o.right_image;
+  options.topics.left_info = o.left_info;
+  options.topics.right_info = o.right_info;
+  options.topics.base_frame = o.base_frame;
+  options.max_tf_gap_s = o.max_tf_gap_s;
+  options.rectified = o.rectified;
+  auto reader = std::make_shared<ros_bridge::StereoBagReader>(path, options);
+  Recording r;
+  r.calibration = reader->calibration();
+  r.has_camera_poses = reader->has_camera_poses();
+  r.frame_count = reader->left_image_count();
+  r.next = [reader, path](InputFrame* f) {
+    ros_bridge::BagStereoFrame frame;
+    if (!reader->next(&frame)) return false;
+    f->stamp_s = frame.stamp_s;
+    f->stamp_text = frame.stamp_text;
+    f->name = path + " at " + frame.stamp_text;
+    f->left = frame.left;
+    f->right = frame.right;
+    f->T_base_camera = frame.T_base_camera;
+    return true;
+  };
+  r.unpaired_note = [reader] {
+    const std::size_t n = reader->unpaired_images();
+    return n == 0 ? std::string()
+                  : std::to_string(n) + " images had no partner with the same header stamp and were skipped";
+  };
+  return r;
+}
+#endif
+
 double median(std::vector<double> v) {
   if (v.empty()) return 0;
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
@@ -80,12 +170,15 @@ double median(std::vector<double> v) {
 std::function<int()> add_detect_command(CLI::App& app) {
   struct Options {
     std::string dataset, task, out;
+    BagOptions bag{"/stereo/left/image_raw", "/stereo/right/image_raw", "/stereo/left/camera_info",
+                   "/stereo/right/camera_info", "base_link"};
     int save_cloud = -1, octree = -1;
     double octree_resolution = 0.005;
     bool evaluate = false, no_images = false;
   };
   auto o = std::make_shared<Options>();
-  CLI::App* cmd = app.add_subcommand("detect", "Detect the task's parts in every frame of a recorded stereo dataset");
+  CLI::App* cmd = app.add_subcommand(
+      "detect", "Detect the task's parts in every frame of a recorded stereo dataset (a folder or a ROS bag)");
   cmd->footer(
       "Writes DIR/parts.csv (stamp,track_id,class,x,y,z; base frame, metres; one row per part detected in each "
       "frame),\n"
@@ -95,8 +188,10 @@ std::function<int()> add_detect_command(CLI::App& app) {
       "inlier_ratio): the fixture's from its footprint, a bolt's when the task gives a CAD model (perception: "
       "cad_models:);\n"
       "rmse_mm and inlier_ratio (of the registration) are empty for a pose that no registration made.\n"
-      "The dataset layout is documented in data/README.md; the task file's perception: section in docs/perception.md.");
-  cmd->add_option("DATASET", o->dataset, "Dataset folder")->required()->check(CLI::ExistingDirectory);
+      "The dataset layout is documented in data/README.md; the task file's perception: section in docs/perception.md.\n"
+      "A ROS 1 bag (FILE.bag): sensor_msgs/Image + CameraInfo of each camera, paired by header stamp, the left\n"
+      "camera's pose from /tf and /tf_static; each row's stamp is the images' header stamp (docs/ros.md).");
+  cmd->add_option("DATASET", o->dataset, "Dataset folder, or a ROS 1 bag")->required()->check(CLI::ExistingPath);
   cmd->add_option("--task", o->task, "Task YAML file (its perception: section)")->check(CLI::ExistingFile);
   cmd->add_option("--out", o->out, "Output folder")->required();
   cmd->add_option("--save-cloud", o->save_cloud, "Also write frame N's base-frame cloud as DIR/cloud_NNNNNN.ply");
@@ -106,16 +201,46 @@ std::function<int()> add_detect_command(CLI::App& app) {
   cmd->add_option("--octree-resolution", o->octree_resolution, "Octree voxel [m]")->capture_default_str();
   cmd->add_flag("--evaluate", o->evaluate, "Score against the dataset's ground_truth.csv (match radius 10 mm)");
   cmd->add_flag("--no-images", o->no_images, "Skip the overlay and disparity images");
-  return [o]() {
+  std::vector<CLI::Option*> bag_only{
+      cmd->add_option("--left-image", o->bag.left_image, "Bag: left sensor_msgs/Image topic")->capture_default_str(),
+      cmd->add_option("--right-image", o->bag.right_image, "Bag: right image topic")->capture_default_str(),
+      cmd->add_option("--left-info", o->bag.left_info, "Bag: left sensor_msgs/CameraInfo topic")->capture_default_str(),
+      cmd->add_option("--right-info", o->bag.right_info, "Bag: right CameraInfo topic")->capture_default_str(),
+      cmd->add_option("--base-frame", o->bag.base_frame, "Bag: the tf frame results are expressed in")
+          ->capture_default_str(),
+      cmd->add_option("--max-tf-gap", o->bag.max_tf_gap_s,
+                      "Bag: longest interval [s] a camera pose may be interpolated across")
+          ->capture_default_str()
+          ->check(CLI::PositiveNumber),
+      cmd->add_flag("--rectified", o->bag.rectified,
+                    "Bag: the images are rectified already (else the CameraInfo tells: identity R, zero D)")};
+  return [o, bag_only]() {
     namespace fs = std::filesystem;
-    const perception::Dataset ds = perception::load_dataset(o->dataset);
+    const bool is_bag = !fs::is_directory(o->dataset);
+    if (!is_bag) {
+      for (const CLI::Option* option : bag_only)
+        if (option->count() > 0)
+          throw std::runtime_error("detect: " + option->get_name() + " applies to a bag; " + o->dataset +
+                                   " is a dataset folder");
+    }
+#if VFIX_HAVE_ROS
+    Recording ds = is_bag ? open_bag(o->dataset, o->bag) : open_folder(o->dataset);
+#else
+    if (is_bag)
+      throw std::runtime_error("detect: " + o->dataset +
+                               " is not a folder, and this vfix was built without ROS, so it reads no bags "
+                               "(scripts/install-deps.sh installs ROS 1; CMake option VFIX_ROS)");
+    Recording ds = open_folder(o->dataset);
+#endif
     const perception::DetectorConfig config =
         o->task.empty() ? perception::DetectorConfig{} : perception::load_detector_config(o->task);
     if (o->evaluate && ds.ground_truth.empty()) {
-      throw std::runtime_error("detect --evaluate: " + o->dataset + " has no ground_truth.csv");
+      throw std::runtime_error("detect --evaluate: " + o->dataset +
+                               (is_bag ? " is a bag: it carries no ground truth" : " has no ground_truth.csv"));
     }
     if (!ds.has_camera_poses) {
-      std::cerr << "detect: " << o->dataset << " has no camera_poses.txt: results are in the left camera's frame\n";
+      std::cerr << "detect: " << o->dataset << (is_bag ? " has no /tf" : " has no camera_poses.txt")
+                << ": results are in the left camera's frame\n";
     }
     const fs::path out(o->out);
     fs::create_directories(out);
@@ -138,12 +263,13 @@ std::function<int()> add_detect_command(CLI::App& app) {
     std::map<std::string, std::vector<double>> stage_ms;
     std::map<std::string, int> found;
     const auto start = std::chrono::steady_clock::now();
-    for (std::size_t k = 0; k < ds.frames.size(); ++k) {
-      const auto& frame = ds.frames[k];
-      const cv::Mat left = perception::read_image(frame.left_path, cv::IMREAD_UNCHANGED),
-                    right = perception::read_image(frame.right_path, cv::IMREAD_UNCHANGED);
+    InputFrame frame;
+    std::size_t k = 0;
+    for (; ds.next(&frame); ++k) {
+      const cv::Mat& left = frame.left;
+      const cv::Mat& right = frame.right;
       if (left.channels() == 1 && !config.fixture_class.empty()) {
-        throw std::runtime_error(frame.left_path + ": a grey image: the colour-marked class '" + config.fixture_class +
+        throw std::runtime_error(frame.name + ": a grey image: the colour-marked class '" + config.fixture_class +
                                  "' needs colour images (perception.hue_min..hue_max)");
       }
       perception::FrameResult r = detector.detect(left, right, frame.T_base_camera);
@@ -157,13 +283,13 @@ std::function<int()> add_detect_command(CLI::App& app) {
         Eigen::Vector3d p = r.detections[i].p_base;
         for (const auto& t : tracker.tracks())
           if (t.id == ids[i]) p = t.p_base;
-        parts << frame.stamp_s << "," << ids[i] << "," << r.detections[i].class_name << "," << p.x() << "," << p.y()
+        parts << frame.stamp_text << "," << ids[i] << "," << r.detections[i].class_name << "," << p.x() << "," << p.y()
               << "," << p.z() << "\n";
         reported.push_back({frame.stamp_s, ids[i], r.detections[i].class_name, p});
         if (const auto& d = r.detections[i]; d.T_base_part) {
           const Eigen::Isometry3d& T = *d.T_base_part;
           const Eigen::Quaterniond q(T.linear());
-          poses << frame.stamp_s << "," << ids[i] << "," << d.class_name << "," << T.translation().x() << ","
+          poses << frame.stamp_text << "," << ids[i] << "," << d.class_name << "," << T.translation().x() << ","
                 << T.translation().y() << "," << T.translation().z() << "," << q.x() << "," << q.y() << "," << q.z()
                 << "," << q.w() << ",";
           if (d.registered)
@@ -176,9 +302,9 @@ std::function<int()> add_detect_command(CLI::App& app) {
       }
       const auto& t = r.times;
       const double total = t.wall_ms + tracking_ms;
-      timing << frame.stamp_s << "," << t.rectify_ms << "," << t.disparity_ms << "," << t.cloud_ms << "," << t.plane_ms
-             << "," << t.colour_ms << "," << t.cut_ms << "," << t.clusters_ms << "," << t.refine_ms << "," << t.cad_ms
-             << "," << tracking_ms << "," << total << "\n";
+      timing << frame.stamp_text << "," << t.rectify_ms << "," << t.disparity_ms << "," << t.cloud_ms << ","
+             << t.plane_ms << "," << t.colour_ms << "," << t.cut_ms << "," << t.clusters_ms << "," << t.refine_ms << ","
+             << t.cad_ms << "," << tracking_ms << "," << total << "\n";
       for (const auto& [name, ms] : std::initializer_list<std::pair<const char*, double>>{{"rectify", t.rectify_ms},
                                                                                           {"disparity", t.disparity_ms},
                                                                                           {"cloud", t.cloud_ms},
@@ -224,24 +350,28 @@ std::function<int()> add_detect_command(CLI::App& app) {
         std::snprintf(name, sizeof name, "cloud_%06zu.ply", k);
         detector.save_last_cloud((out / name).string());
       }
-      const int width = 30, done = static_cast<int>((k + 1) * width / ds.frames.size());
+      const std::size_t of = std::max(ds.frame_count, k + 1);
+      const int width = 30, done = static_cast<int>((k + 1) * width / of);
       std::cerr << "\rdetect [" << std::string(done, '#') << std::string(width - done, ' ') << "] " << k + 1 << "/"
-                << ds.frames.size() << std::flush;
+                << of << std::flush;
     }
     std::cerr << '\n';
+    if (k == 0) throw std::runtime_error("detect: " + o->dataset + " holds no stereo pair");
+    if (const std::string note = ds.unpaired_note(); !note.empty())
+      std::cerr << "detect: " << o->dataset << ": " << note << "\n";
     core::write_file_whole((out / "parts.csv").string(), parts.str());
     core::write_file_whole((out / "poses.csv").string(), poses.str());
     core::write_file_whole((out / "timing.csv").string(), timing.str());
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::printf("detect: %zu frames of %s\n", ds.frames.size(), o->dataset.c_str());
+    std::printf("detect: %zu frames of %s\n", k, o->dataset.c_str());
     for (const auto& [cls, n] : found)
-      std::printf("  %-8s %d detections (%.1f per frame)\n", cls.c_str(), n, double(n) / ds.frames.size());
+      std::printf("  %-8s %d detections (%.1f per frame)\n", cls.c_str(), n, double(n) / k);
     std::printf("  median ms per stage:");
     for (const char* name : {"rectify", "disparity", "cloud", "plane", "colour", "cut", "clusters", "refine", "cad",
                              "tracking", "total"}) {
       std::printf(" %s %.1f", name, median(stage_ms[name]));
     }
-    std::printf("\n  %.2f frames per second (with image I/O)\n", ds.frames.size() / seconds);
+    std::printf("\n  %.2f frames per second (with image I/O)\n", k / seconds);
     if (o->evaluate) {
       for (const auto& [cls, s] : perception::evaluate_parts(reported, ds.ground_truth)) {
         std::printf(

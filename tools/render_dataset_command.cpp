@@ -12,12 +12,16 @@
 #include "vfix/perception/dataset.hpp"
 #include "vfix/sim/scene.hpp"
 #include "vfix/sim/stereo_camera.hpp"
+#include "vfix/sim/world.hpp"
+#if VFIX_HAVE_ROS
+#include "vfix/ros/stereo_bag.hpp"
+#endif
 
 namespace vfix::tools {
 
 std::function<int()> add_render_dataset_command(CLI::App& app) {
   struct Options {
-    std::string out, size = "1292x964", format = "png";
+    std::string out, size = "1292x964", format = "png", bag;
     int frames = 3, move_at = -1;
     bool keep_scene = false;
     unsigned seed = 1;
@@ -31,7 +35,10 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
       "Writes the dataset layout of data/README.md: calib/left.yaml, calib/right.yaml, frames.csv, images/,\n"
       "camera_poses.txt, ground_truth.csv (bolt head top centres and the fixture's hole, base frame, for the parts\n"
       "both cameras see), render.txt (the command that made it) and, with --keep-scene, scene/ (the MJCF, meshes\n"
-      "and textures). Rendering: MuJoCo through Mesa, no display.");
+      "and textures). Rendering: MuJoCo through Mesa, no display.\n"
+      "--bag FILE.bag also writes the sequence as a ROS 1 bag: bgr8 images and CameraInfo on /stereo/{left,right}/\n"
+      "{image_raw,camera_info}, /tf base_link -> tool0 and /tf_static tool0 -> left_camera_optical_frame (the\n"
+      "simulated arm's hand-eye); the bag's stamps are the folder's plus 1 s (ROS time 0 means 'unset').");
   cmd->add_option("--out", o->out, "Output folder")->required();
   cmd->add_option("--frames", o->frames, "Number of frames")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--seed", o->seed, "Seed of the scene, camera and motion")->capture_default_str();
@@ -47,6 +54,7 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::IsMember({"png", "jpg"}));
   cmd->add_flag("--keep-scene", o->keep_scene, "Keep the MJCF, meshes and textures in DIR/scene/");
+  cmd->add_option("--bag", o->bag, "Also write the sequence as a ROS 1 bag (FILE.bag)");
   cmd->add_option("--move-bolt-at", o->move_at, "Frame at which one bolt is moved elsewhere (-1: never)")
       ->capture_default_str();
   return [o]() {
@@ -58,6 +66,12 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     if (!(o->distance_min > 0 && o->distance_min <= o->distance_max)) {
       throw std::runtime_error("render-dataset: need 0 < --distance-min <= --distance-max");
     }
+#if !VFIX_HAVE_ROS
+    if (!o->bag.empty())
+      throw std::runtime_error(
+          "render-dataset: --bag: this vfix was built without ROS (scripts/install-deps.sh "
+          "installs ROS 1; CMake option VFIX_ROS)");
+#endif
     namespace fs = std::filesystem;
     const fs::path out(o->out);
     fs::create_directories(out / "calib");
@@ -123,11 +137,19 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     perception::write_camera_poses((out / "camera_poses.txt").string(), frames);
     perception::write_ground_truth((out / "ground_truth.csv").string(), truth);
     if (!o->keep_scene) fs::remove_all(scene_dir);
+#if VFIX_HAVE_ROS
+    if (!o->bag.empty()) {
+      ros_bridge::DatasetBagOptions bag_options;
+      bag_options.T_tool_camera = sim::SimWorldConfig::default_hand_eye();
+      ros_bridge::write_dataset_bag(perception::load_dataset(o->out), o->bag, bag_options);
+      std::fprintf(stderr, "render-dataset: wrote %s\n", o->bag.c_str());
+    }
+#endif
     std::ofstream((out / "render.txt").string())
         << "vfix render-dataset --out " << o->out << " --frames " << o->frames << " --seed " << o->seed << " --size "
         << o->size << " --format " << o->format << " --fovy " << o->rig.fovy_deg << " --baseline " << o->rig.baseline_m
         << " --distance-min " << o->distance_min << " --distance-max " << o->distance_max << " --tilt-max "
-        << o->tilt_max_deg << " --move-bolt-at " << o->move_at << "\n";
+        << o->tilt_max_deg << " --move-bolt-at " << o->move_at << (o->bag.empty() ? "" : " --bag " + o->bag) << "\n";
     std::printf(
         "render-dataset: %d frames of %dx%d, %zu bolts, 1 fixture, %zu distractors, table at z = %.3f m, "
         "camera %.2f m away, tilted %.1f deg -> %s\n",

@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
       {"teleop", vfix::tools::add_teleop_command(app)},
       {"devices", vfix::tools::add_devices_command(app)},
       {"peer", vfix::tools::add_peer_command(app)},
+      {"perception-node", vfix::tools::add_perception_node_command(app)},
   };
   CLI11_PARSE(app, argc, argv);
   try {

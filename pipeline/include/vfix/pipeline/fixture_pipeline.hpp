@@ -8,12 +8,12 @@
 // called from the 1 kHz loop.
 
 #include <Eigen/Geometry>
-#include <fstream>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <string>
 
 #include "vfix/constraints/fixture_set.hpp"
+#include "vfix/constraints/part.hpp"
 #include "vfix/constraints/task_config.hpp"
 #include "vfix/core/snapshot_channel.hpp"
 #include "vfix/perception/detector_config.hpp"
@@ -24,6 +24,24 @@ class OcTree;
 }
 
 namespace vfix::pipeline {
+
+/// Parts in, fixtures out: builds each PartSet's FixtureSet (with the scene octree's field when
+/// given one), publishes it to the loop and appends it to fixtures.csv. What the session does with
+/// parts, whether its own perception thread found them or a PartSet came over the network.
+class FixturePublisher {
+ public:
+  /// Writes fixtures.csv's header (stamp,version,track_id,class,x,y,z,role_free,role_holding);
+  /// throws std::runtime_error naming the file when it cannot be written.
+  FixturePublisher(const constraints::TaskConfig& task, core::SnapshotChannel<constraints::FixtureSet>& out,
+                   const std::string& fixtures_csv);
+  ~FixturePublisher();
+  std::shared_ptr<const constraints::FixtureSet> publish(const constraints::PartSet& parts,
+                                                         const octomap::OcTree* scene = nullptr);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 class FixturePipeline {
  public:

@@ -1,0 +1,46 @@
+#pragma once
+// The control side's end of /vfix/parts: a thread of its own (roscpp's callbacks on a queue of
+// this object's) receives each vfix_msgs/PartSet and hands it on as a constraints::PartSet. The
+// 1 kHz loop never sees ROS: what it reads is the FixtureSet the callback publishes.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "vfix/constraints/part.hpp"
+
+namespace vfix::ros_bridge {
+
+struct PartSetSubscriberFigures {
+  std::uint64_t received = 0;
+  std::uint64_t refused = 0;   ///< In another frame than the expected base frame, or not finite.
+  std::vector<double> ages_s;  ///< Each PartSet's age on arrival: receipt (system clock) - capture stamp [s].
+};
+
+class PartSetSubscriber {
+ public:
+  /// on_parts runs on the subscriber's thread, one PartSet at a time. A part with a mesh_resource
+  /// (file://PATH) gets that mesh, loaded once per resource. Needs a ROS master (ROS_MASTER_URI):
+  /// throws std::runtime_error when none answers within `master_wait_s`.
+  PartSetSubscriber(const std::string& topic, const std::string& base_frame,
+                    std::function<void(const constraints::PartSet&)> on_parts, double master_wait_s = 10.0);
+  ~PartSetSubscriber();
+  PartSetSubscriber(const PartSetSubscriber&) = delete;
+  PartSetSubscriber& operator=(const PartSetSubscriber&) = delete;
+
+  PartSetSubscriberFigures figures() const;
+  /// The last error on_parts threw (empty when none); the subscriber goes on with the next PartSet.
+  std::string last_error() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Makes this process a ROS node named `name` once (no SIGINT handler of ROS's: the caller's
+/// Ctrl-C handling stays) and waits up to wait_s for the master; throws naming ROS_MASTER_URI.
+void init_ros_node(const std::string& name, double wait_s);
+
+}  // namespace vfix::ros_bridge

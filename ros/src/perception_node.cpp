@@ -1,0 +1,306 @@
+#include "vfix/ros/perception_node.hpp"
+
+#include <diagnostic_msgs/DiagnosticArray.h>
+#include <message_filters/subscriber.h>
+#include <message_filters/time_synchronizer.h>
+#include <ros/ros.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
+#include <tf2/exceptions.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
+#include <vfix_msgs/PartSet.h>
+#include <visualization_msgs/MarkerArray.h>
+#include <boost/bind/bind.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <condition_variable>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include "conversions.hpp"
+#include "vfix/pipeline/part_pipeline.hpp"
+
+namespace vfix::ros_bridge {
+namespace {
+
+struct StereoMessages {
+  sensor_msgs::Image::ConstPtr left, right;
+  sensor_msgs::CameraInfo::ConstPtr left_info, right_info;
+};
+
+/// The newest synchronised pair, handed from roscpp's callback thread to the pipeline's. A pair
+/// that is replaced before the pipeline took it is dropped.
+class NewestPair {
+ public:
+  void put(StereoMessages m) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++received_;
+      if (full_) ++dropped_;
+      pair_ = std::move(m);
+      full_ = true;
+    }
+    ready_.notify_one();
+  }
+  void on_pair(const sensor_msgs::Image::ConstPtr& left, const sensor_msgs::CameraInfo::ConstPtr& left_info,
+               const sensor_msgs::Image::ConstPtr& right, const sensor_msgs::CameraInfo::ConstPtr& right_info) {
+    put(StereoMessages{left, right, left_info, right_info});
+  }
+  bool take(StereoMessages* out, std::chrono::milliseconds wait) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (!ready_.wait_for(lock, wait, [&] { return full_; })) return false;
+    *out = std::move(pair_);
+    full_ = false;
+    return true;
+  }
+  std::uint64_t received() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return received_;
+  }
+  std::uint64_t dropped() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return dropped_;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::condition_variable ready_;
+  StereoMessages pair_;
+  bool full_ = false;
+  std::uint64_t received_ = 0, dropped_ = 0;
+};
+
+bool same_calibration(const sensor_msgs::CameraInfo& a, const sensor_msgs::CameraInfo& b) {
+  return a.width == b.width && a.height == b.height && a.K == b.K && a.D == b.D && a.R == b.R && a.P == b.P;
+}
+
+std_msgs::ColorRGBA colour_of(const std::string& class_name, const perception::DetectorConfig& config) {
+  std_msgs::ColorRGBA c;
+  c.a = 0.9f;
+  if (class_name == config.fixture_class) {
+    c.r = 0.1f, c.g = 0.3f, c.b = 1.0f;
+  } else if (class_name == config.bolt_class) {
+    c.r = 0.1f, c.g = 0.9f, c.b = 0.2f;
+  } else {
+    c.r = 0.9f, c.g = 0.6f, c.b = 0.1f;
+  }
+  return c;
+}
+
+geometry_msgs::Pose to_pose(const Eigen::Isometry3d& T) {
+  const geometry_msgs::Transform t = to_transform(T);
+  geometry_msgs::Pose p;
+  p.position.x = t.translation.x;
+  p.position.y = t.translation.y;
+  p.position.z = t.translation.z;
+  p.orientation = t.rotation;
+  return p;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+PerceptionNodeFigures run_perception_node(const PerceptionNodeOptions& options) {
+  if (!::ros::isInitialized()) ::ros::init(std::map<std::string, std::string>{}, options.node_name);
+  if (!::ros::master::check()) {
+    for (int i = 0; i < 100 && !::ros::master::check(); ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    if (!::ros::master::check()) {
+      throw std::runtime_error("perception-node: no ROS master answers at " + ::ros::master::getURI() +
+                               " (start roscore, or set ROS_MASTER_URI)");
+    }
+  }
+  ::ros::NodeHandle nh;
+  const StereoTopics& t = options.topics;
+  // Queues of one image: a pair the pipeline cannot take is replaced, not buffered.
+  message_filters::Subscriber<sensor_msgs::Image> left(nh, t.left_image, 2), right(nh, t.right_image, 2);
+  message_filters::Subscriber<sensor_msgs::CameraInfo> left_info(nh, t.left_info, 2), right_info(nh, t.right_info, 2);
+  message_filters::TimeSynchronizer<sensor_msgs::Image, sensor_msgs::CameraInfo, sensor_msgs::Image,
+                                    sensor_msgs::CameraInfo>
+      sync(left, left_info, right, right_info, 4);
+  NewestPair newest;
+  namespace ph = boost::placeholders;
+  sync.registerCallback(boost::bind(&NewestPair::on_pair, &newest, ph::_1, ph::_2, ph::_3, ph::_4));
+  tf2_ros::Buffer tf;
+  tf2_ros::TransformListener tf_listener(tf, nh);
+  ::ros::Publisher parts_pub = nh.advertise<vfix_msgs::PartSet>("/vfix/parts", 4);
+  ::ros::Publisher markers_pub = nh.advertise<visualization_msgs::MarkerArray>("/vfix/markers", 4);
+  ::ros::Publisher diagnostics_pub = nh.advertise<diagnostic_msgs::DiagnosticArray>("/diagnostics", 4);
+  ::ros::Publisher cloud_pub;
+  if (options.publish_cloud) cloud_pub = nh.advertise<sensor_msgs::PointCloud2>("/vfix/cloud", 2);
+  ::ros::AsyncSpinner spinner(1);
+  spinner.start();
+
+  std::map<std::string, std::string> mesh_resource;
+  for (const auto& [class_name, model] : options.detector.cad_models)
+    mesh_resource[class_name] = "file://" + std::filesystem::absolute(model.file).string();
+
+  PerceptionNodeFigures figures;
+  std::vector<double> frame_ms;
+  std::unique_ptr<pipeline::PartPipeline> parts_pipeline;
+  sensor_msgs::CameraInfo calibrated_left, calibrated_right;
+  perception::StereoCalibration calibration;
+  std::map<int, std::string> shown;  // track id -> marker namespace, drawn last frame
+  const auto start = std::chrono::steady_clock::now();
+  auto last_progress = start;
+  std::cerr << "perception-node: waiting for " << t.left_image << " + " << t.right_image
+            << " (with their CameraInfo) at " << ::ros::master::getURI() << "\n";
+  while (::ros::ok()) {
+    const auto now = std::chrono::steady_clock::now();
+    if (options.duration_s > 0 && std::chrono::duration<double>(now - start).count() > options.duration_s) break;
+    if (now - last_progress > std::chrono::seconds(5)) {
+      last_progress = now;
+      std::cerr << "perception-node: " << newest.received() << " pairs received, " << figures.pairs_processed
+                << " processed, " << newest.dropped() << " dropped, " << figures.pairs_without_pose
+                << " without a camera pose; median " << median(frame_ms) << " ms per pair\n";
+    }
+    StereoMessages m;
+    if (!newest.take(&m, std::chrono::milliseconds(100))) continue;
+    const std::string where = "perception-node: " + t.left_image + " at " + stamp_text(m.left->header.stamp);
+    if (!parts_pipeline || !same_calibration(*m.left_info, calibrated_left) ||
+        !same_calibration(*m.right_info, calibrated_right)) {
+      calibration.left = to_camera_info(*m.left_info, options.rectified, t.left_info);
+      calibration.right = to_camera_info(*m.right_info, options.rectified, t.right_info);
+      calibration.validate(t.left_info + ", " + t.right_info);
+      calibrated_left = *m.left_info;
+      calibrated_right = *m.right_info;
+      parts_pipeline = std::make_unique<pipeline::PartPipeline>(calibration, options.detector);
+    }
+    std::string camera_frame =
+        m.left_info->header.frame_id.empty() ? m.left->header.frame_id : m.left_info->header.frame_id;
+    Eigen::Isometry3d T_base_camera;
+    try {
+      T_base_camera = to_isometry(
+          tf.lookupTransform(t.base_frame, camera_frame, m.left->header.stamp, ::ros::Duration(options.tf_timeout_s))
+              .transform);
+    } catch (const tf2::TransformException& e) {
+      ++figures.pairs_without_pose;
+      ROS_WARN_THROTTLE(5.0, "%s: no pose of '%s' in '%s': %s", where.c_str(), camera_frame.c_str(),
+                        t.base_frame.c_str(), e.what());
+      continue;
+    }
+    const cv::Mat left_image = decode_image(*m.left, where, calibration.left.image_size);
+    const cv::Mat right_image = decode_image(*m.right, where, calibration.right.image_size);
+    const auto t0 = std::chrono::steady_clock::now();
+    const constraints::PartSet& parts =
+        parts_pipeline->process(m.left->header.stamp.toSec(), left_image, right_image, T_base_camera);
+    frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    ++figures.pairs_processed;
+
+    std_msgs::Header header;
+    header.stamp = m.left->header.stamp;
+    header.frame_id = t.base_frame;
+    vfix_msgs::PartSet out;
+    out.header = header;
+    for (int k = 0; k < 4; ++k) out.table_plane[static_cast<std::size_t>(k)] = parts.table_plane_base[k];
+    visualization_msgs::MarkerArray markers;
+    std::map<int, std::string> drawn;
+    for (const constraints::Part& p : parts.parts) {
+      vfix_msgs::Part part;
+      part.track_id = p.track_id;
+      part.class_name = p.class_name;
+      part.position.x = p.p_base.x();
+      part.position.y = p.p_base.y();
+      part.position.z = p.p_base.z();
+      part.has_pose = p.T_base_part.has_value();
+      if (p.T_base_part) part.pose = to_pose(*p.T_base_part);
+      part.pose.orientation.w = part.has_pose ? part.pose.orientation.w : 1.0;
+      if (const auto it = mesh_resource.find(p.class_name); it != mesh_resource.end()) part.mesh_resource = it->second;
+      out.parts.push_back(part);
+
+      visualization_msgs::Marker marker;
+      marker.header = header;
+      marker.ns = p.class_name;
+      marker.id = p.track_id;
+      marker.action = visualization_msgs::Marker::ADD;
+      marker.color = colour_of(p.class_name, options.detector);
+      marker.pose.orientation.w = 1.0;
+      if (!part.mesh_resource.empty() && part.has_pose) {
+        marker.type = visualization_msgs::Marker::MESH_RESOURCE;
+        marker.mesh_resource = part.mesh_resource;
+        marker.pose = part.pose;
+        marker.scale.x = marker.scale.y = marker.scale.z = 1.0;
+      } else {
+        // The reference point: a bolt's top centre, the fixture's hole.
+        marker.type = visualization_msgs::Marker::SPHERE;
+        marker.pose.position = part.position;
+        marker.scale.x = marker.scale.y = marker.scale.z =
+            p.class_name == options.detector.fixture_class ? 0.02 : 0.012;
+      }
+      markers.markers.push_back(marker);
+      drawn[p.track_id] = p.class_name;
+    }
+    for (const auto& [id, ns] : shown) {
+      if (drawn.count(id) && drawn[id] == ns) continue;
+      visualization_msgs::Marker gone;
+      gone.header = header;
+      gone.ns = ns;
+      gone.id = id;
+      gone.action = visualization_msgs::Marker::DELETE;
+      markers.markers.push_back(gone);
+    }
+    shown = drawn;
+    parts_pub.publish(out);
+    if (!markers.markers.empty()) markers_pub.publish(markers);  // nothing to add or delete: nothing to say
+    if (options.publish_cloud && cloud_pub.getNumSubscribers() > 0) {
+      const auto& points = parts_pipeline->last_result().cut_points_base;
+      sensor_msgs::PointCloud2 cloud;
+      cloud.header = header;
+      sensor_msgs::PointCloud2Modifier modifier(cloud);
+      modifier.setPointCloud2FieldsByString(1, "xyz");
+      modifier.resize(points.size());
+      sensor_msgs::PointCloud2Iterator<float> x(cloud, "x"), y(cloud, "y"), z(cloud, "z");
+      for (const Eigen::Vector3f& p : points) {
+        *x = p.x(), *y = p.y(), *z = p.z();
+        ++x, ++y, ++z;
+      }
+      cloud_pub.publish(cloud);
+    }
+    diagnostic_msgs::DiagnosticArray diagnostics;
+    diagnostics.header.stamp = ::ros::Time::now();
+    diagnostic_msgs::DiagnosticStatus status;
+    status.name = options.node_name + ": stereo pipeline";
+    status.hardware_id = camera_frame;
+    status.level =
+        newest.dropped() > 0 ? diagnostic_msgs::DiagnosticStatus::WARN : diagnostic_msgs::DiagnosticStatus::OK;
+    status.message = newest.dropped() > 0 ? "dropping pairs it cannot keep up with" : "keeping up";
+    for (const auto& [key, value] : std::initializer_list<std::pair<const char*, std::string>>{
+             {"frame_ms", std::to_string(frame_ms.back())},
+             {"frame_ms_median", std::to_string(median(frame_ms))},
+             {"pairs_received", std::to_string(newest.received())},
+             {"pairs_processed", std::to_string(figures.pairs_processed)},
+             {"pairs_dropped", std::to_string(newest.dropped())},
+             {"pairs_without_pose", std::to_string(figures.pairs_without_pose)},
+             {"parts", std::to_string(parts.parts.size())}}) {
+      diagnostic_msgs::KeyValue kv;
+      kv.key = key;
+      kv.value = value;
+      status.values.push_back(kv);
+    }
+    diagnostics.status.push_back(status);
+    diagnostics_pub.publish(diagnostics);
+  }
+  spinner.stop();
+  figures.pairs_received = newest.received();
+  figures.pairs_dropped = newest.dropped();
+  figures.frame_ms_median = median(frame_ms);
+  return figures;
+}
+
+}  // namespace vfix::ros_bridge
