@@ -7,4 +7,10 @@ target_link_libraries(vfix_live
   PUBLIC vfix::teleop Eigen3::Eigen
   PUBLIC vfix::drivers vfix::cameras
   PRIVATE vfix::pipeline vfix::perception vfix::constraints vfix::core yaml-cpp nlohmann_json::nlohmann_json Threads::Threads)
+if(VFIX_HAVE_ROS)  # perception: {source: ros}
+  target_link_libraries(vfix_live PRIVATE vfix::ros_bridge)
+  target_compile_definitions(vfix_live PRIVATE VFIX_HAVE_ROS=1)
+else()
+  target_compile_definitions(vfix_live PRIVATE VFIX_HAVE_ROS=0)
+endif()
 vfix_warnings(vfix_live)

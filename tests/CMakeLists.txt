@@ -56,8 +56,11 @@ if(VFIX_HAVE_ROS)
   # free loopback port).
   vfix_test(test_ros_nodes
     SOURCES test_ros_nodes.cpp
-    LIBS vfix_test_support vfix::ros1 vfix::msgs
+    LIBS vfix_test_support vfix::ros1 vfix::msgs vfix::perception nlohmann_json::nlohmann_json opencv_imgcodecs
+    PROPERTIES RESOURCE_LOCK gige_loopback
     LABELS e2e)
-  target_compile_definitions(test_ros_nodes PRIVATE VFIX_BINARY="$<TARGET_FILE:vfix>")
-  add_dependencies(test_ros_nodes vfix)
+  target_compile_definitions(test_ros_nodes PRIVATE VFIX_BINARY="$<TARGET_FILE:vfix>"
+                                                    VFIX_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+                                                    VFIX_FAKE_DHD="$<TARGET_FILE:fake_dhd>")
+  add_dependencies(test_ros_nodes vfix fake_dhd)
 endif()

@@ -153,6 +153,14 @@ TEST(BadInput, LiveConfigurationsWithImpossibleValuesAreRefused) {
       {"devices.wrist.port"});
   expect_refused("teleop --config " + variant("{driver: sim-robotiq}", "{driver: robotiq, host: gripper.local}") + out,
                  {"devices.gripper.host", "IPv4"});
+  expect_refused("teleop --config " + variant("duration_s: 5", "duration_s: 5\nperception: {source: webcam}") + out,
+                 {"perception.source", "'webcam' is not one of: cameras, ros"});
+  // Over ROS the parts come from a topic: cameras of the session's own would be a contradiction.
+  expect_refused("teleop --config " + variant("duration_s: 5", "duration_s: 5\nperception: {source: ros}") + out,
+                 {"calibration", "not used with perception.source ros"});
+  expect_refused("teleop --config " +
+                     variant("duration_s: 5", "duration_s: 5\nperception: {source: cameras, topic: /vfix/parts}") + out,
+                 {"perception", "apply to source: ros"});
   const std::string dry = (fs::path(VFIX_DATA_DIR) / "live" / "dry_run.yaml").string();
   expect_refused("teleop --config " + dry + " --duration -1" + out, {"--duration"});
   expect_refused("teleop --config " + dry + " --duration nan" + out, {"--duration", "finite"});

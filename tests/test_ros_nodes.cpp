@@ -1,22 +1,32 @@
 // The camera side as a ROS node, as a user runs it: roscore, `rosbag play` of a rendered bag,
 // `vfix perception-node`, and what arrives on /vfix/parts and /vfix/markers (read here with
 // roscpp and with `rostopic echo`).
+#include <cv_bridge/cv_bridge.h>
 #include <gtest/gtest.h>
 #include <ros/ros.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+#include <tf2_ros/transform_broadcaster.h>
 #include <vfix_msgs/PartSet.h>
 #include <visualization_msgs/MarkerArray.h>
+#include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "cli_runner.hpp"
 #include "ros_processes.hpp"
+#include "vfix/perception/dataset.hpp"
 
 namespace {
 
@@ -52,6 +62,18 @@ std::vector<Row> read_parts(const fs::path& path) {
   return rows;
 }
 
+/// One master for the whole test program (a process is one ROS node: ros::init runs once).
+const vfix::test::TestMaster& master() {
+  static const vfix::test::TestMaster m(fs::temp_directory_path() / "vfix_ros_tests");
+  static const bool initialised = [] {
+    ros::init(std::map<std::string, std::string>{}, "vfix_test_listener", ros::init_options::NoSigintHandler);
+    for (int i = 0; i < 150 && !ros::master::check(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    return true;
+  }();
+  (void)initialised;
+  return m;
+}
+
 TEST(PerceptionNode, ABagPlayedToTheNodeGivesTheFolderDetectionsOnItsTopics) {
   const fs::path dir = fs::temp_directory_path() / "vfix_ros_node";
   fs::remove_all(dir);
@@ -63,10 +85,8 @@ TEST(PerceptionNode, ABagPlayedToTheNodeGivesTheFolderDetectionsOnItsTopics) {
   const std::vector<Row> folder = read_parts(dir / "detect" / "parts.csv");
   ASSERT_FALSE(folder.empty());
 
-  vfix::test::TestMaster master(dir / "ros");
-  ros::init(std::map<std::string, std::string>{}, "vfix_test_listener", ros::init_options::NoSigintHandler);
-  for (int i = 0; i < 150 && !ros::master::check(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  ASSERT_TRUE(ros::master::check()) << "roscore did not answer at " << master.uri() << ":\n" << master.log();
+  const vfix::test::TestMaster& ros_master = master();
+  ASSERT_TRUE(ros::master::check()) << "roscore did not answer at " << ros_master.uri() << ":\n" << ros_master.log();
 
   std::mutex mutex;
   std::vector<vfix_msgs::PartSet> part_sets;
@@ -137,6 +157,177 @@ TEST(PerceptionNode, ABagPlayedToTheNodeGivesTheFolderDetectionsOnItsTopics) {
   EXPECT_NE(echoed.find("frame_id: \"base_link\""), std::string::npos) << echoed;
   EXPECT_NE(echoed.find("ns: \"bolt\""), std::string::npos) << echoed;
   EXPECT_NE(node.output().find("0 dropped"), std::string::npos) << node.output();
+}
+
+sensor_msgs::CameraInfo camera_info(const vfix::perception::CameraInfo& c, const std_msgs::Header& header) {
+  sensor_msgs::CameraInfo m;
+  m.header = header;
+  m.width = static_cast<std::uint32_t>(c.image_size.width);
+  m.height = static_cast<std::uint32_t>(c.image_size.height);
+  m.distortion_model = c.distortion_model;
+  m.D.assign(c.D.begin(), c.D.end());
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 3; ++k) {
+      m.K[static_cast<std::size_t>(3 * r + k)] = c.K(r, k);
+      m.R[static_cast<std::size_t>(3 * r + k)] = c.R(r, k);
+    }
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 4; ++k) m.P[static_cast<std::size_t>(4 * r + k)] = c.P(r, k);
+  return m;
+}
+
+/// A stereo camera on ROS: a recorded sequence published at 10 Hz, stamped now, with the
+/// camera's pose on /tf at the same stamp (as an eye-in-hand driver and the arm's tf would).
+class TestCamera {
+ public:
+  explicit TestCamera(const vfix::perception::Dataset& d) : dataset_(d) {
+    ros::NodeHandle nh;
+    left_ = nh.advertise<sensor_msgs::Image>("/stereo/left/image_raw", 1);
+    right_ = nh.advertise<sensor_msgs::Image>("/stereo/right/image_raw", 1);
+    left_info_ = nh.advertise<sensor_msgs::CameraInfo>("/stereo/left/camera_info", 1);
+    right_info_ = nh.advertise<sensor_msgs::CameraInfo>("/stereo/right/camera_info", 1);
+    for (const auto& f : d.frames)
+      images_.push_back({cv::imread(f.left_path, cv::IMREAD_COLOR), cv::imread(f.right_path, cv::IMREAD_COLOR)});
+    thread_ = std::thread([this] { run(); });
+  }
+  ~TestCamera() {
+    running_ = false;
+    thread_.join();
+  }
+
+ private:
+  void run() {
+    tf2_ros::TransformBroadcaster tf;
+    for (std::size_t k = 0; running_.load(); ++k) {
+      const auto& frame = dataset_.frames[k % dataset_.frames.size()];
+      std_msgs::Header h;
+      h.stamp = ros::Time::now();
+      h.frame_id = "left_camera_optical_frame";
+      geometry_msgs::TransformStamped t;
+      t.header.stamp = h.stamp;
+      t.header.frame_id = "base_link";
+      t.child_frame_id = h.frame_id;
+      const Eigen::Isometry3d& T = *frame.T_base_camera;
+      const Eigen::Quaterniond q(T.linear());
+      t.transform.translation.x = T.translation().x();
+      t.transform.translation.y = T.translation().y();
+      t.transform.translation.z = T.translation().z();
+      t.transform.rotation.w = q.w();
+      t.transform.rotation.x = q.x();
+      t.transform.rotation.y = q.y();
+      t.transform.rotation.z = q.z();
+      tf.sendTransform(t);
+      const auto& [l, r] = images_[k % images_.size()];
+      left_info_.publish(camera_info(dataset_.calibration.left, h));
+      right_info_.publish(camera_info(dataset_.calibration.right, h));
+      left_.publish(cv_bridge::CvImage(h, "bgr8", l).toImageMsg());
+      right_.publish(cv_bridge::CvImage(h, "bgr8", r).toImageMsg());
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  }
+  vfix::perception::Dataset dataset_;
+  std::vector<std::pair<cv::Mat, cv::Mat>> images_;
+  ros::Publisher left_, right_, left_info_, right_info_;
+  std::atomic<bool> running_{true};
+  std::thread thread_;
+};
+
+/// log.csv's time and guidance weight columns.
+std::vector<std::pair<double, double>> guidance_weights(const fs::path& log) {
+  std::ifstream in(log);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  std::stringstream header(line);
+  for (std::string n; std::getline(header, n, ',');) names.push_back(n);
+  const auto column = [&](const std::string& n) {
+    return static_cast<std::size_t>(std::find(names.begin(), names.end(), n) - names.begin());
+  };
+  const std::size_t t_col = column("t"), w_col = column("guidance_weight");
+  EXPECT_LT(w_col, names.size()) << line;
+  std::vector<std::pair<double, double>> rows;
+  while (std::getline(in, line)) {
+    std::stringstream s(line);
+    std::vector<std::string> fields;
+    for (std::string f; std::getline(s, f, ',');) fields.push_back(f);
+    if (fields.size() == names.size()) rows.emplace_back(std::stod(fields[t_col]), std::stod(fields[w_col]));
+  }
+  return rows;
+}
+
+// The control side of a live session (the dry run's simulated arm, master, wrist and gripper)
+// takes its parts from a perception node in another process; the node is stopped and started
+// again while the session runs.
+TEST(LiveSessionOverRos, TheGuidanceFollowsThePartSetsFadesWhenTheNodeStopsAndRampsBack) {
+  const vfix::test::TestMaster& ros_master = master();
+  ASSERT_TRUE(ros::master::check()) << "roscore did not answer at " << ros_master.uri() << ":\n" << ros_master.log();
+  const fs::path dir = fs::temp_directory_path() / "vfix_ros_live";
+  fs::remove_all(dir);
+  // Half the cameras' size: the node keeps up beside the 1 kHz loop and four peers on two cores.
+  const auto render =
+      run_vfix("render-dataset --out " + (dir / "sequence").string() + " --frames 3 --seed 4 --size 646x482");
+  ASSERT_EQ(render.status, 0) << render.out;
+  const vfix::perception::Dataset dataset = vfix::perception::load_dataset((dir / "sequence").string());
+  {
+    std::ofstream yaml(dir / "live.yaml");
+    yaml << "task: " << VFIX_DATA_DIR << "/tasks/pick_and_place.yaml\n"
+         << "duration_s: 16\n"
+         << "perception: {source: ros, topic: /vfix/parts}\n"
+         << "frames:\n  T_tool_camera: {translation_m: [0.06, 0.0, -0.20], rpy_deg: [0, 0, 90]}\n"
+         << "limits: {position_scale: 4.5, workspace_lo_base_m: [0.25, -0.35, 0.02], workspace_hi_base_m: [0.75, "
+            "0.35, 0.45], max_master_force_N: 12, slave_timeout_ms: 10}\n"
+         << "devices:\n  arm: {driver: sim-krc, cycle_ms: 5}\n  master: {driver: force-dimension, library: "
+         << VFIX_FAKE_DHD << "}\n  wrist: {driver: sim-netft}\n  gripper: {driver: sim-robotiq}\n";
+  }
+  TestCamera camera(dataset);
+  auto node = std::make_unique<Process>(std::vector<std::string>{VFIX_BINARY, "perception-node"},
+                                        (dir / "node_a.log").string());
+  Process session({VFIX_BINARY, "teleop", "--config", (dir / "live.yaml").string(), "--out", (dir / "out").string()},
+                  (dir / "session.log").string());
+  std::this_thread::sleep_for(std::chrono::seconds(7));
+  EXPECT_EQ(node->stop(), 0) << node->output();
+  const std::string node_a = node->output();
+  std::this_thread::sleep_for(std::chrono::seconds(3));
+  node = std::make_unique<Process>(std::vector<std::string>{VFIX_BINARY, "perception-node"},
+                                   (dir / "node_b.log").string());
+  ASSERT_EQ(session.wait(60.0), 0) << session.output();
+  EXPECT_EQ(node->stop(), 0) << node->output();
+
+  const auto rows = guidance_weights(dir / "out" / "log.csv");
+  ASSERT_GT(rows.size(), 10000u);
+  // Full guidance, then none for at least a second (the node stopped), then full again.
+  double first_full = -1, gone_from = -1, gone_until = -1, back_full = -1, steepest = 0;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const auto [t, w] = rows[i];
+    if (first_full < 0 && w >= 1.0) first_full = t;
+    if (first_full >= 0 && gone_from < 0 && w == 0.0) gone_from = t;
+    if (gone_from >= 0 && gone_until < 0 && w > 0.0) gone_until = t;
+    if (gone_until >= 0 && back_full < 0 && w >= 1.0) back_full = t;
+    const double dt = std::max(rows[i].first - rows[i - 1].first, 1e-3);
+    steepest = std::max(steepest, std::abs(w - rows[i - 1].second) / dt);
+  }
+  EXPECT_GE(first_full, 0.0) << "the parts arrived and the guidance came in";
+  ASSERT_GT(gone_from, 0.0) << "the guidance faded when the node stopped";
+  EXPECT_GT(gone_until - gone_from, 1.0) << "and stayed off while no node ran";
+  EXPECT_GT(back_full, gone_until) << "and came back with the second node";
+  // Nothing jumps: down over the 0.4 s fade, up over the 0.4 s ramp.
+  EXPECT_LT(steepest, 1.0 / 0.4 + 0.1) << "weight per second";
+
+  std::ifstream summary_file(dir / "out" / "summary.json");
+  const nlohmann::json summary = nlohmann::json::parse(summary_file);
+  const auto& r = summary.at("perception_ros");
+  EXPECT_GT(r.at("received").get<int>(), 20) << summary.dump(2);
+  EXPECT_EQ(r.at("refused").get<int>(), 0);
+  EXPECT_GE(summary.at("faults").at("camera_gaps").get<int>(), 1);
+  // Capture (the camera's stamp) to the control side's receipt, on loopback: the node's frame time
+  // and two hops of serialisation.
+  EXPECT_GT(r.at("age_p50_ms").get<double>(), 1.0);
+  EXPECT_LT(r.at("age_p50_ms").get<double>(), 1000.0);
+  std::printf(
+      "FIGURES PartSet age over loopback: p50 %.1f ms, p99 %.1f ms, max %.1f ms; %d PartSets; loop body p99 %s\n",
+      r.at("age_p50_ms").get<double>(), r.at("age_p99_ms").get<double>(), r.at("age_max_ms").get<double>(),
+      r.at("received").get<int>(), summary.contains("loop") ? summary.at("loop").dump().c_str() : "?");
+  std::printf("node A: %s\n", node_a.substr(node_a.rfind("perception-node:")).c_str());
 }
 
 }  // namespace

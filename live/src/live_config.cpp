@@ -177,11 +177,36 @@ LiveConfig load_live_config(const std::string& file) {
   if (!fs::exists(file)) throw std::runtime_error(file + ": no such file (the live session's configuration)");
   const YAML::Node root = core::parse_yaml_strictly(core::read_text_file(file), file, {});
   const Reader r{file};
-  r.keys(root, "", {"task", "calibration", "duration_s", "frames", "limits", "devices"});
+  r.keys(root, "", {"task", "calibration", "duration_s", "frames", "limits", "devices", "perception"});
   LiveConfig c;
   c.file = file;
+  if (const YAML::Node p = root["perception"]) {
+    r.keys(p, "perception", {"source", "topic", "base_frame", "timeout_ms"});
+    c.perception.source = r.get<std::string>(p, "source", "perception", "cameras");
+    if (c.perception.source != "cameras" && c.perception.source != "ros")
+      r.fail(p["source"], "perception.source", "'" + c.perception.source + "' is not one of: cameras, ros");
+#if !VFIX_HAVE_ROS
+    if (c.perception.source == "ros")
+      r.fail(p["source"], "perception.source",
+             "ros: this vfix was built without ROS (scripts/install-deps.sh installs ROS 1; CMake option VFIX_ROS)");
+#endif
+    c.perception.topic = r.get<std::string>(p, "topic", "perception", c.perception.topic);
+    c.perception.base_frame = r.get<std::string>(p, "base_frame", "perception", c.perception.base_frame);
+    if (c.perception.source == "cameras" && (p["topic"] || p["base_frame"]))
+      r.fail(p, "perception", "topic and base_frame apply to source: ros");
+    // Over ROS the parts come at the node's rate (its frame time, ~0.1-0.2 s at 1292x964 here),
+    // not the cameras': a shorter wait would fade the guidance between two PartSets.
+    c.perception.timeout_s =
+        r.get<double>(p, "timeout_ms", "perception", c.perception.source == "ros" ? 300.0 : 100.0) / 1000.0;
+    if (!(c.perception.timeout_s > 0 && c.perception.timeout_s <= 2.0))
+      r.fail(p["timeout_ms"], "perception.timeout_ms", "must be in (0, 2000]");
+  }
+  const bool own_cameras = c.perception.source == "cameras";
   c.task_path = r.path(root, "task", "", true);
-  c.calibration_dir = r.path(root, "calibration", "", true);
+  c.calibration_dir = r.path(root, "calibration", "", own_cameras);
+  if (!own_cameras && root["calibration"])
+    r.fail(root["calibration"], "calibration",
+           "not used with perception.source ros (the camera side's node has the calibration)");
   c.duration_s = r.get<double>(root, "duration_s", "", 0.0);
   if (!(c.duration_s >= 0)) r.fail(root["duration_s"], "duration_s", "must be >= 0 (0: until Ctrl-C)");
 
@@ -228,7 +253,12 @@ LiveConfig load_live_config(const std::string& file) {
   c.master = r.device(devices, "master", {"force-dimension"});
   c.wrist = r.device(devices, "wrist", {"netft", "sim-netft"});
   c.gripper = r.device(devices, "gripper", {"robotiq", "sim-robotiq"});
-  c.cameras = r.device(devices, "cameras", {"aravis", "sim-gige", "video", "dataset"});
+  if (own_cameras) {
+    c.cameras = r.device(devices, "cameras", {"aravis", "sim-gige", "video", "dataset"});
+  } else if (devices["cameras"]) {
+    r.fail(devices["cameras"], "devices.cameras",
+           "not used with perception.source ros (the parts come from " + c.perception.topic + ")");
+  }
   // The arm's state changes once per FRI cycle: a shorter timeout would call every cycle stale.
   if (c.slave_timeout_s < 2 * c.arm.cycle_s)
     r.fail(root["limits"] ? root["limits"] : root, "limits.slave_timeout_ms",

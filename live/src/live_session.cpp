@@ -1,5 +1,6 @@
 #include "vfix/live/live_session.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -39,6 +40,9 @@
 #include "vfix/teleop/mapping.hpp"
 #include "vfix/teleop/session.hpp"
 #include "vfix/teleop/transparency.hpp"
+#if VFIX_HAVE_ROS
+#include "vfix/ros/part_set_subscriber.hpp"
+#endif
 
 namespace vfix::live {
 
@@ -224,7 +228,7 @@ void open_all(const LiveConfig& c, const perception::StereoCalibration& calib, D
   open_arm(c, d);
   open_wrist(c, d);
   open_gripper(c, d);
-  open_cameras(c, calib, d);
+  if (c.perception.source == "cameras") open_cameras(c, calib, d);
   d.arm_with_wrist = std::make_unique<drivers::ArmWithWristSensor>(*d.arm, *d.wrist, c.R_tool_sensor);
   d.slave = std::make_unique<drivers::ArmWithGripper>(*d.arm_with_wrist, *d.gripper);
   open_master(c, d);
@@ -259,11 +263,13 @@ int probe_devices(const LiveConfig& c, std::ostream& out) {
     }
   };
   perception::StereoCalibration calib;
-  try {
-    calib = perception::load_stereo_calibration(c.calibration_dir);
-  } catch (const std::exception& e) {
-    out << "calibration: FAILED: " << e.what() << "\n";
-    ++failed;
+  if (c.perception.source == "cameras") {
+    try {
+      calib = perception::load_stereo_calibration(c.calibration_dir);
+    } catch (const std::exception& e) {
+      out << "calibration: FAILED: " << e.what() << "\n";
+      ++failed;
+    }
   }
   probe("arm", c.arm, [&] {
     Devices d;
@@ -299,12 +305,16 @@ int probe_devices(const LiveConfig& c, std::ostream& out) {
     return std::string("activated, closure ") + std::to_string(g.closure) +
            (g.object_detected ? ", holding an object" : ", empty");
   });
-  probe("cameras", c.cameras, [&] {
-    Devices d;
-    open_cameras(c, calib, d);
-    return d.cameras->describe() + ", " + std::to_string(calib.left.image_size.width) + "x" +
-           std::to_string(calib.left.image_size.height) + " pairs";
-  });
+  if (c.perception.source == "cameras") {
+    probe("cameras", c.cameras, [&] {
+      Devices d;
+      open_cameras(c, calib, d);
+      return d.cameras->describe() + ", " + std::to_string(calib.left.image_size.width) + "x" +
+             std::to_string(calib.left.image_size.height) + " pairs";
+    });
+  } else {
+    out << "cameras: none of the session's own: parts from " << c.perception.topic << " (ROS)\n";
+  }
   return failed;
 }
 
@@ -339,12 +349,14 @@ nlohmann::ordered_json device_figures(const LiveConfig& c, const Devices& d) {
                   {"errors", g.errors},
                   {"commands", g.commands},
                   {"reconnects", g.reconnects}};
-  const devices::StereoSourceFigures cam = d.cameras->figures();
-  j["cameras"] = {{"driver", c.cameras.driver},
-                  {"pairs", cam.pairs},
-                  {"unpaired", cam.unpaired},
-                  {"failed", cam.failed},
-                  {"max_skew_s", cam.max_skew_s}};
+  if (d.cameras) {
+    const devices::StereoSourceFigures cam = d.cameras->figures();
+    j["cameras"] = {{"driver", c.cameras.driver},
+                    {"pairs", cam.pairs},
+                    {"unpaired", cam.unpaired},
+                    {"failed", cam.failed},
+                    {"max_skew_s", cam.max_skew_s}};
+  }
   return j;
 }
 
@@ -354,6 +366,7 @@ teleop::SessionConfig live_session_config(const LiveConfig& c, const constraints
   session_config.loop.lockstep = false;
   session_config.loop.realtime_priority = true;
   session_config.slave_timeout_s = c.slave_timeout_s;
+  session_config.fixture_timeout_s = c.perception.timeout_s;
   session_config.capture_radius_m = task.capture_radius_m;
   session_config.blend_time_s = task.blend_time_s;
   session_config.goal_attracts_held_end = task.goal_attracts_held_end;
@@ -486,12 +499,16 @@ int run_session(const LiveConfig& c, const LiveOptions& o, nlohmann::ordered_jso
   };
   const constraints::TaskConfig task = constraints::load_task_config(c.task_path);
   const perception::DetectorConfig detector = perception::load_detector_config(c.task_path);
-  const perception::StereoCalibration calib = perception::load_stereo_calibration(c.calibration_dir);
+  const bool own_cameras = c.perception.source == "cameras";
+  const perception::StereoCalibration calib =
+      own_cameras ? perception::load_stereo_calibration(c.calibration_dir) : perception::StereoCalibration{};
 
   Devices d;
   report("opening the devices");
   open_all(c, calib, d);
-  report("all devices answer: arm in command mode, master, wrist, gripper and cameras");
+  report(own_cameras ? "all devices answer: arm in command mode, master, wrist, gripper and cameras"
+                     : "all devices answer: arm in command mode, master, wrist and gripper; parts from " +
+                           c.perception.topic + " (ROS)");
 
   const Eigen::Isometry3d T_base_tool_start = d.slave->read().T_base_tool;
   teleop::MappingConfig mapping_config;
@@ -513,41 +530,76 @@ int run_session(const LiveConfig& c, const LiveOptions& o, nlohmann::ordered_jso
     tool_pose.write(p);
   }
   PerceptionThread perception;
-  perception.thread = std::thread([&] {
-    try {
-      pipeline::FixturePipeline fixture_pipeline(calib, detector, task, fixtures, (out / "fixtures.csv").string());
-      devices::StereoFrame f;
-      double last_pair = now_s();
-      bool in_gap = false;
-      while (perception.running.load()) {
-        if (!d.cameras->next(f, c.camera_timeout_s)) {
-          if (!in_gap) {
-            ++perception.gaps;
-            report(describe("cameras", c.cameras) + ": no stereo pair for " + std::to_string(c.camera_timeout_s) +
-                   " s: the guidance fades out");
-          }
-          in_gap = true;
-          perception.longest_gap_s = std::max(perception.longest_gap_s, now_s() - last_pair);
-          continue;
-        }
-        const double gap = now_s() - last_pair;
-        last_pair = now_s();
-        if (in_gap) {
+#if VFIX_HAVE_ROS
+  // Over ROS: the subscriber's thread turns each PartSet into the loop's FixtureSet, and the
+  // spells without one are counted as the cameras' gaps would be.
+  std::unique_ptr<pipeline::FixturePublisher> ros_publisher;
+  std::unique_ptr<ros_bridge::PartSetSubscriber> ros_parts;
+  std::atomic<double> last_parts_at{now_s()};
+  std::atomic<bool> parts_gap{false};
+  if (!own_cameras) {
+    ros_publisher = std::make_unique<pipeline::FixturePublisher>(task, fixtures, (out / "fixtures.csv").string());
+    ros_parts = std::make_unique<ros_bridge::PartSetSubscriber>(
+        c.perception.topic, c.perception.base_frame, [&](const constraints::PartSet& parts) {
+          const double gap = now_s() - last_parts_at.load();
+          last_parts_at = now_s();
+          if (parts_gap.load()) report("perception over ROS: PartSets again after " + std::to_string(gap) + " s");
+          parts_gap = false;
           perception.longest_gap_s = std::max(perception.longest_gap_s, gap);
-          report(describe("cameras", c.cameras) + ": pairs again after " + std::to_string(gap) + " s");
-          in_gap = false;
+          ros_publisher->publish(parts);
+          perception.frames.fetch_add(1);
+        });
+    // A silent topic: the loop fades the guidance out on its own; the watch names the spell.
+    perception.thread = std::thread([&] {
+      while (perception.running.load()) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        const double silent = now_s() - last_parts_at.load();
+        if (!parts_gap.load() && silent > c.perception.timeout_s + 0.4 && perception.frames.load() > 0) {
+          parts_gap = true;
+          ++perception.gaps;
+          report("perception over ROS: no PartSet on " + c.perception.topic + " for " + std::to_string(silent) +
+                 " s: the guidance fades out");
         }
-        const ToolPose* p = tool_pose.latest();  // written once before this thread starts: never null
-        Eigen::Isometry3d T_base_tool;
-        T_base_tool.matrix() = Eigen::Map<const Eigen::Matrix4d>(p->T);
-        fixture_pipeline.process(f.stamp_s, f.left, f.right, T_base_tool * c.T_tool_camera);
-        perception.frames.fetch_add(1);
       }
-    } catch (const std::exception& e) {
-      perception.error = e.what();
-      perception.failed = true;
-    }
-  });
+    });
+  }
+#endif
+  if (own_cameras)
+    perception.thread = std::thread([&] {
+      try {
+        pipeline::FixturePipeline fixture_pipeline(calib, detector, task, fixtures, (out / "fixtures.csv").string());
+        devices::StereoFrame f;
+        double last_pair = now_s();
+        bool in_gap = false;
+        while (perception.running.load()) {
+          if (!d.cameras->next(f, c.camera_timeout_s)) {
+            if (!in_gap) {
+              ++perception.gaps;
+              report(describe("cameras", c.cameras) + ": no stereo pair for " + std::to_string(c.camera_timeout_s) +
+                     " s: the guidance fades out");
+            }
+            in_gap = true;
+            perception.longest_gap_s = std::max(perception.longest_gap_s, now_s() - last_pair);
+            continue;
+          }
+          const double gap = now_s() - last_pair;
+          last_pair = now_s();
+          if (in_gap) {
+            perception.longest_gap_s = std::max(perception.longest_gap_s, gap);
+            report(describe("cameras", c.cameras) + ": pairs again after " + std::to_string(gap) + " s");
+            in_gap = false;
+          }
+          const ToolPose* p = tool_pose.latest();  // written once before this thread starts: never null
+          Eigen::Isometry3d T_base_tool;
+          T_base_tool.matrix() = Eigen::Map<const Eigen::Matrix4d>(p->T);
+          fixture_pipeline.process(f.stamp_s, f.left, f.right, T_base_tool * c.T_tool_camera);
+          perception.frames.fetch_add(1);
+        }
+      } catch (const std::exception& e) {
+        perception.error = e.what();
+        perception.failed = true;
+      }
+    });
 
   const teleop::SessionConfig session_config = live_session_config(c, task);
   teleop::Session session(*d.master, channel, fixtures, session_config, &channel);
@@ -626,6 +678,23 @@ int run_session(const LiveConfig& c, const LiveOptions& o, nlohmann::ordered_jso
     log_error = e.what();
   }
   perception.join();
+#if VFIX_HAVE_ROS
+  nlohmann::ordered_json ros_figures;
+  if (ros_parts) {
+    const ros_bridge::PartSetSubscriberFigures f = ros_parts->figures();
+    const std::string ros_error = ros_parts->last_error();
+    ros_parts.reset();  // its thread ends here: nothing writes the perception figures any more
+    std::vector<double> ages = f.ages_s;
+    std::sort(ages.begin(), ages.end());
+    const auto ms_at = [&](double q) {
+      return ages.empty() ? 0.0 : 1000 * ages[std::min(ages.size() - 1, static_cast<std::size_t>(q * ages.size()))];
+    };
+    ros_figures = {{"topic", c.perception.topic}, {"received", f.received},
+                   {"refused", f.refused},        {"age_p50_ms", ms_at(0.5)},
+                   {"age_p99_ms", ms_at(0.99)},   {"age_max_ms", ages.empty() ? 0.0 : 1000 * ages.back()}};
+    if (!ros_error.empty()) ros_figures["last_error"] = ros_error;
+  }
+#endif
 
   const teleop::LogFigures figures = logger->figures();
   const double initial = session_config.master_tank.initial_J + slave_config.tank.initial_J;
@@ -634,6 +703,9 @@ int run_session(const LiveConfig& c, const LiveOptions& o, nlohmann::ordered_jso
   j["duration_s"] = figures.duration_s;
   j["t0_monotonic_s"] = session.start_monotonic_s();
   j["perception_frames"] = perception.frames.load();
+#if VFIX_HAVE_ROS
+  if (!ros_figures.is_null()) j["perception_ros"] = ros_figures;
+#endif
   teleop::add_session_figures(j, teleop::SessionRecord{stats, figures, slave_side, channel, initial,
                                                        session_config.master_tank.min_J, logger.get()});
   j["faults"] = {{"arm_silent_spells", arm_silent.spells},

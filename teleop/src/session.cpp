@@ -64,8 +64,12 @@ SessionStats Session::run(const Controller& controller, const World& world) {
     }
     const double age = s.t_s - fixtures_changed_at;
     s.fixtures_age_s = fixtures ? age : 1e9;
-    s.guidance_weight =
+    const double weight =
         fixtures ? std::clamp(1.0 - (age - config_.fixture_timeout_s) / config_.fixture_fade_s, 0.0, 1.0) : 0.0;
+    // Down as fast as the fade says, up no faster than the ramp: fixtures that come back after a
+    // gap (perception restarted, a network link restored) do not step the force.
+    s.guidance_weight =
+        weight < s.guidance_weight ? weight : std::min(weight, s.guidance_weight + dt / config_.fixture_ramp_in_s);
     const Eigen::Vector3d p_tool = s.slave.T_base_tool.translation();
     if (fixtures && s.slave_fresh) {
       phase.update(dt, s.master.gripper_closure >= config_.gripper_closed_above, s.slave.gripper_holds_object, p_tool,

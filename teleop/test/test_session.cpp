@@ -48,16 +48,16 @@ TEST(Session, GuidanceReachesTheOperator) {
   Rig rig;
   rig.publish_bolt_below_tool();
   Session session(rig.master, rig.slave, rig.fixtures, rig.config);
-  double fz_at_100 = 0;
+  double fz_at_500 = 0;  // after the guidance's ramp-in (0.4 s)
   const SessionStats stats = session.run([&](const LoopState& s, double) { return follow(s); },
                                          [&](std::int64_t k, double dt) {
                                            rig.master.step(dt);
                                            rig.slave.step(dt);
                                            if (k % 33 == 0) rig.publish_bolt_below_tool();
-                                           if (k == 100) fz_at_100 = rig.master.applied_force().z();
-                                           return k < 300;
+                                           if (k == 500) fz_at_500 = rig.master.applied_force().z();
+                                           return k < 600;
                                          });
-  EXPECT_LT(fz_at_100, -0.5) << "the bolt below pulls the handle down";
+  EXPECT_LT(fz_at_500, -0.5) << "the bolt below pulls the handle down";
   EXPECT_EQ(stats.nonfinite_commands, 0);
   EXPECT_EQ(stats.slave_stale_cycles, 0);
   EXPECT_GE(stats.tank_min_J, rig.config.master_tank.min_J - 1e-3);
@@ -172,6 +172,31 @@ TEST(Session, GuidanceFadesWhenPerceptionStopsWithoutAJump) {
               });
   EXPECT_EQ(weight_at_half_second, 0.0) << "gone within 0.5 s of the last snapshot";
   EXPECT_LT(largest_step, 0.05) << "no force jump [N per cycle]";
+}
+
+TEST(Session, GuidanceThatComesBackAfterAGapRampsIn) {
+  Rig rig;
+  Session session(rig.master, rig.slave, rig.fixtures, rig.config);
+  double largest_step_after_gap = 0, previous = 0, weight_gone = -1, weight_full_at = -1;
+  session.run([&](const LoopState& s, double) { return follow(s); },
+              [&](std::int64_t k, double dt) {
+                rig.master.step(dt);
+                rig.slave.step(dt);
+                const double t = static_cast<double>(k) * dt;
+                // Perception for 1 s, silent for 0.8 s, then back.
+                if ((t < 1.0 || t >= 1.8) && k % 33 == 0) rig.publish_bolt_below_tool();
+                const LoopState& s = session.last_state();
+                if (t > 1.7 && t < 1.8 && weight_gone < 0) weight_gone = s.guidance_weight;
+                if (t >= 1.8 && weight_full_at < 0 && s.guidance_weight >= 1.0) weight_full_at = t;
+                const double fz = s.F_vf_base_N.z();
+                if (t >= 1.8) largest_step_after_gap = std::max(largest_step_after_gap, std::abs(fz - previous));
+                previous = fz;
+                return k < 3000;
+              });
+  EXPECT_EQ(weight_gone, 0.0);
+  ASSERT_GT(weight_full_at, 0.0) << "guidance came back";
+  EXPECT_NEAR(weight_full_at - 1.8, rig.config.fixture_ramp_in_s, 0.05) << "over the ramp, not in a step";
+  EXPECT_LT(largest_step_after_gap, 0.05) << "no force jump when it comes back [N per cycle]";
 }
 
 // An active controller pushing the operator along its own motion: the master port delivers no

@@ -39,6 +39,14 @@ struct DeviceConfig {
   int width = 0, height = 0;
 };
 
+/// Where the session's parts come from.
+struct PerceptionSourceConfig {
+  std::string source = "cameras";  ///< cameras: a perception thread of the session's own; ros: PartSets from a topic.
+  std::string topic = "/vfix/parts";     ///< ros: a vfix_msgs/PartSet topic (vfix perception-node's).
+  std::string base_frame = "base_link";  ///< ros: the frame the PartSets must be in.
+  double timeout_s = 0.1;                ///< No new parts for this long: the guidance starts to fade (0.3 s over ros).
+};
+
 struct LiveConfig {
   std::string file;  ///< Where it was read from (errors name it).
   std::string task_path, calibration_dir;
@@ -50,13 +58,15 @@ struct LiveConfig {
   double max_master_force_N = 12.0;
   double slave_timeout_s = 0.010;
   double camera_timeout_s = 0.5;  ///< Perception: no pair for this long is an error.
-  DeviceConfig arm, master, wrist, gripper, cameras;
+  PerceptionSourceConfig perception;
+  DeviceConfig arm, master, wrist, gripper, cameras;  ///< cameras: driver empty with perception over ROS.
 };
 
 /// Reads and checks live.yaml. Throws std::runtime_error naming the file and the field: a
 /// missing or unknown key, a driver that does not exist, a workspace box that is empty, a scale
 /// or force limit out of range (the Omega 7 gives 12 N), a slave timeout shorter than two FRI
-/// cycles (the arm's state changes only once per cycle), a hand-eye rotation that is not one.
+/// cycles (the arm's state changes only once per cycle), a hand-eye rotation that is not one,
+/// cameras with perception over ROS (or none without), ROS in a vfix built without it.
 LiveConfig load_live_config(const std::string& path);
 
 /// vfix devices: opens every device, reads it and prints what it found, one block per device.

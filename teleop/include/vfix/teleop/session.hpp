@@ -32,6 +32,7 @@ struct SessionConfig {
   double slave_timeout_s = 0.008;  ///< Master force to zero when the slave's state is older (issue: within 10 ms).
   double fixture_timeout_s = 0.1;  ///< No new FixtureSet for this long: guidance starts to fade...
   double fixture_fade_s = 0.4;     ///< ...and is gone this much later (0.5 s in all).
+  double fixture_ramp_in_s = 0.4;  ///< Guidance that appears, or comes back after a fade, rises over this time.
   double gripper_closed_above = 0.5;
   double capture_radius_m = 0.02;       ///< Task phase (see constraints::TaskPhaseTracker).
   bool goal_attracts_held_end = false;  ///< constraints::TaskConfig::goal_attracts_held_end.
