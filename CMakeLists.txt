@@ -66,9 +66,10 @@ if(NOT VFIX_ROS STREQUAL "OFF")
   find_path(SENSOR_MSGS_INCLUDE_DIR sensor_msgs/Image.h)
   # gencpp generates vfix_msgs' C++ headers from the .msg files, as catkin would.
   find_program(GENCPP_SCRIPT gen_cpp.py PATHS /usr/lib/gencpp NO_DEFAULT_PATH)
+  find_program(GENPY_SCRIPT genmsg_py.py PATHS /usr/lib/genpy NO_DEFAULT_PATH)
   find_path(STD_MSGS_MSG_DIR Header.msg PATHS /usr/share/std_msgs/msg NO_DEFAULT_PATH)
   find_path(GEOMETRY_MSGS_MSG_DIR Pose.msg PATHS /usr/share/geometry_msgs/msg NO_DEFAULT_PATH)
-  if(ROS1_FOUND AND rosbag_storage_FOUND AND CV_BRIDGE_LIBRARY AND SENSOR_MSGS_INCLUDE_DIR AND GENCPP_SCRIPT AND
+  if(ROS1_FOUND AND rosbag_storage_FOUND AND CV_BRIDGE_LIBRARY AND SENSOR_MSGS_INCLUDE_DIR AND GENCPP_SCRIPT AND GENPY_SCRIPT AND
      STD_MSGS_MSG_DIR AND GEOMETRY_MSGS_MSG_DIR AND Python3_Interpreter_FOUND)
     set(VFIX_HAVE_ROS ON)
     add_library(vfix_ros1 INTERFACE)

@@ -15,7 +15,23 @@ foreach(msg Part PartSet)
     COMMENT "gencpp: vfix_msgs/${msg}")
   list(APPEND vfix_msgs_headers ${header})
 endforeach()
-add_custom_target(vfix_msgs_generate DEPENDS ${vfix_msgs_headers})
+# ...and their Python modules (genpy), for rostopic and rospy: PYTHONPATH=build/ros/gen/python.
+set(vfix_msgs_python ${CMAKE_CURRENT_BINARY_DIR}/gen/python)
+set(vfix_msgs_modules ${vfix_msgs_python}/vfix_msgs/__init__.py ${vfix_msgs_python}/vfix_msgs/msg/__init__.py)
+foreach(msg Part PartSet)
+  list(APPEND vfix_msgs_modules ${vfix_msgs_python}/vfix_msgs/msg/_${msg}.py)
+endforeach()
+set(genpy_flags -Ivfix_msgs:${CMAKE_CURRENT_SOURCE_DIR}/msg -Istd_msgs:${STD_MSGS_MSG_DIR}
+                -Igeometry_msgs:${GEOMETRY_MSGS_MSG_DIR} -p vfix_msgs -o ${vfix_msgs_python}/vfix_msgs/msg)
+add_custom_command(OUTPUT ${vfix_msgs_modules}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${vfix_msgs_python}/vfix_msgs/msg
+  COMMAND ${CMAKE_COMMAND} -E touch ${vfix_msgs_python}/vfix_msgs/__init__.py
+  COMMAND ${Python3_EXECUTABLE} ${GENPY_SCRIPT} ${CMAKE_CURRENT_SOURCE_DIR}/msg/Part.msg ${genpy_flags}
+  COMMAND ${Python3_EXECUTABLE} ${GENPY_SCRIPT} ${CMAKE_CURRENT_SOURCE_DIR}/msg/PartSet.msg ${genpy_flags}
+  COMMAND ${Python3_EXECUTABLE} ${GENPY_SCRIPT} --initpy -p vfix_msgs -o ${vfix_msgs_python}/vfix_msgs/msg
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/msg/Part.msg ${CMAKE_CURRENT_SOURCE_DIR}/msg/PartSet.msg
+  COMMENT "genpy: vfix_msgs")
+add_custom_target(vfix_msgs_generate ALL DEPENDS ${vfix_msgs_headers} ${vfix_msgs_modules})
 add_library(vfix_msgs INTERFACE)
 add_library(vfix::msgs ALIAS vfix_msgs)
 target_include_directories(vfix_msgs SYSTEM INTERFACE ${vfix_msgs_include})

@@ -22,7 +22,7 @@ packages=(
   # ROS 1 (Debian's roscpp 1.15): bags, the perception node, the control side over topics (docs/ros.md)
   ros-core-dev librosbag-dev libtf2-dev libtf2-ros-dev libcv-bridge-dev libmessage-filters-dev
   libsensor-msgs-dev libstereo-msgs-dev libvisualization-msgs-dev libgeometry-msgs-dev libtf2-msgs-dev
-  libdiagnostic-msgs-dev pluginlib-dev python3-genmsg python3-gencpp  # pluginlib: rosbag_storage.pc needs it
+  libdiagnostic-msgs-dev pluginlib-dev python3-genmsg python3-gencpp python3-genpy  # pluginlib: rosbag_storage needs it
   ros-core rosbash python3-rosbag python3-rostopic python3-sensor-msgs python3-tf2-msgs
   python3-geometry-msgs python3-visualization-msgs
 )

@@ -61,6 +61,7 @@ if(VFIX_HAVE_ROS)
     LABELS e2e)
   target_compile_definitions(test_ros_nodes PRIVATE VFIX_BINARY="$<TARGET_FILE:vfix>"
                                                     VFIX_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
-                                                    VFIX_FAKE_DHD="$<TARGET_FILE:fake_dhd>")
-  add_dependencies(test_ros_nodes vfix fake_dhd)
+                                                    VFIX_FAKE_DHD="$<TARGET_FILE:fake_dhd>"
+                                                    VFIX_MSGS_PYTHON="${PROJECT_BINARY_DIR}/ros/gen/python")
+  add_dependencies(test_ros_nodes vfix fake_dhd vfix_msgs_generate)
 endif()

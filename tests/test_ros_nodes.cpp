@@ -107,6 +107,9 @@ TEST(PerceptionNode, ABagPlayedToTheNodeGivesTheFolderDetectionsOnItsTopics) {
 
   Process node({VFIX_BINARY, "perception-node", "--duration", "60"}, (dir / "node.log").string());
   Process echo({"rostopic", "echo", "-n", "1", "/vfix/markers"}, (dir / "echo.log").string());
+  // The PartSet decoded by rostopic with the Python module the build generates.
+  setenv("PYTHONPATH", VFIX_MSGS_PYTHON, 1);
+  Process echo_parts({"rostopic", "echo", "-n", "2", "/vfix/parts"}, (dir / "echo_parts.log").string());
   // Slow enough that the node, at a few hundred ms per 1292x964 pair here, takes every pair.
   Process play({"rosbag", "play", "-d", "3", "-r", "0.2", bag.string()}, (dir / "play.log").string());
   EXPECT_EQ(play.wait(60.0), 0) << play.output();
@@ -118,6 +121,7 @@ TEST(PerceptionNode, ABagPlayedToTheNodeGivesTheFolderDetectionsOnItsTopics) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   EXPECT_EQ(echo.wait(10.0), 0) << echo.output();
+  EXPECT_EQ(echo_parts.wait(10.0), 0) << echo_parts.output();
   EXPECT_EQ(node.stop(), 0) << node.output();
   spinner.stop();
 
@@ -157,6 +161,9 @@ TEST(PerceptionNode, ABagPlayedToTheNodeGivesTheFolderDetectionsOnItsTopics) {
   EXPECT_NE(echoed.find("frame_id: \"base_link\""), std::string::npos) << echoed;
   EXPECT_NE(echoed.find("ns: \"bolt\""), std::string::npos) << echoed;
   EXPECT_NE(node.output().find("0 dropped"), std::string::npos) << node.output();
+  const std::string parts_echoed = echo_parts.output();
+  EXPECT_NE(parts_echoed.find("class_name: \"fixture\""), std::string::npos) << parts_echoed;
+  EXPECT_NE(parts_echoed.find("table_plane: ["), std::string::npos) << parts_echoed;
 }
 
 sensor_msgs::CameraInfo camera_info(const vfix::perception::CameraInfo& c, const std_msgs::Header& header) {
