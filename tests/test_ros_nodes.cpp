@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "cli_runner.hpp"
+#include "netns_link.hpp"
 #include "ros_processes.hpp"
 #include "vfix/perception/dataset.hpp"
 
@@ -239,6 +240,19 @@ class TestCamera {
   std::thread thread_;
 };
 
+/// The dry run's simulated arm, master, wrist and gripper, with the parts from /vfix/parts.
+void write_live_config(const fs::path& path, double duration_s) {
+  std::ofstream yaml(path);
+  yaml << "task: " << VFIX_DATA_DIR << "/tasks/pick_and_place.yaml\n"
+       << "duration_s: " << duration_s << "\n"
+       << "perception: {source: ros, topic: /vfix/parts}\n"
+       << "frames:\n  T_tool_camera: {translation_m: [0.06, 0.0, -0.20], rpy_deg: [0, 0, 90]}\n"
+       << "limits: {position_scale: 4.5, workspace_lo_base_m: [0.25, -0.35, 0.02], workspace_hi_base_m: [0.75, "
+          "0.35, 0.45], max_master_force_N: 12, slave_timeout_ms: 10}\n"
+       << "devices:\n  arm: {driver: sim-krc, cycle_ms: 5}\n  master: {driver: force-dimension, library: "
+       << VFIX_FAKE_DHD << "}\n  wrist: {driver: sim-netft}\n  gripper: {driver: sim-robotiq}\n";
+}
+
 /// log.csv's time and guidance weight columns.
 std::vector<std::pair<double, double>> guidance_weights(const fs::path& log) {
   std::ifstream in(log);
@@ -262,6 +276,25 @@ std::vector<std::pair<double, double>> guidance_weights(const fs::path& log) {
   return rows;
 }
 
+/// The guidance weight's course: when it was first full, when it fell to zero, when it rose
+/// again, when it was full again; and its steepest change [1/s].
+struct WeightCourse {
+  double first_full = -1, gone_from = -1, gone_until = -1, back_full = -1, steepest = 0;
+};
+WeightCourse weight_course(const std::vector<std::pair<double, double>>& rows) {
+  WeightCourse c;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const auto [t, w] = rows[i];
+    if (c.first_full < 0 && w >= 1.0) c.first_full = t;
+    if (c.first_full >= 0 && c.gone_from < 0 && w == 0.0) c.gone_from = t;
+    if (c.gone_from >= 0 && c.gone_until < 0 && w > 0.0) c.gone_until = t;
+    if (c.gone_until >= 0 && c.back_full < 0 && w >= 1.0) c.back_full = t;
+    const double dt = std::max(rows[i].first - rows[i - 1].first, 1e-3);
+    c.steepest = std::max(c.steepest, std::abs(w - rows[i - 1].second) / dt);
+  }
+  return c;
+}
+
 // The control side of a live session (the dry run's simulated arm, master, wrist and gripper)
 // takes its parts from a perception node in another process; the node is stopped and started
 // again while the session runs.
@@ -275,17 +308,7 @@ TEST(LiveSessionOverRos, TheGuidanceFollowsThePartSetsFadesWhenTheNodeStopsAndRa
       run_vfix("render-dataset --out " + (dir / "sequence").string() + " --frames 3 --seed 4 --size 646x482");
   ASSERT_EQ(render.status, 0) << render.out;
   const vfix::perception::Dataset dataset = vfix::perception::load_dataset((dir / "sequence").string());
-  {
-    std::ofstream yaml(dir / "live.yaml");
-    yaml << "task: " << VFIX_DATA_DIR << "/tasks/pick_and_place.yaml\n"
-         << "duration_s: 16\n"
-         << "perception: {source: ros, topic: /vfix/parts}\n"
-         << "frames:\n  T_tool_camera: {translation_m: [0.06, 0.0, -0.20], rpy_deg: [0, 0, 90]}\n"
-         << "limits: {position_scale: 4.5, workspace_lo_base_m: [0.25, -0.35, 0.02], workspace_hi_base_m: [0.75, "
-            "0.35, 0.45], max_master_force_N: 12, slave_timeout_ms: 10}\n"
-         << "devices:\n  arm: {driver: sim-krc, cycle_ms: 5}\n  master: {driver: force-dimension, library: "
-         << VFIX_FAKE_DHD << "}\n  wrist: {driver: sim-netft}\n  gripper: {driver: sim-robotiq}\n";
-  }
+  write_live_config(dir / "live.yaml", 16);
   TestCamera camera(dataset);
   auto node = std::make_unique<Process>(std::vector<std::string>{VFIX_BINARY, "perception-node"},
                                         (dir / "node_a.log").string());
@@ -303,22 +326,13 @@ TEST(LiveSessionOverRos, TheGuidanceFollowsThePartSetsFadesWhenTheNodeStopsAndRa
   const auto rows = guidance_weights(dir / "out" / "log.csv");
   ASSERT_GT(rows.size(), 10000u);
   // Full guidance, then none for at least a second (the node stopped), then full again.
-  double first_full = -1, gone_from = -1, gone_until = -1, back_full = -1, steepest = 0;
-  for (std::size_t i = 1; i < rows.size(); ++i) {
-    const auto [t, w] = rows[i];
-    if (first_full < 0 && w >= 1.0) first_full = t;
-    if (first_full >= 0 && gone_from < 0 && w == 0.0) gone_from = t;
-    if (gone_from >= 0 && gone_until < 0 && w > 0.0) gone_until = t;
-    if (gone_until >= 0 && back_full < 0 && w >= 1.0) back_full = t;
-    const double dt = std::max(rows[i].first - rows[i - 1].first, 1e-3);
-    steepest = std::max(steepest, std::abs(w - rows[i - 1].second) / dt);
-  }
-  EXPECT_GE(first_full, 0.0) << "the parts arrived and the guidance came in";
-  ASSERT_GT(gone_from, 0.0) << "the guidance faded when the node stopped";
-  EXPECT_GT(gone_until - gone_from, 1.0) << "and stayed off while no node ran";
-  EXPECT_GT(back_full, gone_until) << "and came back with the second node";
+  const WeightCourse c = weight_course(rows);
+  EXPECT_GE(c.first_full, 0.0) << "the parts arrived and the guidance came in";
+  ASSERT_GT(c.gone_from, 0.0) << "the guidance faded when the node stopped";
+  EXPECT_GT(c.gone_until - c.gone_from, 1.0) << "and stayed off while no node ran";
+  EXPECT_GT(c.back_full, c.gone_until) << "and came back with the second node";
   // Nothing jumps: down over the 0.4 s fade, up over the 0.4 s ramp.
-  EXPECT_LT(steepest, 1.0 / 0.4 + 0.1) << "weight per second";
+  EXPECT_LT(c.steepest, 1.0 / 0.4 + 0.1) << "weight per second";
 
   std::ifstream summary_file(dir / "out" / "summary.json");
   const nlohmann::json summary = nlohmann::json::parse(summary_file);
@@ -337,4 +351,85 @@ TEST(LiveSessionOverRos, TheGuidanceFollowsThePartSetsFadesWhenTheNodeStopsAndRa
   std::printf("node A: %s\n", node_a.substr(node_a.rfind("perception-node:")).c_str());
 }
 
+// Camera side and control side on two machines: two network namespaces joined by a link with
+// 20 ms delay and 5 % loss each way (netns_link.hpp). The master and the control side (the
+// session with its simulated arm, master, wrist and gripper) in one, the camera and the
+// perception node in the other; only PartSets and the master's XML-RPC cross the link. The link
+// is cut for 3 s and restored while the session runs.
+TEST(TwoMachines, PartsCrossADelayedLossyLinkAndTheGuidanceRidesOutACut) {
+  const std::string why = vfix::test::DelayedLink::unavailable();
+  if (!why.empty()) GTEST_SKIP() << "two network namespaces cannot be made here: " << why;
+  const fs::path dir = fs::temp_directory_path() / "vfix_ros_two_machines";
+  fs::remove_all(dir);
+  const auto render =
+      run_vfix("render-dataset --out " + (dir / "sequence").string() + " --frames 3 --seed 4 --size 646x482");
+  ASSERT_EQ(render.status, 0) << render.out;
+  write_live_config(dir / "live.yaml", 20);
+  vfix::test::DelayedLink link(0.020, 0.05, 7);
+  const std::string uri = "ROS_MASTER_URI=http://" + link.address_a() + ":11311";
+  const std::string home = "ROS_HOME=" + (dir / "ros").string();
+  auto in = [&](const std::string& ns, const std::string& ip, std::vector<std::string> command) {
+    std::vector<std::string> argv{"ip", "netns", "exec", ns, "env", uri, "ROS_IP=" + ip, home};
+    argv.insert(argv.end(), command.begin(), command.end());
+    return argv;
+  };
+  const std::string a = link.ns_a(), b = link.ns_b(), ip_a = link.address_a(), ip_b = link.address_b();
+  Process roscore(in(a, ip_a, {"roscore", "-p", "11311"}), (dir / "roscore.log").string());
+  bool up = false;
+  for (int i = 0; i < 30 && !up; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    Process probe(in(b, ip_b, {"rosnode", "list"}), (dir / "probe.log").string());
+    up = probe.wait(10.0) == 0;
+  }
+  ASSERT_TRUE(up) << "no master across the link:\n" << roscore.output();
+  Process camera(in(b, ip_b, {fs::read_symlink("/proc/self/exe").string(), "--camera", (dir / "sequence").string()}),
+                 (dir / "camera.log").string());
+  Process node(in(b, ip_b, {VFIX_BINARY, "perception-node"}), (dir / "node.log").string());
+  Process session(
+      in(a, ip_a, {VFIX_BINARY, "teleop", "--config", (dir / "live.yaml").string(), "--out", (dir / "out").string()}),
+      (dir / "session.log").string());
+  std::this_thread::sleep_for(std::chrono::seconds(9));
+  link.cut(true);
+  std::this_thread::sleep_for(std::chrono::seconds(3));
+  link.cut(false);
+  ASSERT_EQ(session.wait(90.0), 0) << session.output();
+  EXPECT_EQ(node.stop(), 0) << node.output();
+  camera.stop();
+
+  const WeightCourse c = weight_course(guidance_weights(dir / "out" / "log.csv"));
+  EXPECT_GE(c.first_full, 0.0) << "PartSets crossed the link";
+  ASSERT_GT(c.gone_from, 0.0) << "the guidance faded while the link was cut\n" << session.output();
+  EXPECT_GT(c.back_full, c.gone_until) << "and came back when it was restored";
+  EXPECT_LT(c.steepest, 1.0 / 0.4 + 0.1) << "weight per second";
+  std::ifstream summary_file(dir / "out" / "summary.json");
+  const nlohmann::json summary = nlohmann::json::parse(summary_file);
+  const auto& r = summary.at("perception_ros");
+  EXPECT_GT(r.at("received").get<int>(), 20) << summary.dump(2);
+  // At least the link's one-way delay between capture and use; none used older than the limit
+  // (those held up behind the cut arrive in a burst when it is restored, and are left out).
+  EXPECT_GT(r.at("age_p50_ms").get<double>(), 20.0);
+  EXPECT_LE(r.at("age_max_ms").get<double>(), 500.0);
+  std::printf(
+      "FIGURES PartSet age through 20 ms / 5 %% loss: p50 %.1f ms, p99 %.1f ms, max %.1f ms; %d PartSets used, %d "
+      "stale; link carried %llu packets, dropped %llu; loop %s\n",
+      r.at("age_p50_ms").get<double>(), r.at("age_p99_ms").get<double>(), r.at("age_max_ms").get<double>(),
+      r.at("received").get<int>(), r.at("stale").get<int>(), static_cast<unsigned long long>(link.carried()),
+      static_cast<unsigned long long>(link.dropped()), summary.at("loop").dump().c_str());
+  const std::string n = node.output();
+  std::printf("node: %s\n", n.substr(n.rfind("perception-node:")).c_str());
+}
+
 }  // namespace
+
+// `--camera DATASET`: this program as the camera side's stereo camera (the two-machine test starts
+// it inside a namespace); otherwise the tests.
+int main(int argc, char** argv) {
+  if (argc == 3 && std::string(argv[1]) == "--camera") {
+    ros::init(argc, argv, "vfix_test_camera");
+    TestCamera camera(vfix::perception::load_dataset(argv[2]));
+    while (ros::ok()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    return 0;
+  }
+  testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}

@@ -181,7 +181,7 @@ LiveConfig load_live_config(const std::string& file) {
   LiveConfig c;
   c.file = file;
   if (const YAML::Node p = root["perception"]) {
-    r.keys(p, "perception", {"source", "topic", "base_frame", "timeout_ms"});
+    r.keys(p, "perception", {"source", "topic", "base_frame", "timeout_ms", "max_age_ms"});
     c.perception.source = r.get<std::string>(p, "source", "perception", "cameras");
     if (c.perception.source != "cameras" && c.perception.source != "ros")
       r.fail(p["source"], "perception.source", "'" + c.perception.source + "' is not one of: cameras, ros");
@@ -192,8 +192,11 @@ LiveConfig load_live_config(const std::string& file) {
 #endif
     c.perception.topic = r.get<std::string>(p, "topic", "perception", c.perception.topic);
     c.perception.base_frame = r.get<std::string>(p, "base_frame", "perception", c.perception.base_frame);
-    if (c.perception.source == "cameras" && (p["topic"] || p["base_frame"]))
-      r.fail(p, "perception", "topic and base_frame apply to source: ros");
+    if (c.perception.source == "cameras" && (p["topic"] || p["base_frame"] || p["max_age_ms"]))
+      r.fail(p, "perception", "topic, base_frame and max_age_ms apply to source: ros");
+    c.perception.max_age_s = r.get<double>(p, "max_age_ms", "perception", 1000 * c.perception.max_age_s) / 1000.0;
+    if (!(c.perception.max_age_s > 0 && c.perception.max_age_s <= 10.0))
+      r.fail(p["max_age_ms"], "perception.max_age_ms", "must be in (0, 10000]");
     // Over ROS the parts come at the node's rate (its frame time, ~0.1-0.2 s at 1292x964 here),
     // not the cameras': a shorter wait would fade the guidance between two PartSets.
     c.perception.timeout_s =

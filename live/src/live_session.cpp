@@ -540,7 +540,7 @@ int run_session(const LiveConfig& c, const LiveOptions& o, nlohmann::ordered_jso
   if (!own_cameras) {
     ros_publisher = std::make_unique<pipeline::FixturePublisher>(task, fixtures, (out / "fixtures.csv").string());
     ros_parts = std::make_unique<ros_bridge::PartSetSubscriber>(
-        c.perception.topic, c.perception.base_frame, [&](const constraints::PartSet& parts) {
+        c.perception.topic, c.perception.base_frame, c.perception.max_age_s, [&](const constraints::PartSet& parts) {
           const double gap = now_s() - last_parts_at.load();
           last_parts_at = now_s();
           if (parts_gap.load()) report("perception over ROS: PartSets again after " + std::to_string(gap) + " s");
@@ -689,9 +689,13 @@ int run_session(const LiveConfig& c, const LiveOptions& o, nlohmann::ordered_jso
     const auto ms_at = [&](double q) {
       return ages.empty() ? 0.0 : 1000 * ages[std::min(ages.size() - 1, static_cast<std::size_t>(q * ages.size()))];
     };
-    ros_figures = {{"topic", c.perception.topic}, {"received", f.received},
-                   {"refused", f.refused},        {"age_p50_ms", ms_at(0.5)},
-                   {"age_p99_ms", ms_at(0.99)},   {"age_max_ms", ages.empty() ? 0.0 : 1000 * ages.back()}};
+    ros_figures = {{"topic", c.perception.topic},
+                   {"received", f.received},
+                   {"refused", f.refused},
+                   {"stale", f.stale},
+                   {"age_p50_ms", ms_at(0.5)},
+                   {"age_p99_ms", ms_at(0.99)},
+                   {"age_max_ms", ages.empty() ? 0.0 : 1000 * ages.back()}};
     if (!ros_error.empty()) ros_figures["last_error"] = ros_error;
   }
 #endif

@@ -33,6 +33,7 @@ void init_ros_node(const std::string& name, double wait_s) {
 
 struct PartSetSubscriber::Impl {
   std::string base_frame;
+  double max_age_s = 0.5;
   std::function<void(const constraints::PartSet&)> on_parts;
   ::ros::CallbackQueue queue;
   std::unique_ptr<::ros::NodeHandle> nh;
@@ -56,7 +57,16 @@ struct PartSetSubscriber::Impl {
   }
 
   void on_message(const vfix_msgs::PartSet::ConstPtr& m) {
-    const double age_s = ::ros::WallTime::now().toSec() - m->header.stamp.toSec();
+    // The ROS clock: the system clock, or a bag's /clock under use_sim_time.
+    const double age_s = ::ros::Time::now().toSec() - m->header.stamp.toSec();
+    if (age_s > max_age_s) {
+      std::lock_guard<std::mutex> lock(mutex);
+      ++figures.stale;
+      error = "a PartSet " + std::to_string(static_cast<int>(1000 * age_s)) + " ms old (more than " +
+              std::to_string(static_cast<int>(1000 * max_age_s)) +
+              " ms; on two machines: are their clocks synchronised?)";
+      return;
+    }
     std::string frame = m->header.frame_id;
     if (!frame.empty() && frame.front() == '/') frame.erase(0, 1);
     constraints::PartSet parts;
@@ -101,12 +111,13 @@ struct PartSetSubscriber::Impl {
   }
 };
 
-PartSetSubscriber::PartSetSubscriber(const std::string& topic, const std::string& base_frame,
+PartSetSubscriber::PartSetSubscriber(const std::string& topic, const std::string& base_frame, double max_age_s,
                                      std::function<void(const constraints::PartSet&)> on_parts, double master_wait_s)
     : impl_(std::make_unique<Impl>()) {
   init_ros_node("vfix_teleop", master_wait_s);
   Impl& s = *impl_;
   s.base_frame = base_frame;
+  s.max_age_s = max_age_s;
   s.on_parts = std::move(on_parts);
   s.nh = std::make_unique<::ros::NodeHandle>();
   s.nh->setCallbackQueue(&s.queue);

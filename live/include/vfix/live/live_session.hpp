@@ -45,6 +45,7 @@ struct PerceptionSourceConfig {
   std::string topic = "/vfix/parts";     ///< ros: a vfix_msgs/PartSet topic (vfix perception-node's).
   std::string base_frame = "base_link";  ///< ros: the frame the PartSets must be in.
   double timeout_s = 0.1;                ///< No new parts for this long: the guidance starts to fade (0.3 s over ros).
+  double max_age_s = 0.5;  ///< ros: a PartSet older than this on arrival (capture to receipt) is not used.
 };
 
 struct LiveConfig {

@@ -16,15 +16,17 @@ namespace vfix::ros_bridge {
 struct PartSetSubscriberFigures {
   std::uint64_t received = 0;
   std::uint64_t refused = 0;   ///< In another frame than the expected base frame, or not finite.
-  std::vector<double> ages_s;  ///< Each PartSet's age on arrival: receipt (system clock) - capture stamp [s].
+  std::uint64_t stale = 0;     ///< Older than max_age_s on arrival (held up on the way, e.g. behind a cut link).
+  std::vector<double> ages_s;  ///< The age of each PartSet used: receipt (ROS clock) - capture stamp [s].
 };
 
 class PartSetSubscriber {
  public:
-  /// on_parts runs on the subscriber's thread, one PartSet at a time. A part with a mesh_resource
+  /// on_parts runs on the subscriber's thread, one PartSet at a time; a PartSet older than
+  /// max_age_s on arrival is not handed on (counted as stale). A part with a mesh_resource
   /// (file://PATH) gets that mesh, loaded once per resource. Needs a ROS master (ROS_MASTER_URI):
   /// throws std::runtime_error when none answers within `master_wait_s`.
-  PartSetSubscriber(const std::string& topic, const std::string& base_frame,
+  PartSetSubscriber(const std::string& topic, const std::string& base_frame, double max_age_s,
                     std::function<void(const constraints::PartSet&)> on_parts, double master_wait_s = 10.0);
   ~PartSetSubscriber();
   PartSetSubscriber(const PartSetSubscriber&) = delete;
