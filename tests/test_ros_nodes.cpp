@@ -7,7 +7,9 @@
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
 #include <tf2_ros/transform_broadcaster.h>
+#include <tf2_ros/transform_listener.h>
 #include <vfix_msgs/PartSet.h>
+#include <vfix_msgs/SessionState.h>
 #include <visualization_msgs/MarkerArray.h>
 #include <nlohmann/json.hpp>
 
@@ -310,6 +312,19 @@ TEST(LiveSessionOverRos, TheGuidanceFollowsThePartSetsFadesWhenTheNodeStopsAndRa
   const vfix::perception::Dataset dataset = vfix::perception::load_dataset((dir / "sequence").string());
   write_live_config(dir / "live.yaml", 16);
   TestCamera camera(dataset);
+  // What the control side publishes for RViz: its state at 50 Hz and the tool's pose on tf.
+  std::mutex mutex;
+  std::vector<vfix_msgs::SessionState> states;
+  ros::NodeHandle nh;
+  const ros::Subscriber states_sub = nh.subscribe<vfix_msgs::SessionState>(
+      "/vfix/session", 100, boost::function<void(const vfix_msgs::SessionState::ConstPtr&)>([&](const auto& msg) {
+        std::lock_guard<std::mutex> lock(mutex);
+        states.push_back(*msg);
+      }));
+  tf2_ros::Buffer tf;
+  tf2_ros::TransformListener tf_listener(tf);
+  ros::AsyncSpinner spinner(1);
+  spinner.start();
   auto node = std::make_unique<Process>(std::vector<std::string>{VFIX_BINARY, "perception-node"},
                                         (dir / "node_a.log").string());
   Process session({VFIX_BINARY, "teleop", "--config", (dir / "live.yaml").string(), "--out", (dir / "out").string()},
@@ -323,6 +338,23 @@ TEST(LiveSessionOverRos, TheGuidanceFollowsThePartSetsFadesWhenTheNodeStopsAndRa
   ASSERT_EQ(session.wait(60.0), 0) << session.output();
   EXPECT_EQ(node->stop(), 0) << node->output();
 
+  std::string tf_error;
+  EXPECT_TRUE(tf.canTransform("base_link", "vfix_tool", ros::Time(0), &tf_error)) << tf_error;
+  spinner.stop();
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    EXPECT_GT(states.size(), 500u) << "50 Hz over a 16 s session";
+    bool full = false;
+    for (const auto& st : states) {
+      EXPECT_EQ(st.phase, "free");
+      EXPECT_GE(st.guidance_weight, 0.0);
+      EXPECT_LE(st.guidance_weight, 1.0);
+      full |= st.guidance_weight == 1.0;
+      EXPECT_GT(st.master_tank_J, 0.0);
+      EXPECT_TRUE(std::isfinite(st.guidance_force.x) && std::isfinite(st.tool_position.z));
+    }
+    EXPECT_TRUE(full);
+  }
   const auto rows = guidance_weights(dir / "out" / "log.csv");
   ASSERT_GT(rows.size(), 10000u);
   // Full guidance, then none for at least a second (the node stopped), then full again.
@@ -340,6 +372,7 @@ TEST(LiveSessionOverRos, TheGuidanceFollowsThePartSetsFadesWhenTheNodeStopsAndRa
   EXPECT_GT(r.at("received").get<int>(), 20) << summary.dump(2);
   EXPECT_EQ(r.at("refused").get<int>(), 0);
   EXPECT_GE(summary.at("faults").at("camera_gaps").get<int>(), 1);
+  EXPECT_EQ(summary.at("log").at("rows_dropped").get<int>(), 0) << "publishing costs no log row";
   // Capture (the camera's stamp) to the control side's receipt, on loopback: the node's frame time
   // and two hops of serialisation.
   EXPECT_GT(r.at("age_p50_ms").get<double>(), 1.0);

@@ -42,6 +42,7 @@
 #include "vfix/teleop/transparency.hpp"
 #if VFIX_HAVE_ROS
 #include "vfix/ros/part_set_subscriber.hpp"
+#include "vfix/ros/session_publisher.hpp"
 #endif
 
 namespace vfix::live {
@@ -248,6 +249,14 @@ std::string vec(const Vector3d& v) {
 
 struct ToolPose {
   double T[16];
+};
+
+// What the ROS publisher samples of the loop: the log's record, the tool pose and the guidance
+// force in the base frame, through a mailbox of its own (the log ring keeps every row).
+struct LoopSample {
+  teleop::LogRecord record;
+  double T_base_tool[16];
+  double F_vf_base_N[3];
 };
 
 }  // namespace
@@ -563,6 +572,27 @@ int run_session(const LiveConfig& c, const LiveOptions& o, nlohmann::ordered_jso
       }
     });
   }
+  // The session's state for RViz and rosbag record, sampled at 50 Hz from the loop's mailbox.
+  core::LatestValue<LoopSample> loop_sample;
+  std::unique_ptr<ros_bridge::SessionPublisher> ros_state;
+  if (!own_cameras) {
+    ros_state = std::make_unique<ros_bridge::SessionPublisher>(
+        c.perception.base_frame, "vfix_tool", 50.0, [&](ros_bridge::SessionSample* x) {
+          const LoopSample* p = loop_sample.take();
+          if (!p) return false;
+          x->T_base_tool.matrix() = Eigen::Map<const Eigen::Matrix4d>(p->T_base_tool);
+          x->F_guidance_base_N = Eigen::Map<const Eigen::Vector3d>(p->F_vf_base_N);
+          const int held = p->record.held_part;
+          x->phase = held == teleop::LogRecord::kFree ? "free"
+                     : held < 0                       ? "holding:unseen"
+                                                      : "holding:" + std::to_string(held);
+          x->guidance_weight = p->record.guidance_weight;
+          x->parts_age_s = p->record.fixtures_age_s;
+          x->master_tank_J = p->record.master_tank_J;
+          x->slave_tank_J = p->record.slave_tank_J;
+          return true;
+        });
+  }
 #endif
   if (own_cameras)
     perception.thread = std::thread([&] {
@@ -632,6 +662,15 @@ int run_session(const LiveConfig& c, const LiveOptions& o, nlohmann::ordered_jso
                       ToolPose p{};
                       Eigen::Map<Eigen::Matrix4d>(p.T) = s.slave.T_base_tool.matrix();
                       if (s.slave.valid) tool_pose.write(p);
+#if VFIX_HAVE_ROS
+                      if (ros_state) {
+                        LoopSample x{};
+                        x.record = r;
+                        std::copy(p.T, p.T + 16, x.T_base_tool);
+                        Eigen::Map<Vector3d>(x.F_vf_base_N) = s.F_vf_base_N;
+                        loop_sample.write(x);  // wait-free; the publisher takes the newest
+                      }
+#endif
                       d.gripper->command(s.master.gripper_closure);  // a mailbox write: the gripper's thread sends it
                       const bool arm_answers = s.slave.valid && s.slave_age_s <= session_config.slave_timeout_s + 1e-9;
                       arm_silent.update(!arm_answers, s.t_s);
@@ -680,10 +719,13 @@ int run_session(const LiveConfig& c, const LiveOptions& o, nlohmann::ordered_jso
   perception.join();
 #if VFIX_HAVE_ROS
   nlohmann::ordered_json ros_figures;
+  std::uint64_t ros_figures_published = 0;
   if (ros_parts) {
     const ros_bridge::PartSetSubscriberFigures f = ros_parts->figures();
     const std::string ros_error = ros_parts->last_error();
     ros_parts.reset();  // its thread ends here: nothing writes the perception figures any more
+    ros_figures_published = ros_state ? ros_state->published() : 0;
+    ros_state.reset();
     std::vector<double> ages = f.ages_s;
     std::sort(ages.begin(), ages.end());
     const auto ms_at = [&](double q) {
@@ -695,7 +737,8 @@ int run_session(const LiveConfig& c, const LiveOptions& o, nlohmann::ordered_jso
                    {"stale", f.stale},
                    {"age_p50_ms", ms_at(0.5)},
                    {"age_p99_ms", ms_at(0.99)},
-                   {"age_max_ms", ages.empty() ? 0.0 : 1000 * ages.back()}};
+                   {"age_max_ms", ages.empty() ? 0.0 : 1000 * ages.back()},
+                   {"session_states_published", ros_figures_published}};
     if (!ros_error.empty()) ros_figures["last_error"] = ros_error;
   }
 #endif
