@@ -84,6 +84,7 @@ if(NOT VFIX_ROS STREQUAL "OFF")
     message(STATUS "ROS 1 not found: vfix is built without its ROS parts (scripts/install-deps.sh installs them)")
   endif()
 endif()
+set(VFIX_BUILT_WITH_ROS ${VFIX_HAVE_ROS} CACHE INTERNAL "Whether the ROS parts are built (scripts/test.sh reads it)")
 
 set(VFIX_OPENCV_DATA "/usr/share/doc/opencv-doc/examples/data" CACHE PATH
     "opencv-doc's example data (Aloe stereo pair, chessboard pairs) used by the accuracy tests")

@@ -32,6 +32,8 @@ TSAN_OPTIONS="halt_on_error=1" "$root/build-tsan/drivers/test_devices" --gtest_b
 cmake -S "$root" -B "$root/build-asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g -DEIGEN_MALLOC_ALREADY_ALIGNED=1" \
   -DVFIX_SANITIZE=address,undefined -DVFIX_WERROR=OFF >/dev/null
+# The ROS parts' unit tests (bags read and written) where they are built.
+grep -q '^VFIX_BUILT_WITH_ROS:INTERNAL=ON' "$root/build-asan/CMakeCache.txt" && unit_targets+=(test_ros)
 cmake --build "$root/build-asan" -j2 --target "${unit_targets[@]}"
 echo "== AddressSanitizer + UndefinedBehaviorSanitizer: unit tests"
 # OpenCV's VideoCapture loads its backends at run time and unloads them at exit, and what they
