@@ -1,6 +1,7 @@
 // vfix on ROS 1 bags as a user runs it: a rendered sequence written as a bag beside its folder,
 // detected from both.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -48,7 +49,8 @@ std::vector<Row> read_parts(const fs::path& path) {
 /// One rendered sequence with its bag, shared by the tests (rendering is the slow part).
 const fs::path& rendered() {
   static const fs::path dir = [] {
-    const fs::path d = fs::temp_directory_path() / "vfix_cli_bag";
+    // One folder per test process: CTest runs these tests as processes of their own, side by side.
+    const fs::path d = fs::temp_directory_path() / ("vfix_cli_bag_" + std::to_string(getpid()));
     fs::remove_all(d);
     const auto r =
         run_vfix("render-dataset --out " + d.string() + " --frames 2 --seed 4 --bag " + (d / "sequence.bag").string());
@@ -59,8 +61,8 @@ const fs::path& rendered() {
 }
 
 TEST(CliBag, DetectOnTheRenderedBagFindsWhatItFindsInTheFolder) {
-  const fs::path out_folder = fs::temp_directory_path() / "vfix_cli_bag_folder",
-                 out_bag = fs::temp_directory_path() / "vfix_cli_bag_bag";
+  const fs::path out_folder = fs::temp_directory_path() / ("vfix_cli_bag_folder_" + std::to_string(getpid())),
+                 out_bag = fs::temp_directory_path() / ("vfix_cli_bag_bag_" + std::to_string(getpid()));
   const auto a = run_vfix("detect " + rendered().string() + " --no-images --out " + out_folder.string());
   ASSERT_EQ(a.status, 0) << a.out;
   const auto b =
@@ -93,7 +95,7 @@ TEST(CliBag, DetectOnTheRenderedBagFindsWhatItFindsInTheFolder) {
 TEST(CliBag, AMissingTopicIsNamedWithTheOptionThatNamesAnother) {
   const auto r =
       run_vfix("detect " + (rendered() / "sequence.bag").string() + " --left-image /camera/left/image --out " +
-               (fs::temp_directory_path() / "vfix_cli_bag_x").string());
+               (fs::temp_directory_path() / ("vfix_cli_bag_x_" + std::to_string(getpid()))).string());
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.out.find("no topic /camera/left/image"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("/stereo/left/image_raw [sensor_msgs/Image]"), std::string::npos) << r.out;
@@ -102,14 +104,14 @@ TEST(CliBag, AMissingTopicIsNamedWithTheOptionThatNamesAnother) {
 
 TEST(CliBag, AnUnknownBaseFrameListsTheFramesTfHas) {
   const auto r = run_vfix("detect " + (rendered() / "sequence.bag").string() + " --base-frame world --out " +
-                          (fs::temp_directory_path() / "vfix_cli_bag_x").string());
+                          (fs::temp_directory_path() / ("vfix_cli_bag_x_" + std::to_string(getpid()))).string());
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.out.find("'world' (--base-frame)"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("tool0"), std::string::npos) << r.out;
 }
 
 TEST(CliBag, BagOptionsOnAFolderAndEvaluateOnABagAreRefused) {
-  const std::string x = (fs::temp_directory_path() / "vfix_cli_bag_x").string();
+  const std::string x = (fs::temp_directory_path() / ("vfix_cli_bag_x_" + std::to_string(getpid()))).string();
   const auto folder = run_vfix("detect " + rendered().string() + " --left-image /x --out " + x);
   EXPECT_NE(folder.status, 0);
   EXPECT_NE(folder.out.find("--left-image applies to a bag"), std::string::npos) << folder.out;

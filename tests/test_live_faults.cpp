@@ -11,6 +11,7 @@
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
+#include <algorithm>
 
 #include <chrono>
 #include <cmath>
@@ -415,20 +416,29 @@ TEST(LiveFaults, OneCameraStoppedFadesTheGuidanceWithinHalfASecondAndItComesBack
   EXPECT_EQ(o.summary["stop"], "duration reached");
   const double t_stop = log_time(o, stopped_at);
   double gone_after = 1e9, gone_age = 0, last_set_after = 0, back_after = 1e9, largest_step = 0;
+  std::string steepest_at;
   for (std::size_t k = 1; k < o.rows.size(); ++k) {
     const Row& r = o.rows[k];
-    // The fade follows the age of the last FixtureSet: full up to 0.1 s, nothing from 0.5 s.
-    if (r.fixtures_age_s <= 0.1) {
-      ASSERT_EQ(r.guidance_weight, 1.0) << "at t = " << r.t;
-    }
+    // The fade follows the age of the last FixtureSet: never above full-to-0.1 s-then-down-to-0-at-
+    // 0.5 s, nothing from 0.5 s; and the weight rises no faster than its 0.4 s ramp.
+    const double fade = std::clamp(1.0 - (r.fixtures_age_s - 0.1) / 0.4, 0.0, 1.0);
+    ASSERT_LE(r.guidance_weight, fade + 1e-9) << "at t = " << r.t;
     if (r.fixtures_age_s > 0.5 + 1e-6) {
       ASSERT_EQ(r.guidance_weight, 0.0) << "at t = " << r.t;
     }
-    if (r.t >= t_stop && r.t < t_stop + 2.0) {
-      // The fade's rate: at most 1 per 0.4 s, over however long the step between two rows was
-      // (a new FixtureSet brings the weight back to 1 at once: that step is not a fade).
+    {
+      // Nothing jumps, either way: at most 1 per 0.4 s over however long the step between two rows was.
       const double dt = r.t - o.rows[k - 1].t;
-      largest_step = std::max(largest_step, (o.rows[k - 1].guidance_weight - r.guidance_weight) / dt);
+      const double step = std::abs(o.rows[k - 1].guidance_weight - r.guidance_weight) / dt;
+      if (step > largest_step) {
+        largest_step = step;
+        steepest_at = "from t = " + std::to_string(o.rows[k - 1].t) + " (weight " +
+                      std::to_string(o.rows[k - 1].guidance_weight) + ", age " +
+                      std::to_string(o.rows[k - 1].fixtures_age_s) + ") to t = " + std::to_string(r.t) + " (weight " +
+                      std::to_string(r.guidance_weight) + ", age " + std::to_string(r.fixtures_age_s) + ")";
+      }
+    }
+    if (r.t >= t_stop && r.t < t_stop + 2.0) {
       if (r.fixtures_age_s < 0.0015) last_set_after = r.t - t_stop;  // a frame still in flight at the stop
     }
     if (r.t >= t_stop && r.guidance_weight == 0 && gone_after > 1e8) {
@@ -441,8 +451,9 @@ TEST(LiveFaults, OneCameraStoppedFadesTheGuidanceWithinHalfASecondAndItComesBack
   // A pair taken before the stop is still being processed (0.2-0.55 s a frame beside four peers
   // and the rest of the test suite).
   EXPECT_LT(gone_after, 1.5);
-  EXPECT_LE(largest_step, 1.0 / 0.4 + 1e-3) << "nothing jumps: the weight falls at most 1 per 0.4 s";
-  EXPECT_LT(back_after, 1.0) << "guidance again once pairs come";
+  EXPECT_LE(largest_step, 1.0 / 0.4 + 1e-3)
+      << "nothing jumps: the weight moves at most 1 per 0.4 s; steepest " << steepest_at;
+  EXPECT_LT(back_after, 1.5) << "full guidance again once pairs come (a frame's time, then the 0.4 s ramp)";
   EXPECT_GE(o.summary["faults"]["camera_gaps"].get<int>(), 1);
   EXPECT_GT(o.summary["devices"]["cameras"]["unpaired"].get<long>(), 0) << "frames of one camera only";
   EXPECT_GT(o.summary["perception_frames"].get<long>(), 10);

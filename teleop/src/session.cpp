@@ -35,7 +35,7 @@ SessionStats Session::run(const Controller& controller, const World& world) {
   stats.tank_min_J = tank_level_J_ = tank.level_J();
   double last_slave_stamp = -1, slave_changed_at = -1e9;
   std::uint64_t last_version = 0;
-  double fixtures_changed_at = -1e9;
+  double fixtures_changed_at = -1e9, previous_t_s = 0;
   stats.loop = loop_.run([&](std::int64_t cycle, double dt) {
     if (world && !world(cycle, dt)) return false;
     LoopState& s = state_;
@@ -68,8 +68,12 @@ SessionStats Session::run(const Controller& controller, const World& world) {
         fixtures ? std::clamp(1.0 - (age - config_.fixture_timeout_s) / config_.fixture_fade_s, 0.0, 1.0) : 0.0;
     // Down as fast as the fade says, up no faster than the ramp: fixtures that come back after a
     // gap (perception restarted, a network link restored) do not step the force.
-    s.guidance_weight =
-        weight < s.guidance_weight ? weight : std::min(weight, s.guidance_weight + dt / config_.fixture_ramp_in_s);
+    // Measured time, as the fade's: cycles that catch up after an overrun come close together.
+    const double elapsed_s = cycle == 0 ? dt : std::max(0.0, s.t_s - previous_t_s);
+    previous_t_s = s.t_s;
+    s.guidance_weight = weight < s.guidance_weight
+                            ? weight
+                            : std::min(weight, s.guidance_weight + elapsed_s / config_.fixture_ramp_in_s);
     const Eigen::Vector3d p_tool = s.slave.T_base_tool.translation();
     if (fixtures && s.slave_fresh) {
       phase.update(dt, s.master.gripper_closure >= config_.gripper_closed_above, s.slave.gripper_holds_object, p_tool,
