@@ -39,3 +39,8 @@ vfix_fuzz_target(fuzz_opencv_calibration vfix_fuzz_perception_parsers)
 vfix_fuzz_target(fuzz_parts_csv vfix::constraints)
 vfix_fuzz_target(fuzz_dataset vfix_fuzz_perception_parsers)
 vfix_fuzz_target(fuzz_mesh vfix::constraints_types)
+# The bag check alone (pure C++: the fuzz tree needs no ROS).
+add_library(vfix_fuzz_bag_check STATIC ../ros/src/bag_check.cpp)
+target_include_directories(vfix_fuzz_bag_check PUBLIC ../ros/include)
+target_link_libraries(vfix_fuzz_bag_check PUBLIC vfix_fuzz_perception_parsers)
+vfix_fuzz_target(fuzz_bag vfix_fuzz_bag_check)

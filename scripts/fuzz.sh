@@ -13,7 +13,8 @@ shift || true
 "$root/scripts/install-deps.sh"
 targets=("$@")
 [ ${#targets[@]} -gt 0 ] || targets=(fuzz_fri_packets fuzz_rdt fuzz_robotiq_status fuzz_task_yaml fuzz_live_yaml
-                                    fuzz_camera_info fuzz_opencv_calibration fuzz_parts_csv fuzz_dataset fuzz_mesh)
+                                    fuzz_camera_info fuzz_opencv_calibration fuzz_parts_csv fuzz_dataset fuzz_mesh
+                                    fuzz_bag)
 build="$root/build-fuzz"
 mkdir -p "$build"
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Debug -DVFIX_FUZZ=ON -DVFIX_WERROR=OFF \

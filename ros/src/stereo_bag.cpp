@@ -106,6 +106,7 @@ StereoBagReader::StereoBagReader(const std::string& bag_path, const StereoBagOpt
   s.path = bag_path;
   s.options = options;
   if (!(options.max_tf_gap_s > 0)) throw std::invalid_argument(bag_path + ": the largest tf gap must be positive");
+  check_bag_file(bag_path);
   try {
     s.bag.open(bag_path, rosbag::bagmode::Read);
   } catch (const rosbag::BagException& e) {

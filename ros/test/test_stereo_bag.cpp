@@ -8,7 +8,9 @@
 #include <tf2_msgs/TFMessage.h>
 
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <opencv2/imgcodecs.hpp>
 #include <string>
@@ -154,7 +156,62 @@ TEST(StereoBag, NotABagIsNamed) {
     std::fclose(f);
   }
   const std::string e = error_of([&] { StereoBagReader reader(path, StereoBagOptions{}); });
-  EXPECT_NE(e.find(path + ": not a readable ROS 1 bag"), std::string::npos) << e;
+  EXPECT_NE(e.find(path + ": at byte 0: not a ROS 1 bag of format 2.0"), std::string::npos) << e;
+}
+
+std::string read_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+void write_bytes(const std::string& path, const std::string& bytes) {
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+}
+
+// librosbag trusts a file's lengths, sizes and offsets: vfix checks them first, and a bag that
+// breaks one is refused with the byte offset before librosbag reads it.
+TEST(StereoBag, ABrokenStructureIsRefusedBeforeLibrosbagReadsIt) {
+  const std::string good = temp_bag("structure");
+  {
+    TinyBag b(good);
+    b.infos(1.0);
+    b.pair(1.0);
+    b.pair(1.1);
+  }
+  EXPECT_NO_THROW(check_bag_file(good));
+  const std::string bytes = read_bytes(good), bad = temp_bag("structure_bad");
+  // Cut anywhere after the magic: some length then runs past the end.
+  for (const std::size_t keep : {std::size_t{20}, bytes.size() / 3, bytes.size() / 2, bytes.size() - 3}) {
+    write_bytes(bad, bytes.substr(0, keep));
+    const std::string e = error_of([&] { StereoBagReader reader(bad, StereoBagOptions{}); });
+    EXPECT_NE(e.find(bad + ": at byte "), std::string::npos) << keep << ": " << e;
+    EXPECT_NE(e.find("librosbag is not asked to read it"), std::string::npos) << e;
+  }
+  // An index entry that points into the middle of a message: librosbag would read a header there.
+  // Walk the records (<header_len><header><data_len><data>) to the first index record (op 0x04).
+  std::size_t at = 13, index_data = 0;
+  const auto u32_at = [&](std::size_t p) {
+    std::uint32_t v = 0;
+    std::memcpy(&v, bytes.data() + p, 4);
+    return v;
+  };
+  while (at + 4 <= bytes.size() && index_data == 0) {
+    const std::uint32_t header_len = u32_at(at);
+    const std::string header = bytes.substr(at + 4, header_len);
+    const std::size_t data_at = at + 4 + header_len + 4;
+    if (header.find(std::string("op=\x04", 4)) != std::string::npos) index_data = data_at;
+    at = data_at + u32_at(at + 4 + header_len);
+  }
+  ASSERT_GT(index_data, 0u) << "an index record";
+  std::string shifted = bytes;
+  std::uint32_t offset = 0;  // the first entry: time (8 bytes), then the offset in its chunk
+  std::memcpy(&offset, shifted.data() + index_data + 8, 4);
+  offset += 3;
+  std::memcpy(shifted.data() + index_data + 8, &offset, 4);
+  write_bytes(bad, shifted);
+  const std::string e = error_of([&] { check_bag_file(bad); });
+  EXPECT_NE(e.find("an index entry at " + std::to_string(offset) + " where its chunk holds no message"),
+            std::string::npos)
+      << e;
 }
 
 TEST(StereoBag, PairsByHeaderStampAndCountsImagesWithoutPartner) {

@@ -74,6 +74,15 @@ class StereoBagReader {
   std::unique_ptr<Impl> impl_;
 };
 
+/// vfix's check of a bag's structure before librosbag reads it (StereoBagReader calls it):
+/// the format 2.0 magic; every record's lengths, header fields and data within the file (headers
+/// at most 1 MiB); the bag header's index position and counts; each chunk's claimed size (at most
+/// 1 GiB; exactly its length when uncompressed) and compression (none, bz2, lz4); in uncompressed
+/// chunks every record, and every index entry pointing at a message of its connection; each
+/// connection's header as fields. librosbag trusts all of these. Throws std::runtime_error naming
+/// the file and the byte offset. What bz2 and lz4 chunks unpack to is not checked.
+void check_bag_file(const std::string& path);
+
 struct DatasetBagOptions {
   StereoTopics topics;
   std::string tool_frame = "tool0";  ///< The eye-in-hand chain: base -> tool (moving) -> camera.
