@@ -448,9 +448,10 @@ TEST(LiveFaults, OneCameraStoppedFadesTheGuidanceWithinHalfASecondAndItComesBack
     if (r.t >= t_stop + 2.0 && r.guidance_weight == 1 && back_after > 1e8) back_after = r.t - t_stop - 2.0;
   }
   EXPECT_LE(gone_age, 0.5 + 0.0011) << "gone within 0.5 s of the last FixtureSet";
-  // A pair taken before the stop is still being processed (0.2-0.55 s a frame beside four peers
-  // and the rest of the test suite).
-  EXPECT_LT(gone_after, 1.5);
+  // A pair taken before the stop is still being processed (0.2-0.55 s a frame beside four peers,
+  // up to 1.2 s seen with the rest of the test suite beside it): the fade runs from that last set.
+  EXPECT_LT(last_set_after, 2.0) << "the last FixtureSet came from a pair taken before the stop";
+  EXPECT_LE(gone_after, last_set_after + 0.5 + 0.01) << "gone within 0.5 s of the last FixtureSet";
   EXPECT_LE(largest_step, 1.0 / 0.4 + 1e-3)
       << "nothing jumps: the weight moves at most 1 per 0.4 s; steepest " << steepest_at;
   EXPECT_LT(back_after, 1.5) << "full guidance again once pairs come (a frame's time, then the 0.4 s ramp)";
