@@ -31,8 +31,17 @@ class DelayedLink {
   static std::string unavailable() {
     if (geteuid() != 0) return "not root: network namespaces need CAP_NET_ADMIN";
     if (access("/dev/net/tun", R_OK | W_OK) != 0) return "no /dev/net/tun";
+    {
+      const int fd = open("/dev/net/tun", O_RDWR);
+      ifreq ifr{};
+      ifr.ifr_flags = IFF_TUN | IFF_NO_PI;
+      const bool made = fd >= 0 && ioctl(fd, TUNSETIFF, &ifr) == 0;
+      if (fd >= 0) close(fd);
+      if (!made) return "no TUN device can be made (TUNSETIFF failed)";
+    }
     const std::string probe = "vfixprobe" + std::to_string(getpid());
-    if (std::system(("ip netns add " + probe + " 2>/dev/null").c_str()) != 0) return "ip netns add failed";
+    if (std::system(("ip netns add " + probe + " 2>/dev/null").c_str()) != 0)
+      return "ip netns add failed (no iproute2?)";
     std::system(("ip netns del " + probe).c_str());
     return "";
   }
