@@ -43,7 +43,7 @@ add_library(vfix_ros src/bag_check.cpp src/conversions.cpp src/stereo_bag.cpp sr
 add_library(vfix::ros_bridge ALIAS vfix_ros)
 target_include_directories(vfix_ros PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(vfix_ros
-  PUBLIC vfix::perception vfix::constraints opencv_core Eigen3::Eigen
+  PUBLIC vfix::perception vfix::constraints vfix::core opencv_core Eigen3::Eigen
   PRIVATE vfix::pipeline vfix::ros1 vfix::msgs opencv_imgcodecs)
 add_dependencies(vfix_ros vfix_msgs_generate)
 vfix_warnings(vfix_ros)

@@ -56,12 +56,14 @@ if(VFIX_HAVE_ROS)
   # free loopback port).
   vfix_test(test_ros_nodes
     SOURCES test_ros_nodes.cpp
-    LIBS vfix_test_support vfix::ros1 vfix::msgs vfix::perception nlohmann_json::nlohmann_json opencv_imgcodecs
+    LIBS vfix_test_support vfix::ros_bridge vfix::ros1 vfix::msgs vfix::perception nlohmann_json::nlohmann_json
+         opencv_imgcodecs
     PROPERTIES RESOURCE_LOCK gige_loopback
     LABELS e2e)
   target_compile_definitions(test_ros_nodes PRIVATE VFIX_BINARY="$<TARGET_FILE:vfix>"
                                                     VFIX_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
                                                     VFIX_FAKE_DHD="$<TARGET_FILE:fake_dhd>"
                                                     VFIX_MSGS_PYTHON="${PROJECT_BINARY_DIR}/ros/gen/python")
+  target_include_directories(test_ros_nodes PRIVATE ${PROJECT_SOURCE_DIR}/ros/src)  # the camera's message conversions
   add_dependencies(test_ros_nodes vfix fake_dhd vfix_msgs_generate)
 endif()

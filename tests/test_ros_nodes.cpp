@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "cli_runner.hpp"
+#include "conversions.hpp"  // the ros module's own, from ros/src
 #include "netns_link.hpp"
 #include "ros_processes.hpp"
 #include "vfix/perception/dataset.hpp"
@@ -169,23 +170,6 @@ TEST(PerceptionNode, ABagPlayedToTheNodeGivesTheFolderDetectionsOnItsTopics) {
   EXPECT_NE(parts_echoed.find("table_plane: ["), std::string::npos) << parts_echoed;
 }
 
-sensor_msgs::CameraInfo camera_info(const vfix::perception::CameraInfo& c, const std_msgs::Header& header) {
-  sensor_msgs::CameraInfo m;
-  m.header = header;
-  m.width = static_cast<std::uint32_t>(c.image_size.width);
-  m.height = static_cast<std::uint32_t>(c.image_size.height);
-  m.distortion_model = c.distortion_model;
-  m.D.assign(c.D.begin(), c.D.end());
-  for (int r = 0; r < 3; ++r)
-    for (int k = 0; k < 3; ++k) {
-      m.K[static_cast<std::size_t>(3 * r + k)] = c.K(r, k);
-      m.R[static_cast<std::size_t>(3 * r + k)] = c.R(r, k);
-    }
-  for (int r = 0; r < 3; ++r)
-    for (int k = 0; k < 4; ++k) m.P[static_cast<std::size_t>(4 * r + k)] = c.P(r, k);
-  return m;
-}
-
 /// A stereo camera on ROS: a recorded sequence published at 10 Hz, stamped now, with the
 /// camera's pose on /tf at the same stamp (as an eye-in-hand driver and the arm's tf would).
 class TestCamera {
@@ -217,19 +201,14 @@ class TestCamera {
       t.header.stamp = h.stamp;
       t.header.frame_id = "base_link";
       t.child_frame_id = h.frame_id;
-      const Eigen::Isometry3d& T = *frame.T_base_camera;
-      const Eigen::Quaterniond q(T.linear());
-      t.transform.translation.x = T.translation().x();
-      t.transform.translation.y = T.translation().y();
-      t.transform.translation.z = T.translation().z();
-      t.transform.rotation.w = q.w();
-      t.transform.rotation.x = q.x();
-      t.transform.rotation.y = q.y();
-      t.transform.rotation.z = q.z();
+      t.transform = vfix::ros_bridge::to_transform(*frame.T_base_camera);
       tf.sendTransform(t);
       const auto& [l, r] = images_[k % images_.size()];
-      left_info_.publish(camera_info(dataset_.calibration.left, h));
-      right_info_.publish(camera_info(dataset_.calibration.right, h));
+      sensor_msgs::CameraInfo left_info = vfix::ros_bridge::to_camera_info_msg(dataset_.calibration.left);
+      sensor_msgs::CameraInfo right_info = vfix::ros_bridge::to_camera_info_msg(dataset_.calibration.right);
+      left_info.header = right_info.header = h;
+      left_info_.publish(left_info);
+      right_info_.publish(right_info);
       left_.publish(cv_bridge::CvImage(h, "bgr8", l).toImageMsg());
       right_.publish(cv_bridge::CvImage(h, "bgr8", r).toImageMsg());
       std::this_thread::sleep_for(std::chrono::milliseconds(100));

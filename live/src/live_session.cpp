@@ -726,18 +726,14 @@ int run_session(const LiveConfig& c, const LiveOptions& o, nlohmann::ordered_jso
     ros_parts.reset();  // its thread ends here: nothing writes the perception figures any more
     ros_figures_published = ros_state ? ros_state->published() : 0;
     ros_state.reset();
-    std::vector<double> ages = f.ages_s;
-    std::sort(ages.begin(), ages.end());
-    const auto ms_at = [&](double q) {
-      return ages.empty() ? 0.0 : 1000 * ages[std::min(ages.size() - 1, static_cast<std::size_t>(q * ages.size()))];
-    };
+    const auto ms_at = [&](double q) { return f.ages_s.count() == 0 ? 0.0 : 1000 * f.ages_s.quantile(q); };
     ros_figures = {{"topic", c.perception.topic},
                    {"received", f.received},
                    {"refused", f.refused},
                    {"stale", f.stale},
                    {"age_p50_ms", ms_at(0.5)},
                    {"age_p99_ms", ms_at(0.99)},
-                   {"age_max_ms", ages.empty() ? 0.0 : 1000 * ages.back()},
+                   {"age_max_ms", f.ages_s.count() == 0 ? 0.0 : 1000 * f.ages_s.max()},
                    {"session_states_published", ros_figures_published}};
     if (!ros_error.empty()) ros_figures["last_error"] = ros_error;
   }

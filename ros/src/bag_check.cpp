@@ -8,6 +8,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -142,7 +143,7 @@ class Checker {
     r.data_len = u32(read(header_end, 4).data());
     r.data_at = header_end + 4;
     need(r.data_at, r.data_len, "a record's data");
-    if (where.empty()) record_starts_.insert({at, true});
+    if (where.empty()) record_starts_.insert(at);
     return r;
   }
 
@@ -162,17 +163,16 @@ class Checker {
     if (seen_header_) fail(r.at, "a second bag header");
     seen_header_ = true;
     index_pos_ = u64(field(r, "index_pos", 8, "").data());
-    conn_count_ = u32(field(r, "conn_count", 4, "").data());
-    chunk_count_ = u32(field(r, "chunk_count", 4, "").data());
+    const std::uint32_t conn_count = u32(field(r, "conn_count", 4, "").data());
+    const std::uint32_t chunk_count = u32(field(r, "chunk_count", 4, "").data());
     if (index_pos_ > size_) fail(r.at, "index_pos " + std::to_string(index_pos_) + " is past the end");
-    if (conn_count_ > kMaxCount || chunk_count_ > kMaxCount) fail(r.at, "more connections or chunks than records");
+    if (conn_count > kMaxCount || chunk_count > kMaxCount) fail(r.at, "more connections or chunks than records");
   }
 
   void chunk(const Record& r) {
     const std::string& compression = field(r, "compression", 0, "");
     const std::uint32_t size = u32(field(r, "size", 4, "").data());
     if (size > kMaxChunkBytes) fail(r.at, "a chunk that would unpack to " + std::to_string(size) + " bytes");
-    ++chunks_;
     in_chunk_index_ = true;
     last_chunk_size_ = size;
     last_chunk_compressed_ = compression != "none";
@@ -242,7 +242,6 @@ class Checker {
     if (static_cast<std::uint64_t>(count) * 8 != r.data_len)
       fail(r.at,
            "a chunk info of " + std::to_string(count) + " connections in " + std::to_string(r.data_len) + " bytes");
-    ++chunk_infos_;
   }
 
   void connection(const Record& r, const std::string& where) {
@@ -259,8 +258,7 @@ class Checker {
   std::uint64_t size_ = 0;
   bool seen_header_ = false;
   std::uint64_t index_pos_ = 0;
-  std::uint32_t conn_count_ = 0, chunk_count_ = 0, chunks_ = 0, chunk_infos_ = 0;
-  std::map<std::uint64_t, bool> record_starts_;
+  std::set<std::uint64_t> record_starts_;  // top-level records, where index_pos and chunk_pos may point
   bool in_chunk_index_ = false, last_chunk_compressed_ = false;
   std::uint32_t last_chunk_size_ = 0;
   std::map<std::uint64_t, std::uint32_t> last_chunk_messages_;  // offset in the chunk -> connection

@@ -107,7 +107,7 @@ struct PartSetSubscriber::Impl {
     }
     std::lock_guard<std::mutex> lock(mutex);
     ++figures.received;
-    figures.ages_s.push_back(age_s);
+    figures.ages_s.add(age_s);
   }
 };
 

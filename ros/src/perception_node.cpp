@@ -23,12 +23,12 @@
 #include <map>
 #include <memory>
 #include <mutex>
-#include <set>
 #include <stdexcept>
 #include <thread>
 #include <vector>
 
 #include "conversions.hpp"
+#include "vfix/core/log_histogram.hpp"
 #include "vfix/pipeline/part_pipeline.hpp"
 
 namespace vfix::ros_bridge {
@@ -108,12 +108,6 @@ geometry_msgs::Pose to_pose(const Eigen::Isometry3d& T) {
   return p;
 }
 
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-  return v[v.size() / 2];
-}
-
 }  // namespace
 
 PerceptionNodeFigures run_perception_node(const PerceptionNodeOptions& options) {
@@ -152,7 +146,8 @@ PerceptionNodeFigures run_perception_node(const PerceptionNodeOptions& options) 
     mesh_resource[class_name] = "file://" + std::filesystem::absolute(model.file).string();
 
   PerceptionNodeFigures figures;
-  std::vector<double> frame_ms;
+  core::LogHistogram frame_s;  // the pipeline's time per pair: quantiles in fixed memory however long it runs
+  const auto median_ms = [&] { return frame_s.count() == 0 ? 0.0 : 1000 * frame_s.quantile(0.5); };
   std::unique_ptr<pipeline::PartPipeline> parts_pipeline;
   sensor_msgs::CameraInfo calibrated_left, calibrated_right;
   perception::StereoCalibration calibration;
@@ -168,7 +163,7 @@ PerceptionNodeFigures run_perception_node(const PerceptionNodeOptions& options) 
       last_progress = now;
       std::cerr << "perception-node: " << newest.received() << " pairs received, " << figures.pairs_processed
                 << " processed, " << newest.dropped() << " dropped, " << figures.pairs_without_pose
-                << " without a camera pose; median " << median(frame_ms) << " ms per pair\n";
+                << " without a camera pose; median " << median_ms() << " ms per pair\n";
     }
     StereoMessages m;
     if (!newest.take(&m, std::chrono::milliseconds(100))) continue;
@@ -200,7 +195,8 @@ PerceptionNodeFigures run_perception_node(const PerceptionNodeOptions& options) 
     const auto t0 = std::chrono::steady_clock::now();
     const constraints::PartSet& parts =
         parts_pipeline->process(m.left->header.stamp.toSec(), left_image, right_image, T_base_camera);
-    frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    const double pair_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    frame_s.add(pair_s);
     ++figures.pairs_processed;
 
     std_msgs::Header header;
@@ -281,8 +277,8 @@ PerceptionNodeFigures run_perception_node(const PerceptionNodeOptions& options) 
         newest.dropped() > 0 ? diagnostic_msgs::DiagnosticStatus::WARN : diagnostic_msgs::DiagnosticStatus::OK;
     status.message = newest.dropped() > 0 ? "dropping pairs it cannot keep up with" : "keeping up";
     for (const auto& [key, value] : std::initializer_list<std::pair<const char*, std::string>>{
-             {"frame_ms", std::to_string(frame_ms.back())},
-             {"frame_ms_median", std::to_string(median(frame_ms))},
+             {"frame_ms", std::to_string(1000 * pair_s)},
+             {"frame_ms_median", std::to_string(median_ms())},
              {"pairs_received", std::to_string(newest.received())},
              {"pairs_processed", std::to_string(figures.pairs_processed)},
              {"pairs_dropped", std::to_string(newest.dropped())},
@@ -299,7 +295,7 @@ PerceptionNodeFigures run_perception_node(const PerceptionNodeOptions& options) 
   spinner.stop();
   figures.pairs_received = newest.received();
   figures.pairs_dropped = newest.dropped();
-  figures.frame_ms_median = median(frame_ms);
+  figures.frame_ms_median = median_ms();
   return figures;
 }
 

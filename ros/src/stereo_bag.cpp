@@ -8,7 +8,6 @@
 #include <rosbag/view.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
-#include <sensor_msgs/image_encodings.h>
 #include <tf2/buffer_core.h>
 #include <tf2/exceptions.h>
 #include <tf2_msgs/TFMessage.h>
@@ -20,7 +19,6 @@
 #include <deque>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
-#include <set>
 #include <stdexcept>
 
 #include "conversions.hpp"

@@ -10,14 +10,15 @@
 #include <vector>
 
 #include "vfix/constraints/part.hpp"
+#include "vfix/core/log_histogram.hpp"
 
 namespace vfix::ros_bridge {
 
 struct PartSetSubscriberFigures {
   std::uint64_t received = 0;
-  std::uint64_t refused = 0;   ///< In another frame than the expected base frame, or not finite.
-  std::uint64_t stale = 0;     ///< Older than max_age_s on arrival (held up on the way, e.g. behind a cut link).
-  std::vector<double> ages_s;  ///< The age of each PartSet used: receipt (ROS clock) - capture stamp [s].
+  std::uint64_t refused = 0;  ///< In another frame than the expected base frame, or not finite.
+  std::uint64_t stale = 0;    ///< Older than max_age_s on arrival (held up on the way, e.g. behind a cut link).
+  core::LogHistogram ages_s;  ///< The age of each PartSet used: receipt (ROS clock) - capture stamp [s].
 };
 
 class PartSetSubscriber {
