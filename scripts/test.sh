@@ -11,9 +11,12 @@
 # A developer runs the fast ones alone with: ctest --test-dir build -L unit
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
+# Each stage's heading says how long the run has taken so far (CI stops at 90 minutes).
+stage() { echo "== $1 (at $((SECONDS / 60)) min $((SECONDS % 60)) s)"; }
+trap 'echo "== test.sh: $((SECONDS / 60)) min $((SECONDS % 60)) s in all"' EXIT
 "$root/scripts/build.sh"
 
-echo "== Format (clang-format)"
+stage "Format (clang-format)"
 "$root/scripts/format.sh" --check
 
 unit_targets=(test_core test_constraints test_perception test_pipeline test_cameras test_devices test_teleop test_log_ring
@@ -22,7 +25,7 @@ unit_targets=(test_core test_constraints test_perception test_pipeline test_came
 # Configured every time (a few seconds): a target added since the last run must exist.
 cmake -S "$root" -B "$root/build-tsan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVFIX_SANITIZE=thread -DVFIX_WERROR=OFF >/dev/null
 cmake --build "$root/build-tsan" -j2 --target test_core test_log_ring test_devices
-echo "== ThreadSanitizer: hand-off primitives, log ring and device drivers"
+stage "ThreadSanitizer: hand-off primitives, log ring and device drivers"
 TSAN_OPTIONS="halt_on_error=1" "$root/build-tsan/core/test_core" --gtest_brief=1
 TSAN_OPTIONS="halt_on_error=1" "$root/build-tsan/teleop/test_log_ring" --gtest_brief=1
 TSAN_OPTIONS="halt_on_error=1" "$root/build-tsan/drivers/test_devices" --gtest_brief=1
@@ -35,7 +38,7 @@ cmake -S "$root" -B "$root/build-asan" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 # The ROS parts' unit tests (bags read and written) where they are built.
 grep -q '^VFIX_BUILT_WITH_ROS:INTERNAL=ON' "$root/build-asan/CMakeCache.txt" && unit_targets+=(test_ros)
 cmake --build "$root/build-asan" -j2 --target "${unit_targets[@]}"
-echo "== AddressSanitizer + UndefinedBehaviorSanitizer: unit tests"
+stage "AddressSanitizer + UndefinedBehaviorSanitizer: unit tests"
 # OpenCV's VideoCapture loads its backends at run time and unloads them at exit, and what they
 # leak then has no module to name in a suppression: that one test runs without leak checks.
 (cd "$root/build-asan" &&
@@ -43,9 +46,9 @@ echo "== AddressSanitizer + UndefinedBehaviorSanitizer: unit tests"
   ASAN_OPTIONS="detect_leaks=1:halt_on_error=1" ctest -L unit -E '^VideoCaptureStereo' -j2 --output-on-failure &&
   ASAN_OPTIONS="detect_leaks=0:halt_on_error=1" ctest -L unit -R '^VideoCaptureStereo' --output-on-failure)
 
-echo "== Fuzzing: every parser and decoder for a few seconds (scripts/fuzz.sh; docs/fuzzing.md)"
+stage "Fuzzing: every parser and decoder for a few seconds (scripts/fuzz.sh; docs/fuzzing.md)"
 VFIX_FUZZ_RUNS="${VFIX_FUZZ_RUNS:-20000}" "$root/scripts/fuzz.sh"
 
-echo "== Release tree: all tests"
+stage "Release tree: all tests"
 cd "$root/build"
 ctest --output-on-failure -j2

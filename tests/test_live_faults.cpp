@@ -141,7 +141,10 @@ struct DryRun {
     return y.str();
   }
 
+  // The fault schedules count from the session's start ("running for": the arm in command mode),
+  // not from the peers' 'ready': a loaded machine can take seconds to get there.
   static std::vector<std::string> with_faults(std::vector<std::string> args, const std::vector<std::string>& faults) {
+    args.push_back("--schedule-on-sigusr1");
     for (const std::string& f : faults) {
       args.push_back("--fault");
       args.push_back(f);
@@ -167,6 +170,7 @@ struct DryRun {
     session = Child::start({"teleop", "--config", config, "--out", (dir / "out").string()},
                            (dir / "session.txt").string(), env);
     EXPECT_TRUE(session.wait_for_output("running for", 20)) << session.output();
+    for (const Child* c : {&krc, &netft, &robotiq}) c->signal(SIGUSR1);
     inject(*this);
     Outcome o;
     o.exit_status = session.wait();
@@ -377,7 +381,7 @@ TEST(LiveFaults, WristSensorStoppedFor2sEndsTheSessionNamingIt) {
 TEST(LiveFaults, GripperStoppedGarbledOrClosedIsReconnected) {
   DryRun run;
   run.duration_s = 11;
-  run.robotiq_faults = {"garbage@6+1", "closed@8+1"};  // after the SIGSTOPs (the peer is ready ~2 s before the loop)
+  run.robotiq_faults = {"garbage@4+1", "closed@6+1"};  // after the SIGSTOPs
   const Outcome o = run.run([&](DryRun& r) {
     sleep_s(0.5);
     stop_peer_for(r.robotiq, 0.3);

@@ -25,7 +25,9 @@ namespace vfix::tools {
 namespace {
 
 std::atomic<bool> g_peer_stop{false};
+std::atomic<bool> g_schedule_started{false};
 void on_peer_signal(int) { g_peer_stop.store(true); }
+void on_schedule_signal(int) { g_schedule_started.store(true); }
 
 double monotonic_s() {
   timespec t;
@@ -35,7 +37,7 @@ double monotonic_s() {
 
 struct ScheduledFault {
   drivers::PeerFault kind;
-  double at_s, duration_s;  // after the peer is ready
+  double at_s, duration_s;  // after the schedule's start: 'ready', or SIGUSR1 with --schedule-on-sigusr1
 };
 
 // "KIND@START+DURATION", e.g. garbage@5+1.5; throws naming the option and what is valid.
@@ -68,6 +70,7 @@ struct PeerOptions {
   double counts_per_force = 1e6, counts_per_torque = 1e6;
   std::vector<double> tool_start_m{0.5, 0.0, 0.235}, force_N{0, 0, 8.8};
   std::vector<std::string> faults;
+  bool schedule_on_sigusr1 = false;
 };
 
 int run_peer(const PeerOptions& o) {
@@ -104,9 +107,15 @@ int run_peer(const PeerOptions& o) {
     std::printf("ready: GigE Vision fake camera %s on lo\n", gige->id().c_str());
   }
   const double ready = monotonic_s();
-  for (const ScheduledFault& f : schedule)
-    std::printf("fault %s from %.6f to %.6f s (CLOCK_MONOTONIC)\n", drivers::to_string(f.kind), ready + f.at_s,
-                ready + f.at_s + f.duration_s);
+  double schedule_zero = ready;
+  const auto print_schedule = [&] {
+    for (const ScheduledFault& f : schedule)
+      std::printf("fault %s from %.6f to %.6f s (CLOCK_MONOTONIC)\n", drivers::to_string(f.kind),
+                  schedule_zero + f.at_s, schedule_zero + f.at_s + f.duration_s);
+    std::fflush(stdout);
+  };
+  bool schedule_running = !o.schedule_on_sigusr1;
+  if (schedule_running) print_schedule();
   std::fflush(stdout);
 
   const auto set_fault = [&](drivers::PeerFault f) {
@@ -116,11 +125,17 @@ int run_peer(const PeerOptions& o) {
   };
   drivers::PeerFault current = drivers::PeerFault::kNone;
   while (!g_peer_stop.load()) {
-    const double t = monotonic_s() - ready;
-    if (o.duration_s > 0 && t >= o.duration_s) break;
+    const double now = monotonic_s();
+    if (o.duration_s > 0 && now - ready >= o.duration_s) break;
+    if (!schedule_running && g_schedule_started.load()) {
+      schedule_running = true;
+      schedule_zero = now;
+      print_schedule();
+    }
     drivers::PeerFault wanted = drivers::PeerFault::kNone;
+    const double t = now - schedule_zero;
     for (const ScheduledFault& f : schedule)
-      if (t >= f.at_s && t < f.at_s + f.duration_s) wanted = f.kind;
+      if (schedule_running && t >= f.at_s && t < f.at_s + f.duration_s) wanted = f.kind;
     if (wanted != current) set_fault(current = wanted);
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
@@ -149,8 +164,9 @@ std::function<int()> add_peer_command(CLI::App& app) {
       "behind Modbus TCP on --port), gige (a GigE Vision camera on lo; live.yaml's sim-gige cameras with\n"
       "left_id: Aravis-Fake-<serial>). live.yaml then names the real drivers (fri, netft, robotiq) on\n"
       "127.0.0.1. Faults: --fault KIND@START+DURATION (seconds after 'ready'; KIND silent, garbage or\n"
-      "closed), repeatable, each printed at start in CLOCK_MONOTONIC seconds; or SIGSTOP/SIGCONT from\n"
-      "outside. Runs until SIGINT or SIGTERM, or --duration.");
+      "closed), repeatable, each printed at start in CLOCK_MONOTONIC seconds; with --schedule-on-sigusr1\n"
+      "the seconds count from the SIGUSR1 the peer gets (a test sends it once the session runs); or\n"
+      "SIGSTOP/SIGCONT from outside. Runs until SIGINT or SIGTERM, or --duration.");
   cmd->add_option("kind", o->kind, "krc, netft, robotiq or gige")
       ->required()
       ->check(CLI::IsMember({"krc", "netft", "robotiq", "gige"}));
@@ -167,12 +183,16 @@ std::function<int()> add_peer_command(CLI::App& app) {
       ->check(CLI::Range(1.0, 1e9));
   cmd->add_option("--serial", o->serial, "gige: the camera's serial (its id is Aravis-Fake-<serial>)");
   cmd->add_option("--fault", o->faults, "KIND@START+DURATION, repeatable (krc, netft, robotiq)");
+  cmd->add_flag("--schedule-on-sigusr1", o->schedule_on_sigusr1,
+                "the --fault seconds count from the SIGUSR1 the peer gets, not from 'ready'");
   cmd->add_option("--duration", o->duration_s, "stop after this long [s] (0: until a signal)")
       ->check(CLI::Range(0.0, 1e6));
   return [o]() {
     g_peer_stop = false;
     std::signal(SIGINT, on_peer_signal);
     std::signal(SIGTERM, on_peer_signal);
+    g_schedule_started = false;
+    if (o->schedule_on_sigusr1) std::signal(SIGUSR1, on_schedule_signal);
     for (double v : o->tool_start_m)
       if (!std::isfinite(v)) throw std::invalid_argument("--tool-start-m: three finite numbers");
     for (double v : o->force_N)
