@@ -1,25 +1,65 @@
 #!/bin/bash
-# Robustness of the default task: renders random scenes (once; kept in WORK) and evaluates the
-# detector on each, one line per seed, then how many are perfect (recall and precision 1.0 for
-# every class). Usage: scripts/eval-random-scenes.sh [WORK_DIR] [SEED...]
-# Default: /tmp/vfix-random-scenes, the 56 seeds of docs/perception.md (1, 3-13, 22, 23, 25, 26, 30-69).
+# The detector on random scenes: renders each seed of a split once (kept in WORK; resumable),
+# runs `vfix detect DIR --evaluate` (the dataset's own task.yaml: its fixture's size), and prints
+# one table: per class recall, precision, mean / p95 / max error over every sighting, and the
+# milliseconds per frame (median, p95), with the split it ran on.
+# Usage: scripts/eval-random-scenes.sh [--split tuning|validation] [--work DIR] [--frames N]
+#                                      [--seeds "S1 S2 ..."] [-- more render-dataset options]
+# The splits are data/splits/perception_seeds.txt; render options change the scenes (and so the
+# WORK folder to use).
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 vfix="${VFIX:-$here/build/tools/vfix}"
 [ -x "$vfix" ] || { echo "eval-random-scenes: $vfix not built (run scripts/build.sh)" >&2; exit 1; }
-work="${1:-/tmp/vfix-random-scenes}"
-shift || true
-seeds=("$@")
-[ ${#seeds[@]} -gt 0 ] || seeds=(1 3 4 5 6 7 8 9 10 11 12 13 22 23 25 26 $(seq 30 69))
-mkdir -p "$work"
-perfect=0
-for s in "${seeds[@]}"; do
-  d="$work/s$s"
-  [ -f "$d/frames.csv" ] || "$vfix" render-dataset --out "$d" --seed "$s" --frames 2 > /dev/null
-  line=$("$vfix" detect "$d" --out "$work/detect_s$s" --evaluate --no-images 2>&1 | grep '^  evaluate' | sed 's/^  evaluate //' | tr -s ' ' | tr '\n' ' ')
-  echo "seed $s: $line"
-  classes=$(grep -o 'recall' <<< "$line" | wc -l)
-  exact=$(grep -o 'recall 1.000 precision 1.000' <<< "$line" | wc -l)
-  if [ "$classes" -gt 0 ] && [ "$classes" -eq "$exact" ]; then perfect=$((perfect + 1)); fi
+split=tuning work="" frames=2 seeds=""
+render_options=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --split) split="$2"; shift 2 ;;
+    --work) work="$2"; shift 2 ;;
+    --frames) frames="$2"; shift 2 ;;
+    --seeds) seeds="$2"; split=custom; shift 2 ;;
+    --) shift; render_options=("$@"); break ;;
+    -h|--help) sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    *) echo "eval-random-scenes: unknown option $1 (--help lists them)" >&2; exit 2 ;;
+  esac
 done
-echo "perfect: $perfect of ${#seeds[@]} scenes"
+split_file="$here/data/splits/perception_seeds.txt"
+if [ -z "$seeds" ]; then
+  seeds=$(sed -n "s/^$split: //p" "$split_file")
+  [ -n "$seeds" ] || { echo "eval-random-scenes: no split '$split' in $split_file (tuning, validation)" >&2; exit 2; }
+fi
+work="${work:-/tmp/vfix-random-scenes-$split}"
+mkdir -p "$work"
+n=$(wc -w <<< "$seeds")
+i=0
+for s in $seeds; do
+  i=$((i + 1))
+  d="$work/s$s"
+  if [ ! -f "$d/frames.csv" ]; then
+    "$vfix" render-dataset --out "$d.partial" --seed "$s" --frames "$frames" "${render_options[@]}" > /dev/null 2>&1
+    rm -rf "$d" && mv "$d.partial" "$d"
+  fi
+  "$vfix" detect "$d" --out "$work/detect_s$s" --evaluate --no-images > "$work/detect_s$s.txt" 2>&1 ||
+    { echo "eval-random-scenes: detect failed on seed $s (see $work/detect_s$s.txt)" >&2; exit 1; }
+  printf '\reval-random-scenes: %d/%d scenes' "$i" "$n" >&2
+done
+echo >&2
+echo "split: $split ($n scenes: $(head -c 60 <<< "$seeds")...), $frames frames each, renderer: MuJoCo${render_options:+, render options: ${render_options[*]}}"
+for s in $seeds; do tail -n +2 "$work/detect_s$s/evaluation.csv"; done | sort -t, -k1,1 -k4,4g | awk -F, '
+  { n[$1]++; if ($2 == "found") { e[$1, ++f[$1]] = $4; sum[$1] += $4 } else if ($2 == "missed") m[$1]++; else fp[$1]++ }
+  END {
+    printf "%-8s %7s %9s %8s %8s %8s %s\n", "class", "recall", "precision", "mean_mm", "p95_mm", "max_mm", "(found / missed / false)"
+    for (c in n) {
+      k = f[c] + 0; p95 = k ? e[c, int(0.95 * (k - 1)) + 1] : 0
+      printf "%-8s %7.3f %9.3f %8.2f %8.2f %8.2f (%d / %d / %d)\n", c, k / (k + m[c]), k ? k / (k + fp[c]) : 0,
+             k ? sum[c] / k : 0, p95, k ? e[c, k] : 0, k, m[c], fp[c]
+    }
+  }'
+# Bolt sightings by kind (scene_parts.csv of each dataset: head up or down, stamped or plain).
+for s in $seeds; do
+  awk -F, 'NR == FNR { if (FNR > 1) kind[$1] = $3; next } FNR > 1 && $1 == "bolt" && $2 != "false" { print kind[$3] "," $2 }' \
+    "$work/s$s/scene_parts.csv" "$work/detect_s$s/evaluation.csv"
+done | awk -F, '{ n[$1]++; if ($2 == "found") f[$1]++ } END { printf "bolt recall by kind:"; for (k in n) printf " %s %.3f (%d of %d);", k, f[k] / n[k], f[k], n[k]; print "" }'
+for s in $seeds; do tail -n +2 "$work/detect_s$s/timing.csv" | awk -F, '{ print $NF }'; done | sort -g | awk '
+  { t[++k] = $1 } END { printf "ms per frame (total_ms of timing.csv, %d frames): median %.1f, p95 %.1f\n", k, t[int(0.5 * (k - 1)) + 1], t[int(0.95 * (k - 1)) + 1] }'

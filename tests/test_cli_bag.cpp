@@ -65,8 +65,10 @@ TEST(CliBag, DetectOnTheRenderedBagFindsWhatItFindsInTheFolder) {
                  out_bag = fs::temp_directory_path() / ("vfix_cli_bag_bag_" + std::to_string(getpid()));
   const auto a = run_vfix("detect " + rendered().string() + " --no-images --out " + out_folder.string());
   ASSERT_EQ(a.status, 0) << a.out;
-  const auto b =
-      run_vfix("detect " + (rendered() / "sequence.bag").string() + " --no-images --out " + out_bag.string());
+  EXPECT_NE(a.out.find("task.yaml (the dataset's own"), std::string::npos) << a.out;
+  // A bag carries no task: the folder's own (its fixture's size) is named.
+  const auto b = run_vfix("detect " + (rendered() / "sequence.bag").string() + " --task " +
+                          (rendered() / "task.yaml").string() + " --no-images --out " + out_bag.string());
   ASSERT_EQ(b.status, 0) << b.out;
   EXPECT_NE(b.out.find("detect: 2 frames of"), std::string::npos) << b.out;
   const auto folder = read_parts(out_folder / "parts.csv"), bag = read_parts(out_bag / "parts.csv");

@@ -188,11 +188,14 @@ std::function<int()> add_detect_command(CLI::App& app) {
       "inlier_ratio): the fixture's from its footprint, a bolt's when the task gives a CAD model (perception: "
       "cad_models:);\n"
       "rmse_mm and inlier_ratio (of the registration) are empty for a pose that no registration made.\n"
+      "With --evaluate, DIR/evaluation.csv: class,outcome,truth_id,error_mm, one row per sighting (found, missed,\n"
+      "false).\n"
       "The dataset layout is documented in data/README.md; the task file's perception: section in docs/perception.md.\n"
       "A ROS 1 bag (FILE.bag): sensor_msgs/Image + CameraInfo of each camera, paired by header stamp, the left\n"
       "camera's pose from /tf and /tf_static; each row's stamp is the images' header stamp (docs/ros.md).");
   cmd->add_option("DATASET", o->dataset, "Dataset folder, or a ROS 1 bag")->required()->check(CLI::ExistingPath);
-  cmd->add_option("--task", o->task, "Task YAML file (its perception: section)")->check(CLI::ExistingFile);
+  cmd->add_option("--task", o->task, "Task YAML file (its perception: section); default: DIR/task.yaml if present")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--out", o->out, "Output folder")->required();
   cmd->add_option("--save-cloud", o->save_cloud, "Also write frame N's base-frame cloud as DIR/cloud_NNNNNN.ply");
   cmd->add_option(
@@ -232,8 +235,14 @@ std::function<int()> add_detect_command(CLI::App& app) {
                                "(scripts/install-deps.sh installs ROS 1; CMake option VFIX_ROS)");
     Recording ds = open_folder(o->dataset);
 #endif
+    // A dataset folder may carry its own task (what its user knows about the fixture).
+    std::string task = o->task;
+    if (task.empty() && !is_bag && fs::is_regular_file(fs::path(o->dataset) / "task.yaml")) {
+      task = (fs::path(o->dataset) / "task.yaml").string();
+      std::cerr << "detect: task " << task << " (the dataset's own; --task names another)\n";
+    }
     const perception::DetectorConfig config =
-        o->task.empty() ? perception::DetectorConfig{} : perception::load_detector_config(o->task);
+        task.empty() ? perception::DetectorConfig{} : perception::load_detector_config(task);
     if (o->evaluate && ds.ground_truth.empty()) {
       throw std::runtime_error("detect --evaluate: " + o->dataset +
                                (is_bag ? " is a bag: it carries no ground truth" : " has no ground_truth.csv"));
@@ -373,7 +382,18 @@ std::function<int()> add_detect_command(CLI::App& app) {
     }
     std::printf("\n  %.2f frames per second (with image I/O)\n", k / seconds);
     if (o->evaluate) {
-      for (const auto& [cls, s] : perception::evaluate_parts(reported, ds.ground_truth)) {
+      // One row per sighting, for scores over many datasets (scripts/eval-random-scenes.sh).
+      std::ostringstream sightings;
+      sightings << "class,outcome,truth_id,error_mm\n";
+      const auto scores = perception::evaluate_parts(reported, ds.ground_truth);
+      for (const auto& [cls, s] : scores) {
+        for (std::size_t i = 0; i < s.errors_m.size(); ++i)
+          sightings << cls << ",found," << s.found_ids[i] << "," << 1000 * s.errors_m[i] << "\n";
+        for (int id : s.missed_ids) sightings << cls << ",missed," << id << ",\n";
+        for (int i = 0; i < s.false_positives; ++i) sightings << cls << ",false,,\n";
+      }
+      core::write_file_whole((out / "evaluation.csv").string(), sightings.str());
+      for (const auto& [cls, s] : scores) {
         std::printf(
             "  evaluate %-8s recall %.3f precision %.3f mean_error_mm %.2f max_error_mm %.2f (tp %d fp %d fn %d)\n",
             cls.c_str(), s.recall(), s.precision(), s.mean_error_m * 1000, s.max_error_m * 1000, s.true_positives,

@@ -1,4 +1,5 @@
 // vfix render-dataset: a recorded-dataset folder rendered from the simulated world, with ground truth.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -6,9 +7,11 @@
 #include <iostream>
 #include <opencv2/imgcodecs.hpp>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 
 #include "commands.hpp"
+#include "vfix/core/write_file.hpp"
 #include "vfix/perception/dataset.hpp"
 #include "vfix/sim/scene.hpp"
 #include "vfix/sim/stereo_camera.hpp"
@@ -27,6 +30,9 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     unsigned seed = 1;
     double distance_min = 0.3, distance_max = 0.7, tilt_max_deg = 30.0, jitter_m = 0.01, jitter_deg = 2.0;
     sim::StereoRigSpec rig;
+    // Wider than the teleoperation world's block (60 x 45 x 30 mm), which the defaults contain.
+    std::vector<double> fixture_length{0.045, 0.08}, fixture_width{0.035, 0.06}, fixture_height{0.02, 0.045};
+    double head_down_share = 0.5, stamped_share = 0.5;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd =
@@ -34,8 +40,10 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
   cmd->footer(
       "Writes the dataset layout of data/README.md: calib/left.yaml, calib/right.yaml, frames.csv, images/,\n"
       "camera_poses.txt, ground_truth.csv (bolt head top centres and the fixture's hole, base frame, for the parts\n"
-      "both cameras see), render.txt (the command that made it) and, with --keep-scene, scene/ (the MJCF, meshes\n"
-      "and textures). Rendering: MuJoCo through Mesa, no display.\n"
+      "both cameras see), scene_parts.csv (what each part is: id,class,kind,top_diameter_mm,height_mm), task.yaml\n"
+      "(the fixture's size, drawn from --fixture-*), render.txt (the command that\n"
+      "made it) and, with --keep-scene, scene/ (the MJCF, meshes and textures). Rendering: MuJoCo through Mesa,\n"
+      "no display.\n"
       "--bag FILE.bag also writes the sequence as a ROS 1 bag: bgr8 images and CameraInfo on /stereo/{left,right}/\n"
       "{image_raw,camera_info}, /tf base_link -> tool0 and /tf_static tool0 -> left_camera_optical_frame (the\n"
       "simulated arm's hand-eye); the bag's stamps are the folder's plus 1 s (ROS time 0 means 'unset').");
@@ -53,6 +61,21 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
   cmd->add_option("--format", o->format, "Image files: png, or jpg (quality 95)")
       ->capture_default_str()
       ->check(CLI::IsMember({"png", "jpg"}));
+  cmd->add_option("--fixture-length", o->fixture_length, "The fixture block's length: MIN MAX [m]")
+      ->expected(2)
+      ->capture_default_str();
+  cmd->add_option("--fixture-width", o->fixture_width, "... its width (at most its length): MIN MAX [m]")
+      ->expected(2)
+      ->capture_default_str();
+  cmd->add_option("--fixture-height", o->fixture_height, "... its height: MIN MAX [m]")
+      ->expected(2)
+      ->capture_default_str();
+  cmd->add_option("--head-down-share", o->head_down_share,
+                  "Share of the bolts standing on their heads, thread up (their reference: the shank end's centre)")
+      ->capture_default_str();
+  cmd->add_option("--stamped-share", o->stamped_share,
+                  "Share of the bolts whose head top carries markings (the others: bare steel)")
+      ->capture_default_str();
   cmd->add_flag("--keep-scene", o->keep_scene, "Keep the MJCF, meshes and textures in DIR/scene/");
   cmd->add_option("--bag", o->bag, "Also write the sequence as a ROS 1 bag (FILE.bag)");
   cmd->add_option("--move-bolt-at", o->move_at, "Frame at which one bolt is moved elsewhere (-1: never)")
@@ -78,7 +101,21 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     fs::create_directories(out / "images");
     std::mt19937 rng(o->seed);
     auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
-    const sim::SceneRandomization randomization;
+    sim::SceneRandomization randomization;
+    randomization.min_fixture_length_m = o->fixture_length[0];
+    randomization.max_fixture_length_m = o->fixture_length[1];
+    randomization.min_fixture_width_m = o->fixture_width[0];
+    randomization.max_fixture_width_m = o->fixture_width[1];
+    randomization.min_fixture_height_m = o->fixture_height[0];
+    randomization.max_fixture_height_m = o->fixture_height[1];
+    randomization.head_down_share = o->head_down_share;
+    randomization.stamped_share = o->stamped_share;
+    try {
+      randomization.validate();
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(std::string("render-dataset: --fixture-*, --head-down-share, --stamped-share: ") +
+                               e.what());
+    }
     sim::SimScene scene = sim::random_scene(randomization, rng);
     // The MJCF, meshes and textures go to a scratch folder unless asked for: a dataset stays small.
     const fs::path scene_dir =
@@ -101,8 +138,7 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
         if (!sim::relocate_bolt(&scene, 0, randomization, rng))
           throw std::runtime_error("render-dataset: no room to move a bolt");
         const sim::SimBolt& b = scene.bolts[0];
-        camera.set_body_pose("bolt" + std::to_string(b.id), Eigen::Translation3d(b.p_bottom_base) *
-                                                                Eigen::AngleAxisd(b.yaw_rad, Eigen::Vector3d::UnitZ()));
+        camera.set_body_pose("bolt" + std::to_string(b.id), b.T_base_bolt());
       }
       // The eye-in-hand camera moves a little between frames.
       const double j = k == 0 ? 0.0 : 1.0;
@@ -145,16 +181,44 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
       std::fprintf(stderr, "render-dataset: wrote %s\n", o->bag.c_str());
     }
 #endif
+    {
+      // What each part is, for scores by kind (evaluation only, like ground_truth.csv).
+      std::ostringstream parts;
+      parts << "id,class,kind,top_diameter_mm,height_mm\n";
+      for (const sim::SimBolt& b : scene.bolts)
+        parts << b.id << ",bolt," << (b.head_down ? "head_down" : "head_up") << (b.stamped ? "_stamped" : "_plain")
+              << "," << 2000 * b.top_radius_m() << "," << 1000 * b.height_m() << "\n";
+      parts << scene.fixture.id << ",fixture,block," << 2000 * scene.fixture.hole_radius_m << ","
+            << 1000 * scene.fixture.size_z_m << "\n";
+      core::write_file_whole((out / "scene_parts.csv").string(), parts.str());
+    }
+    {
+      // What a user knows about their fixture; `vfix detect DIR` reads it when no --task is given.
+      char text[512];
+      std::snprintf(text, sizeof text,
+                    "# This dataset's task: the fixture's size, as its user would know it; merged over the default\n"
+                    "# task (data/tasks/default.yaml). vfix detect DIR reads it when no --task is given.\n"
+                    "perception:\n  fixture_length_m: %.4f\n  fixture_width_m: %.4f\n  fixture_height_m: %.4f\n",
+                    scene.fixture.size_x_m, scene.fixture.size_y_m, scene.fixture.size_z_m);
+      core::write_file_whole((out / "task.yaml").string(), text);
+    }
     std::ofstream((out / "render.txt").string())
         << "vfix render-dataset --out " << o->out << " --frames " << o->frames << " --seed " << o->seed << " --size "
         << o->size << " --format " << o->format << " --fovy " << o->rig.fovy_deg << " --baseline " << o->rig.baseline_m
         << " --distance-min " << o->distance_min << " --distance-max " << o->distance_max << " --tilt-max "
-        << o->tilt_max_deg << " --move-bolt-at " << o->move_at << (o->bag.empty() ? "" : " --bag " + o->bag) << "\n";
+        << o->tilt_max_deg << " --move-bolt-at " << o->move_at << " --fixture-length " << o->fixture_length[0] << " "
+        << o->fixture_length[1] << " --fixture-width " << o->fixture_width[0] << " " << o->fixture_width[1]
+        << " --fixture-height " << o->fixture_height[0] << " " << o->fixture_height[1] << " --head-down-share "
+        << o->head_down_share << " --stamped-share " << o->stamped_share << (o->bag.empty() ? "" : " --bag " + o->bag)
+        << "\n";
     std::printf(
-        "render-dataset: %d frames of %dx%d, %zu bolts, 1 fixture, %zu distractors, table at z = %.3f m, "
-        "camera %.2f m away, tilted %.1f deg -> %s\n",
-        o->frames, o->rig.width, o->rig.height, scene.bolts.size(), scene.distractors.size(), scene.table_height_m,
-        distance, tilt / M_PI * 180.0, o->out.c_str());
+        "render-dataset: %d frames of %dx%d, %zu bolts (%d head down, %d stamped), 1 fixture %.0f x %.0f x %.0f mm, "
+        "%zu distractors, table at z = %.3f m, camera %.2f m away, tilted %.1f deg -> %s\n",
+        o->frames, o->rig.width, o->rig.height, scene.bolts.size(),
+        static_cast<int>(std::count_if(scene.bolts.begin(), scene.bolts.end(), [](auto& b) { return b.head_down; })),
+        static_cast<int>(std::count_if(scene.bolts.begin(), scene.bolts.end(), [](auto& b) { return b.stamped; })),
+        1000 * scene.fixture.size_x_m, 1000 * scene.fixture.size_y_m, 1000 * scene.fixture.size_z_m,
+        scene.distractors.size(), scene.table_height_m, distance, tilt / M_PI * 180.0, o->out.c_str());
     return 0;
   };
 }

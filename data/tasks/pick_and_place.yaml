@@ -24,3 +24,7 @@ fixtures:
       exclusion_radius_m: 0.045
   occupancy:
     enabled: false
+perception:                # what the user knows of their fixture (the simulated world's block); stereo refines its height
+  fixture_length_m: 0.06
+  fixture_width_m: 0.045
+  fixture_height_m: 0.03

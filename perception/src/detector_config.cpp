@@ -33,9 +33,13 @@ void DetectorConfig::validate() const {
   if (hue_min < 0 || hue_max > 180 || hue_min > hue_max) fail("need 0 <= hue_min <= hue_max <= 180");
   if (saturation_min < 0 || saturation_min > 255 || value_min < 0 || value_min > 255)
     fail("saturation_min, value_min: 0..255");
-  if (!(fixture_height_m > 0)) fail("fixture_height_m must be > 0");
-  if (!(fixture_width_m > 0 && fixture_width_m <= fixture_length_m))
+  if (fixture_height_m && !(*fixture_height_m > 0)) fail("fixture_height_m must be > 0");
+  if (fixture_length_m.has_value() != fixture_width_m.has_value())
+    fail("fixture_length_m and fixture_width_m: give both (the footprint's size) or neither");
+  if (fixture_length_m && !(*fixture_width_m > 0 && *fixture_width_m <= *fixture_length_m))
     fail("need 0 < fixture_width_m <= fixture_length_m");
+  if (!(fixture_height_resolution_m >= 0 && fixture_height_resolution_m <= fixture_height_tolerance_m))
+    fail("need 0 <= fixture_height_resolution_m <= fixture_height_tolerance_m");
   if (bolt_class.empty() || fixture_class.empty()) fail("class names must not be empty");
 }
 
@@ -45,6 +49,13 @@ struct Reader {
   std::string source;
   std::string where(const YAML::Node& n) const {
     return source + (n.Mark().line >= 0 ? ":" + std::to_string(n.Mark().line + 1) : std::string()) + ": ";
+  }
+  template <class T>
+  void get(const YAML::Node& map, const char* key, std::optional<T>* out) const {
+    if (!map[key]) return;
+    T value{};
+    get(map, key, &value);
+    *out = value;
   }
   template <class T>
   void get(const YAML::Node& map, const char* key, T* out) const {
@@ -104,6 +115,8 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
                                    "fixture_height_m",
                                    "fixture_length_m",
                                    "fixture_width_m",
+                                   "fixture_height_resolution_m",
+                                   "fixture_height_tolerance_m",
                                    "fixture_min_area_px",
                                    "cad_models",
                                    "self_filter_camera_m"};
@@ -151,6 +164,8 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
   r.get(p, "fixture_height_m", &c.fixture_height_m);
   r.get(p, "fixture_length_m", &c.fixture_length_m);
   r.get(p, "fixture_width_m", &c.fixture_width_m);
+  r.get(p, "fixture_height_resolution_m", &c.fixture_height_resolution_m);
+  r.get(p, "fixture_height_tolerance_m", &c.fixture_height_tolerance_m);
   r.get(p, "fixture_min_area_px", &c.fixture_min_area_px);
   if (const YAML::Node box = p["self_filter_camera_m"]) {
     const char* expected =

@@ -38,11 +38,17 @@ std::map<std::string, ClassScores> evaluate_parts(const std::vector<ReportedPart
       ++s.true_positives;
       error_sum[rs[i]->class_name] += d;
       s.max_error_m = std::max(s.max_error_m, d);
+      s.errors_m.push_back(d);
+      s.found_ids.push_back(ts[j]->id);
     }
     for (std::size_t i = 0; i < rs.size(); ++i)
       if (!r_used[i]) ++scores[rs[i]->class_name].false_positives;
     for (std::size_t j = 0; j < ts.size(); ++j)
-      if (!t_used[j]) ++scores[ts[j]->class_name].false_negatives;
+      if (!t_used[j]) {
+        ClassScores& s = scores[ts[j]->class_name];
+        ++s.false_negatives;
+        s.missed_ids.push_back(ts[j]->id);
+      }
   }
   for (auto& [cls, s] : scores) {
     if (s.true_positives) s.mean_error_m = error_sum[cls] / s.true_positives;

@@ -102,6 +102,36 @@ std::optional<TopFace> measure_top_face(const std::vector<Vector3d>& points, con
   return f;
 }
 
+std::optional<Slab> densest_slab(std::vector<double> heights_m, double window_m, int min_points, double min_share) {
+  if (heights_m.empty()) return std::nullopt;
+  std::sort(heights_m.begin(), heights_m.end());
+  std::size_t best_lo = 0, best_hi = 0, lo = 0;  // [lo, hi) of the densest window
+  for (std::size_t hi = 1; hi <= heights_m.size(); ++hi) {
+    while (heights_m[hi - 1] - heights_m[lo] > window_m) ++lo;
+    if (hi - lo >= best_hi - best_lo) best_lo = lo, best_hi = hi;
+  }
+  // The window's mean is pulled towards whichever of its ends holds more of the noise's tail:
+  // move the window onto its own mean until it stays (a mean shift with a flat kernel).
+  double centre = 0.5 * (heights_m[best_lo] + heights_m[best_hi - 1]);
+  Slab s;
+  for (int iteration = 0; iteration < 10; ++iteration) {
+    const auto first = std::lower_bound(heights_m.begin(), heights_m.end(), centre - 0.5 * window_m);
+    const auto last = std::upper_bound(first, heights_m.end(), centre + 0.5 * window_m);
+    if (first == last) break;
+    double sum = 0;
+    for (auto it = first; it != last; ++it) sum += *it;
+    s.points = static_cast<int>(last - first);
+    const double mean = sum / s.points;
+    const bool settled = std::abs(mean - centre) < 1e-5;
+    centre = mean;
+    if (settled) break;
+  }
+  s.height_m = centre;
+  s.share = static_cast<double>(s.points) / static_cast<double>(heights_m.size());
+  if (s.points < min_points || s.share < min_share) return std::nullopt;
+  return s;
+}
+
 std::optional<Rectangle2d> fit_known_rectangle(const std::vector<FootprintEdge>& polygon, double length_m,
                                                double width_m, double tolerance_m) {
   // The orientation: the silhouette edges' directions averaged modulo a quarter turn (angles

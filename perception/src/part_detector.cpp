@@ -115,7 +115,9 @@ struct PartDetector::Impl {
   // The stages of analyse(), in order.
   std::optional<Eigen::Vector4d> fit_table(const Eigen::Isometry3d& T, bool have_pose, int k) const;
   cv::Mat add_fixture(const ColourSearch& colour, const Eigen::Isometry3d& T, const TablePlane& table,
-                      FrameResult& out) const;
+                      const Images* images, int k, FrameResult& out) const;
+  std::optional<double> fixture_top_height(const cv::Mat& blob_mask, const Eigen::Isometry3d& T,
+                                           const TablePlane& table, const Images* images, int k) const;
   pcl::PointCloud<pcl::PointXYZ>::Ptr height_cut(const TablePlane& table, int k, const cv::Mat& fixture_mask,
                                                  const cv::Mat& colour_half, FrameResult& out) const;
   std::vector<Candidate> bolt_candidates(const pcl::PointCloud<pcl::PointXYZ>::Ptr& voxels, const TablePlane& table,
@@ -297,12 +299,13 @@ struct PartDetector::Impl {
   // the top, and the pose of the known rectangle that fits it (x along the long side, on the
   // table). A blob the view cuts off is completed from the known size when its outline fixes it.
   std::optional<Detection> fixture_from_blob(const ColourBlob& blob, const cv::Mat& grown_mask,
-                                             const Eigen::Isometry3d& T, const TablePlane& table) const {
+                                             const Eigen::Isometry3d& T, const TablePlane& table,
+                                             double height_m) const {
     std::vector<cv::Point2f> on_top, on_table;
     for (const cv::Point& px : blob.hull) {
       Vector3d o, dir;
       pixel_ray(T, px.x, px.y, &o, &dir);
-      const auto top = table.intersect(o, dir, cfg.fixture_height_m), bottom = table.intersect(o, dir, 0.0);
+      const auto top = table.intersect(o, dir, height_m), bottom = table.intersect(o, dir, 0.0);
       if (!top || !bottom) continue;
       // Plane coordinates in millimetres keep OpenCV's float geometry well conditioned.
       const Eigen::Vector2d a = 1000.0 * table.coords(*top), b = 1000.0 * table.coords(*bottom);
@@ -327,19 +330,27 @@ struct PartDetector::Impl {
       FootprintEdge e{Eigen::Vector2d(a.x, a.y) / 1000.0, Eigen::Vector2d(b.x, b.y) / 1000.0, true};
       if (cut) {  // an edge the view's border draws, at the top's height or the table's, is no outline
         const Eigen::Vector2d mid = 0.5 * (e.a + e.b);
-        e.silhouette = !at_edge_of_view(pixel_of(T_camera_base * table.point(mid, cfg.fixture_height_m))) &&
+        e.silhouette = !at_edge_of_view(pixel_of(T_camera_base * table.point(mid, height_m))) &&
                        !at_edge_of_view(pixel_of(T_camera_base * table.point(mid, 0.0)));
       }
       edges.push_back(e);
     }
     constexpr double kSizeToleranceM = 0.004;
-    const auto rectangle = fit_known_rectangle(edges, cfg.fixture_length_m, cfg.fixture_width_m, kSizeToleranceM);
+    std::optional<Rectangle2d> rectangle;
+    if (cfg.fixture_length_m) {
+      rectangle = fit_known_rectangle(edges, *cfg.fixture_length_m, *cfg.fixture_width_m, kSizeToleranceM);
+    } else if (!cut) {  // no size stated: the whole footprint's own rectangle gives the long side
+      const cv::RotatedRect r = cv::minAreaRect(footprint);
+      const double long_side_deg = r.size.width >= r.size.height ? r.angle : r.angle + 90.0;
+      rectangle = Rectangle2d{Eigen::Vector2d(r.center.x, r.center.y) / 1000.0,
+                              std::remainder(long_side_deg * M_PI / 180.0, M_PI)};
+    }
     if (cut && !rectangle) return std::nullopt;  // part of it out of view, and its outline does not say where
     const Eigen::Vector2d centre = cut ? rectangle->centre : Eigen::Vector2d(m.m10 / m.m00, m.m01 / m.m00) / 1000.0;
 
     Detection det;
     det.class_name = cfg.fixture_class;
-    det.p_base = table.point(centre, cfg.fixture_height_m);
+    det.p_base = table.point(centre, height_m);
     if (rectangle) {
       Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
       pose.linear().col(0) = std::cos(rectangle->yaw) * table.e1 + std::sin(rectangle->yaw) * table.e2;
@@ -515,7 +526,7 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
   const TablePlane table(out.table_plane_base);
 
   // The colour-marked fixture, first: its pixels are kept out of the clusters.
-  const cv::Mat fixture_mask = add_fixture(colour, T, table, out);
+  const cv::Mat fixture_mask = add_fixture(colour, T, table, images, k, out);
   out.times.colour_ms = colour.ms + clock.lap();
 
   const pcl::PointCloud<pcl::PointXYZ>::Ptr voxels = height_cut(table, k, fixture_mask, colour.colour_half, out);
@@ -585,12 +596,82 @@ std::optional<Eigen::Vector4d> PartDetector::Impl::fit_table(const Eigen::Isomet
 // The colour-marked fixture from the colour search's blob: its footprint is where the blob's rays
 // meet both the plane of its top and the table (see colour_blob.hpp). Returns the blob's mask,
 // grown, whose pixels the clusters leave out (empty without a blob).
+// The height of the fixture's top: what stereo measures inside its blob (eroded, off its
+// outline), first on the coarse grid, then at full resolution in the blob's region with the band
+// the coarse top gives. The task's height where stereo sees too little of the top, agrees with
+// it within what stereo resolves, or measures something else (beyond the tolerance from it);
+// none when the task states none and stereo cannot tell.
+std::optional<double> PartDetector::Impl::fixture_top_height(const cv::Mat& blob_mask, const Eigen::Isometry3d& T,
+                                                             const TablePlane& table, const Images* images,
+                                                             int k) const {
+  cv::Mat inside;
+  cv::erode(blob_mask, inside, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(9, 9)));
+  const Eigen::Isometry3d T_camera_base = T.inverse();
+  const auto& cloud = last_cloud;
+  std::vector<double> heights;
+  std::vector<double> depths;  // along the optical axis, of the same points
+  for (std::uint32_t r = 0; r < cloud.height; ++r) {
+    const int v = static_cast<int>(full_resolution_pixel(k, static_cast<int>(r)));
+    if (v >= inside.rows) break;
+    const uchar* row = inside.ptr<uchar>(v);
+    for (std::uint32_t c = 0; c < cloud.width; ++c) {
+      const int u = static_cast<int>(full_resolution_pixel(k, static_cast<int>(c)));
+      if (u >= inside.cols) break;
+      const auto& p = cloud.points[r * cloud.width + c];
+      if (!row[u] || !std::isfinite(p.x)) continue;
+      const Vector3d q(p.x, p.y, p.z);
+      const double h = table.height(q);
+      if (h <= cfg.cut_min_m || h > cfg.cut_max_m) continue;
+      heights.push_back(h);
+      depths.push_back((T_camera_base * q).z());
+    }
+  }
+  // The coarse grid's heights spread by a few millimetres at the far end of the depth range.
+  constexpr double kCoarseSlabM = 0.006, kFineSlabM = 0.002;
+  constexpr int kMinCoarsePoints = 30, kMinFinePoints = 200;
+  constexpr double kMinShare = 0.3;
+  const std::optional<Slab> coarse = densest_slab(heights, kCoarseSlabM, kMinCoarsePoints, kMinShare);
+  std::optional<double> measured;
+  if (coarse) measured = coarse->height_m;
+  if (coarse && images && k > 1) {
+    double d_lo = std::numeric_limits<double>::infinity(), d_hi = 0;
+    for (std::size_t i = 0; i < heights.size(); ++i)
+      if (std::abs(heights[i] - coarse->height_m) <= kCoarseSlabM) {
+        d_lo = std::min(d_lo, fb() / depths[i]);
+        d_hi = std::max(d_hi, fb() / depths[i]);
+      }
+    const cv::Rect roi = cv::boundingRect(inside);
+    const cv::Mat fine =
+        region_disparity(*images->left_grey, *images->right_grey, roi, static_cast<int>(d_lo) - kBandMarginPx,
+                         static_cast<int>(d_hi) + 1 + kBandMarginPx);
+    std::vector<double> fine_heights;
+    for (int y = 0; y < fine.rows; ++y) {
+      const uchar* in = inside.ptr<uchar>(roi.y + y) + roi.x;
+      const float* d = fine.ptr<float>(y);
+      for (int x = 0; x < fine.cols; ++x) {
+        if (!in[x] || !(d[x] > 0)) continue;
+        const double h = table.height(point(T, roi.x + x, roi.y + y, d[x]));
+        if (std::abs(h - coarse->height_m) <= kCoarseSlabM) fine_heights.push_back(h);
+      }
+    }
+    if (const auto top = densest_slab(std::move(fine_heights), kFineSlabM, kMinFinePoints, kMinShare))
+      measured = top->height_m;
+  }
+  if (!cfg.fixture_height_m) return measured;
+  const double gap = measured ? std::abs(*measured - *cfg.fixture_height_m) : 0.0;
+  if (gap > cfg.fixture_height_resolution_m && gap <= cfg.fixture_height_tolerance_m) return measured;
+  return cfg.fixture_height_m;
+}
+
 cv::Mat PartDetector::Impl::add_fixture(const ColourSearch& colour, const Eigen::Isometry3d& T, const TablePlane& table,
-                                        FrameResult& out) const {
+                                        const Images* images, int k, FrameResult& out) const {
   cv::Mat fixture_mask;
   if (!colour.blob) return fixture_mask;
   cv::dilate(colour.blob->mask, fixture_mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(15, 15)));
-  if (auto det = fixture_from_blob(*colour.blob, fixture_mask, T, table)) out.detections.push_back(std::move(*det));
+  const std::optional<double> height = fixture_top_height(colour.blob->mask, T, table, images, k);
+  if (!height) return fixture_mask;
+  if (auto det = fixture_from_blob(*colour.blob, fixture_mask, T, table, *height))
+    out.detections.push_back(std::move(*det));
   return fixture_mask;
 }
 

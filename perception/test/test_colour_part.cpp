@@ -1,11 +1,13 @@
 // The colour-marked fixture on a bundled rendered frame: whole, and cut off by the image's edge
-// (the frame cropped on its right or bottom side, which keeps the rectified geometry).
+// (the frame cropped on its right or bottom side, which keeps the rectified geometry); with the
+// task stating its size, stating a wrong height, or stating nothing.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
 
 #include "vfix/perception/dataset.hpp"
+#include "vfix/perception/detector_config.hpp"
 #include "vfix/perception/part_detector.hpp"
 
 namespace vfix::perception {
@@ -31,11 +33,21 @@ Frame first_frame(const std::string& name) {
   return f;
 }
 
+// table_a's block, as a task would state it.
+DetectorConfig stating_size(double height_m = 0.03) {
+  DetectorConfig c;
+  c.fixture_height_m = height_m;
+  c.fixture_length_m = 0.06;
+  c.fixture_width_m = 0.045;
+  return c;
+}
+
 // The fixture detections of the frame with both images cut to `size` (from the top left corner).
-std::vector<Detection> fixtures_in(const Frame& f, const cv::Size& size) {
+std::vector<Detection> fixtures_in(const Frame& f, const cv::Size& size,
+                                   const DetectorConfig& config = stating_size()) {
   StereoCalibration calibration = f.dataset.calibration;
   calibration.left.image_size = calibration.right.image_size = size;
-  PartDetector detector(calibration, DetectorConfig{});
+  PartDetector detector(calibration, config);
   const cv::Rect crop(cv::Point(0, 0), size);
   std::vector<Detection> out;
   for (const Detection& d : detector.detect(f.left(crop).clone(), f.right(crop).clone(), f.T_base_camera).detections)
@@ -56,9 +68,34 @@ TEST(ColourPart, AWholeFixtureGetsItsTopCentreAndAnUprightPose) {
   EXPECT_LT((found[0].p_base - f.fixture_base).norm(), 0.001);
   ASSERT_TRUE(found[0].T_base_part);
   const Eigen::Isometry3d& T = *found[0].T_base_part;
-  EXPECT_GT(T.linear().col(2).z(), std::cos(2.0 * M_PI / 180.0));        // the table is level in table_a
-  EXPECT_LT((T * Vector3d(0, 0, 0.03) - found[0].p_base).norm(), 1e-9);  // the top centre, in its frame
-  EXPECT_EQ(found[0].mesh, nullptr);                                     // no model for the fixture in the default task
+  EXPECT_GT(T.linear().col(2).z(), std::cos(2.0 * M_PI / 180.0));  // the table is level in table_a
+  const Vector3d top_in_part = T.inverse() * found[0].p_base;      // the top centre, on the part's axis
+  EXPECT_LT(top_in_part.head<2>().norm(), 1e-9);
+  EXPECT_NEAR(top_in_part.z(), 0.03, 0.0015) << "the height stereo measures";
+  EXPECT_EQ(found[0].mesh, nullptr);  // no model for the fixture in the default task
+}
+
+TEST(ColourPart, AWrongOrMissingSizeInTheTaskIsMeasured) {
+  const Frame f = first_frame("table_a");
+  const Eigen::Isometry3d stated = *fixtures_in(f, f.left.size()).at(0).T_base_part;
+  for (const DetectorConfig& config : {stating_size(0.024), stating_size(0.036), DetectorConfig{}}) {
+    const auto found = fixtures_in(f, f.left.size(), config);
+    ASSERT_EQ(found.size(), 1u);
+    EXPECT_LT((found[0].p_base - f.fixture_base).norm(), 0.0015)
+        << "stated height " << config.fixture_height_m.value_or(0) << " m, the block's 0.03 m";
+    ASSERT_TRUE(found[0].T_base_part) << "a whole footprint gives the pose, with or without a stated size";
+    EXPECT_GT(std::abs(found[0].T_base_part->linear().col(0).dot(stated.linear().col(0))),
+              std::cos(3.0 * M_PI / 180.0));
+  }
+}
+
+TEST(ColourPart, AStatedHeightStandsWhereStereoMeasuresSomethingElse) {
+  const Frame f = first_frame("table_a");
+  DetectorConfig far_off = stating_size(0.06);  // beyond the tolerance: the measurement is not of this block
+  far_off.fixture_height_tolerance_m = 0.01;
+  const auto found = fixtures_in(f, f.left.size(), far_off);
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_NEAR(f.fixture_base.z() + 0.03, found[0].p_base.z(), 0.001) << "the stated 0.06 m, not the measured 0.03";
 }
 
 TEST(ColourPart, AFixtureCutByTheImagesEdgeIsCompletedFromItsKnownSize) {
@@ -80,6 +117,32 @@ TEST(ColourPart, AFixtureCutByTheImagesEdgeIsCompletedFromItsKnownSize) {
     EXPECT_GT(std::abs(found[0].T_base_part->linear().col(0).dot(whole.linear().col(0))), std::cos(3.0 * M_PI / 180.0))
         << "cropped to " << size;
   }
+}
+
+TEST(ColourPart, TheTaskStatesTheWholeFootprintOrNone) {
+  const DetectorConfig c =
+      parse_detector_config("perception:\n  fixture_length_m: 0.07\n  fixture_width_m: 0.04\n", "t.yaml");
+  EXPECT_EQ(c.fixture_length_m.value_or(0), 0.07);
+  EXPECT_FALSE(c.fixture_height_m) << "the height is then measured";
+  EXPECT_FALSE(DetectorConfig{}.fixture_length_m) << "no fixture size built in";
+  for (const char* bad : {"perception:\n  fixture_length_m: 0.07\n", "perception:\n  fixture_height_m: -0.01\n",
+                          "perception:\n  fixture_length_m: 0.04\n  fixture_width_m: 0.07\n"}) {
+    try {
+      parse_detector_config(bad, "t.yaml");
+      ADD_FAILURE() << "accepted: " << bad;
+    } catch (const std::runtime_error& e) {
+      const std::string what = e.what();
+      EXPECT_EQ(what.rfind("t.yaml: perception: ", 0), 0u) << what;
+      EXPECT_NE(what.find("fixture_"), std::string::npos) << what;
+    }
+  }
+}
+
+TEST(ColourPart, AFixtureCutByTheImagesEdgeIsNotGuessedWithoutItsSize) {
+  const Frame f = first_frame("table_a");
+  const cv::Point2d centre = pixel_of(f, f.fixture_base);
+  EXPECT_TRUE(fixtures_in(f, {static_cast<int>(centre.x), f.left.rows}, DetectorConfig{}).empty())
+      << "half of it out of view and no size to complete it from";
 }
 
 TEST(ColourPart, ASliverAtTheEdgeIsNotGuessed) {

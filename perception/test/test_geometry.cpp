@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "geometry.hpp"
 
@@ -83,6 +84,42 @@ TEST(FitKnownRectangle, NoSilhouetteNoFit) {
   auto edges = clipped(rectangle({0, 0}, 0.2, kLength, kWidth), Vector2d(1, 0), 10.0);
   for (auto& e : edges) e.silhouette = false;
   EXPECT_FALSE(fit_known_rectangle(edges, kLength, kWidth, kTolerance));
+}
+
+// A block's top at 30 mm among its sides (0-30 mm) and its hole's floor (10 mm), with noise.
+std::vector<double> block_heights(double noise_m, std::mt19937& rng) {
+  std::normal_distribution<double> noise(0.0, noise_m);
+  std::uniform_real_distribution<double> side(0.0, 0.03);
+  std::vector<double> h;
+  for (int i = 0; i < 600; ++i) h.push_back(0.03 + noise(rng));
+  for (int i = 0; i < 300; ++i) h.push_back(side(rng));
+  for (int i = 0; i < 100; ++i) h.push_back(0.01 + noise(rng));
+  return h;
+}
+
+TEST(DensestSlab, FindsTheTopAmongSidesAndAHole) {
+  std::mt19937 rng(3);
+  for (double noise : {0.0003, 0.001}) {
+    const auto slab = densest_slab(block_heights(noise, rng), 4 * noise, 30, 0.3);
+    ASSERT_TRUE(slab);
+    EXPECT_NEAR(slab->height_m, 0.03, 0.2 * noise) << "noise " << noise;
+    EXPECT_GT(slab->share, 0.5);
+  }
+}
+
+TEST(DensestSlab, SpreadHeightsOrTooFewPointsSayNothing) {
+  std::vector<double> spread;
+  for (int i = 0; i < 1000; ++i) spread.push_back(0.00003 * i);  // 0-30 mm, even
+  EXPECT_FALSE(densest_slab(spread, 0.002, 30, 0.3));
+  EXPECT_FALSE(densest_slab({0.03, 0.0301, 0.0302}, 0.002, 30, 0.3));
+  EXPECT_FALSE(densest_slab({}, 0.002, 0, 0.0));
+}
+
+TEST(DensestSlab, OfTwoEqualSlabsTheHigher) {
+  std::vector<double> h{0.010, 0.0101, 0.0102, 0.030, 0.0301, 0.0302};
+  const auto slab = densest_slab(h, 0.001, 3, 0.3);
+  ASSERT_TRUE(slab);
+  EXPECT_NEAR(slab->height_m, 0.0301, 1e-9);
 }
 
 }  // namespace

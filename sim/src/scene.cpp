@@ -101,7 +101,28 @@ bool relocate_bolt(SimScene* s, std::size_t index, const SceneRandomization& o, 
   return true;
 }
 
+void SceneRandomization::validate() const {
+  const auto check = [](const char* name, double lo, double hi, double least) {
+    if (!(lo >= least && lo <= hi && std::isfinite(hi)))
+      throw std::invalid_argument(std::string(name) + ": need " + std::to_string(least) + " <= min <= max, got " +
+                                  std::to_string(lo) + ", " + std::to_string(hi));
+  };
+  check("fixture length [m]", min_fixture_length_m, max_fixture_length_m, 0.03);
+  check("fixture width [m]", min_fixture_width_m, max_fixture_width_m, 0.025);
+  check("fixture height [m]", min_fixture_height_m, max_fixture_height_m, 0.015);
+  if (min_fixture_width_m > max_fixture_length_m) throw std::invalid_argument("fixture width: above every length");
+  if (!(head_down_share >= 0 && head_down_share <= 1)) throw std::invalid_argument("head-down share: need 0..1");
+  if (!(stamped_share >= 0 && stamped_share <= 1)) throw std::invalid_argument("stamped share: need 0..1");
+}
+
+Eigen::Isometry3d SimBolt::T_base_bolt() const {
+  Eigen::Isometry3d T = Eigen::Translation3d(p_bottom_base) * Eigen::AngleAxisd(yaw_rad, Vector3d::UnitZ());
+  if (head_down) T = T * Eigen::Translation3d(0, 0, height_m()) * Eigen::AngleAxisd(M_PI, Vector3d::UnitX());
+  return T;
+}
+
 SimScene random_scene(const SceneRandomization& o, std::mt19937& rng) {
+  o.validate();
   SimScene s;
   s.table_height_m = uniform(rng, o.min_table_height_m, o.max_table_height_m);
   s.texture_seed = rng();
@@ -112,6 +133,11 @@ SimScene random_scene(const SceneRandomization& o, std::mt19937& rng) {
   const double gap = kGap;
 
   s.fixture.id = 100;
+  const auto draw = [&rng](double lo, double hi) { return lo < hi ? uniform(rng, lo, hi) : lo; };
+  s.fixture.size_x_m = draw(o.min_fixture_length_m, o.max_fixture_length_m);
+  s.fixture.size_y_m = std::min(s.fixture.size_x_m, draw(o.min_fixture_width_m, o.max_fixture_width_m));
+  s.fixture.size_z_m = draw(o.min_fixture_height_m, o.max_fixture_height_m);
+  s.fixture.hole_depth_m = std::min(s.fixture.hole_depth_m, 0.7 * s.fixture.size_z_m);
   s.fixture.yaw_rad = uniform(rng, -M_PI, M_PI);
   Eigen::Vector2d xy;
   const double fixture_radius = 0.5 * std::hypot(s.fixture.size_x_m, s.fixture.size_y_m);
@@ -131,6 +157,9 @@ SimScene random_scene(const SceneRandomization& o, std::mt19937& rng) {
     b.head_height_m = m[2];
     b.shank_length_m = uniform(rng, 0.030, 0.060) - b.head_height_m;
     b.yaw_rad = uniform(rng, -M_PI, M_PI);
+    const auto chance = [&rng](double share) { return share >= 1 || (share > 0 && uniform(rng, 0.0, 1.0) < share); };
+    b.head_down = chance(o.head_down_share);
+    b.stamped = chance(o.stamped_share);
     if (!place(o, c, b.head_across_flats_m / std::sqrt(3.0), gap, &taken, rng, &xy)) continue;
     b.p_bottom_base = Vector3d(xy.x(), xy.y(), s.table_height_m);
     s.bolts.push_back(b);
@@ -229,10 +258,15 @@ std::string write_scene_mjcf(const SimScene& s, int width, int height, double fo
     << vec(Vector3d(s.table_centre_xy.x(), s.table_centre_xy.y(), s.table_height_m - 0.02))
     << "\" material=\"table\" contype=\"1\" conaffinity=\"3\"/>\n";
   for (const SimBolt& b : s.bolts) {
-    // The head's top carries stamped markings (texture), as real bolt heads do.
+    if (b.head_down && extras.dynamic_parts)
+      throw std::invalid_argument("write_scene_mjcf: bolt " + std::to_string(b.id) +
+                                  " stands on its head; the physics world's bolts stand head up");
+    // A stamped head's top carries markings (texture), as many real bolt heads do.
     const double a = 0.45 * b.head_across_flats_m;
+    const Eigen::Isometry3d T = b.T_base_bolt();
+    const Eigen::Quaterniond q(T.linear());
     x << "    <body name=\"bolt" << b.id << "\"" << (extras.dynamic_parts ? "" : " mocap=\"true\"") << " pos=\""
-      << vec(b.p_bottom_base) << "\" quat=\"" << quat_yaw(b.yaw_rad) << "\">\n";
+      << vec(T.translation()) << "\" quat=\"" << q.w() << " " << q.x() << " " << q.y() << " " << q.z() << "\">\n";
     if (extras.dynamic_parts) {
       // Collision: the shank and the head as square boxes inside them (MuJoCo 2.2's cylinder
       // contacts come from a general convex solver that lets a falling bolt sink into thin
@@ -249,10 +283,11 @@ std::string write_scene_mjcf(const SimScene& s, int width, int height, double fo
         << "\" contype=\"1\" conaffinity=\"1\"/>\n";
     }
     x << "      <geom type=\"mesh\" mesh=\"bolt" << b.id << "\" material=\"steel\""
-      << (extras.dynamic_parts ? " contype=\"0\" conaffinity=\"0\" mass=\"0\"" : "") << "/>\n"
-      << "      <geom type=\"box\" size=\"" << a << " " << a * 0.8 << " 0.00005\" pos=\"0 0 " << b.height_m() - 0.00004
-      << "\" material=\"stamped\" contype=\"0\" conaffinity=\"0\"/>\n"
-      << "    </body>\n";
+      << (extras.dynamic_parts ? " contype=\"0\" conaffinity=\"0\" mass=\"0\"" : "") << "/>\n";
+    if (b.stamped)
+      x << "      <geom type=\"box\" size=\"" << a << " " << a * 0.8 << " 0.00005\" pos=\"0 0 "
+        << b.height_m() - 0.00004 << "\" material=\"stamped\" contype=\"0\" conaffinity=\"0\"/>\n";
+    x << "    </body>\n";
   }
   x << "    <body name=\"fixture\" mocap=\"true\" pos=\"" << vec(f.p_bottom_base) << "\" quat=\"" << quat_yaw(f.yaw_rad)
     << "\">\n      <geom type=\"mesh\" mesh=\"fixture\" material=\"blue\""

@@ -49,7 +49,7 @@ std::vector<perception::GroundTruthPart> ground_truth_in_view(const SimScene& sc
   const Eigen::Isometry3d T_base_right = T_base_left * Eigen::Translation3d(rig.baseline_m, 0, 0);
   std::vector<perception::GroundTruthPart> out;
   for (const SimBolt& b : scene.bolts) {
-    const double margin = 0.5 * b.head_across_flats_m;
+    const double margin = b.top_radius_m();
     if (inside(T_base_left, b.top_centre_base(), margin, 0.0) &&
         inside(T_base_right, b.top_centre_base(), margin, 0.0)) {
       out.push_back({stamp_s, b.id, "bolt", b.top_centre_base()});

@@ -143,6 +143,103 @@ TEST(SimScene, RandomScenesAreValidAndSeeded) {
   }
 }
 
+TEST(SimScene, TheWideKnobsDrawTheirRangesAndTheDefaultsDrawNothingMore) {
+  SceneRandomization wide;
+  wide.min_fixture_length_m = 0.045, wide.max_fixture_length_m = 0.08;
+  wide.min_fixture_width_m = 0.035, wide.max_fixture_width_m = 0.06;
+  wide.min_fixture_height_m = 0.02, wide.max_fixture_height_m = 0.045;
+  wide.head_down_share = 0.5, wide.stamped_share = 0.5;
+  int head_down = 0, stamped = 0, bolts = 0;
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    std::mt19937 rng(seed);
+    const SimScene s = random_scene(wide, rng);
+    EXPECT_GE(s.fixture.size_x_m, 0.045);
+    EXPECT_LE(s.fixture.size_x_m, 0.08);
+    EXPECT_LE(s.fixture.size_y_m, s.fixture.size_x_m);
+    EXPECT_GE(s.fixture.size_z_m, 0.02);
+    EXPECT_LT(s.fixture.hole_depth_m, s.fixture.size_z_m) << "a floor under the hole";
+    for (const SimBolt& b : s.bolts) {
+      ++bolts;
+      head_down += b.head_down;
+      stamped += b.stamped;
+      // The bolt's frame: the shank's end at its origin, the head's top at +z.
+      const Eigen::Isometry3d T = b.T_base_bolt();
+      const Eigen::Vector3d shank_end = T.translation(), head_top = T * Eigen::Vector3d(0, 0, b.height_m());
+      EXPECT_LT(((b.head_down ? shank_end : head_top) - b.top_centre_base()).norm(), 1e-12);
+      EXPECT_NEAR((b.head_down ? head_top : shank_end).z(), s.table_height_m, 1e-12) << "standing on the table";
+    }
+  }
+  EXPECT_GT(head_down, bolts / 4);
+  EXPECT_LT(head_down, 3 * bolts / 4);
+  EXPECT_GT(stamped, bolts / 4);
+  EXPECT_LT(stamped, 3 * bolts / 4);
+  // The teleoperation world's defaults: head up, stamped, the 60 x 45 x 30 mm block.
+  std::mt19937 rng(9);
+  const SimScene d = random_scene(SceneRandomization{}, rng);
+  for (const SimBolt& b : d.bolts) EXPECT_TRUE(!b.head_down && b.stamped);
+  EXPECT_EQ(d.fixture.size_z_m, 0.03);
+  SceneRandomization bad;
+  bad.head_down_share = 1.5;
+  EXPECT_THROW(random_scene(bad, rng), std::invalid_argument);
+}
+
+// From the side, the steel-grey pixels of each image row: a bolt on its head is wide at the
+// bottom (its head) and narrow on top (its shank), head up the other way round.
+std::vector<int> grey_widths_from_the_side(bool head_down, int* top_row, int* bottom_row) {
+  SimScene scene;
+  SimBolt b;
+  b.id = 1;
+  b.head_down = head_down;
+  b.shank_radius_m = 0.005, b.head_across_flats_m = 0.02, b.head_height_m = 0.01, b.shank_length_m = 0.04;
+  b.p_bottom_base = Eigen::Vector3d(0.5, 0.0, 0.0);
+  scene.bolts.push_back(b);
+  scene.fixture.p_bottom_base = Eigen::Vector3d(0.7, 0.2, 0.0);
+  StereoRigSpec rig;
+  rig.width = 320;
+  rig.height = 240;
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("vfix_test_sim_head_down_" + std::to_string(::getpid()) + (head_down ? "_down" : "_up"));
+  SimStereoCamera camera(write_scene_mjcf(scene, rig.width, rig.height, rig.fovy_deg, dir.string()), rig);
+  const Eigen::Vector3d middle = b.p_bottom_base + Eigen::Vector3d(0, 0, 0.5 * b.height_m());
+  cv::Mat left, right;
+  camera.render(look_at_from_above(middle, 0.25, 80.0 * M_PI / 180.0, 0.0), &left, &right);
+  std::vector<int> widths(left.rows, 0);
+  for (int y = 0; y < left.rows; ++y)
+    for (int x = 0; x < left.cols; ++x) {
+      const cv::Vec3b p = left.at<cv::Vec3b>(y, x);
+      widths[y] += std::abs(p[0] - p[2]) < 20 && p[1] > 50;  // grey steel; the table is blue
+    }
+  *top_row = -1;
+  for (int y = 0; y < left.rows; ++y)
+    if (widths[y] > 0) {
+      if (*top_row < 0) *top_row = y;
+      *bottom_row = y;
+    }
+  return widths;
+}
+
+TEST(SimStereoCamera, ABoltOnItsHeadStandsOnItsHead) {
+  for (bool head_down : {false, true}) {
+    int top = 0, bottom = 0;
+    const std::vector<int> w = grey_widths_from_the_side(head_down, &top, &bottom);
+    ASSERT_GT(bottom - top, 40) << "the bolt in view";
+    const int span = bottom - top, upper = w[top + span / 8], lower = w[bottom - span / 8];
+    if (head_down)
+      EXPECT_GT(lower, 1.5 * upper) << "the head below, the shank above: widths " << lower << " / " << upper;
+    else
+      EXPECT_GT(upper, 1.5 * lower) << "the head above: widths " << upper << " / " << lower;
+  }
+  SimScene scene;
+  SimBolt b;
+  b.head_down = true;
+  scene.bolts.push_back(b);
+  MjcfExtras physics;
+  physics.dynamic_parts = true;
+  const auto dir = std::filesystem::temp_directory_path() / ("vfix_test_sim_physics_" + std::to_string(::getpid()));
+  EXPECT_THROW(write_scene_mjcf(scene, 320, 240, 40.0, dir.string(), physics), std::invalid_argument)
+      << "the physics world's bolts stand head up";
+}
+
 TEST(SimScene, LookAtPutsTheTargetOnTheOpticalAxis) {
   const Eigen::Vector3d target(0.5, 0.1, 0.02);
   const Eigen::Isometry3d T = look_at_from_above(target, 0.4, 0.5, 1.0);

@@ -3,6 +3,7 @@
 
 #include <Eigen/Core>
 #include <map>
+#include <optional>
 #include <string>
 
 #include "vfix/perception/disparity.hpp"
@@ -44,12 +45,19 @@ struct DetectorConfig {
   double bolt_min_top_fill = 0.3;
 
   // The colour-marked fixture: an HSV blob (OpenCV ranges: H 0-180, S and V 0-255), a vertical
-  // prism of known height standing on the table, referenced at the centre of its top face. Its
-  // rectangular footprint's size completes a fixture that the view (or the self filter) cuts off.
+  // prism standing on the table, referenced at the centre of its top face.
   std::string fixture_class = "fixture";
   int hue_min = 100, hue_max = 130, saturation_min = 120, value_min = 40;
-  double fixture_height_m = 0.03;
-  double fixture_length_m = 0.06, fixture_width_m = 0.045;
+  /// The fixture's size as the task states it (what a user knows of their fixture) is the prior:
+  /// the height of its top measured by stereo on the blob replaces the stated one when it has
+  /// the support and differs from it by more than stereo resolves (fixture_height_resolution_m;
+  /// the measurement read 0.1-1.4 mm low on the bundled datasets) but no more than
+  /// fixture_height_tolerance_m (beyond it, stereo saw something else); unstated, the measurement
+  /// alone counts. The footprint's length and width complete a fixture that the view (or the
+  /// self filter) cuts off; unstated, such a fixture is not reported.
+  std::optional<double> fixture_height_m;
+  std::optional<double> fixture_length_m, fixture_width_m;
+  double fixture_height_resolution_m = 0.002, fixture_height_tolerance_m = 0.015;
   int fixture_min_area_px = 400;
 
   /// Eye-in-hand self filter: points inside this box of the left optical frame (the gripper, which

@@ -19,6 +19,9 @@ struct ReportedPart {  ///< One row of parts.csv.
 struct ClassScores {
   int true_positives = 0, false_positives = 0, false_negatives = 0;
   double mean_error_m = 0, max_error_m = 0;
+  std::vector<double> errors_m;  ///< Of each true positive, in the order matched [m]...
+  std::vector<int> found_ids;    ///< ...and the ground truth's id it was matched to.
+  std::vector<int> missed_ids;   ///< The ground truth's id of each false negative.
   double recall() const {
     return true_positives + false_negatives ? double(true_positives) / (true_positives + false_negatives) : 1.0;
   }

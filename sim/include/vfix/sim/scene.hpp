@@ -11,12 +11,19 @@ namespace vfix::sim {
 
 struct SimBolt {
   int id = 0;
-  Eigen::Vector3d p_bottom_base = Eigen::Vector3d::Zero();  ///< Centre of the shank's end on the table.
+  Eigen::Vector3d p_bottom_base = Eigen::Vector3d::Zero();  ///< Centre of what it stands on, on the table.
   double yaw_rad = 0;
   double shank_radius_m = 0.005, shank_length_m = 0.04, head_across_flats_m = 0.017, head_height_m = 0.0064;
+  bool head_down = false;  ///< Standing on its head, thread up (as it ends in the fixture).
+  bool stamped = true;     ///< The head's top carries markings (a texture); a plain head is bare steel.
   double height_m() const { return shank_length_m + head_height_m; }
-  /// The bolt's reference point: the centre of the top of its head.
+  /// The bolt's reference point: the centre of its top face, the head's top or, head down, the
+  /// shank's end.
   Eigen::Vector3d top_centre_base() const { return p_bottom_base + Eigen::Vector3d(0, 0, height_m()); }
+  /// The radius of that top face (across flats / 2 of a head) [m].
+  double top_radius_m() const { return head_down ? shank_radius_m : 0.5 * head_across_flats_m; }
+  /// The pose of the bolt's own frame (origin at the shank's end, z along the axis to the head).
+  Eigen::Isometry3d T_base_bolt() const;
 };
 
 /// The shiny blue fixture block with a blind hole in the centre of its top face.
@@ -54,6 +61,17 @@ struct SceneRandomization {
   int min_distractors = 1, max_distractors = 2;
   double min_table_height_m = -0.05, max_table_height_m = 0.10;
   double layout_half_x_m = 0.07, layout_half_y_m = 0.09;  ///< Parts stand in this rectangle around the centre.
+  /// The fixture block's size, each drawn uniformly from [min, max] (the width at most the
+  /// length); equal bounds (the default: the teleoperation world's block) draw nothing, so the
+  /// scenes of a seed stay what they were.
+  double min_fixture_length_m = 0.06, max_fixture_length_m = 0.06;
+  double min_fixture_width_m = 0.045, max_fixture_width_m = 0.045;
+  double min_fixture_height_m = 0.03, max_fixture_height_m = 0.03;
+  /// Each bolt stands on its head with this probability, and has a stamped head with the other;
+  /// 0 or 1 draw nothing (the default, head up and stamped: the teleoperation world's bolts).
+  double head_down_share = 0.0, stamped_share = 1.0;
+  /// Throws std::invalid_argument naming the bound.
+  void validate() const;
 };
 
 /// A scene with M8-M12 bolts 30-60 mm tall, the fixture and distractors, none overlapping.
