@@ -61,5 +61,10 @@ for s in $seeds; do
   awk -F, 'NR == FNR { if (FNR > 1) kind[$1] = $3; next } FNR > 1 && $1 == "bolt" && $2 != "false" { print kind[$3] "," $2 }' \
     "$work/s$s/scene_parts.csv" "$work/detect_s$s/evaluation.csv"
 done | awk -F, '{ n[$1]++; if ($2 == "found") f[$1]++ } END { printf "bolt recall by kind:"; for (k in n) printf " %s %.3f (%d of %d);", k, f[k] / n[k], f[k], n[k]; print "" }'
-for s in $seeds; do tail -n +2 "$work/detect_s$s/timing.csv" | awk -F, '{ print $NF }'; done | sort -g | awk '
-  { t[++k] = $1 } END { printf "ms per frame (total_ms of timing.csv, %d frames): median %.1f, p95 %.1f\n", k, t[int(0.5 * (k - 1)) + 1], t[int(0.95 * (k - 1)) + 1] }'
+# Each scene is a run of its own: its first frame also pays the process's start (allocations,
+# thread pools) and the full disparity band; the later frames are the steady state.
+for first in 1 0; do
+  for s in $seeds; do tail -n +2 "$work/detect_s$s/timing.csv" | awk -F, -v first=$first '(NR == 1) == first { print $NF }'; done |
+    sort -g | awk -v what="$([ $first = 1 ] && echo "first frames" || echo "later frames")" '
+      { t[++k] = $1 } END { if (k) printf "ms per frame, %s (total_ms of timing.csv, %d frames): median %.1f, p95 %.1f\n", what, k, t[int(0.5 * (k - 1)) + 1], t[int(0.95 * (k - 1)) + 1] }'
+done

@@ -102,17 +102,26 @@ std::optional<TopFace> measure_top_face(const std::vector<Vector3d>& points, con
   return f;
 }
 
-std::optional<Slab> densest_slab(std::vector<double> heights_m, double window_m, int min_points, double min_share) {
+std::optional<Slab> top_slab(std::vector<double> heights_m, double window_m, int min_points, double min_share) {
   if (heights_m.empty()) return std::nullopt;
   std::sort(heights_m.begin(), heights_m.end());
-  std::size_t best_lo = 0, best_hi = 0, lo = 0;  // [lo, hi) of the densest window
-  for (std::size_t hi = 1; hi <= heights_m.size(); ++hi) {
-    while (heights_m[hi - 1] - heights_m[lo] > window_m) ++lo;
-    if (hi - lo >= best_hi - best_lo) best_lo = lo, best_hi = hi;
+  const std::size_t n = heights_m.size();
+  const std::size_t needed =
+      std::max<std::size_t>(std::max(1, min_points), static_cast<std::size_t>(std::ceil(min_share * n)));
+  // The highest window [h_lo, h_lo + window] holding enough heights, scanning down from the top.
+  std::optional<double> start;
+  std::size_t hi = n;
+  for (std::size_t lo = n; lo-- > 0;) {
+    while (heights_m[hi - 1] - heights_m[lo] > window_m) --hi;
+    if (hi - lo >= needed) {
+      start = heights_m[lo];
+      break;
+    }
   }
+  if (!start) return std::nullopt;
   // The window's mean is pulled towards whichever of its ends holds more of the noise's tail:
   // move the window onto its own mean until it stays (a mean shift with a flat kernel).
-  double centre = 0.5 * (heights_m[best_lo] + heights_m[best_hi - 1]);
+  double centre = *start + 0.5 * window_m;
   Slab s;
   for (int iteration = 0; iteration < 10; ++iteration) {
     const auto first = std::lower_bound(heights_m.begin(), heights_m.end(), centre - 0.5 * window_m);
@@ -127,7 +136,7 @@ std::optional<Slab> densest_slab(std::vector<double> heights_m, double window_m,
     if (settled) break;
   }
   s.height_m = centre;
-  s.share = static_cast<double>(s.points) / static_cast<double>(heights_m.size());
+  s.share = static_cast<double>(s.points) / static_cast<double>(n);
   if (s.points < min_points || s.share < min_share) return std::nullopt;
   return s;
 }

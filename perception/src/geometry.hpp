@@ -47,15 +47,16 @@ struct Rectangle2d {
 std::optional<Rectangle2d> fit_known_rectangle(const std::vector<FootprintEdge>& polygon, double length_m,
                                                double width_m, double tolerance_m);
 
-/// The flat top among the heights of a part's points [m] (its sides and a hole lie below it):
-/// the mean of the densest `window_m` thick slab, the higher one of equal count. None with fewer
-/// than `min_points` heights in that slab or less than `min_share` of them all.
+/// The flat top among the heights of a part's points [m]: the highest `window_m` thick slab that
+/// holds at least `min_points` of them and `min_share` of them all, moved onto its own mean. Its
+/// sides, a hole, and what a shiny top mirrors (seen behind the mirror) all lie below the top.
+/// None when no slab holds that many.
 struct Slab {
   double height_m = 0;
   int points = 0;
   double share = 0;
 };
-std::optional<Slab> densest_slab(std::vector<double> heights_m, double window_m, int min_points, double min_share);
+std::optional<Slab> top_slab(std::vector<double> heights_m, double window_m, int min_points, double min_share);
 
 /// What the points of one standing part say about its top (heights along the table normal).
 struct TopFace {

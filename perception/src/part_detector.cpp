@@ -629,8 +629,8 @@ std::optional<double> PartDetector::Impl::fixture_top_height(const cv::Mat& blob
   // The coarse grid's heights spread by a few millimetres at the far end of the depth range.
   constexpr double kCoarseSlabM = 0.006, kFineSlabM = 0.002;
   constexpr int kMinCoarsePoints = 30, kMinFinePoints = 200;
-  constexpr double kMinShare = 0.3;
-  const std::optional<Slab> coarse = densest_slab(heights, kCoarseSlabM, kMinCoarsePoints, kMinShare);
+  constexpr double kMinCoarseShare = 0.2, kMinFineShare = 0.3;
+  const std::optional<Slab> coarse = top_slab(heights, kCoarseSlabM, kMinCoarsePoints, kMinCoarseShare);
   std::optional<double> measured;
   if (coarse) measured = coarse->height_m;
   if (coarse && images && k > 1) {
@@ -654,7 +654,7 @@ std::optional<double> PartDetector::Impl::fixture_top_height(const cv::Mat& blob
         if (std::abs(h - coarse->height_m) <= kCoarseSlabM) fine_heights.push_back(h);
       }
     }
-    if (const auto top = densest_slab(std::move(fine_heights), kFineSlabM, kMinFinePoints, kMinShare))
+    if (const auto top = top_slab(std::move(fine_heights), kFineSlabM, kMinFinePoints, kMinFineShare))
       measured = top->height_m;
   }
   if (!cfg.fixture_height_m) return measured;

@@ -97,27 +97,39 @@ std::vector<double> block_heights(double noise_m, std::mt19937& rng) {
   return h;
 }
 
-TEST(DensestSlab, FindsTheTopAmongSidesAndAHole) {
+TEST(TopSlab, FindsTheTopAmongSidesAndAHole) {
   std::mt19937 rng(3);
   for (double noise : {0.0003, 0.001}) {
-    const auto slab = densest_slab(block_heights(noise, rng), 4 * noise, 30, 0.3);
+    const auto slab = top_slab(block_heights(noise, rng), 4 * noise, 30, 0.3);
     ASSERT_TRUE(slab);
     EXPECT_NEAR(slab->height_m, 0.03, 0.2 * noise) << "noise " << noise;
     EXPECT_GT(slab->share, 0.5);
   }
 }
 
-TEST(DensestSlab, SpreadHeightsOrTooFewPointsSayNothing) {
+TEST(TopSlab, SpreadHeightsOrTooFewPointsSayNothing) {
   std::vector<double> spread;
   for (int i = 0; i < 1000; ++i) spread.push_back(0.00003 * i);  // 0-30 mm, even
-  EXPECT_FALSE(densest_slab(spread, 0.002, 30, 0.3));
-  EXPECT_FALSE(densest_slab({0.03, 0.0301, 0.0302}, 0.002, 30, 0.3));
-  EXPECT_FALSE(densest_slab({}, 0.002, 0, 0.0));
+  EXPECT_FALSE(top_slab(spread, 0.002, 30, 0.3));
+  EXPECT_FALSE(top_slab({0.03, 0.0301, 0.0302}, 0.002, 30, 0.3));
+  EXPECT_FALSE(top_slab({}, 0.002, 0, 0.0));
 }
 
-TEST(DensestSlab, OfTwoEqualSlabsTheHigher) {
+TEST(TopSlab, ADenserMirrorImageBelowTheTopDoesNotWin) {
+  // A shiny top mirrors a bolt beside it: its image lies behind the mirror, below the top.
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.0005);
+  std::vector<double> h;
+  for (int i = 0; i < 300; ++i) h.push_back(0.031 + noise(rng));
+  for (int i = 0; i < 450; ++i) h.push_back(0.015 + noise(rng));
+  const auto slab = top_slab(h, 0.006, 30, 0.2);
+  ASSERT_TRUE(slab);
+  EXPECT_NEAR(slab->height_m, 0.031, 0.0003);
+}
+
+TEST(TopSlab, OfTwoEqualSlabsTheHigher) {
   std::vector<double> h{0.010, 0.0101, 0.0102, 0.030, 0.0301, 0.0302};
-  const auto slab = densest_slab(h, 0.001, 3, 0.3);
+  const auto slab = top_slab(h, 0.001, 3, 0.3);
   ASSERT_TRUE(slab);
   EXPECT_NEAR(slab->height_m, 0.0301, 1e-9);
 }

@@ -32,17 +32,19 @@ struct DetectorConfig {
   // Bolts: standing clusters of this height with a head of this width.
   std::string bolt_class = "bolt";
   double bolt_min_height_m = 0.025, bolt_max_height_m = 0.064;
-  double bolt_min_head_m = 0.008, bolt_max_head_m = 0.025;  ///< Largest horizontal extent of the top.
-  double bolt_top_slab_m = 0.0012;                          ///< Points this close to the top's height are the top face.
-  double bolt_shoulder_depth_m = 0.006;                     ///< Down to this far below the top, no wider than a head.
+  /// Largest horizontal extent of the top face: a head's, or a shank end's (M6: 6 mm).
+  double bolt_min_head_m = 0.005, bolt_max_head_m = 0.025;
+  double bolt_top_slab_m = 0.0012;       ///< Points this close to the top's height are the top face.
+  double bolt_shoulder_depth_m = 0.006;  ///< Down to this far below the top, no wider than a head.
   /// ...and at most this much wider than the top face: a hex head's flat top is nearly as wide as
   /// the head (across corners / across flats is 1.155, plus a chamfer; measured 1.00-1.12 on the
   /// rendered bolts), while a ball's cap widens about twice over the same depth (measured 1.6).
   double bolt_max_shoulder_ratio = 1.35;
   /// Share of the top face's image (a disk of its measured size) that must hold a stereo match in
-  /// the full-resolution measurement: a textured flat top is nearly full (0.67-1.0 on the
-  /// rendered bolts), a textureless box's top with a few head-sized matches is not (0.01-0.07).
-  double bolt_min_top_fill = 0.3;
+  /// the full-resolution measurement: a stamped head's top is nearly full (0.67-1.0 on the
+  /// rendered bolts), a bare shank's end far less (0.15-0.9), a textureless box's top with a few
+  /// head-sized matches hardly (0.01-0.07).
+  double bolt_min_top_fill = 0.1;
 
   // The colour-marked fixture: an HSV blob (OpenCV ranges: H 0-180, S and V 0-255), a vertical
   // prism standing on the table, referenced at the centre of its top face.
