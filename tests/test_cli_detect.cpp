@@ -1,5 +1,6 @@
 // `vfix detect` end to end on the bundled datasets: the accuracy the perception issue asks for.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <Eigen/Core>
 
@@ -47,6 +48,18 @@ std::map<std::string, ClassLine> evaluation(const std::string& out) {
   return lines;
 }
 
+// Every bolt and the fixture found, nothing else, within these mean errors [mm].
+void expect_every_part(const std::map<std::string, ClassLine>& scores, const std::string& out, double bolt_mean_mm,
+                       double fixture_mean_mm) {
+  ASSERT_TRUE(scores.count("bolt") && scores.count("fixture")) << out;
+  EXPECT_EQ(scores.at("bolt").recall, 1.0) << out;
+  EXPECT_EQ(scores.at("bolt").precision, 1.0) << out;
+  EXPECT_LE(scores.at("bolt").mean_mm, bolt_mean_mm) << out;
+  EXPECT_EQ(scores.at("fixture").recall, 1.0) << out;
+  EXPECT_EQ(scores.at("fixture").precision, 1.0) << out;
+  EXPECT_LE(scores.at("fixture").mean_mm, fixture_mean_mm) << out;
+}
+
 class BundledDataset : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(BundledDataset, FindsEveryPartWithinTheIssuesErrors) {
@@ -55,14 +68,7 @@ TEST_P(BundledDataset, FindsEveryPartWithinTheIssuesErrors) {
   std::filesystem::remove_all(out);
   const auto r = run_vfix("detect " + dataset + " --out " + out.string() + " --evaluate");
   ASSERT_EQ(r.status, 0) << r.out;
-  const auto scores = evaluation(r.out);
-  ASSERT_TRUE(scores.count("bolt") && scores.count("fixture")) << r.out;
-  EXPECT_EQ(scores.at("bolt").recall, 1.0) << r.out;
-  EXPECT_EQ(scores.at("bolt").precision, 1.0) << r.out;
-  EXPECT_LE(scores.at("bolt").mean_mm, 1.0) << r.out;
-  EXPECT_EQ(scores.at("fixture").recall, 1.0) << r.out;
-  EXPECT_EQ(scores.at("fixture").precision, 1.0) << r.out;
-  EXPECT_LE(scores.at("fixture").mean_mm, 2.0) << r.out;
+  expect_every_part(evaluation(r.out), r.out, 1.0, 2.0);
 
   // The files the issue names.
   std::ifstream parts(out / "parts.csv"), timing(out / "timing.csv");
@@ -175,6 +181,52 @@ namespace {
 
 // The occupancy octree of the scene above the table: occupied where the parts and the distractors
 // stand, and, once the known parts are cut out, a repulsive fixture from the distractors only.
+// A rendered scene of bolts standing on their heads, thread up, with bare steel ends, and a
+// fixture block of another size than the teleoperation world's (76 x 38 x 25 mm).
+TEST(CliDetectWiderWorld, BoltsOnTheirHeadsAndAFixtureOfItsOwnSizeAreFound) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("vfix_detect_head_down_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const auto render = run_vfix("render-dataset --out " + (dir / "data").string() +
+                               " --seed 3 --frames 2 --head-down-share 1 --stamped-share 0");
+  ASSERT_EQ(render.status, 0) << render.out;
+  ASSERT_NE(render.out.find("3 bolts (3 head down, 0 stamped)"), std::string::npos) << render.out;
+  std::ifstream kinds(dir / "data" / "scene_parts.csv");
+  std::string row;
+  std::getline(kinds, row);
+  ASSERT_EQ(row, "id,class,kind,top_diameter_mm,height_mm");
+  std::getline(kinds, row);
+  EXPECT_NE(row.find(",bolt,head_down_plain,"), std::string::npos) << row;
+
+  // The dataset's own task.yaml: the block's true size.
+  const auto own =
+      run_vfix("detect " + (dir / "data").string() + " --out " + (dir / "own").string() + " --evaluate --no-images");
+  ASSERT_EQ(own.status, 0) << own.out;
+  EXPECT_NE(own.out.find("task.yaml (the dataset's own"), std::string::npos) << own.out;
+  auto scores = evaluation(own.out);
+  expect_every_part(scores, own.out, 1.0, 1.0);
+  EXPECT_LE(scores.at("fixture").max_mm, 1.0) << own.out;
+  std::ifstream sightings(dir / "own" / "evaluation.csv");
+  std::getline(sightings, row);
+  EXPECT_EQ(row, "class,outcome,truth_id,error_mm");
+  int found = 0;
+  while (std::getline(sightings, row)) found += row.rfind("bolt,found,", 0) == 0;
+  EXPECT_EQ(found, 6) << "three bolts in two frames";
+
+  // A task stating the teleoperation world's block (60 x 45 x 30 mm): the height is measured.
+  const std::string wrong = vfix::test::write_temp_file(
+      "wrong_block.yaml",
+      "perception:\n  fixture_length_m: 0.06\n  fixture_width_m: 0.045\n  fixture_height_m: 0.03\n");
+  const auto stated = run_vfix("detect " + (dir / "data").string() + " --task " + wrong + " --out " +
+                               (dir / "stated").string() + " --evaluate --no-images");
+  ASSERT_EQ(stated.status, 0) << stated.out;
+  scores = evaluation(stated.out);
+  ASSERT_TRUE(scores.count("fixture")) << stated.out;
+  EXPECT_EQ(scores.at("fixture").recall, 1.0) << stated.out;
+  EXPECT_LE(scores.at("fixture").max_mm, 1.0) << stated.out;
+  fs::remove_all(dir);
+}
+
 TEST(CliDetectOctree, WritesTheSceneAboveTheTable) {
   const std::string dataset = std::string(VFIX_DATA_DIR) + "/datasets/tilted_c";
   const auto out = std::filesystem::temp_directory_path() / "vfix_detect_octree";

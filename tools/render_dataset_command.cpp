@@ -40,7 +40,8 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
   cmd->footer(
       "Writes the dataset layout of data/README.md: calib/left.yaml, calib/right.yaml, frames.csv, images/,\n"
       "camera_poses.txt, ground_truth.csv (bolt head top centres and the fixture's hole, base frame, for the parts\n"
-      "both cameras see), scene_parts.csv (what each part is: id,class,kind,top_diameter_mm,height_mm), task.yaml\n"
+      "both cameras see), scene_parts.csv (what each part is: id,class,kind,top_diameter_mm,height_mm; distractors\n"
+      "200 on: their width), task.yaml\n"
       "(the fixture's size, drawn from --fixture-*), render.txt (the command that\n"
       "made it) and, with --keep-scene, scene/ (the MJCF, meshes and textures). Rendering: MuJoCo through Mesa,\n"
       "no display.\n"
@@ -190,6 +191,12 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
               << "," << 2000 * b.top_radius_m() << "," << 1000 * b.height_m() << "\n";
       parts << scene.fixture.id << ",fixture,block," << 2000 * scene.fixture.hole_radius_m << ","
             << 1000 * scene.fixture.size_z_m << "\n";
+      const char* shapes[] = {"box", "cylinder", "sphere"};
+      for (std::size_t i = 0; i < scene.distractors.size(); ++i) {
+        const sim::SimDistractor& d = scene.distractors[i];
+        parts << 200 + i << ",distractor," << shapes[static_cast<int>(d.shape)] << "," << 1000 * d.size_m.x() << ","
+              << 1000 * d.size_m.z() << "\n";
+      }
       core::write_file_whole((out / "scene_parts.csv").string(), parts.str());
     }
     {

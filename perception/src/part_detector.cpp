@@ -88,6 +88,8 @@ struct PartDetector::Impl {
   static constexpr double kBandBelowTable = 0.02, kBandAboveCut = 0.01;
   static constexpr int kBandMarginPx = 6;
   static constexpr double kCoarseSlack = 1.4;
+  // A hex head is at most this tall (M16: 10 mm), measured on the coarse grid [m].
+  static constexpr double kMaxHeadHeightM = 0.015;
 
   // The colour blob needs only the left image: it is searched for on a second thread while this
   // one builds the cloud and fits the table (each stage is single-threaded).
@@ -111,6 +113,9 @@ struct PartDetector::Impl {
   struct Candidate {
     TopFace top;
     std::vector<Vector3d> points;  // the cluster's (coarse) points, for CAD registration
+    // A head on the table with no candidate above it: a bolt standing on its head whose bare
+    // shank the coarse grid matched too little of; the full resolution looks above it.
+    bool head_on_table = false;
   };
   // The stages of analyse(), in order.
   std::optional<Eigen::Vector4d> fit_table(const Eigen::Isometry3d& T, bool have_pose, int k) const;
@@ -122,6 +127,9 @@ struct PartDetector::Impl {
                                                  const cv::Mat& colour_half, FrameResult& out) const;
   std::vector<Candidate> bolt_candidates(const pcl::PointCloud<pcl::PointXYZ>::Ptr& voxels, const TablePlane& table,
                                          bool refines) const;
+  bool fine_top_is_bolt(const TopFace& top, const Eigen::Isometry3d& T_camera_base) const;
+  std::optional<Detection> measure_above_head(const Candidate& head, const Eigen::Isometry3d& T,
+                                              const TablePlane& table, const Images& images) const;
   std::optional<Detection> measure_bolt(const Candidate& candidate, const Eigen::Isometry3d& T, const TablePlane& table,
                                         const Images* images, int k, bool refines) const;
   void register_bolts(const std::vector<Candidate>& bolts, const TablePlane& table, FrameResult& out) const;
@@ -272,6 +280,24 @@ struct PartDetector::Impl {
     d += static_cast<float>(shift);         // NaN stays NaN
     const int first = std::max(roi.x, x0);  // image column of the first region column computed
     d.colRange(first - x0, d.cols).copyTo(out.colRange(first - roi.x, out.cols));
+    return out;
+  }
+
+  // The base-frame points of a region's full-resolution disparity over [lo, hi] that
+  // keep(point, u, v) accepts (u, v: the left image's pixel).
+  template <class Keep>
+  std::vector<Vector3d> region_points(const cv::Mat& left_grey, const cv::Mat& right_grey, const Eigen::Isometry3d& T,
+                                      const cv::Rect& roi, int lo, int hi, Keep&& keep) const {
+    const cv::Mat fine = region_disparity(left_grey, right_grey, roi, lo, hi);
+    std::vector<Vector3d> out;
+    for (int y = 0; y < fine.rows; ++y) {
+      const float* d = fine.ptr<float>(y);
+      for (int x = 0; x < fine.cols; ++x) {
+        if (!(d[x] > 0)) continue;
+        const Vector3d q = point(T, roi.x + x, roi.y + y, d[x]);
+        if (keep(q, roi.x + x, roi.y + y)) out.push_back(q);
+      }
+    }
     return out;
   }
 
@@ -541,7 +567,8 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
   cv::parallel_for_(cv::Range(0, static_cast<int>(bolts.size())), [&](const cv::Range& range) {
     for (int i = range.start; i < range.end; ++i) {
       try {
-        measured[i] = measure_bolt(bolts[i], T, table, images, k, refines);
+        measured[i] = bolts[i].head_on_table ? measure_above_head(bolts[i], T, table, *images)
+                                             : measure_bolt(bolts[i], T, table, images, k, refines);
       } catch (...) {
         failures[i] = std::current_exception();
       }
@@ -641,19 +668,14 @@ std::optional<double> PartDetector::Impl::fixture_top_height(const cv::Mat& blob
         d_hi = std::max(d_hi, fb() / depths[i]);
       }
     const cv::Rect roi = cv::boundingRect(inside);
-    const cv::Mat fine =
-        region_disparity(*images->left_grey, *images->right_grey, roi, static_cast<int>(d_lo) - kBandMarginPx,
-                         static_cast<int>(d_hi) + 1 + kBandMarginPx);
     std::vector<double> fine_heights;
-    for (int y = 0; y < fine.rows; ++y) {
-      const uchar* in = inside.ptr<uchar>(roi.y + y) + roi.x;
-      const float* d = fine.ptr<float>(y);
-      for (int x = 0; x < fine.cols; ++x) {
-        if (!in[x] || !(d[x] > 0)) continue;
-        const double h = table.height(point(T, roi.x + x, roi.y + y, d[x]));
-        if (std::abs(h - coarse->height_m) <= kCoarseSlabM) fine_heights.push_back(h);
-      }
-    }
+    region_points(*images->left_grey, *images->right_grey, T, roi, static_cast<int>(d_lo) - kBandMarginPx,
+                  static_cast<int>(d_hi) + 1 + kBandMarginPx, [&](const Vector3d& q, int u, int v) {
+                    const double h = table.height(q);
+                    if (inside.at<uchar>(v, u) && std::abs(h - coarse->height_m) <= kCoarseSlabM)
+                      fine_heights.push_back(h);
+                    return false;
+                  });
     if (const auto top = top_slab(std::move(fine_heights), kFineSlabM, kMinFinePoints, kMinFineShare))
       measured = top->height_m;
   }
@@ -706,7 +728,8 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr PartDetector::Impl::height_cut(const TablePl
 // Clusters of the cut cloud, and which of them are bolts (on the coarse cloud).
 std::vector<PartDetector::Impl::Candidate> PartDetector::Impl::bolt_candidates(
     const pcl::PointCloud<pcl::PointXYZ>::Ptr& voxels, const TablePlane& table, bool refines) const {
-  std::vector<Candidate> candidates;
+  std::vector<Candidate> candidates, heads;
+  std::vector<std::vector<Vector3d>> all_clusters;
   if (voxels->size() >= static_cast<std::size_t>(cfg.min_cluster_points)) {
     pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
     tree->setInputCloud(voxels);
@@ -722,9 +745,13 @@ std::vector<PartDetector::Impl::Candidate> PartDetector::Impl::bolt_candidates(
       std::vector<Vector3d> points;
       points.reserve(cluster.indices.size());
       for (int i : cluster.indices) points.push_back(voxels->points[i].getVector3fMap().cast<double>());
+      all_clusters.push_back(points);
       const auto top = measure_top_face(points, table, cfg);
       if (top && (refines ? has_bolt_size(*top, cfg, kCoarseSlack) : looks_like_bolt(*top, cfg))) {
         candidates.push_back({*top, std::move(points)});
+      } else if (top && refines && top->height <= kMaxHeadHeightM && top->extent >= cfg.bolt_min_head_m &&
+                 top->extent <= cfg.bolt_max_head_m * kCoarseSlack) {
+        heads.push_back({*top, std::move(points), true});
       }
     }
   }
@@ -739,6 +766,30 @@ std::vector<PartDetector::Impl::Candidate> PartDetector::Impl::bolt_candidates(
       under_another |= (table.coords(c.top.centre) - table.coords(kept.top.centre)).norm() < 0.5 * cfg.bolt_max_head_m;
     }
     if (!under_another) bolts.push_back(std::move(c));
+  }
+  // A head on the table seeds a look above it only where nothing wider stands over it (the foot
+  // of a can or a box seen as a cluster of its own has the rest of that part above it).
+  const double reach = 0.5 * cfg.bolt_max_head_m;
+  const auto under_something_wider = [&](const Candidate& h) {
+    const Eigen::Vector2d axis = table.coords(h.top.centre);
+    for (const auto& cluster : all_clusters) {
+      bool above = false;
+      double widest = 0;
+      for (const Vector3d& p : cluster) {
+        const double r = (table.coords(p) - axis).norm();
+        above |= r <= reach && table.height(p) > h.top.height + 0.006;
+        widest = std::max(widest, r);
+      }
+      if (above && widest > reach + 0.003) return true;
+    }
+    return false;
+  };
+  const std::size_t standing = bolts.size();
+  for (Candidate& h : heads) {
+    bool under_another = false;
+    for (std::size_t i = 0; i < standing; ++i)
+      under_another |= (table.coords(h.top.centre) - table.coords(bolts[i].top.centre)).norm() < cfg.bolt_max_head_m;
+    if (!under_another && !under_something_wider(h)) bolts.push_back(std::move(h));
   }
   return bolts;
 }
@@ -775,31 +826,15 @@ std::optional<Detection> PartDetector::Impl::measure_bolt(const Candidate& candi
   if (images && k > 1 && roi.area() > 0) {
     const double z_top = pc.z(),
                  z_table = z_top + coarse_top.height / std::max(0.3, std::abs(T.linear().col(2).dot(-table.n)));
-    const cv::Mat fine = region_disparity(left_grey, right_grey, roi, static_cast<int>(fb() / z_table) - kBandMarginPx,
-                                          static_cast<int>(fb() / z_top) + kBandMarginPx);
-    std::vector<Vector3d> near_top;
-    for (int y = 0; y < fine.rows; ++y)
-      for (int x = 0; x < fine.cols; ++x) {
-        const float d = fine.at<float>(y, x);
-        if (!(d > 0)) continue;
-        const Vector3d q = point(T, roi.x + x, roi.y + y, d);
-        if (std::abs(table.height(q) - coarse_top.height) <= cfg.bolt_shoulder_depth_m &&
-            (table.coords(q) - table.coords(coarse_top.centre)).norm() <= gather_m) {
-          near_top.push_back(q);
-        }
-      }
+    const std::vector<Vector3d> near_top =
+        region_points(left_grey, right_grey, T, roi, static_cast<int>(fb() / z_table) - kBandMarginPx,
+                      static_cast<int>(fb() / z_top) + kBandMarginPx, [&](const Vector3d& q, int, int) {
+                        return std::abs(table.height(q) - coarse_top.height) <= cfg.bolt_shoulder_depth_m &&
+                               (table.coords(q) - table.coords(coarse_top.centre)).norm() <= gather_m;
+                      });
     const auto fine_top = measure_top_face(near_top, table, cfg);
     if (fine_top && fine_top->support >= coarse_top.support) {
-      // One point per pixel here: a textured flat top is nearly full, while a textureless box
-      // whose few matches happen to make a head-sized top is mostly empty. A top with holes
-      // looks narrower than it is, so only a well-filled one is compared with its flanks (a
-      // ball's cap is dense: 1.0; a far M8 head matched at 0.47 measured 1.5 times narrower
-      // than its flanks).
-      constexpr double kTopWidthTrustedFill = 0.6;
-      const double top_px = f * fine_top->extent / (T_camera_base * fine_top->centre).z();
-      const double fill = fine_top->support / (0.25 * M_PI * top_px * top_px);
-      accepted = has_bolt_size(*fine_top, cfg) && fill >= cfg.bolt_min_top_fill &&
-                 (fill < kTopWidthTrustedFill || !widens_below_top(*fine_top, cfg));
+      accepted = fine_top_is_bolt(*fine_top, T_camera_base);
       det.p_base = fine_top->centre;
       det.support = fine_top->support;
       top_extent_m = fine_top->extent;
@@ -809,6 +844,63 @@ std::optional<Detection> PartDetector::Impl::measure_bolt(const Candidate& candi
     accepted = accepted && whole_in_both_images(T_camera_base * det.p_base, 0.5 * top_extent_m);
   }
   return accepted ? std::optional<Detection>(det) : std::nullopt;
+}
+
+// The strict shape test on a full-resolution top face. One point per pixel here: a textured flat
+// top is nearly full, while a textureless box whose few matches happen to make a head-sized top
+// is mostly empty. A top with holes looks narrower than it is, so only a well-filled one is
+// compared with its flanks (a ball's cap is dense: 1.0; a far M8 head matched at 0.47 measured
+// 1.5 times narrower than its flanks).
+bool PartDetector::Impl::fine_top_is_bolt(const TopFace& top, const Eigen::Isometry3d& T_camera_base) const {
+  constexpr double kTopWidthTrustedFill = 0.6;
+  const double top_px = calib.focal_px() * top.extent / (T_camera_base * top.centre).z();
+  const double fill = top.support / (0.25 * M_PI * top_px * top_px);
+  return has_bolt_size(top, cfg) && fill >= cfg.bolt_min_top_fill &&
+         (fill < kTopWidthTrustedFill || !widens_below_top(top, cfg));
+}
+
+// Above a head on the table: the full-resolution points over it, from just above the head to the
+// tallest bolt, within a head's reach of its axis, and the shape test on their top face (the
+// shank's end).
+std::optional<Detection> PartDetector::Impl::measure_above_head(const Candidate& head, const Eigen::Isometry3d& T,
+                                                                const TablePlane& table, const Images& images) const {
+  const Eigen::Isometry3d T_camera_base = T.inverse();
+  const Eigen::Vector2d axis = table.coords(head.top.centre);
+  const double reach = 0.5 * cfg.bolt_max_head_m;
+  std::vector<cv::Point> corners;
+  double z_near = std::numeric_limits<double>::infinity(), z_far = 0;
+  for (const double h : {head.top.height, cfg.bolt_max_height_m + kBandAboveCut})
+    for (const double sx : {-reach, reach})
+      for (const double sy : {-reach, reach}) {
+        const Vector3d p = T_camera_base * table.point(axis + Eigen::Vector2d(sx, sy), h);
+        if (!(p.z() > 0)) return std::nullopt;
+        const cv::Point2d px = pixel_of(p);
+        corners.emplace_back(static_cast<int>(std::floor(px.x)), static_cast<int>(std::floor(px.y)));
+        z_near = std::min(z_near, p.z());
+        z_far = std::max(z_far, p.z());
+      }
+  const cv::Rect roi = cv::boundingRect(corners) & cv::Rect(0, 0, images.left_grey->cols, images.left_grey->rows);
+  if (roi.area() <= 0) return std::nullopt;
+  constexpr double kAboveHeadM = 0.006;
+  const std::vector<Vector3d> above =
+      region_points(*images.left_grey, *images.right_grey, T, roi, static_cast<int>(fb() / z_far) - kBandMarginPx,
+                    static_cast<int>(fb() / z_near) + 1 + kBandMarginPx, [&](const Vector3d& q, int, int) {
+                      const double h = table.height(q);
+                      return h > head.top.height + kAboveHeadM && h <= cfg.bolt_max_height_m &&
+                             (table.coords(q) - axis).norm() <= reach;
+                    });
+  constexpr std::size_t kMinPoints = 30;
+  if (above.size() < kMinPoints) return std::nullopt;
+  const auto top = measure_top_face(above, table, cfg);
+  if (!top || !fine_top_is_bolt(*top, T_camera_base) ||
+      !whole_in_both_images(T_camera_base * top->centre, 0.5 * top->extent))
+    return std::nullopt;
+  Detection det;
+  det.class_name = cfg.bolt_class;
+  det.p_base = top->centre;
+  det.support = top->support;
+  det.image_box = roi;
+  return det;
 }
 
 // CAD registration of the bolts, when the task gives a model: ICP from the model standing upright
