@@ -29,6 +29,7 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     bool keep_scene = false;
     unsigned seed = 1;
     double distance_min = 0.3, distance_max = 0.7, tilt_max_deg = 30.0, jitter_m = 0.01, jitter_deg = 2.0;
+    double frame_interval_s = 0.1;
     sim::StereoRigSpec rig;
     // Wider than the teleoperation world's block (60 x 45 x 30 mm), which the defaults contain.
     std::vector<double> fixture_length{0.045, 0.08}, fixture_width{0.035, 0.06}, fixture_height{0.02, 0.045};
@@ -59,6 +60,16 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
   cmd->add_option("--distance-max", o->distance_max, "... most [m]")->capture_default_str();
   cmd->add_option("--tilt-max", o->tilt_max_deg, "Largest tilt of the optical axis from vertical [deg]")
       ->capture_default_str();
+  cmd->add_option("--camera-jitter-m", o->jitter_m,
+                  "After the first frame, the camera's aim and distance vary by up to this much [m] (keyframes: 0.05)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 0.2));
+  cmd->add_option("--camera-jitter-deg", o->jitter_deg, "... and its tilt and heading by up to this much [deg]")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 45.0));
+  cmd->add_option("--frame-interval", o->frame_interval_s, "Time between frames' stamps [s]")
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 60.0));
   cmd->add_option("--format", o->format, "Image files: png, or jpg (quality 95)")
       ->capture_default_str()
       ->check(CLI::IsMember({"png", "jpg"}));
@@ -154,7 +165,7 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
       camera.render(T_base_camera, &left, &right);
       char name[64];
       perception::DatasetFrame frame;
-      frame.stamp_s = 0.1 * k;
+      frame.stamp_s = o->frame_interval_s * k;
       std::snprintf(name, sizeof name, "left_%06d.%s", k, o->format.c_str());
       frame.left_path = (out / "images" / name).string();
       std::snprintf(name, sizeof name, "right_%06d.%s", k, o->format.c_str());
@@ -213,11 +224,12 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
         << "vfix render-dataset --out " << o->out << " --frames " << o->frames << " --seed " << o->seed << " --size "
         << o->size << " --format " << o->format << " --fovy " << o->rig.fovy_deg << " --baseline " << o->rig.baseline_m
         << " --distance-min " << o->distance_min << " --distance-max " << o->distance_max << " --tilt-max "
-        << o->tilt_max_deg << " --move-bolt-at " << o->move_at << " --fixture-length " << o->fixture_length[0] << " "
-        << o->fixture_length[1] << " --fixture-width " << o->fixture_width[0] << " " << o->fixture_width[1]
-        << " --fixture-height " << o->fixture_height[0] << " " << o->fixture_height[1] << " --head-down-share "
-        << o->head_down_share << " --stamped-share " << o->stamped_share << (o->bag.empty() ? "" : " --bag " + o->bag)
-        << "\n";
+        << o->tilt_max_deg << " --camera-jitter-m " << o->jitter_m << " --camera-jitter-deg " << o->jitter_deg
+        << " --frame-interval " << o->frame_interval_s << " --move-bolt-at " << o->move_at << " --fixture-length "
+        << o->fixture_length[0] << " " << o->fixture_length[1] << " --fixture-width " << o->fixture_width[0] << " "
+        << o->fixture_width[1] << " --fixture-height " << o->fixture_height[0] << " " << o->fixture_height[1]
+        << " --head-down-share " << o->head_down_share << " --stamped-share " << o->stamped_share
+        << (o->bag.empty() ? "" : " --bag " + o->bag) << "\n";
     std::printf(
         "render-dataset: %d frames of %dx%d, %zu bolts (%d head down, %d stamped), 1 fixture %.0f x %.0f x %.0f mm, "
         "%zu distractors, table at z = %.3f m, camera %.2f m away, tilted %.1f deg -> %s\n",

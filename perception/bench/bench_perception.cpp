@@ -5,7 +5,12 @@
 // BM_DetectFrame runs PartDetector::detect() in steady state (the table known from the previous
 // frame, so the disparity band is the work volume's); BM_DetectFrame_FullBand is the same frame
 // searched over the configured depth range, the baseline it improves on; BM_Sgbm3WayFullFrame is
-// OpenCV's matcher alone over the reference band (224 disparities).
+// OpenCV's matcher alone over the reference band (224 disparities). BM_DetectKeyframes
+// runs a sequence whose camera moves far between frames (scripts/bench-keyframes.sh renders one
+// and names it in VFIX_BENCH_KEYFRAMES): each iteration the next frame, the band planned from
+// that frame's own pose and the table the previous frames found.
+#include <cstdlib>
+
 #include <benchmark/benchmark.h>
 
 #include <opencv2/calib3d.hpp>
@@ -56,6 +61,25 @@ void BM_DetectFrame_FullBand(benchmark::State& state) {
   }
 }
 
+void BM_DetectKeyframes(benchmark::State& state) {
+  const char* dir = std::getenv("VFIX_BENCH_KEYFRAMES");
+  if (!dir) {
+    state.SkipWithError("VFIX_BENCH_KEYFRAMES names no keyframe dataset (scripts/bench-keyframes.sh makes one)");
+    return;
+  }
+  const Dataset keyframes = load_dataset(dir);
+  std::vector<Frame> frames;
+  for (const DatasetFrame& f : keyframes.frames) frames.push_back({cv::imread(f.left_path), cv::imread(f.right_path)});
+  PartDetector detector(keyframes.calibration, DetectorConfig{});
+  detector.detect(frames[0].left, frames[0].right, keyframes.frames[0].T_base_camera);  // the process's first frame
+  std::size_t next = 1 % frames.size();
+  for (auto _ : state) {
+    const FrameResult r = detector.detect(frames[next].left, frames[next].right, keyframes.frames[next].T_base_camera);
+    state.counters["band_px"] = r.disparity_band_px[1];
+    next = (next + 1) % frames.size();
+  }
+}
+
 void BM_Sgbm3WayFullFrame(benchmark::State& state) {
   cv::Mat l, r;
   cv::cvtColor(frame().left, l, cv::COLOR_BGR2GRAY);
@@ -69,6 +93,7 @@ void BM_Sgbm3WayFullFrame(benchmark::State& state) {
 
 BENCHMARK(BM_DetectFrame)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_DetectFrame_FullBand)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
+BENCHMARK(BM_DetectKeyframes)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_Sgbm3WayFullFrame)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
 
 BENCHMARK_MAIN();
