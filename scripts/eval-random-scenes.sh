@@ -5,6 +5,8 @@
 # milliseconds per frame (median, p95), with the split it ran on.
 # Usage: scripts/eval-random-scenes.sh [--split tuning|validation] [--work DIR] [--frames N]
 #                                      [--seeds "S1 S2 ..."] [-- more render-dataset options]
+# The second renderer: -- --renderer povray (about 15 s a stereo pair; installs Debian's povray
+# when missing).
 # The splits are data/splits/perception_seeds.txt; render options change the scenes (and so the
 # WORK folder to use).
 set -euo pipefail
@@ -20,7 +22,7 @@ while [ $# -gt 0 ]; do
     --frames) frames="$2"; shift 2 ;;
     --seeds) seeds="$2"; split=custom; shift 2 ;;
     --) shift; render_options=("$@"); break ;;
-    -h|--help) sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n "2,11p" "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "eval-random-scenes: unknown option $1 (--help lists them)" >&2; exit 2 ;;
   esac
 done
@@ -30,6 +32,11 @@ if [ -z "$seeds" ]; then
   [ -n "$seeds" ] || { echo "eval-random-scenes: no split '$split' in $split_file (tuning, validation)" >&2; exit 2; }
 fi
 work="${work:-/tmp/vfix-random-scenes-$split}"
+if [[ " ${render_options[*]} " == *" povray "* ]] && ! command -v povray > /dev/null; then
+  echo "eval-random-scenes: installing Debian's povray (the second renderer)" >&2
+  sudo_=$([ "$(id -u)" = 0 ] || echo sudo)
+  $sudo_ apt-get install -y povray > /dev/null
+fi
 mkdir -p "$work"
 n=$(wc -w <<< "$seeds")
 i=0
@@ -45,7 +52,11 @@ for s in $seeds; do
   printf '\reval-random-scenes: %d/%d scenes' "$i" "$n" >&2
 done
 echo >&2
-echo "split: $split ($n scenes: $(head -c 60 <<< "$seeds")...), $frames frames each, renderer: MuJoCo${render_options:+, render options: ${render_options[*]}}"
+renderer=MuJoCo
+for ((k = 0; k + 1 < ${#render_options[@]}; ++k)); do
+  [ "${render_options[k]}" = --renderer ] && [ "${render_options[k + 1]}" = povray ] && renderer=POV-Ray
+done
+echo "split: $split ($n scenes: $(head -c 60 <<< "$seeds")...), $frames frames each, renderer: $renderer${render_options:+, render options: ${render_options[*]}}"
 for s in $seeds; do tail -n +2 "$work/detect_s$s/evaluation.csv"; done | sort -t, -k1,1 -k4,4g | awk -F, '
   { n[$1]++; if ($2 == "found") { e[$1, ++f[$1]] = $4; sum[$1] += $4 } else if ($2 == "missed") m[$1]++; else fp[$1]++ }
   END {

@@ -15,6 +15,7 @@ add_library(vfix_sim
   src/scene.cpp
   src/world.cpp
   src/stereo_camera.cpp
+  src/povray_camera.cpp
   src/experiment.cpp
   src/operator.cpp
   src/operator_eyes.cpp

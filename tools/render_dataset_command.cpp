@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <random>
 #include <sstream>
@@ -13,6 +14,7 @@
 #include "commands.hpp"
 #include "vfix/core/write_file.hpp"
 #include "vfix/perception/dataset.hpp"
+#include "vfix/sim/povray_camera.hpp"
 #include "vfix/sim/scene.hpp"
 #include "vfix/sim/stereo_camera.hpp"
 #include "vfix/sim/world.hpp"
@@ -30,6 +32,7 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     unsigned seed = 1;
     double distance_min = 0.3, distance_max = 0.7, tilt_max_deg = 30.0, jitter_m = 0.01, jitter_deg = 2.0;
     double frame_interval_s = 0.1;
+    std::string renderer = "mujoco";
     sim::StereoRigSpec rig;
     // Wider than the teleoperation world's block (60 x 45 x 30 mm), which the defaults contain.
     std::vector<double> fixture_length{0.045, 0.08}, fixture_width{0.035, 0.06}, fixture_height{0.02, 0.045};
@@ -70,6 +73,10 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
   cmd->add_option("--frame-interval", o->frame_interval_s, "Time between frames' stamps [s]")
       ->capture_default_str()
       ->check(CLI::Range(0.001, 60.0));
+  cmd->add_option("--renderer", o->renderer,
+                  "mujoco, or povray: an independent ray tracer (Debian's povray, ~10 s a pair) for validation")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"mujoco", "povray"}));
   cmd->add_option("--format", o->format, "Image files: png, or jpg (quality 95)")
       ->capture_default_str()
       ->check(CLI::IsMember({"png", "jpg"}));
@@ -134,7 +141,13 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
         o->keep_scene ? out / "scene" : fs::temp_directory_path() / ("vfix_scene_" + std::to_string(o->seed));
     const std::string xml =
         sim::write_scene_mjcf(scene, o->rig.width, o->rig.height, o->rig.fovy_deg, scene_dir.string());
-    sim::SimStereoCamera camera(xml, o->rig);
+    // MuJoCo renders by default; POV-Ray, the independent second renderer, for validation.
+    std::unique_ptr<sim::SimStereoCamera> mujoco;
+    std::unique_ptr<sim::PovrayStereoCamera> povray;
+    if (o->renderer == "povray")
+      povray = std::make_unique<sim::PovrayStereoCamera>(scene, o->rig, (scene_dir / "povray").string());
+    else
+      mujoco = std::make_unique<sim::SimStereoCamera>(xml, o->rig);
     const auto calib = o->rig.calibration();
     perception::write_ros_camera_info(calib.left, (out / "calib" / "left.yaml").string());
     perception::write_ros_camera_info(calib.right, (out / "calib" / "right.yaml").string());
@@ -150,7 +163,8 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
         if (!sim::relocate_bolt(&scene, 0, randomization, rng))
           throw std::runtime_error("render-dataset: no room to move a bolt");
         const sim::SimBolt& b = scene.bolts[0];
-        camera.set_body_pose("bolt" + std::to_string(b.id), b.T_base_bolt());
+        if (mujoco) mujoco->set_body_pose("bolt" + std::to_string(b.id), b.T_base_bolt());
+        if (povray) povray->set_scene(scene);
       }
       // The eye-in-hand camera moves a little between frames.
       const double j = k == 0 ? 0.0 : 1.0;
@@ -162,7 +176,8 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
                                   std::max(0.0, tilt + j * uniform(-o->jitter_deg, o->jitter_deg) * deg),
                                   yaw + j * uniform(-o->jitter_deg, o->jitter_deg) * deg);
       cv::Mat left, right;
-      camera.render(T_base_camera, &left, &right);
+      if (mujoco) mujoco->render(T_base_camera, &left, &right);
+      if (povray) povray->render(T_base_camera, &left, &right);
       char name[64];
       perception::DatasetFrame frame;
       frame.stamp_s = o->frame_interval_s * k;
@@ -225,11 +240,11 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
         << o->size << " --format " << o->format << " --fovy " << o->rig.fovy_deg << " --baseline " << o->rig.baseline_m
         << " --distance-min " << o->distance_min << " --distance-max " << o->distance_max << " --tilt-max "
         << o->tilt_max_deg << " --camera-jitter-m " << o->jitter_m << " --camera-jitter-deg " << o->jitter_deg
-        << " --frame-interval " << o->frame_interval_s << " --move-bolt-at " << o->move_at << " --fixture-length "
-        << o->fixture_length[0] << " " << o->fixture_length[1] << " --fixture-width " << o->fixture_width[0] << " "
-        << o->fixture_width[1] << " --fixture-height " << o->fixture_height[0] << " " << o->fixture_height[1]
-        << " --head-down-share " << o->head_down_share << " --stamped-share " << o->stamped_share
-        << (o->bag.empty() ? "" : " --bag " + o->bag) << "\n";
+        << " --frame-interval " << o->frame_interval_s << " --renderer " << o->renderer << " --move-bolt-at "
+        << o->move_at << " --fixture-length " << o->fixture_length[0] << " " << o->fixture_length[1]
+        << " --fixture-width " << o->fixture_width[0] << " " << o->fixture_width[1] << " --fixture-height "
+        << o->fixture_height[0] << " " << o->fixture_height[1] << " --head-down-share " << o->head_down_share
+        << " --stamped-share " << o->stamped_share << (o->bag.empty() ? "" : " --bag " + o->bag) << "\n";
     std::printf(
         "render-dataset: %d frames of %dx%d, %zu bolts (%d head down, %d stamped), 1 fixture %.0f x %.0f x %.0f mm, "
         "%zu distractors, table at z = %.3f m, camera %.2f m away, tilted %.1f deg -> %s\n",

@@ -3,10 +3,13 @@
 
 #include <unistd.h>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
 
 #include "vfix/perception/disparity.hpp"
+#include "vfix/sim/povray_camera.hpp"
 #include "vfix/sim/scene.hpp"
 #include "vfix/sim/stereo_camera.hpp"
 
@@ -238,6 +241,67 @@ TEST(SimStereoCamera, ABoltOnItsHeadStandsOnItsHead) {
   const auto dir = std::filesystem::temp_directory_path() / ("vfix_test_sim_physics_" + std::to_string(::getpid()));
   EXPECT_THROW(write_scene_mjcf(scene, 320, 240, 40.0, dir.string(), physics), std::invalid_argument)
       << "the physics world's bolts stand head up";
+}
+
+// The POV-Ray scene's outermost transform (the last matrix it writes) applied to a base point.
+Eigen::Vector3d in_povray_camera(const std::string& pov, const Eigen::Vector3d& p_base) {
+  const std::size_t at = pov.rfind("matrix <");
+  std::istringstream in(pov.substr(at + 8));
+  double m[12];
+  char comma;
+  for (int i = 0; i < 12; ++i) {
+    in >> m[i];
+    if (i < 11) in >> comma;
+  }
+  return {p_base.x() * m[0] + p_base.y() * m[3] + p_base.z() * m[6] + m[9],
+          p_base.x() * m[1] + p_base.y() * m[4] + p_base.z() * m[7] + m[10],
+          p_base.x() * m[2] + p_base.y() * m[5] + p_base.z() * m[8] + m[11]};
+}
+
+TEST(PovrayScene, ItsCameraProjectsLikeTheRigsCalibration) {
+  const Rendered& r = rendered();
+  const std::string pov = povray_scene(r.scene, r.rig, r.T_base_camera);
+  const auto calib = r.rig.calibration();
+  // POV-Ray's image plane: right = width / f, up = height / f at z = 1, pixel centres at
+  // half-integers from its top left corner, y up.
+  const double f = calib.focal_px();
+  std::ostringstream camera;
+  camera.precision(9);
+  camera << "right <" << r.rig.width / f << ", 0, 0> up <0, " << r.rig.height / f << ", 0>";
+  EXPECT_NE(pov.find(camera.str()), std::string::npos) << pov.substr(0, 400);
+  for (const Eigen::Vector3d& p_base : {r.scene.fixture.top_centre_base(), r.scene.bolts.front().top_centre_base()}) {
+    const Eigen::Vector3d q = in_povray_camera(pov, p_base);
+    double depth = 0;
+    const Eigen::Vector2d expected = project(calib, r.T_base_camera, p_base, &depth);
+    const double u = (q.x() / q.z()) * f + 0.5 * r.rig.width - 0.5, v = (-q.y() / q.z()) * f + 0.5 * r.rig.height - 0.5;
+    EXPECT_NEAR(q.z(), depth, 1e-9);
+    EXPECT_NEAR(u, expected.x(), 1e-6);
+    EXPECT_NEAR(v, expected.y(), 1e-6);
+  }
+}
+
+TEST(PovrayScene, WhereInstalledPovrayRendersTheBlueFixtureWhereItProjects) {
+  if (std::system("command -v povray > /dev/null 2>&1") != 0)
+    GTEST_SKIP() << "no povray on PATH (the validation renderer; Debian: apt install povray)";
+  const Rendered& r = rendered();
+  StereoRigSpec small = r.rig;
+  small.width = 160;
+  small.height = 120;
+  PovrayStereoCamera camera(
+      r.scene, small,
+      (std::filesystem::temp_directory_path() / ("vfix_test_povray_" + std::to_string(::getpid()))).string());
+  cv::Mat left, right;
+  camera.render(r.T_base_camera, &left, &right);
+  ASSERT_EQ(left.size(), cv::Size(160, 120));
+  double z = 0;
+  const Eigen::Vector2d uv = project(small.calibration(), r.T_base_camera,
+                                     r.scene.fixture.top_centre_base() + Eigen::Vector3d(0.012, 0, 0), &z);
+  const cv::Vec3b bgr = left.at<cv::Vec3b>(static_cast<int>(uv.y()), static_cast<int>(uv.x()));
+  EXPECT_GT(bgr[0], bgr[2] + 40) << "blue over red at the fixture's top face";
+  // The right camera sits +x of the left one: the same point lies f B / z further left in it.
+  const double u_right = uv.x() - small.calibration().focal_px() * small.baseline_m / z;
+  const cv::Vec3b in_right = right.at<cv::Vec3b>(static_cast<int>(uv.y()), static_cast<int>(u_right));
+  EXPECT_GT(in_right[0], in_right[2] + 40) << "the fixture at its disparity in the right image";
 }
 
 TEST(SimScene, LookAtPutsTheTargetOnTheOpticalAxis) {
