@@ -9,9 +9,28 @@ namespace {
 // the image `bgr` was cut from (offset); empty when there is none.
 std::vector<cv::Point> largest_region(const cv::Mat& bgr, const DetectorConfig& c, const cv::Point& offset,
                                       cv::Mat* mask_out = nullptr) {
-  cv::Mat hsv, mask;
+  cv::Mat hsv, mask, faint;
   cv::cvtColor(bgr, hsv, cv::COLOR_BGR2HSV);
   cv::inRange(hsv, cv::Scalar(c.hue_min, c.saturation_min, c.value_min), cv::Scalar(c.hue_max, 255, 255), mask);
+  // A highlight on a shiny face washes its colour out: pixels of the hue that are only faintly
+  // saturated join the region where they touch it (hysteresis), never on their own.
+  cv::inRange(hsv, cv::Scalar(c.hue_min, c.saturation_min_touching, c.value_min), cv::Scalar(c.hue_max, 255, 255),
+              faint);
+  cv::Mat labels;
+  const int n = cv::connectedComponents(faint, labels, 8, CV_32S);
+  std::vector<uchar> touches(static_cast<std::size_t>(n), 0);
+  for (int y = 0; y < mask.rows; ++y) {
+    const uchar* m = mask.ptr<uchar>(y);
+    const int* l = labels.ptr<int>(y);
+    for (int x = 0; x < mask.cols; ++x)
+      if (m[x]) touches[static_cast<std::size_t>(l[x])] = 1;
+  }
+  touches[0] = 0;  // the background of `faint`
+  for (int y = 0; y < mask.rows; ++y) {
+    uchar* m = mask.ptr<uchar>(y);
+    const int* l = labels.ptr<int>(y);
+    for (int x = 0; x < mask.cols; ++x) m[x] = touches[static_cast<std::size_t>(l[x])] ? 255 : 0;
+  }
   const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5));
   cv::morphologyEx(mask, mask, cv::MORPH_OPEN, kernel);
   cv::morphologyEx(mask, mask, cv::MORPH_CLOSE, kernel);

@@ -33,6 +33,8 @@ void DetectorConfig::validate() const {
   if (hue_min < 0 || hue_max > 180 || hue_min > hue_max) fail("need 0 <= hue_min <= hue_max <= 180");
   if (saturation_min < 0 || saturation_min > 255 || value_min < 0 || value_min > 255)
     fail("saturation_min, value_min: 0..255");
+  if (saturation_min_touching < 0 || saturation_min_touching > saturation_min)
+    fail("need 0 <= saturation_min_touching <= saturation_min");
   if (fixture_height_m && !(*fixture_height_m > 0)) fail("fixture_height_m must be > 0");
   if (fixture_length_m.has_value() != fixture_width_m.has_value())
     fail("fixture_length_m and fixture_width_m: give both (the footprint's size) or neither");
@@ -112,6 +114,7 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
                                    "hue_max",
                                    "saturation_min",
                                    "value_min",
+                                   "saturation_min_touching",
                                    "fixture_height_m",
                                    "fixture_length_m",
                                    "fixture_width_m",
@@ -161,6 +164,7 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
   r.get(p, "hue_max", &c.hue_max);
   r.get(p, "saturation_min", &c.saturation_min);
   r.get(p, "value_min", &c.value_min);
+  r.get(p, "saturation_min_touching", &c.saturation_min_touching);
   r.get(p, "fixture_height_m", &c.fixture_height_m);
   r.get(p, "fixture_length_m", &c.fixture_length_m);
   r.get(p, "fixture_width_m", &c.fixture_width_m);

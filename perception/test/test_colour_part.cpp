@@ -5,7 +5,9 @@
 
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
+#include "colour_blob.hpp"
 #include "vfix/perception/dataset.hpp"
 #include "vfix/perception/detector_config.hpp"
 #include "vfix/perception/part_detector.hpp"
@@ -117,6 +119,24 @@ TEST(ColourPart, AFixtureCutByTheImagesEdgeIsCompletedFromItsKnownSize) {
     EXPECT_GT(std::abs(found[0].T_base_part->linear().col(0).dot(whole.linear().col(0))), std::cos(3.0 * M_PI / 180.0))
         << "cropped to " << size;
   }
+}
+
+TEST(ColourBlob, AWashedOutHighlightJoinsTheBlobItTouchesAndNothingElse) {
+  // A blue block whose upper left corner a highlight washes out to pale blue, and a pale blue
+  // patch elsewhere on its own, on a grey table.
+  cv::Mat image(240, 320, CV_8UC3, cv::Scalar(120, 122, 118));
+  cv::rectangle(image, cv::Rect(100, 60, 120, 90), cv::Scalar(200, 50, 12), cv::FILLED);   // BGR: saturated blue
+  cv::rectangle(image, cv::Rect(100, 60, 50, 40), cv::Scalar(250, 190, 150), cv::FILLED);  // the highlight
+  cv::rectangle(image, cv::Rect(20, 180, 40, 30), cv::Scalar(250, 190, 150), cv::FILLED);  // pale blue, alone
+  const auto blob = find_colour_blob(image, DetectorConfig{});
+  ASSERT_TRUE(blob);
+  EXPECT_EQ(blob->box, cv::Rect(100, 60, 120, 90)) << "the whole block, its highlight included";
+  EXPECT_EQ(blob->mask.at<uchar>(195, 40), 0) << "a faint patch alone is no blob";
+  DetectorConfig strict;
+  strict.saturation_min_touching = strict.saturation_min;
+  const auto cut = find_colour_blob(image, strict);
+  ASSERT_TRUE(cut);
+  EXPECT_LT(cut->area_px, blob->area_px) << "without the hysteresis the highlight is cut out";
 }
 
 TEST(ColourPart, TheTaskStatesTheWholeFootprintOrNone) {

@@ -50,6 +50,9 @@ struct DetectorConfig {
   // prism standing on the table, referenced at the centre of its top face.
   std::string fixture_class = "fixture";
   int hue_min = 100, hue_max = 130, saturation_min = 120, value_min = 40;
+  /// Pixels of the hue at least this saturated join a region of it they touch: a highlight on
+  /// the shiny block washes its colour out towards white.
+  int saturation_min_touching = 40;
   /// The fixture's size as the task states it (what a user knows of their fixture) is the prior:
   /// the height of its top measured by stereo on the blob replaces the stated one when it has
   /// the support and differs from it by more than stereo resolves (fixture_height_resolution_m;
