@@ -152,6 +152,9 @@ PovrayStereoCamera::PovrayStereoCamera(SimScene scene, const StereoRigSpec& rig,
     : scene_(std::move(scene)), rig_(rig), work_dir_(std::move(work_dir)) {
   if (std::system("command -v povray > /dev/null 2>&1") != 0)
     throw std::runtime_error("render-dataset --renderer povray: no povray on PATH (Debian: apt install povray)");
+  // The render command quotes its paths in single quotes.
+  if (work_dir_.find('\'') != std::string::npos)
+    throw std::invalid_argument("PovrayStereoCamera: the work folder " + work_dir_ + " holds a ' (not quotable)");
   std::filesystem::create_directories(work_dir_);
 }
 
