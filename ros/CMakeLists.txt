@@ -39,7 +39,8 @@ add_library(vfix::msgs ALIAS vfix_msgs)
 target_include_directories(vfix_msgs SYSTEM INTERFACE ${vfix_msgs_include})
 add_dependencies(vfix_msgs vfix_msgs_generate)
 
-add_library(vfix_ros src/bag_check.cpp src/conversions.cpp src/stereo_bag.cpp src/perception_node.cpp src/part_set_subscriber.cpp src/session_publisher.cpp)
+add_library(vfix_ros src/bag_check.cpp src/conversions.cpp src/stereo_bag.cpp src/perception_node.cpp src/part_set_subscriber.cpp src/session_publisher.cpp
+  src/part_publisher.cpp src/camera_publisher.cpp)
 add_library(vfix::ros_bridge ALIAS vfix_ros)
 target_include_directories(vfix_ros PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(vfix_ros

@@ -22,11 +22,18 @@ add_library(vfix_sim
   src/human_operator.cpp
   src/paired_comparison.cpp
   src/perception_worker.cpp
+  src/ros_trial.cpp
   src/plots.cpp)
 add_library(vfix::sim ALIAS vfix_sim)
 target_link_libraries(vfix_sim
   PUBLIC vfix::sim_devices vfix::teleop vfix::perception vfix::constraints vfix::core Eigen3::Eigen opencv_core
   PRIVATE vfix::pipeline mujoco::mujoco PkgConfig::OSMesa nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs Threads::Threads)
+if(VFIX_HAVE_ROS)  # vfix teleop --sim --ros
+  target_link_libraries(vfix_sim PRIVATE vfix::ros_bridge)
+  target_compile_definitions(vfix_sim PRIVATE VFIX_HAVE_ROS=1)
+else()
+  target_compile_definitions(vfix_sim PRIVATE VFIX_HAVE_ROS=0)
+endif()
 vfix_warnings(vfix_sim)
 
 vfix_test(test_sim_devices SOURCES test/test_haptic_master.cpp LIBS vfix::sim_devices LABELS unit)

@@ -4,8 +4,10 @@
 #include <cv_bridge/cv_bridge.h>
 #include <gtest/gtest.h>
 #include <ros/ros.h>
+#include <rosgraph_msgs/Clock.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
+#include <tf2_msgs/TFMessage.h>
 #include <tf2_ros/transform_broadcaster.h>
 #include <tf2_ros/transform_listener.h>
 #include <vfix_msgs/PartSet.h>
@@ -429,6 +431,218 @@ TEST(TwoMachines, PartsCrossADelayedLossyLinkAndTheGuidanceRidesOutACut) {
       static_cast<unsigned long long>(link.dropped()), summary.at("loop").dump().c_str());
   const std::string n = node.output();
   std::printf("node: %s\n", n.substr(n.rfind("perception-node:")).c_str());
+}
+
+struct FixtureRow {
+  double stamp = 0, x = 0, y = 0, z = 0;
+  std::string track_id, class_name, role_free, role_holding;
+};
+
+std::vector<FixtureRow> read_fixtures(const fs::path& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  std::vector<FixtureRow> rows;
+  while (std::getline(in, line)) {
+    std::istringstream s(line);
+    std::vector<std::string> f;
+    for (std::string x; std::getline(s, x, ',');) f.push_back(x);
+    if (f.size() != 9) continue;
+    rows.push_back({std::stod(f[0]), std::stod(f[4]), std::stod(f[5]), std::stod(f[6]), f[2], f[3], f[7], f[8]});
+  }
+  return rows;
+}
+
+nlohmann::json read_json(const fs::path& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+/// What the simulated session says on ROS, as a user's node receives it.
+struct SimTopics {
+  std::mutex mutex;
+  std::vector<double> clock;
+  std::vector<ros::Time> images;
+  std::vector<vfix_msgs::PartSet> part_sets;
+  std::vector<visualization_msgs::MarkerArray> fields;
+  std::vector<vfix_msgs::SessionState> states;
+  std::vector<geometry_msgs::TransformStamped> tool_poses;
+  std::vector<ros::Subscriber> subscribers;
+
+  SimTopics() {
+    ros::NodeHandle nh;
+    subscribers.push_back(nh.subscribe<rosgraph_msgs::Clock>(
+        "/clock", 1000, boost::function<void(const rosgraph_msgs::Clock::ConstPtr&)>([this](const auto& m) {
+          std::lock_guard<std::mutex> lock(mutex);
+          clock.push_back(m->clock.toSec());
+        })));
+    subscribers.push_back(nh.subscribe<sensor_msgs::Image>(
+        "/stereo/left/image_raw", 100,
+        boost::function<void(const sensor_msgs::Image::ConstPtr&)>([this](const auto& m) {
+          std::lock_guard<std::mutex> lock(mutex);
+          images.push_back(m->header.stamp);
+        })));
+    subscribers.push_back(nh.subscribe<vfix_msgs::PartSet>(
+        "/vfix/parts", 100, boost::function<void(const vfix_msgs::PartSet::ConstPtr&)>([this](const auto& m) {
+          std::lock_guard<std::mutex> lock(mutex);
+          part_sets.push_back(*m);
+        })));
+    subscribers.push_back(nh.subscribe<visualization_msgs::MarkerArray>(
+        "/vfix/fields", 100,
+        boost::function<void(const visualization_msgs::MarkerArray::ConstPtr&)>([this](const auto& m) {
+          std::lock_guard<std::mutex> lock(mutex);
+          fields.push_back(*m);
+        })));
+    subscribers.push_back(nh.subscribe<vfix_msgs::SessionState>(
+        "/vfix/session", 1000, boost::function<void(const vfix_msgs::SessionState::ConstPtr&)>([this](const auto& m) {
+          std::lock_guard<std::mutex> lock(mutex);
+          states.push_back(*m);
+        })));
+    subscribers.push_back(nh.subscribe<tf2_msgs::TFMessage>(
+        "/tf", 1000, boost::function<void(const tf2_msgs::TFMessage::ConstPtr&)>([this](const auto& m) {
+          std::lock_guard<std::mutex> lock(mutex);
+          for (const auto& t : m->transforms) tool_poses.push_back(t);
+        })));
+  }
+};
+
+// `vfix teleop --sim --ros`, lock-stepped: the session publishes on its own clock what a camera
+// driver and vfix's nodes would, and the camera side run as a separate process (vfix
+// perception-node, on the images the session publishes) gives the session the same fixtures,
+// frame by frame, as its own detector does.
+TEST(SimSessionOverRos, TheCameraSideInAnotherProcessGivesTheSessionItsOwnDetectorsFixturesFrameByFrame) {
+  const vfix::test::TestMaster& ros_master = master();
+  ASSERT_TRUE(ros::master::check()) << "roscore did not answer at " << ros_master.uri() << ":\n" << ros_master.log();
+  const fs::path dir = fs::temp_directory_path() / "vfix_ros_sim";
+  fs::remove_all(dir);
+  const std::string trial = " --sim --ros --lockstep --seed 2 --max-duration 2 --no-plots";
+  ros::AsyncSpinner spinner(1);
+  spinner.start();
+
+  // 1. The session with its own detector, and what it publishes.
+  auto topics = std::make_unique<SimTopics>();
+  const auto own = run_vfix("teleop" + trial + " --out " + (dir / "own").string());
+  ASSERT_EQ(own.status, 0) << own.out;
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the last messages in flight
+  bool sim_time_left = true;
+  EXPECT_FALSE(ros::param::get("/use_sim_time", sim_time_left)) << "/use_sim_time is put back as it was (unset)";
+  const nlohmann::json own_summary = read_json(dir / "own" / "summary.json");
+  const auto& ros_figures = own_summary.at("ros");
+  const auto frames = ros_figures.at("frames_published").get<std::size_t>();
+  EXPECT_EQ(frames, 61u) << "30 Hz over 2 s of session time, the first at t = 0";
+  {
+    std::lock_guard<std::mutex> lock(topics->mutex);
+    // /clock: the session's time, advancing only; 2 s of it (the run took longer on the wall).
+    ASSERT_GT(topics->clock.size(), 20u);
+    EXPECT_TRUE(std::is_sorted(topics->clock.begin(), topics->clock.end()));
+    EXPECT_NEAR(topics->clock.back() - topics->clock.front(), 2.0, 0.1);
+    // Every image on the camera's 30 Hz grid of session time (to the loop's 1 ms), within the
+    // clock's span.
+    ASSERT_GE(topics->images.size(), frames - 2) << "images lost on the way";
+    const double first = topics->images.front().toSec();
+    for (const ros::Time& t : topics->images) {
+      const double since = t.toSec() - first;
+      EXPECT_NEAR(since, std::round(since * 30.0) / 30.0, 0.0011) << "an image off the camera's period";
+      EXPECT_LE(t.toSec(), topics->clock.back() + 1e-6);
+    }
+    // The parts of each frame, stamped exactly as its images, and the tool's pose on tf at that stamp.
+    ASSERT_GE(topics->part_sets.size(), frames - 2);
+    std::size_t with_pose = 0;
+    for (const auto& set : topics->part_sets) {
+      EXPECT_NE(std::find(topics->images.begin(), topics->images.end(), set.header.stamp), topics->images.end());
+      EXPECT_EQ(set.header.frame_id, "base_link");
+      for (const auto& pose : topics->tool_poses)
+        with_pose += pose.header.stamp == set.header.stamp && pose.child_frame_id == "tool0";
+    }
+    EXPECT_GE(with_pose, topics->part_sets.size() - 2);
+    // The fields of the last PartSet: a reach sphere for each bolt (they attract with the gripper
+    // open), each bolt and the fixture once a part is held, and the force slice.
+    const vfix_msgs::PartSet& last = topics->part_sets.back();
+    const auto bolts = std::count_if(last.parts.begin(), last.parts.end(),
+                                     [](const vfix_msgs::Part& p) { return p.class_name == "bolt"; });
+    ASSERT_GT(bolts, 0);
+    const auto fixture_seen = std::count_if(last.parts.begin(), last.parts.end(),
+                                            [](const vfix_msgs::Part& p) { return p.class_name == "fixture"; });
+    const visualization_msgs::MarkerArray* fields = nullptr;
+    for (const auto& f : topics->fields)
+      if (!f.markers.empty() && f.markers.front().header.stamp == last.header.stamp) fields = &f;
+    ASSERT_NE(fields, nullptr) << "no /vfix/fields for the last PartSet";
+    long free_reach = 0, holding_reach = 0;
+    std::size_t force_lines = 0;
+    for (const auto& m : fields->markers) {
+      if (m.action != visualization_msgs::Marker::ADD) continue;
+      free_reach += m.ns == "free/reach";
+      holding_reach += m.ns == "holding/reach";
+      if (m.ns == "free/force") {
+        EXPECT_EQ(m.type, visualization_msgs::Marker::LINE_LIST);
+        force_lines = m.points.size() / 2;
+        // Each line from a grid point towards the pull: near a bolt (inside its reach), towards it.
+        for (std::size_t i = 0; i + 1 < m.points.size(); i += 2) {
+          const auto& a = m.points[i];
+          const auto& b = m.points[i + 1];
+          for (const vfix_msgs::Part& p : last.parts) {
+            if (p.class_name != "bolt") continue;
+            const double dx = p.position.x - a.x, dy = p.position.y - a.y, dz = p.position.z - a.z;
+            if (std::sqrt(dx * dx + dy * dy + dz * dz) > 0.025) continue;  // nearer this bolt than any other
+            EXPECT_GT((b.x - a.x) * dx + (b.y - a.y) * dy + (b.z - a.z) * dz, 0.0) << "a pull away from a bolt";
+          }
+        }
+      }
+    }
+    EXPECT_EQ(free_reach, bolts);
+    EXPECT_EQ(holding_reach, bolts + fixture_seen);
+    EXPECT_GT(force_lines, 50u);
+    // The session's state, stamped on the session's clock.
+    ASSERT_GT(topics->states.size(), 20u);
+    for (const auto& st : topics->states) {
+      EXPECT_GE(st.header.stamp.toSec(), topics->clock.front() - 0.05);
+      EXPECT_LE(st.header.stamp.toSec(), topics->clock.back() + 1e-6);
+    }
+    EXPECT_EQ(topics->states.back().phase, "free");
+    EXPECT_GT(topics->states.back().guidance_weight, 0.5);
+  }
+  topics.reset();
+
+  // 2. The same trial with the parts from vfix perception-node in another process.
+  Process session({VFIX_BINARY, "teleop", "--sim", "--ros", "--lockstep", "--seed", "2", "--max-duration", "2",
+                   "--no-plots", "--perception", "ros", "--out", (dir / "node").string()},
+                  (dir / "session.log").string());
+  Process node({VFIX_BINARY, "perception-node", "--duration", "120"}, (dir / "node.log").string());
+  ASSERT_EQ(session.wait(180.0), 0) << session.output() << node.output();
+  node.stop();
+  const nlohmann::json node_summary = read_json(dir / "node" / "summary.json");
+  EXPECT_EQ(node_summary.at("perception").at("source"), "ros");
+  const auto& r = node_summary.at("ros");
+  EXPECT_EQ(r.at("frames_published").get<std::size_t>(), frames);
+  // Each frame's PartSet waited for (the last frame's comes after the session's end), none refused,
+  // and each used 30 ms of session time after its capture, as the session's own detector's.
+  EXPECT_GE(r.at("part_sets_received").get<std::size_t>(), frames - 1);
+  EXPECT_EQ(r.at("part_sets_refused").get<int>(), 0);
+  EXPECT_NEAR(r.at("part_set_age_max_s").get<double>(), 0.03, 0.002);
+  const std::vector<FixtureRow> mine = read_fixtures(dir / "own" / "fixtures.csv"),
+                                theirs = read_fixtures(dir / "node" / "fixtures.csv");
+  ASSERT_GT(theirs.size(), 100u);
+  ASSERT_GE(mine.size(), theirs.size());
+  for (std::size_t i = 0; i < theirs.size(); ++i) {
+    const FixtureRow &a = mine[i], &b = theirs[i];
+    EXPECT_NEAR(a.stamp, b.stamp, 1e-6) << "row " << i;
+    EXPECT_EQ(a.track_id + a.class_name + a.role_free + a.role_holding,
+              b.track_id + b.class_name + b.role_free + b.role_holding)
+        << "row " << i;
+    EXPECT_LT(std::hypot(a.x - b.x, a.y - b.y, a.z - b.z), 1e-6) << "row " << i;
+  }
+  // ...so the operator's trial is the same trial.
+  EXPECT_NEAR(node_summary.at("path_length_m").get<double>(), own_summary.at("path_length_m").get<double>(), 1e-6);
+  std::printf("FIGURES sim on ROS: %zu frames; own detector: %s ms median; perception-node: %s\n", frames,
+              own_summary.at("perception").at("detect_ms_median").dump().c_str(),
+              node.output().substr(node.output().rfind("perception-node:")).c_str());
+
+  // 3. Parts from a topic nobody publishes: the session says what is missing, and does not start.
+  const auto alone = run_vfix("teleop" + trial + " --perception ros --ros-wait 2 --out " + (dir / "alone").string());
+  EXPECT_NE(alone.status, 0);
+  EXPECT_NE(alone.out.find("/vfix/parts"), std::string::npos) << alone.out;
+  EXPECT_NE(alone.out.find("perception-node"), std::string::npos) << alone.out;
+  spinner.stop();
 }
 
 }  // namespace

@@ -11,7 +11,7 @@ namespace vfix::tools {
 
 std::function<int()> add_perception_node_command(CLI::App& app) {
   struct Options {
-    std::string task;
+    std::string task = VFIX_SOURCE_DIR "/data/tasks/pick_and_place.yaml";
 #if VFIX_HAVE_ROS
     ros_bridge::PerceptionNodeOptions node;
 #endif
@@ -23,12 +23,15 @@ std::function<int()> add_perception_node_command(CLI::App& app) {
       "Needs a ROS master (ROS_MASTER_URI). Subscribes the two images and their CameraInfo (paired by header\n"
       "stamp) and takes the left camera's pose in the base frame from tf at the images' stamp. Publishes, stamped\n"
       "with the images' capture time, in the base frame: /vfix/parts (vfix_msgs/PartSet), /vfix/markers\n"
-      "(visualization_msgs/MarkerArray: ns = class, id = track id; DELETE for an ended track), /vfix/cloud\n"
+      "(visualization_msgs/MarkerArray: ns = class, id = track id; DELETE for an ended track), /vfix/fields\n"
+      "(MarkerArray: each fixture's reach and the force on a slice above the parts, free and holding), /vfix/cloud\n"
       "(sensor_msgs/PointCloud2, with --cloud) and /diagnostics. A pair that arrives while the pipeline is busy\n"
       "replaces the waiting one (dropped and counted), so the node never falls behind the camera. docs/ros.md.");
 #if VFIX_HAVE_ROS
   ros_bridge::PerceptionNodeOptions& n = o->node;
-  cmd->add_option("--task", o->task, "Task YAML file (its perception: section)")->check(CLI::ExistingFile);
+  cmd->add_option("--task", o->task, "Task YAML file (its perception: section; its fixtures: for /vfix/fields)")
+      ->capture_default_str()
+      ->check(CLI::ExistingFile);
   cmd->add_option("--left-image", n.topics.left_image, "Left sensor_msgs/Image topic")->capture_default_str();
   cmd->add_option("--right-image", n.topics.right_image, "Right image topic")->capture_default_str();
   cmd->add_option("--left-info", n.topics.left_info, "Left sensor_msgs/CameraInfo topic")->capture_default_str();
@@ -44,7 +47,8 @@ std::function<int()> add_perception_node_command(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--name", n.node_name, "The node's name")->capture_default_str();
   return [o]() {
-    if (!o->task.empty()) o->node.detector = perception::load_detector_config(o->task);
+    o->node.detector = perception::load_detector_config(o->task);
+    o->node.task = constraints::load_task_config(o->task);
     const ros_bridge::PerceptionNodeFigures f = ros_bridge::run_perception_node(o->node);
     std::printf(
         "perception-node: %llu pairs received, %llu processed, %llu dropped, %llu without a camera pose; median %.1f "

@@ -28,6 +28,9 @@ struct Options {
   std::string scenario = "pick-and-place", out, task = VFIX_SOURCE_DIR "/data/tasks/pick_and_place.yaml";
   std::string operator_trajectory, scheme = "position-force", config, transfer = "threshold";
   std::string operator_model = "human";
+  bool ros = false;
+  std::string perception = "own", parts_topic = sim::RosConfig{}.parts_topic, base_frame = sim::RosConfig{}.base_frame;
+  double ros_wait_s = sim::RosConfig{}.wait_s;
   double trust = sim::HumanOperatorConfig{}.trust;
   double depth_bias_mm = 1e3 * sim::EyesConfig{}.depth_bias_sd_m;
   double duration_s = -1;
@@ -58,6 +61,11 @@ sim::ExperimentConfig experiment(const Options& o, unsigned seed, bool fixtures,
   c.human.eyes.depth_bias_sd_m = o.depth_bias_mm / 1000.0;
   c.out_dir = out;
   c.write_plots = !o.no_plots;
+  c.ros.enabled = o.ros;
+  c.ros.parts_from_topic = o.perception == "ros";
+  c.ros.parts_topic = o.parts_topic;
+  c.ros.base_frame = o.base_frame;
+  c.ros.wait_s = o.ros_wait_s;
   return c;
 }
 
@@ -85,8 +93,16 @@ void print_summary(const sim::TrialSummary& s, const std::string& out) {
               s.passive ? "passive" : "NOT PASSIVE");
   std::printf("tank_overdrawn_cycles: master %ld, slave %ld\n", s.tank_master_overdrawn_cycles,
               s.tank_slave_overdrawn_cycles);
-  std::printf("overruns: %ld\nperception: %ld frames, %.1f ms median (render %.1f ms)\n", s.overruns,
-              s.perception_frames, s.perception_ms_median, s.render_ms_median);
+  if (s.perception_source == "ros") {
+    std::printf(
+        "overruns: %ld\nperception: %ld PartSets from ROS (median age %.3f s on the session's clock), %llu "
+        "frames published (render %.1f ms)\n",
+        s.overruns, s.perception_frames, s.ros.part_set_age_p50_s,
+        static_cast<unsigned long long>(s.ros.frames_published), s.render_ms_median);
+  } else {
+    std::printf("overruns: %ld\nperception: %ld frames, %.1f ms median (render %.1f ms)\n", s.overruns,
+                s.perception_frames, s.perception_ms_median, s.render_ms_median);
+  }
   if (s.nonfinite_commands > 0 || s.implausible_commands > 0)
     std::fprintf(stderr,
                  "error: the controller asked for a non-finite force in %ld cycles and an implausibly large one in %ld "
@@ -419,6 +435,21 @@ std::function<int()> add_teleop_command(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--no-plots", o->no_plots, "Skip the PNG plots");
+  cmd->add_flag("--ros", o->ros,
+                "Simulated session on ROS 1 (docs/ros.md): publishes the images, CameraInfo, tf, the parts, fields "
+                "and forces, and /clock when lock-stepped (sets /use_sim_time)");
+  cmd->add_option("--perception", o->perception,
+                  "With --ros: own (the session's detector) or ros (the parts from --parts-topic, e.g. vfix "
+                  "perception-node on the published images; lock-stepped, each frame's PartSet is waited for)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"own", "ros"}));
+  cmd->add_option("--parts-topic", o->parts_topic, "With --perception ros: the vfix_msgs/PartSet topic")
+      ->capture_default_str();
+  cmd->add_option("--base-frame", o->base_frame, "With --ros: the robot's base frame in tf")->capture_default_str();
+  cmd->add_option("--ros-wait", o->ros_wait_s,
+                  "With --perception ros: how long to wait for the node, and for each frame's PartSet [s]")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--out", o->out, "Output folder")->required();
   return [o, duration]() {
     if (!o->config.empty() && o->sim) throw std::runtime_error("teleop: --sim and --config exclude each other");
@@ -436,6 +467,8 @@ std::function<int()> add_teleop_command(CLI::App& app) {
     }
     if (!o->sim)
       throw std::runtime_error("teleop: choose --sim (the simulated session) or --config live.yaml (devices)");
+    if (o->perception == "ros" && !o->ros) throw std::runtime_error("teleop: --perception ros needs --ros");
+    if (o->ros && o->trials > 0) throw std::runtime_error("teleop: --ros runs single trials, not --trials");
     if (o->trials > 0) return run_trials(*o);
     std::fprintf(stderr, "teleop: seed %u, %s%s, %s, delay %.0f ms, loss %.2f\n", o->seed,
                  o->lockstep ? "lock-stepped" : "real time", o->no_fixtures ? ", no fixtures" : "", o->scheme.c_str(),

@@ -576,22 +576,13 @@ int run_session(const LiveConfig& c, const LiveOptions& o, nlohmann::ordered_jso
   core::LatestValue<LoopSample> loop_sample;
   std::unique_ptr<ros_bridge::SessionPublisher> ros_state;
   if (!own_cameras) {
-    ros_state = std::make_unique<ros_bridge::SessionPublisher>(
-        c.perception.base_frame, "vfix_tool", 50.0, [&](ros_bridge::SessionSample* x) {
-          const LoopSample* p = loop_sample.take();
-          if (!p) return false;
-          x->T_base_tool.matrix() = Eigen::Map<const Eigen::Matrix4d>(p->T_base_tool);
-          x->F_guidance_base_N = Eigen::Map<const Eigen::Vector3d>(p->F_vf_base_N);
-          const int held = p->record.held_part;
-          x->phase = held == teleop::LogRecord::kFree ? "free"
-                     : held < 0                       ? "holding:unseen"
-                                                      : "holding:" + std::to_string(held);
-          x->guidance_weight = p->record.guidance_weight;
-          x->parts_age_s = p->record.fixtures_age_s;
-          x->master_tank_J = p->record.master_tank_J;
-          x->slave_tank_J = p->record.slave_tank_J;
-          return true;
-        });
+    ros_state = std::make_unique<ros_bridge::SessionPublisher>(c.perception.base_frame, "vfix_tool", 50.0,
+                                                               [&](ros_bridge::SessionSample* x) {
+                                                                 const LoopSample* p = loop_sample.take();
+                                                                 if (!p) return false;
+                                                                 ros_bridge::fill_session_sample(*p, x);
+                                                                 return true;
+                                                               });
   }
 #endif
   if (own_cameras)

@@ -59,6 +59,7 @@ struct FixturePipeline::Impl {
   FixturePublisher publisher;
   std::unique_ptr<octomap::OcTree> tree;
   std::vector<Eigen::Vector3d> cut;
+  const constraints::PartSet* last_parts = nullptr;  // PartPipeline's, valid until its next frame
 };
 
 FixturePipeline::FixturePipeline(const perception::StereoCalibration& calibration,
@@ -73,6 +74,7 @@ std::shared_ptr<const constraints::FixtureSet> FixturePipeline::process(double s
                                                                         const Eigen::Isometry3d& T) {
   Impl& s = *impl_;
   const constraints::PartSet& parts = s.parts.process(stamp_s, left, right, T);
+  s.last_parts = &parts;
   if (s.tree) {
     s.cut.clear();
     for (const Eigen::Vector3f& p : s.parts.last_result().cut_points_base) s.cut.push_back(p.cast<double>());
@@ -82,5 +84,12 @@ std::shared_ptr<const constraints::FixtureSet> FixturePipeline::process(double s
 }
 
 const octomap::OcTree* FixturePipeline::scene_octree() const noexcept { return impl_->tree.get(); }
+
+const constraints::PartSet& FixturePipeline::last_parts() const noexcept {
+  static const constraints::PartSet none;
+  return impl_->last_parts ? *impl_->last_parts : none;
+}
+
+const perception::FrameResult& FixturePipeline::last_result() const noexcept { return impl_->parts.last_result(); }
 
 }  // namespace vfix::pipeline

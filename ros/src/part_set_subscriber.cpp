@@ -35,6 +35,7 @@ struct PartSetSubscriber::Impl {
   std::string base_frame;
   double max_age_s = 0.5;
   std::function<void(const constraints::PartSet&)> on_parts;
+  std::function<double()> clock_s;
   ::ros::CallbackQueue queue;
   std::unique_ptr<::ros::NodeHandle> nh;
   ::ros::Subscriber subscriber;
@@ -58,7 +59,7 @@ struct PartSetSubscriber::Impl {
 
   void on_message(const vfix_msgs::PartSet::ConstPtr& m) {
     // The ROS clock: the system clock, or a bag's /clock under use_sim_time.
-    const double age_s = ::ros::Time::now().toSec() - m->header.stamp.toSec();
+    const double age_s = (clock_s ? clock_s() : ::ros::Time::now().toSec()) - m->header.stamp.toSec();
     if (age_s > max_age_s) {
       std::lock_guard<std::mutex> lock(mutex);
       ++figures.stale;
@@ -112,13 +113,15 @@ struct PartSetSubscriber::Impl {
 };
 
 PartSetSubscriber::PartSetSubscriber(const std::string& topic, const std::string& base_frame, double max_age_s,
-                                     std::function<void(const constraints::PartSet&)> on_parts, double master_wait_s)
+                                     std::function<void(const constraints::PartSet&)> on_parts, double master_wait_s,
+                                     std::function<double()> clock_s)
     : impl_(std::make_unique<Impl>()) {
   init_ros_node("vfix_teleop", master_wait_s);
   Impl& s = *impl_;
   s.base_frame = base_frame;
   s.max_age_s = max_age_s;
   s.on_parts = std::move(on_parts);
+  s.clock_s = std::move(clock_s);
   s.nh = std::make_unique<::ros::NodeHandle>();
   s.nh->setCallbackQueue(&s.queue);
   // A queue of one: the newest PartSet is what counts, an older one waiting is superseded.
@@ -134,6 +137,8 @@ PartSetSubscriber::~PartSetSubscriber() {
   if (impl_->thread.joinable()) impl_->thread.join();
   impl_->subscriber.shutdown();
 }
+
+bool PartSetSubscriber::connected() const { return impl_->subscriber.getNumPublishers() > 0; }
 
 PartSetSubscriberFigures PartSetSubscriber::figures() const {
   std::lock_guard<std::mutex> lock(impl_->mutex);

@@ -6,13 +6,9 @@
 #include <ros/ros.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
-#include <sensor_msgs/PointCloud2.h>
-#include <sensor_msgs/point_cloud2_iterator.h>
 #include <tf2/exceptions.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
-#include <vfix_msgs/PartSet.h>
-#include <visualization_msgs/MarkerArray.h>
 #include <boost/bind/bind.hpp>
 
 #include <algorithm>
@@ -30,6 +26,7 @@
 #include "conversions.hpp"
 #include "vfix/core/log_histogram.hpp"
 #include "vfix/pipeline/part_pipeline.hpp"
+#include "vfix/ros/part_publisher.hpp"
 
 namespace vfix::ros_bridge {
 namespace {
@@ -85,29 +82,6 @@ bool same_calibration(const sensor_msgs::CameraInfo& a, const sensor_msgs::Camer
   return a.width == b.width && a.height == b.height && a.K == b.K && a.D == b.D && a.R == b.R && a.P == b.P;
 }
 
-std_msgs::ColorRGBA colour_of(const std::string& class_name, const perception::DetectorConfig& config) {
-  std_msgs::ColorRGBA c;
-  c.a = 0.9f;
-  if (class_name == config.fixture_class) {
-    c.r = 0.1f, c.g = 0.3f, c.b = 1.0f;
-  } else if (class_name == config.bolt_class) {
-    c.r = 0.1f, c.g = 0.9f, c.b = 0.2f;
-  } else {
-    c.r = 0.9f, c.g = 0.6f, c.b = 0.1f;
-  }
-  return c;
-}
-
-geometry_msgs::Pose to_pose(const Eigen::Isometry3d& T) {
-  const geometry_msgs::Transform t = to_transform(T);
-  geometry_msgs::Pose p;
-  p.position.x = t.translation.x;
-  p.position.y = t.translation.y;
-  p.position.z = t.translation.z;
-  p.orientation = t.rotation;
-  return p;
-}
-
 }  // namespace
 
 PerceptionNodeFigures run_perception_node(const PerceptionNodeOptions& options) {
@@ -133,17 +107,12 @@ PerceptionNodeFigures run_perception_node(const PerceptionNodeOptions& options) 
   sync.registerCallback(boost::bind(&NewestPair::on_pair, &newest, ph::_1, ph::_2, ph::_3, ph::_4));
   tf2_ros::Buffer tf;
   tf2_ros::TransformListener tf_listener(tf, nh);
-  ::ros::Publisher parts_pub = nh.advertise<vfix_msgs::PartSet>("/vfix/parts", 4);
-  ::ros::Publisher markers_pub = nh.advertise<visualization_msgs::MarkerArray>("/vfix/markers", 4);
+  PartPublisher part_publisher(t.base_frame, options.detector);
+  std::unique_ptr<constraints::FixtureSetBuilder> fixture_builder;
+  if (options.task) fixture_builder = std::make_unique<constraints::FixtureSetBuilder>(*options.task);
   ::ros::Publisher diagnostics_pub = nh.advertise<diagnostic_msgs::DiagnosticArray>("/diagnostics", 4);
-  ::ros::Publisher cloud_pub;
-  if (options.publish_cloud) cloud_pub = nh.advertise<sensor_msgs::PointCloud2>("/vfix/cloud", 2);
   ::ros::AsyncSpinner spinner(1);
   spinner.start();
-
-  std::map<std::string, std::string> mesh_resource;
-  for (const auto& [class_name, model] : options.detector.cad_models)
-    mesh_resource[class_name] = "file://" + std::filesystem::absolute(model.file).string();
 
   PerceptionNodeFigures figures;
   core::LogHistogram frame_s;  // the pipeline's time per pair: quantiles in fixed memory however long it runs
@@ -151,7 +120,6 @@ PerceptionNodeFigures run_perception_node(const PerceptionNodeOptions& options) 
   std::unique_ptr<pipeline::PartPipeline> parts_pipeline;
   sensor_msgs::CameraInfo calibrated_left, calibrated_right;
   perception::StereoCalibration calibration;
-  std::map<int, std::string> shown;  // track id -> marker namespace, drawn last frame
   const auto start = std::chrono::steady_clock::now();
   auto last_progress = start;
   std::cerr << "perception-node: waiting for " << t.left_image << " + " << t.right_image
@@ -202,71 +170,19 @@ PerceptionNodeFigures run_perception_node(const PerceptionNodeOptions& options) 
     std_msgs::Header header;
     header.stamp = m.left->header.stamp;
     header.frame_id = t.base_frame;
-    vfix_msgs::PartSet out;
-    out.header = header;
-    for (int k = 0; k < 4; ++k) out.table_plane[static_cast<std::size_t>(k)] = parts.table_plane_base[k];
-    visualization_msgs::MarkerArray markers;
-    std::map<int, std::string> drawn;
-    for (const constraints::Part& p : parts.parts) {
-      vfix_msgs::Part part;
-      part.track_id = p.track_id;
-      part.class_name = p.class_name;
-      part.position.x = p.p_base.x();
-      part.position.y = p.p_base.y();
-      part.position.z = p.p_base.z();
-      part.has_pose = p.T_base_part.has_value();
-      if (p.T_base_part) part.pose = to_pose(*p.T_base_part);
-      part.pose.orientation.w = part.has_pose ? part.pose.orientation.w : 1.0;
-      if (const auto it = mesh_resource.find(p.class_name); it != mesh_resource.end()) part.mesh_resource = it->second;
-      out.parts.push_back(part);
-
-      visualization_msgs::Marker marker;
-      marker.header = header;
-      marker.ns = p.class_name;
-      marker.id = p.track_id;
-      marker.action = visualization_msgs::Marker::ADD;
-      marker.color = colour_of(p.class_name, options.detector);
-      marker.pose.orientation.w = 1.0;
-      if (!part.mesh_resource.empty() && part.has_pose) {
-        marker.type = visualization_msgs::Marker::MESH_RESOURCE;
-        marker.mesh_resource = part.mesh_resource;
-        marker.pose = part.pose;
-        marker.scale.x = marker.scale.y = marker.scale.z = 1.0;
-      } else {
-        // The reference point: a bolt's top centre, the fixture's hole.
-        marker.type = visualization_msgs::Marker::SPHERE;
-        marker.pose.position = part.position;
-        marker.scale.x = marker.scale.y = marker.scale.z =
-            p.class_name == options.detector.fixture_class ? 0.02 : 0.012;
+    // The fields need the task's fixtures; a PartSet the task cannot build is still published.
+    std::shared_ptr<const constraints::FixtureSet> fixtures;
+    if (fixture_builder) {
+      try {
+        fixtures = fixture_builder->build(parts);
+      } catch (const std::invalid_argument& e) {
+        ROS_WARN_THROTTLE(5.0, "%s: no fields: %s", where.c_str(), e.what());
       }
-      markers.markers.push_back(marker);
-      drawn[p.track_id] = p.class_name;
     }
-    for (const auto& [id, ns] : shown) {
-      if (drawn.count(id) && drawn[id] == ns) continue;
-      visualization_msgs::Marker gone;
-      gone.header = header;
-      gone.ns = ns;
-      gone.id = id;
-      gone.action = visualization_msgs::Marker::DELETE;
-      markers.markers.push_back(gone);
-    }
-    shown = drawn;
-    parts_pub.publish(out);
-    if (!markers.markers.empty()) markers_pub.publish(markers);  // nothing to add or delete: nothing to say
-    if (options.publish_cloud && cloud_pub.getNumSubscribers() > 0) {
-      const auto& points = parts_pipeline->last_result().cut_points_base;
-      sensor_msgs::PointCloud2 cloud;
-      cloud.header = header;
-      sensor_msgs::PointCloud2Modifier modifier(cloud);
-      modifier.setPointCloud2FieldsByString(1, "xyz");
-      modifier.resize(points.size());
-      sensor_msgs::PointCloud2Iterator<float> x(cloud, "x"), y(cloud, "y"), z(cloud, "z");
-      for (const Eigen::Vector3f& p : points) {
-        *x = p.x(), *y = p.y(), *z = p.z();
-        ++x, ++y, ++z;
-      }
-      cloud_pub.publish(cloud);
+    part_publisher.publish(static_cast<std::int64_t>(header.stamp.toNSec()), parts, fixtures.get());
+    if (options.publish_cloud) {
+      part_publisher.publish_cloud(static_cast<std::int64_t>(header.stamp.toNSec()),
+                                   parts_pipeline->last_result().cut_points_base);
     }
     diagnostic_msgs::DiagnosticArray diagnostics;
     diagnostics.header.stamp = ::ros::Time::now();

@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include "vfix/teleop/session_summary.hpp"
 
+#include "ros_trial.hpp"
 #include "vfix/constraints/task_config.hpp"
 #include "vfix/perception/detector_config.hpp"
 #include "vfix/sim/haptic_master.hpp"
@@ -57,6 +58,10 @@ void check(const ExperimentConfig& c) {
   if (!(c.delay_s >= 0) || !(c.loss >= 0 && c.loss < 1) || !(c.camera_hz > 0) || !(c.max_duration_s > 0)) {
     throw std::runtime_error("teleop: need delay >= 0, 0 <= loss < 1, camera rate > 0 and a positive duration");
   }
+  if (c.ros.enabled && !c.fixtures)
+    throw std::runtime_error("teleop: --ros needs the fixtures (without them no camera frame is rendered)");
+  if (c.ros.parts_from_topic && !c.ros.enabled) throw std::runtime_error("teleop: parts from a topic need --ros");
+  if (c.ros.enabled && !(c.ros.wait_s > 0)) throw std::runtime_error("teleop: the ROS wait must be positive");
 }
 
 // Ground truth, for evaluation only: nothing in the loop reads it.
@@ -197,9 +202,17 @@ void write_trial_summary(const ExperimentConfig& c, const TrialSummary& summary,
   j["roles_free_ok"] = summary.roles_free_ok;
   j["roles_holding_ok"] = summary.roles_holding_ok;
   teleop::add_session_figures(j, record);
-  j["perception"] = {{"frames", summary.perception_frames},
+  j["perception"] = {{"source", summary.perception_source},
+                     {"frames", summary.perception_frames},
                      {"detect_ms_median", summary.perception_ms_median},
                      {"render_ms_median", summary.render_ms_median}};
+  if (summary.on_ros) {
+    const RosFigures& r = summary.ros;
+    j["ros"] = {{"frames_published", r.frames_published},     {"part_sets_received", r.part_sets_received},
+                {"part_sets_refused", r.part_sets_refused},   {"part_set_age_p50_s", r.part_set_age_p50_s},
+                {"part_set_age_max_s", r.part_set_age_max_s}, {"clock_messages", r.clock_messages},
+                {"states_published", r.states_published}};
+  }
   teleop::write_summary_json(j, file.string());
 }
 
@@ -247,10 +260,26 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   teleop::InProcessChannel channel(slave, static_cast<int>(std::lround(c.delay_s / 0.001)), c.loss, c.seed);
 
   core::SnapshotChannel<constraints::FixtureSet> fixtures;
+  // On ROS: declared before the worker, whose thread publishes through it, so it outlives that
+  // thread; its deliveries (parts from the topic) are stopped before the worker goes (stop_ros).
+  std::unique_ptr<RosTrial> ros;
+  PerceptionHooks hooks;
+  if (c.ros.enabled) {
+    ros = std::make_unique<RosTrial>(c.ros, rig.calibration(), world_config.T_tool_camera, detector, c.lockstep);
+    hooks = ros->hooks();
+  }
   std::unique_ptr<PerceptionWorker> worker;
+  const auto stop_ros = [](RosTrial* r) {
+    if (r) r->stop();
+  };
+  std::unique_ptr<RosTrial, decltype(stop_ros)> ros_deliveries(ros.get(), stop_ros);
   if (c.fixtures) {
     worker = std::make_unique<PerceptionWorker>(world, rig, detector, task, fixtures, (out / "fixtures.csv").string(),
-                                                (out / "camera_start.png").string());
+                                                (out / "camera_start.png").string(), hooks);
+    if (c.ros.parts_from_topic) {
+      ros->take_parts_from_topic(task, fixtures, (out / "fixtures.csv").string(),
+                                 [w = worker.get()](double stamp_s) { w->mark_processed(stamp_s); });
+    }
   } else {
     std::ofstream(out / "fixtures.csv") << "stamp,version,track_id,class,x,y,z,role_free,role_holding\n";
   }
@@ -288,6 +317,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   const double camera_period = 1.0 / c.camera_hz;
   double next_camera_t = 0, pending_frame = -1, done_at = -1, next_progress = 1.0;
   bool checked_free_roles = false, checked_holding_roles = false, perception_failed = false;
+  double frame_not_answered = -1;  // lock-stepped, parts from a topic: the frame whose PartSet never came
   Vector3d last_tool = world.T_base_tool().translation();
   std::vector<double> closest_per_bolt(scene.bolts.size(), 1e9);
   std::vector<Eigen::Isometry3d> T_base_bolt_start;
@@ -302,6 +332,13 @@ TrialSummary run_trial(const ExperimentConfig& c) {
           log_record(s, session.last_master_force(), transparency, session.master_tank_J(), slave.tank().level_J());
       logger->log(r);
       if (records.size() < records.capacity()) records.push_back(r);
+      if (ros) {
+        RosLoopSample sample;
+        sample.record = r;
+        Eigen::Map<Eigen::Matrix4d>(sample.T_base_tool) = world.T_base_tool().matrix();
+        Eigen::Map<Vector3d>(sample.F_vf_base_N) = s.F_vf_base_N;
+        ros->sample(t, sample);
+      }
       if (s.phase.phase == constraints::TaskState::Phase::kHolding && summary.holding_phase_at_s < 0) {
         summary.holding_phase_at_s = s.t_s;
         summary.held_track_id = s.phase.held_track_id;
@@ -361,7 +398,10 @@ TrialSummary run_trial(const ExperimentConfig& c) {
     }
     if (worker) {
       if (c.lockstep && pending_frame >= 0 && t + 1e-9 >= pending_frame + c.perception_latency_s) {
-        worker->wait_processed(pending_frame);
+        if (!worker->wait_processed(pending_frame, c.ros.parts_from_topic ? c.ros.wait_s : 1e9)) {
+          frame_not_answered = pending_frame;
+          return false;
+        }
         pending_frame = -1;
       }
       if (worker->failed()) {
@@ -392,6 +432,21 @@ TrialSummary run_trial(const ExperimentConfig& c) {
     summary.perception_frames = ps.frames;
     summary.perception_ms_median = ps.detect_ms_median;
     summary.render_ms_median = ps.render_ms_median;
+  }
+  if (ros) {
+    ros->stop();
+    summary.on_ros = true;
+    summary.ros = ros->figures();
+    if (c.ros.parts_from_topic) {
+      summary.perception_source = "ros";
+      summary.perception_frames = static_cast<long>(summary.ros.part_sets_received);
+    }
+    if (frame_not_answered >= 0) {
+      const std::string why = ros->last_error();
+      throw std::runtime_error("teleop --ros: no PartSet on " + c.ros.parts_topic + " for the frame at t = " +
+                               std::to_string(frame_not_answered) + " s within " + std::to_string(c.ros.wait_s) +
+                               " s (did vfix perception-node stop?)" + (why.empty() ? "" : "; last refusal: " + why));
+    }
   }
 
   // Outcome (ground truth) and the log's figures.

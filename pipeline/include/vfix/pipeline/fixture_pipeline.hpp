@@ -17,6 +17,7 @@
 #include "vfix/constraints/task_config.hpp"
 #include "vfix/core/snapshot_channel.hpp"
 #include "vfix/perception/detector_config.hpp"
+#include "vfix/perception/part_detector.hpp"
 #include "vfix/perception/stereo_calibration.hpp"
 
 namespace octomap {
@@ -58,6 +59,10 @@ class FixturePipeline {
                                                          const Eigen::Isometry3d& T_base_camera);
   /// The scene octree so far; null without the occupancy fixture. Same thread as process().
   const octomap::OcTree* scene_octree() const noexcept;
+  /// The last frame's confirmed parts (empty before the first) and detector output (cut cloud,
+  /// stage times), valid until the next process(). Same thread as process().
+  const constraints::PartSet& last_parts() const noexcept;
+  const perception::FrameResult& last_result() const noexcept;
 
  private:
   struct Impl;

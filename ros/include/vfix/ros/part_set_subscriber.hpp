@@ -27,8 +27,13 @@ class PartSetSubscriber {
   /// max_age_s on arrival is not handed on (counted as stale). A part with a mesh_resource
   /// (file://PATH) gets that mesh, loaded once per resource. Needs a ROS master (ROS_MASTER_URI):
   /// throws std::runtime_error when none answers within `master_wait_s`.
+  /// `clock_s` (optional) is the time ages are measured on [s, ROS time]: by default ROS's clock
+  /// on arrival; a simulated session gives its own.
   PartSetSubscriber(const std::string& topic, const std::string& base_frame, double max_age_s,
-                    std::function<void(const constraints::PartSet&)> on_parts, double master_wait_s = 10.0);
+                    std::function<void(const constraints::PartSet&)> on_parts, double master_wait_s = 10.0,
+                    std::function<double()> clock_s = {});
+  /// True once a publisher of the topic is connected.
+  bool connected() const;
   ~PartSetSubscriber();
   PartSetSubscriber(const PartSetSubscriber&) = delete;
   PartSetSubscriber& operator=(const PartSetSubscriber&) = delete;

@@ -7,12 +7,15 @@
 //   /vfix/parts    vfix_msgs/PartSet                    the confirmed parts (track id, class, position, pose, mesh)
 //   /vfix/markers  visualization_msgs/MarkerArray       one ADD per part (ns = class, id = track id), a DELETE
 //                                                       for each track that ended
+//   /vfix/fields   visualization_msgs/MarkerArray       the fixtures' fields (part_publisher.hpp), with a task
 //   /vfix/cloud    sensor_msgs/PointCloud2              the height-cut cloud (xyz, float32), when asked
 //   /diagnostics   diagnostic_msgs/DiagnosticArray      frame time, pairs received, processed and dropped
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
+#include "vfix/constraints/task_config.hpp"
 #include "vfix/perception/detector_config.hpp"
 #include "vfix/ros/stereo_bag.hpp"
 
@@ -22,6 +25,8 @@ struct PerceptionNodeOptions {
   StereoTopics topics;
   bool rectified = false;  ///< As StereoBagOptions::rectified.
   perception::DetectorConfig detector;
+  /// The task's fixtures, for /vfix/fields (none: no fields are drawn).
+  std::optional<constraints::TaskConfig> task;
   bool publish_cloud = false;
   double tf_timeout_s = 0.1;  ///< How long a pair may wait for its camera pose in tf.
   double duration_s = 0;      ///< Stop after this long (0: until shut down, e.g. Ctrl-C).

@@ -3,6 +3,7 @@
 // through the whole vfix loop (perception on rendered images, fixtures, phase, transparency and
 // passivity layers, the delayed channel), with its logs, summary and plots.
 
+#include <cstdint>
 #include <functional>
 #include <string>
 
@@ -11,6 +12,19 @@
 #include "vfix/teleop/transparency.hpp"
 
 namespace vfix::sim {
+
+/// The simulated session on ROS (`vfix teleop --sim --ros`, docs/ros.md).
+struct RosConfig {
+  bool enabled = false;
+  /// Take the parts from `parts_topic` (vfix perception-node on the published images, in another
+  /// process) instead of the session's own detector.
+  bool parts_from_topic = false;
+  std::string parts_topic = "/vfix/parts";
+  std::string base_frame = "base_link";
+  /// Parts from the topic: how long to wait for the node to connect, and, lock-stepped, for each
+  /// frame's PartSet [s] (wall time) before the trial fails.
+  double wait_s = 30.0;
+};
 
 struct ExperimentConfig {
   unsigned seed = 1;     ///< Scene, camera start, operator choice and noise.
@@ -31,10 +45,20 @@ struct ExperimentConfig {
   /// told the true positions (regression tests).
   std::string operator_model = "human";
   HumanOperatorConfig human;  ///< seed and video delay are set from the trial's.
-  std::string out_dir;        ///< log.csv, fixtures.csv, summary.json, plots/*.png, world/.
+  RosConfig ros;
+  std::string out_dir;  ///< log.csv, fixtures.csv, summary.json, plots/*.png, world/.
   bool write_plots = true;
   /// Called about once per simulated second, lock-stepped only (in real time the loop does no I/O).
   std::function<void(const std::string&)> progress;
+};
+
+/// The session on ROS, in summary.json's "ros".
+struct RosFigures {
+  std::uint64_t frames_published = 0;    ///< Stereo pairs (with CameraInfo and tf).
+  std::uint64_t part_sets_received = 0;  ///< Parts from the topic: PartSets turned into fixtures.
+  std::uint64_t part_sets_refused = 0;   ///< ...and refused (frame, not finite, not buildable, stale).
+  std::uint64_t clock_messages = 0, states_published = 0;
+  double part_set_age_p50_s = 0, part_set_age_max_s = 0;  ///< Capture to arrival, on the session's clock.
 };
 
 /// What summary.json holds (SI units; times from the session's start).
@@ -75,6 +99,9 @@ struct TrialSummary {
   long nonfinite_commands = 0, implausible_commands = 0, stale_slave_cycles = 0;
   long tank_master_overdrawn_cycles = 0, tank_slave_overdrawn_cycles = 0;  ///< Acceleration bound broken.
   long perception_frames = 0;
+  std::string perception_source = "own";  ///< "own": the session's detector; "ros": a PartSet topic.
+  bool on_ros = false;
+  RosFigures ros;
   double perception_ms_median = 0, render_ms_median = 0;
   std::string scheme;
 };
