@@ -166,6 +166,15 @@ TEST(BadInput, LiveConfigurationsWithImpossibleValuesAreRefused) {
   expect_refused("teleop --config " + dry + " --duration nan" + out, {"--duration", "finite"});
 }
 
+TEST(BadInput, SimulatedSessionOnRosOptionsThatContradictEachOtherAreRefused) {
+  const std::string out = " --out " + scratch("sim_ros").string();
+  expect_refused("teleop --sim --perception ros" + out, {"--perception ros needs --ros"});
+  expect_refused("teleop --sim --ros --no-fixtures" + out, {"--ros needs the fixtures"});
+  expect_refused("teleop --sim --ros --trials 2" + out, {"--ros runs single trials"});
+  expect_refused("teleop --sim --ros --perception camera" + out, {"--perception", "own", "ros"});
+  expect_refused("teleop --sim --ros --ros-wait 0" + out, {"--ros-wait"});
+}
+
 TEST(BadInput, CalibrationsThatAreNoStereoRigAreRefused) {
   const fs::path dir = scratch("calib");
   const std::string d = VFIX_OPENCV_DATA;

@@ -7,6 +7,7 @@
 #include <rosgraph_msgs/Clock.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
+#include <sensor_msgs/PointCloud2.h>
 #include <tf2_msgs/TFMessage.h>
 #include <tf2_ros/transform_broadcaster.h>
 #include <tf2_ros/transform_listener.h>
@@ -467,6 +468,7 @@ struct SimTopics {
   std::vector<visualization_msgs::MarkerArray> fields;
   std::vector<vfix_msgs::SessionState> states;
   std::vector<geometry_msgs::TransformStamped> tool_poses;
+  std::vector<std::pair<ros::Time, std::uint32_t>> clouds;  // stamp, points
   std::vector<ros::Subscriber> subscribers;
 
   SimTopics() {
@@ -497,6 +499,11 @@ struct SimTopics {
         "/vfix/session", 1000, boost::function<void(const vfix_msgs::SessionState::ConstPtr&)>([this](const auto& m) {
           std::lock_guard<std::mutex> lock(mutex);
           states.push_back(*m);
+        })));
+    subscribers.push_back(nh.subscribe<sensor_msgs::PointCloud2>(
+        "/vfix/cloud", 100, boost::function<void(const sensor_msgs::PointCloud2::ConstPtr&)>([this](const auto& m) {
+          std::lock_guard<std::mutex> lock(mutex);
+          clouds.emplace_back(m->header.stamp, m->width * m->height);
         })));
     subscribers.push_back(nh.subscribe<tf2_msgs::TFMessage>(
         "/tf", 1000, boost::function<void(const tf2_msgs::TFMessage::ConstPtr&)>([this](const auto& m) {
@@ -555,6 +562,12 @@ TEST(SimSessionOverRos, TheCameraSideInAnotherProcessGivesTheSessionItsOwnDetect
         with_pose += pose.header.stamp == set.header.stamp && pose.child_frame_id == "tool0";
     }
     EXPECT_GE(with_pose, topics->part_sets.size() - 2);
+    // The height-cut cloud of each frame: the parts above the table, at the images' stamps.
+    ASSERT_GE(topics->clouds.size(), frames - 3);
+    for (const auto& [stamp, points] : topics->clouds) {
+      EXPECT_NE(std::find(topics->images.begin(), topics->images.end(), stamp), topics->images.end());
+      EXPECT_GT(points, 1000u) << "three bolts, the block and a distractor above the table";
+    }
     // The fields of the last PartSet: a reach sphere for each bolt (they attract with the gripper
     // open), each bolt and the fixture once a part is held, and the force slice.
     const vfix_msgs::PartSet& last = topics->part_sets.back();

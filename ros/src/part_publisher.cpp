@@ -84,7 +84,7 @@ void add_fields(const constraints::FixtureSet& fixtures, const constraints::Task
   force.type = visualization_msgs::Marker::LINE_LIST;
   force.action = visualization_msgs::Marker::ADD;
   force.pose.orientation.w = 1.0;
-  force.scale.x = 0.0008;  // line width [m]
+  force.scale.x = 0.0015;  // line width [m]
   if (!fixtures.fixtures().empty()) {
     const double z = hi.z() + d.slice_above_parts_m, saturation = fixtures.saturation_N();
     const int nx = static_cast<int>(std::floor((hi.x() - lo.x() + 2 * d.margin_m) / d.grid_step_m)) + 1;

@@ -30,10 +30,10 @@ namespace vfix::ros_bridge {
 ///                extent plus `margin_m`), `length_per_N_m` long per newton, yellow to red as it
 ///                grows to the fixtures' saturation; points where it is below 2 % of that are left out
 struct FieldDrawing {
-  double grid_step_m = 0.01;
+  double grid_step_m = 0.015;
   double margin_m = 0.06;
-  double slice_above_parts_m = 0.02;
-  double length_per_N_m = 0.003;
+  double slice_above_parts_m = 0.005;
+  double length_per_N_m = 0.012;
 };
 
 class PartPublisher {
