@@ -46,9 +46,10 @@ add_dependencies(test_live_soak vfix fake_dhd)
 if(VFIX_HAVE_ROS)
   vfix_test(test_cli_bag
     SOURCES test_cli_bag.cpp
-    LIBS vfix_test_support
+    LIBS vfix_test_support opencv_imgcodecs
     LABELS e2e)
-  target_compile_definitions(test_cli_bag PRIVATE VFIX_BINARY="$<TARGET_FILE:vfix>")
+  target_compile_definitions(test_cli_bag PRIVATE VFIX_BINARY="$<TARGET_FILE:vfix>"
+                                                  VFIX_TEST_SUPPORT_DIR="${CMAKE_CURRENT_SOURCE_DIR}/support")
   add_dependencies(test_cli_bag vfix)
 endif()
 if(VFIX_HAVE_ROS)

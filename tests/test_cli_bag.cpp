@@ -4,11 +4,14 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <opencv2/imgcodecs.hpp>
 
 #include "cli_runner.hpp"
 
@@ -92,6 +95,50 @@ TEST(CliBag, DetectOnTheRenderedBagFindsWhatItFindsInTheFolder) {
   std::getline(timing, header);
   std::getline(timing, first);
   EXPECT_EQ(first.rfind("1.000000000,", 0), 0u) << first;  // the stamp exactly as recorded
+}
+
+// A bag written as a user's own script would, with ROS's Python rosbag library: rgb8 images, each
+// camera in an optical frame of its own, the left camera's pose straight from base_link on /tf,
+// other stamps. vfix reads it as it reads its own.
+TEST(CliBag, ABagWrittenWithRosPythonLibraryGivesTheFolderResults) {
+  const fs::path dir = fs::temp_directory_path() / ("vfix_cli_bag_python_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "ppm" / "images");
+  std::ifstream frames(rendered() / "frames.csv");
+  std::string line;
+  std::getline(frames, line);
+  while (std::getline(frames, line)) {
+    std::istringstream row(line);
+    std::string stamp, left, right;
+    std::getline(row, stamp, ',');
+    std::getline(row, left, ',');
+    std::getline(row, right, ',');
+    for (const std::string& image : {left, right}) {
+      const cv::Mat pixels = cv::imread((rendered() / image).string(), cv::IMREAD_COLOR);
+      ASSERT_FALSE(pixels.empty()) << image;
+      ASSERT_TRUE(cv::imwrite((dir / "ppm" / fs::path(image).replace_extension(".ppm")).string(), pixels));
+    }
+  }
+  const fs::path bag = dir / "python.bag";
+  const std::string write = std::string("/usr/bin/python3 ") + VFIX_TEST_SUPPORT_DIR + "/bag_from_dataset.py " +
+                            rendered().string() + " " + (dir / "ppm").string() + " " + bag.string() + " 100 2>&1";
+  ASSERT_EQ(std::system(write.c_str()), 0) << write;
+  const auto folder_run = run_vfix("detect " + rendered().string() + " --no-images --out " + (dir / "folder").string());
+  ASSERT_EQ(folder_run.status, 0) << folder_run.out;
+  const auto bag_run = run_vfix("detect " + bag.string() + " --task " + (rendered() / "task.yaml").string() +
+                                " --no-images --out " + (dir / "bag").string());
+  ASSERT_EQ(bag_run.status, 0) << bag_run.out;
+  EXPECT_NE(bag_run.out.find("detect: 2 frames of"), std::string::npos) << bag_run.out;
+  const auto folder = read_parts(dir / "folder" / "parts.csv"), from_bag = read_parts(dir / "bag" / "parts.csv");
+  ASSERT_EQ(folder.size(), from_bag.size()) << bag_run.out;
+  ASSERT_FALSE(folder.empty());
+  for (std::size_t i = 0; i < folder.size(); ++i) {
+    // The same pixels (rgb8 back to BGR) and the same camera pose, through tf's quaternion.
+    EXPECT_NEAR(from_bag[i].stamp, folder[i].stamp + 100.0, 1e-6);
+    EXPECT_EQ(from_bag[i].class_name, folder[i].class_name);
+    EXPECT_LT(std::hypot(from_bag[i].x - folder[i].x, from_bag[i].y - folder[i].y, from_bag[i].z - folder[i].z), 1e-5)
+        << from_bag[i].class_name << " " << from_bag[i].track_id;
+  }
 }
 
 TEST(CliBag, AMissingTopicIsNamedWithTheOptionThatNamesAnother) {
