@@ -23,6 +23,7 @@ add_library(vfix_sim
   src/paired_comparison.cpp
   src/perception_worker.cpp
   src/ros_trial.cpp
+  src/camera_imperfections.cpp
   src/plots.cpp)
 add_library(vfix::sim ALIAS vfix_sim)
 target_link_libraries(vfix_sim
@@ -39,5 +40,6 @@ vfix_warnings(vfix_sim)
 vfix_test(test_sim_devices SOURCES test/test_haptic_master.cpp LIBS vfix::sim_devices LABELS unit)
 vfix_test(test_sim
   SOURCES test/test_stereo_camera.cpp test/test_world.cpp test/test_human_operator.cpp
+          test/test_camera_imperfections.cpp
   LIBS vfix::sim vfix::perception opencv_imgproc opencv_calib3d
   LABELS unit)

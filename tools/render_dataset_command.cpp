@@ -14,6 +14,7 @@
 #include "commands.hpp"
 #include "vfix/core/write_file.hpp"
 #include "vfix/perception/dataset.hpp"
+#include "vfix/sim/camera_imperfections.hpp"
 #include "vfix/sim/povray_camera.hpp"
 #include "vfix/sim/scene.hpp"
 #include "vfix/sim/stereo_camera.hpp"
@@ -37,6 +38,10 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     // Wider than the teleoperation world's block (60 x 45 x 30 mm), which the defaults contain.
     std::vector<double> fixture_length{0.045, 0.08}, fixture_width{0.035, 0.06}, fixture_height{0.02, 0.045};
     double head_down_share = 0.5, stamped_share = 0.5;
+    // A real camera's imperfections: none by default (the renderer's clean pixels, as calibrated).
+    std::vector<double> blur_px{0, 0}, noise{0, 0};
+    std::vector<int> jpeg_quality{0, 0};
+    double stereo_error_px = 0, pose_error_mm = 0, pose_error_deg = 0;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd =
@@ -96,6 +101,25 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
                   "Share of the bolts whose head top carries markings (the others: bare steel)")
       ->capture_default_str();
   cmd->add_flag("--keep-scene", o->keep_scene, "Keep the MJCF, meshes and textures in DIR/scene/");
+  cmd->add_option("--blur-px", o->blur_px, "Gaussian blur of every image, sigma drawn per dataset: MIN MAX [px]")
+      ->expected(2)
+      ->capture_default_str();
+  cmd->add_option("--noise", o->noise, "Gaussian sensor noise, SD drawn per dataset: MIN MAX [8-bit levels]")
+      ->expected(2)
+      ->capture_default_str();
+  cmd->add_option("--jpeg-quality", o->jpeg_quality,
+                  "Every image passes through JPEG at a quality drawn per dataset: MIN MAX in 1..100 (0 0: not)")
+      ->expected(2)
+      ->capture_default_str();
+  cmd->add_option("--stereo-error-px", o->stereo_error_px,
+                  "The right camera turned against its calibration, moving the central ray by up to this [px] "
+                  "(a good calibration: about 0.2)")
+      ->capture_default_str();
+  cmd->add_option("--pose-error-mm", o->pose_error_mm,
+                  "The left camera up to this far from the pose camera_poses.txt states [mm]")
+      ->capture_default_str();
+  cmd->add_option("--pose-error-deg", o->pose_error_deg, "... and turned by up to this much [deg]")
+      ->capture_default_str();
   cmd->add_option("--bag", o->bag, "Also write the sequence as a ROS 1 bag (FILE.bag)");
   cmd->add_option("--move-bolt-at", o->move_at, "Frame at which one bolt is moved elsewhere (-1: never)")
       ->capture_default_str();
@@ -135,6 +159,24 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
       throw std::runtime_error(std::string("render-dataset: --fixture-*, --head-down-share, --stamped-share: ") +
                                e.what());
     }
+    sim::CameraImperfectionRanges imperfect;
+    imperfect.blur_sigma_px[0] = o->blur_px[0], imperfect.blur_sigma_px[1] = o->blur_px[1];
+    imperfect.noise_sd[0] = o->noise[0], imperfect.noise_sd[1] = o->noise[1];
+    imperfect.jpeg_quality[0] = o->jpeg_quality[0], imperfect.jpeg_quality[1] = o->jpeg_quality[1];
+    imperfect.stereo_error_px = o->stereo_error_px;
+    imperfect.pose_error_m = o->pose_error_mm / 1000.0;
+    imperfect.pose_error_rad = o->pose_error_deg * M_PI / 180.0;
+    // A generator of their own: the scenes and camera paths of a seed stay what they were.
+    std::mt19937 imperfect_rng(o->seed * 2654435761u + 12345u);
+    sim::CameraImperfections imperfections;
+    try {
+      imperfections = imperfect.draw(imperfect_rng, o->rig.calibration().left.K(0, 0));
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(
+          std::string("render-dataset: --blur-px, --noise, --jpeg-quality, --stereo-error-px, --pose-error-*: ") +
+          e.what());
+    }
+    o->rig.T_calibrated_right_true_right = imperfections.T_calibrated_right_true_right;
     sim::SimScene scene = sim::random_scene(randomization, rng);
     // The MJCF, meshes and textures go to a scratch folder unless asked for: a dataset stays small.
     const fs::path scene_dir =
@@ -175,9 +217,13 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
           sim::look_at_from_above(aim, distance + j * uniform(-o->jitter_m, o->jitter_m),
                                   std::max(0.0, tilt + j * uniform(-o->jitter_deg, o->jitter_deg) * deg),
                                   yaw + j * uniform(-o->jitter_deg, o->jitter_deg) * deg);
+      // Rendered where the camera truly is; camera_poses.txt says T_base_camera.
+      const Eigen::Isometry3d T_base_true_camera = T_base_camera * imperfections.T_stated_true_left;
       cv::Mat left, right;
-      if (mujoco) mujoco->render(T_base_camera, &left, &right);
-      if (povray) povray->render(T_base_camera, &left, &right);
+      if (mujoco) mujoco->render(T_base_true_camera, &left, &right);
+      if (povray) povray->render(T_base_true_camera, &left, &right);
+      sim::degrade_image(imperfections, imperfect_rng, &left);
+      sim::degrade_image(imperfections, imperfect_rng, &right);
       char name[64];
       perception::DatasetFrame frame;
       frame.stamp_s = o->frame_interval_s * k;
@@ -244,7 +290,10 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
         << o->move_at << " --fixture-length " << o->fixture_length[0] << " " << o->fixture_length[1]
         << " --fixture-width " << o->fixture_width[0] << " " << o->fixture_width[1] << " --fixture-height "
         << o->fixture_height[0] << " " << o->fixture_height[1] << " --head-down-share " << o->head_down_share
-        << " --stamped-share " << o->stamped_share << (o->bag.empty() ? "" : " --bag " + o->bag) << "\n";
+        << " --stamped-share " << o->stamped_share << " --blur-px " << o->blur_px[0] << " " << o->blur_px[1]
+        << " --noise " << o->noise[0] << " " << o->noise[1] << " --jpeg-quality " << o->jpeg_quality[0] << " "
+        << o->jpeg_quality[1] << " --stereo-error-px " << o->stereo_error_px << " --pose-error-mm " << o->pose_error_mm
+        << " --pose-error-deg " << o->pose_error_deg << (o->bag.empty() ? "" : " --bag " + o->bag) << "\n";
     std::printf(
         "render-dataset: %d frames of %dx%d, %zu bolts (%d head down, %d stamped), 1 fixture %.0f x %.0f x %.0f mm, "
         "%zu distractors, table at z = %.3f m, camera %.2f m away, tilted %.1f deg -> %s\n",
@@ -253,6 +302,14 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
         static_cast<int>(std::count_if(scene.bolts.begin(), scene.bolts.end(), [](auto& b) { return b.stamped; })),
         1000 * scene.fixture.size_x_m, 1000 * scene.fixture.size_y_m, 1000 * scene.fixture.size_z_m,
         scene.distractors.size(), scene.table_height_m, distance, tilt / M_PI * 180.0, o->out.c_str());
+    const Eigen::AngleAxisd stereo_error(imperfections.T_calibrated_right_true_right.linear()),
+        pose_turn(imperfections.T_stated_true_left.linear());
+    std::printf(
+        "render-dataset: camera imperfections: blur %.2f px, noise %.1f levels, JPEG quality %d (0: none), right "
+        "camera turned %.2f px off its calibration, left camera %.2f mm and %.3f deg off its stated pose\n",
+        imperfections.blur_sigma_px, imperfections.noise_sd, imperfections.jpeg_quality,
+        stereo_error.angle() * o->rig.calibration().left.K(0, 0),
+        1000 * imperfections.T_stated_true_left.translation().norm(), pose_turn.angle() * 180.0 / M_PI);
     return 0;
   };
 }

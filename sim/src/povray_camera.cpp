@@ -185,7 +185,7 @@ cv::Mat PovrayStereoCamera::render_one(const Eigen::Isometry3d& T_base_camera, c
 
 void PovrayStereoCamera::render(const Eigen::Isometry3d& T_base_left, cv::Mat* left_bgr, cv::Mat* right_bgr) {
   *left_bgr = render_one(T_base_left, "left");
-  *right_bgr = render_one(T_base_left * Eigen::Translation3d(rig_.baseline_m, 0, 0), "right");
+  *right_bgr = render_one(T_base_left * rig_.T_left_right(), "right");
 }
 
 }  // namespace vfix::sim

@@ -177,7 +177,7 @@ void SimStereoCamera::render(const Eigen::Isometry3d& T_base_left, cv::Mat* left
     throw std::runtime_error("SimStereoCamera: cannot make the OSMesa context current");
   }
   s.place_camera(s.cam_left, T_base_left);
-  s.place_camera(s.cam_right, T_base_left * Eigen::Translation3d(rig_.baseline_m, 0, 0));
+  s.place_camera(s.cam_right, T_base_left * rig_.T_left_right());
   mj_forward(s.model, s.data);
   *left = s.grab(s.cam_left, rig_.width, rig_.height);
   *right = s.grab(s.cam_right, rig_.width, rig_.height);

@@ -17,6 +17,13 @@ struct StereoRigSpec {
   int width = 1292, height = 964;  ///< Mako G-125C
   double fovy_deg = 40.0;          ///< Vertical field of view of both cameras.
   double baseline_m = 0.06;        ///< The right camera sits this far along the left's +x.
+  /// The right camera's true pose in the frame the calibration gives it: identity (the default)
+  /// renders the rig exactly as calibrated; anything else is a calibration error.
+  Eigen::Isometry3d T_calibrated_right_true_right = Eigen::Isometry3d::Identity();
+  /// The true right camera's pose in the left optical frame.
+  Eigen::Isometry3d T_left_right() const {
+    return Eigen::Translation3d(baseline_m, 0, 0) * T_calibrated_right_true_right;
+  }
   /// The ideal pinhole pair MuJoCo renders: no distortion, already rectified.
   perception::StereoCalibration calibration() const;
 };
