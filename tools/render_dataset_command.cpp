@@ -42,6 +42,11 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     std::vector<double> blur_px{0, 0}, noise{0, 0};
     std::vector<int> jpeg_quality{0, 0};
     double stereo_error_px = 0, pose_error_mm = 0, pose_error_deg = 0;
+    // The scene's variety beyond the teleoperation world's (defaults: that world's).
+    std::vector<int> bolt_sizes_mm{8, 12}, distractors{1, 2};
+    std::vector<double> bolt_length{0.03, 0.06}, table_contrast{1, 1}, table_gloss{0, 0};
+    double lookalike_share = 0;
+    int extra_lights = 0;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd =
@@ -101,6 +106,27 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
                   "Share of the bolts whose head top carries markings (the others: bare steel)")
       ->capture_default_str();
   cmd->add_flag("--keep-scene", o->keep_scene, "Keep the MJCF, meshes and textures in DIR/scene/");
+  cmd->add_option("--bolt-sizes", o->bolt_sizes_mm,
+                  "ISO metric bolt sizes drawn from: MIN MAX, of 6 8 10 12 14 16 [mm]")
+      ->expected(2)
+      ->capture_default_str();
+  cmd->add_option("--bolt-length", o->bolt_length, "A bolt's overall length: MIN MAX [m]")
+      ->expected(2)
+      ->capture_default_str();
+  cmd->add_option("--distractors", o->distractors, "How many distractors: MIN MAX")->expected(2)->capture_default_str();
+  cmd->add_option("--lookalike-share", o->lookalike_share,
+                  "Share of distractors that look like parts: nuts, washers, bolt-sized cylinders, boxes and balls, a "
+                  "second blue object (0..1)")
+      ->capture_default_str();
+  cmd->add_option("--extra-lights", o->extra_lights, "Up to this many lights besides the key light (0..3)")
+      ->capture_default_str();
+  cmd->add_option("--table-contrast", o->table_contrast,
+                  "The table texture's contrast, drawn per dataset: MIN MAX in 0..1 (1: the default speckle, 0: plain)")
+      ->expected(2)
+      ->capture_default_str();
+  cmd->add_option("--table-gloss", o->table_gloss, "The table's gloss, drawn per dataset: MIN MAX in 0..1 (0: matte)")
+      ->expected(2)
+      ->capture_default_str();
   cmd->add_option("--blur-px", o->blur_px, "Gaussian blur of every image, sigma drawn per dataset: MIN MAX [px]")
       ->expected(2)
       ->capture_default_str();
@@ -153,11 +179,22 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     randomization.max_fixture_height_m = o->fixture_height[1];
     randomization.head_down_share = o->head_down_share;
     randomization.stamped_share = o->stamped_share;
+    randomization.min_bolt_size_mm = o->bolt_sizes_mm[0], randomization.max_bolt_size_mm = o->bolt_sizes_mm[1];
+    randomization.min_bolt_length_m = o->bolt_length[0], randomization.max_bolt_length_m = o->bolt_length[1];
+    randomization.min_distractors = o->distractors[0], randomization.max_distractors = o->distractors[1];
+    randomization.lookalike_share = o->lookalike_share;
+    randomization.max_extra_lights = o->extra_lights;
+    randomization.min_table_contrast = o->table_contrast[0], randomization.max_table_contrast = o->table_contrast[1];
+    randomization.min_table_gloss = o->table_gloss[0], randomization.max_table_gloss = o->table_gloss[1];
+    if (!(o->distractors[0] >= 0 && o->distractors[0] <= o->distractors[1] && o->distractors[1] <= 6))
+      throw std::runtime_error("render-dataset: --distractors: need 0 <= MIN <= MAX <= 6");
     try {
       randomization.validate();
     } catch (const std::invalid_argument& e) {
-      throw std::runtime_error(std::string("render-dataset: --fixture-*, --head-down-share, --stamped-share: ") +
-                               e.what());
+      throw std::runtime_error(
+          std::string("render-dataset: --fixture-*, --head-down-share, --stamped-share, --bolt-*, --lookalike-share, "
+                      "--extra-lights, --table-*: ") +
+          e.what());
     }
     sim::CameraImperfectionRanges imperfect;
     imperfect.blur_sigma_px[0] = o->blur_px[0], imperfect.blur_sigma_px[1] = o->blur_px[1];
@@ -263,22 +300,27 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
               << "," << 2000 * b.top_radius_m() << "," << 1000 * b.height_m() << "\n";
       parts << scene.fixture.id << ",fixture,block," << 2000 * scene.fixture.hole_radius_m << ","
             << 1000 * scene.fixture.size_z_m << "\n";
-      const char* shapes[] = {"box", "cylinder", "sphere"};
       for (std::size_t i = 0; i < scene.distractors.size(); ++i) {
         const sim::SimDistractor& d = scene.distractors[i];
-        parts << 200 + i << ",distractor," << shapes[static_cast<int>(d.shape)] << "," << 1000 * d.size_m.x() << ","
-              << 1000 * d.size_m.z() << "\n";
+        parts << 200 + i << ",distractor," << d.kind << "," << 1000 * d.size_m.x() << "," << 1000 * d.size_m.z()
+              << "\n";
       }
       core::write_file_whole((out / "scene_parts.csv").string(), parts.str());
     }
     {
       // What a user knows about their fixture; `vfix detect DIR` reads it when no --task is given.
-      char text[512];
-      std::snprintf(text, sizeof text,
-                    "# This dataset's task: the fixture's size, as its user would know it; merged over the default\n"
-                    "# task (data/tasks/default.yaml). vfix detect DIR reads it when no --task is given.\n"
-                    "perception:\n  fixture_length_m: %.4f\n  fixture_width_m: %.4f\n  fixture_height_m: %.4f\n",
-                    scene.fixture.size_x_m, scene.fixture.size_y_m, scene.fixture.size_z_m);
+      // And the bolts' lengths as their user would know them (the default task's 25-64 mm for the
+      // default 30-60 mm: a millimetre or so of slack either way).
+      char text[768];
+      std::snprintf(
+          text, sizeof text,
+          "# This dataset's task: the fixture's size and the bolts' lengths, as their user would know them;\n"
+          "# merged over the default task (data/tasks/default.yaml). vfix detect DIR reads it when no --task\n"
+          "# is given.\n"
+          "perception:\n  fixture_length_m: %.4f\n  fixture_width_m: %.4f\n  fixture_height_m: %.4f\n"
+          "  bolt_min_height_m: %.4f\n  bolt_max_height_m: %.4f\n",
+          scene.fixture.size_x_m, scene.fixture.size_y_m, scene.fixture.size_z_m, o->bolt_length[0] - 0.005,
+          o->bolt_length[1] + 0.004);
       core::write_file_whole((out / "task.yaml").string(), text);
     }
     std::ofstream((out / "render.txt").string())
@@ -293,7 +335,12 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
         << " --stamped-share " << o->stamped_share << " --blur-px " << o->blur_px[0] << " " << o->blur_px[1]
         << " --noise " << o->noise[0] << " " << o->noise[1] << " --jpeg-quality " << o->jpeg_quality[0] << " "
         << o->jpeg_quality[1] << " --stereo-error-px " << o->stereo_error_px << " --pose-error-mm " << o->pose_error_mm
-        << " --pose-error-deg " << o->pose_error_deg << (o->bag.empty() ? "" : " --bag " + o->bag) << "\n";
+        << " --pose-error-deg " << o->pose_error_deg << " --bolt-sizes " << o->bolt_sizes_mm[0] << " "
+        << o->bolt_sizes_mm[1] << " --bolt-length " << o->bolt_length[0] << " " << o->bolt_length[1]
+        << " --distractors " << o->distractors[0] << " " << o->distractors[1] << " --lookalike-share "
+        << o->lookalike_share << " --extra-lights " << o->extra_lights << " --table-contrast " << o->table_contrast[0]
+        << " " << o->table_contrast[1] << " --table-gloss " << o->table_gloss[0] << " " << o->table_gloss[1]
+        << (o->bag.empty() ? "" : " --bag " + o->bag) << "\n";
     std::printf(
         "render-dataset: %d frames of %dx%d, %zu bolts (%d head down, %d stamped), 1 fixture %.0f x %.0f x %.0f mm, "
         "%zu distractors, table at z = %.3f m, camera %.2f m away, tilted %.1f deg -> %s\n",

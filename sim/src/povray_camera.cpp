@@ -104,13 +104,21 @@ std::string povray_scene(const SimScene& s, const StereoRigSpec& rig, const Eige
      << " area_light <0.15, 0, 0>, <0, 0.15, 0>, 3, 3 adaptive 1 jitter }\n"
      << "  light_source { <" << centre.x() + 0.6 << ", " << centre.y() - 0.8 << ", " << centre.z() + 1.0 << "> "
      << rgb(Vector3d::Constant(0.25)) << " shadowless }\n";
+  for (std::size_t k = 0; k < s.extra_light_dirs.size(); ++k) {
+    const Vector3d at = centre - 1.5 * s.extra_light_dirs[k].normalized();
+    os << "  light_source { <" << at.x() << ", " << at.y() << ", " << at.z() << "> "
+       << rgb(Vector3d::Constant(0.6 + 0.6 * s.extra_light_intensities[k])) << " }\n";
+  }
   // The table: a speckled stone top, a different look from MuJoCo's noise texture.
   os << "  box { <" << centre.x() - 0.5 << ", " << centre.y() - 0.5 << ", " << centre.z() - 0.04 << ">, <"
      << centre.x() + 0.5 << ", " << centre.y() + 0.5 << ", " << centre.z() << ">\n"
-     << "    texture { pigment { granite turbulence 0.4 color_map { [0 rgb <0.22, 0.24, 0.22>] [0.5 rgb <0.5, 0.5, "
-        "0.46>] [1 rgb <0.82, 0.8, 0.74>] } scale 0.006 translate <"
-     << 0.001 * (s.texture_seed % 997)
-     << ", 0, 0> } finish { ambient 0.08 diffuse 0.75 specular 0.1 roughness 0.1 } }\n"
+     << "    texture { pigment { granite turbulence 0.4 color_map { [0 "
+     << rgb(Vector3d(0.5, 0.5, 0.46) + s.table_texture_contrast * Vector3d(-0.28, -0.26, -0.24))
+     << "] [0.5 rgb <0.5, 0.5, "
+     << "0.46>] [1 " << rgb(Vector3d(0.5, 0.5, 0.46) + s.table_texture_contrast * Vector3d(0.32, 0.3, 0.28))
+     << "] } scale 0.006 translate <" << 0.001 * (s.texture_seed % 997)
+     << ", 0, 0> } finish { ambient 0.08 diffuse 0.75 specular " << 0.1 + 0.8 * s.table_gloss << " roughness "
+     << 0.1 - 0.09 * s.table_gloss << " reflection { " << 0.2 * s.table_gloss << " } } }\n"
      << "  }\n";
   for (const SimBolt& b : s.bolts)
     write_bolt(os, b, static_cast<int>((static_cast<unsigned>(b.id) + s.texture_seed) % 4u));
@@ -127,8 +135,12 @@ std::string povray_scene(const SimScene& s, const StereoRigSpec& rig, const Eige
      << "    " << pov_matrix(T_base_fixture) << "\n  }\n";
   for (const SimDistractor& d : s.distractors) {
     const Vector3d c = d.rgba.head<3>();
-    const std::string texture = "texture { pigment { granite color_map { [0 " + rgb(0.55 * c) + "] [1 " + rgb(c) +
-                                "] } scale 0.005 } finish { ambient 0.06 diffuse 0.7 specular 0.3 roughness 0.05 } }";
+    const std::string texture =
+        d.metallic ? std::string(
+                         "texture { pigment { rgb <0.72, 0.73, 0.75> } finish { ambient 0.05 diffuse 0.45 "
+                         "specular 0.8 roughness 0.01 metallic reflection { 0.25 } } }")
+                   : "texture { pigment { granite color_map { [0 " + rgb(0.55 * c) + "] [1 " + rgb(c) +
+                         "] } scale 0.005 } finish { ambient 0.06 diffuse 0.7 specular 0.3 roughness 0.05 } }";
     const Eigen::Isometry3d T = Eigen::Translation3d(d.p_bottom_base) *
                                 Eigen::AngleAxisd(d.yaw_rad, Vector3d::UnitZ()) * Eigen::Isometry3d::Identity();
     const Vector3d h = 0.5 * d.size_m;
@@ -141,6 +153,22 @@ std::string povray_scene(const SimScene& s, const StereoRigSpec& rig, const Eige
         os << "  cylinder { <0, 0, 0>, <0, 0, " << d.size_m.z() << ">, " << h.x() << " ";
         break;
       case SimDistractor::Shape::kSphere: os << "  sphere { <0, 0, " << h.x() << ">, " << h.x() << " "; break;
+      case SimDistractor::Shape::kRing: {
+        // A nut: three slabs across its flats; a washer: a disc; either around a through hole.
+        const double z = d.size_m.z();
+        os << "  difference {\n    ";
+        if (d.sides == 6) {
+          os << "intersection { ";
+          for (int k = 0; k < 3; ++k)
+            os << "box { <" << -h.x() << ", -1, 0>, <" << h.x() << ", 1, " << z << "> rotate <0, 0, " << 60 * k
+               << "> } ";
+          os << "}\n";
+        } else {
+          os << "cylinder { <0, 0, 0>, <0, 0, " << z << ">, " << h.x() << " }\n";
+        }
+        os << "    cylinder { <0, 0, -0.001>, <0, 0, " << z + 0.001 << ">, " << d.hole_radius_m << " }\n    ";
+        break;
+      }
     }
     os << texture << " " << pov_matrix(T) << " }\n";
   }

@@ -113,6 +113,17 @@ void SceneRandomization::validate() const {
   if (min_fixture_width_m > max_fixture_length_m) throw std::invalid_argument("fixture width: above every length");
   if (!(head_down_share >= 0 && head_down_share <= 1)) throw std::invalid_argument("head-down share: need 0..1");
   if (!(stamped_share >= 0 && stamped_share <= 1)) throw std::invalid_argument("stamped share: need 0..1");
+  const auto iso = [](int d) { return d >= 6 && d <= 16 && d % 2 == 0; };
+  if (!(iso(min_bolt_size_mm) && iso(max_bolt_size_mm) && min_bolt_size_mm <= max_bolt_size_mm))
+    throw std::invalid_argument("bolt sizes: need M6 <= MIN <= MAX <= M16, even (6, 8, 10, 12, 14, 16)");
+  check("bolt length [m]", min_bolt_length_m, max_bolt_length_m, 0.018);
+  if (max_bolt_length_m > 0.1) throw std::invalid_argument("bolt length [m]: at most 0.1");
+  if (!(lookalike_share >= 0 && lookalike_share <= 1)) throw std::invalid_argument("look-alike share: need 0..1");
+  if (!(max_extra_lights >= 0 && max_extra_lights <= 3)) throw std::invalid_argument("extra lights: need 0..3");
+  check("table contrast", min_table_contrast, max_table_contrast, 0.0);
+  if (max_table_contrast > 1) throw std::invalid_argument("table contrast: at most 1");
+  check("table gloss", min_table_gloss, max_table_gloss, 0.0);
+  if (max_table_gloss > 1) throw std::invalid_argument("table gloss: at most 1");
 }
 
 Eigen::Isometry3d SimBolt::T_base_bolt() const {
@@ -120,6 +131,93 @@ Eigen::Isometry3d SimBolt::T_base_bolt() const {
   if (head_down) T = T * Eigen::Translation3d(0, 0, height_m()) * Eigen::AngleAxisd(M_PI, Vector3d::UnitX());
   return T;
 }
+
+namespace {
+
+// Things a bolt detector could take for a bolt, or a fixture detector for the fixture.
+SimDistractor lookalike(std::mt19937& rng) {
+  SimDistractor d;
+  const Eigen::Vector4d steel(0.6, 0.61, 0.63, 1), bluish(0.12, 0.28, 0.7, 1);
+  const double nominal = 0.002 * std::uniform_int_distribution<int>(3, 8)(rng);  // M6 .. M16 [m]
+  switch (std::uniform_int_distribution<int>(0, 5)(rng)) {
+    case 0:  // a hex nut (ISO 4032): as wide as a bolt head, with a through hole
+      d.shape = SimDistractor::Shape::kRing;
+      d.kind = "nut";
+      d.sides = 6;
+      d.size_m = Vector3d(1.55 * nominal, 1.55 * nominal, 0.85 * nominal);
+      d.hole_radius_m = 0.5 * nominal;
+      d.metallic = true;
+      break;
+    case 1:  // a flat washer (ISO 7089)
+      d.shape = SimDistractor::Shape::kRing;
+      d.kind = "washer";
+      d.size_m = Vector3d(2.0 * nominal, 2.0 * nominal, std::max(0.0012, 0.16 * nominal));
+      d.hole_radius_m = 0.53 * nominal;
+      d.metallic = true;
+      break;
+    case 2:  // a steel pin standing up: a bolt's shank end without the bolt
+      d.shape = SimDistractor::Shape::kCylinder;
+      d.kind = "short_cylinder";
+      d.size_m = Vector3d(nominal, nominal, uniform(rng, 0.008, 0.025));
+      d.metallic = true;
+      break;
+    case 3:  // a box of a bolt's size
+      d.shape = SimDistractor::Shape::kBox;
+      d.kind = "bolt_size_box";
+      d.size_m = Vector3d(uniform(rng, 0.010, 0.020), uniform(rng, 0.010, 0.020), uniform(rng, 0.015, 0.05));
+      d.rgba = steel;
+      d.metallic = std::uniform_int_distribution<int>(0, 1)(rng) == 1;
+      break;
+    case 4:  // a ball of a bolt head's size
+      d.shape = SimDistractor::Shape::kSphere;
+      d.kind = "bolt_size_ball";
+      d.size_m = Vector3d::Constant(uniform(rng, 0.012, 0.024));
+      d.metallic = true;
+      break;
+    default:  // a second blue object, matte, of the fixture's kind of size
+      d.shape = std::uniform_int_distribution<int>(0, 1)(rng) == 0 ? SimDistractor::Shape::kBox
+                                                                   : SimDistractor::Shape::kCylinder;
+      d.kind = "blue_object";
+      d.size_m = Vector3d(uniform(rng, 0.03, 0.06), uniform(rng, 0.03, 0.05), uniform(rng, 0.015, 0.04));
+      if (d.shape == SimDistractor::Shape::kCylinder) d.size_m.y() = d.size_m.x();
+      d.rgba = bluish;
+      break;
+  }
+  return d;
+}
+
+// A ring standing on z = 0: a hexagon (sides 6, `across` its flats) or a circle (sides 0,
+// `across` its diameter) around a through hole.
+constraints::TriangleMesh make_ring(int sides, double across, double hole_radius, double height) {
+  constexpr int kSegments = 36;
+  const auto outer = [&](double th) {
+    if (sides != 6) return 0.5 * across;
+    const double sector = std::fmod(th + M_PI / 6.0 + 2 * M_PI, M_PI / 3.0) - M_PI / 6.0;
+    return 0.5 * across / std::cos(sector);
+  };
+  constraints::TriangleMesh m;
+  // Rings of vertices: outer bottom, outer top, inner bottom, inner top.
+  for (int ring = 0; ring < 4; ++ring) {
+    for (int k = 0; k < kSegments; ++k) {
+      const double th = 2 * M_PI * k / kSegments, r = ring < 2 ? outer(th) : hole_radius;
+      m.vertices_m.emplace_back(r * std::cos(th), r * std::sin(th), (ring % 2) ? height : 0.0);
+    }
+  }
+  const auto v = [](int ring, int k) { return ring * kSegments + (k % kSegments); };
+  for (int k = 0; k < kSegments; ++k) {
+    m.triangles.emplace_back(v(0, k), v(0, k + 1), v(1, k + 1));  // outside wall, facing out
+    m.triangles.emplace_back(v(0, k), v(1, k + 1), v(1, k));
+    m.triangles.emplace_back(v(2, k), v(3, k + 1), v(2, k + 1));  // the hole's wall, facing the axis
+    m.triangles.emplace_back(v(2, k), v(3, k), v(3, k + 1));
+    m.triangles.emplace_back(v(3, k), v(1, k), v(1, k + 1));  // top, facing up
+    m.triangles.emplace_back(v(3, k), v(1, k + 1), v(3, k + 1));
+    m.triangles.emplace_back(v(2, k), v(0, k + 1), v(0, k));  // bottom, facing down
+    m.triangles.emplace_back(v(2, k), v(2, k + 1), v(0, k + 1));
+  }
+  return m;
+}
+
+}  // namespace
 
 SimScene random_scene(const SceneRandomization& o, std::mt19937& rng) {
   o.validate();
@@ -146,18 +244,20 @@ SimScene random_scene(const SceneRandomization& o, std::mt19937& rng) {
   s.fixture.p_bottom_base = Vector3d(xy.x(), xy.y(), s.table_height_m);
 
   const int n_bolts = std::uniform_int_distribution<int>(o.min_bolts, o.max_bolts)(rng);
-  // M8, M10, M12: shank radius, head across flats, head height.
-  const double sizes[3][3] = {{0.004, 0.013, 0.0053}, {0.005, 0.016, 0.0064}, {0.006, 0.018, 0.0075}};
+  // M6 .. M16 (ISO 4017): shank radius, head across flats, head height.
+  const double iso[6][3] = {{0.003, 0.010, 0.004},  {0.004, 0.013, 0.0053}, {0.005, 0.016, 0.0064},
+                            {0.006, 0.018, 0.0075}, {0.007, 0.021, 0.0088}, {0.008, 0.024, 0.010}};
+  const int first_size = (o.min_bolt_size_mm - 6) / 2, sizes = (o.max_bolt_size_mm - o.min_bolt_size_mm) / 2 + 1;
+  const auto chance = [&rng](double share) { return share >= 1 || (share > 0 && uniform(rng, 0.0, 1.0) < share); };
   for (int i = 0; i < n_bolts; ++i) {
     SimBolt b;
     b.id = i + 1;
-    const auto& m = sizes[std::uniform_int_distribution<int>(0, 2)(rng)];
+    const auto& m = iso[first_size + std::uniform_int_distribution<int>(0, sizes - 1)(rng)];
     b.shank_radius_m = m[0];
     b.head_across_flats_m = m[1];
     b.head_height_m = m[2];
-    b.shank_length_m = uniform(rng, 0.030, 0.060) - b.head_height_m;
+    b.shank_length_m = uniform(rng, o.min_bolt_length_m, o.max_bolt_length_m) - b.head_height_m;
     b.yaw_rad = uniform(rng, -M_PI, M_PI);
-    const auto chance = [&rng](double share) { return share >= 1 || (share > 0 && uniform(rng, 0.0, 1.0) < share); };
     b.head_down = chance(o.head_down_share);
     b.stamped = chance(o.stamped_share);
     if (!place(o, c, b.head_across_flats_m / std::sqrt(3.0), gap, &taken, rng, &xy)) continue;
@@ -169,19 +269,31 @@ SimScene random_scene(const SceneRandomization& o, std::mt19937& rng) {
       {0.85, 0.15, 0.1, 1}, {0.15, 0.65, 0.2, 1}, {0.9, 0.8, 0.2, 1}, {0.9, 0.9, 0.88, 1}};
   for (int i = 0; i < n_distractors; ++i) {
     SimDistractor d;
+    if (chance(o.lookalike_share)) {
+      d = lookalike(rng);
+      d.yaw_rad = uniform(rng, -M_PI, M_PI);
+      if (!place(o, c, 0.5 * std::hypot(d.size_m.x(), d.size_m.y()), gap, &taken, rng, &xy)) continue;
+      d.p_bottom_base = Vector3d(xy.x(), xy.y(), s.table_height_m);
+      s.distractors.push_back(d);
+      continue;
+    }
     const int kind = std::uniform_int_distribution<int>(0, 3)(rng);
     if (kind == 0) {  // a tall narrow box: a bolt-sized blob in a height map, but square and too tall
       d.shape = SimDistractor::Shape::kBox;
+      d.kind = "tall_box";
       d.size_m = Vector3d(uniform(rng, 0.02, 0.03), uniform(rng, 0.02, 0.03), uniform(rng, 0.065, 0.09));
     } else if (kind == 1) {  // a can
       d.shape = SimDistractor::Shape::kCylinder;
+      d.kind = "can";
       const double r = uniform(rng, 0.02, 0.03);
       d.size_m = Vector3d(2 * r, 2 * r, uniform(rng, 0.03, 0.06));
     } else if (kind == 2) {  // a ball
       d.shape = SimDistractor::Shape::kSphere;
+      d.kind = "ball";
       d.size_m = Vector3d::Constant(2 * uniform(rng, 0.015, 0.025));
     } else {  // a flat box
       d.shape = SimDistractor::Shape::kBox;
+      d.kind = "flat_box";
       d.size_m = Vector3d(uniform(rng, 0.04, 0.06), uniform(rng, 0.03, 0.05), uniform(rng, 0.008, 0.015));
     }
     d.rgba = colours[std::uniform_int_distribution<int>(0, 3)(rng)];
@@ -190,6 +302,23 @@ SimScene random_scene(const SceneRandomization& o, std::mt19937& rng) {
     d.p_bottom_base = Vector3d(xy.x(), xy.y(), s.table_height_m);
     s.distractors.push_back(d);
   }
+  // Drawn last, and only from ranges that are ranges: the scenes of a seed stay what they were.
+  if (o.max_extra_lights > 0) {
+    const int n = std::uniform_int_distribution<int>(0, o.max_extra_lights)(rng);
+    for (int i = 0; i < n; ++i) {
+      s.extra_light_dirs.push_back(
+          Vector3d(uniform(rng, -1.0, 1.0), uniform(rng, -1.0, 1.0), -uniform(rng, 0.3, 1.0)).normalized());
+      s.extra_light_intensities.push_back(uniform(rng, 0.2, 0.6));
+    }
+  }
+  if (o.min_table_contrast < o.max_table_contrast)
+    s.table_texture_contrast = uniform(rng, o.min_table_contrast, o.max_table_contrast);
+  else
+    s.table_texture_contrast = o.min_table_contrast;
+  if (o.min_table_gloss < o.max_table_gloss)
+    s.table_gloss = uniform(rng, o.min_table_gloss, o.max_table_gloss);
+  else
+    s.table_gloss = o.min_table_gloss;
   return s;
 }
 
@@ -212,12 +341,24 @@ std::string write_scene_mjcf(const SimScene& s, int width, int height, double fo
   namespace fs = std::filesystem;
   fs::create_directories(dir);
   const fs::path root(dir);
-  cv::imwrite((root / "table.png").string(), noise_texture(1024, s.texture_seed, {40, 70, 105}, {150, 190, 225}));
+  {
+    // Less contrast: the speckle's extremes pulled towards its middle (a plainer table).
+    const cv::Scalar dark(40, 70, 105), light(150, 190, 225), mid = 0.5 * (dark + light);
+    const double c = s.table_texture_contrast;
+    cv::imwrite((root / "table.png").string(),
+                noise_texture(1024, s.texture_seed, mid + c * (dark - mid), mid + c * (light - mid)));
+  }
   cv::imwrite((root / "marks.png").string(), noise_texture(256, s.texture_seed + 1, {90, 90, 95}, {235, 235, 240}));
   for (const SimBolt& b : s.bolts) {
     constraints::save_triangle_mesh(
         constraints::make_hex_bolt(b.shank_radius_m, b.shank_length_m, b.head_across_flats_m, b.head_height_m),
         (root / ("bolt" + std::to_string(b.id) + ".stl")).string());
+  }
+  for (std::size_t i = 0; i < s.distractors.size(); ++i) {
+    const SimDistractor& d = s.distractors[i];
+    if (d.shape != SimDistractor::Shape::kRing) continue;
+    constraints::save_triangle_mesh(make_ring(d.sides, d.size_m.x(), d.hole_radius_m, d.size_m.z()),
+                                    (root / ("distractor" + std::to_string(i) + ".stl")).string());
   }
   const SimFixture& f = s.fixture;
   constraints::save_triangle_mesh(
@@ -237,7 +378,12 @@ std::string write_scene_mjcf(const SimScene& s, int width, int height, double fo
     << "  <asset>\n"
     << "    <texture name=\"table\" type=\"2d\" file=\"table.png\"/>\n"
     << "    <texture name=\"marks\" type=\"2d\" file=\"marks.png\"/>\n"
-    << "    <material name=\"table\" texture=\"table\" texuniform=\"true\" texrepeat=\"2 2\" specular=\"0.1\"/>\n"
+    << "    <material name=\"table\" texture=\"table\" texuniform=\"true\" texrepeat=\"2 2\" specular=\""
+    << 0.1 + 0.9 * s.table_gloss << "\""
+    << (s.table_gloss > 0 ? " shininess=\"" + std::to_string(0.5 + 0.5 * s.table_gloss) + "\" reflectance=\"" +
+                                std::to_string(0.3 * s.table_gloss) + "\""
+                          : std::string())
+    << "/>\n"
     << "    <material name=\"steel\" rgba=\"0.6 0.61 0.63 1\" specular=\"0.7\" shininess=\"0.6\"/>\n"
     << "    <material name=\"stamped\" texture=\"marks\" texuniform=\"true\" texrepeat=\"10 10\" rgba=\"0.85 0.85 0.87 "
        "1\" specular=\"0.4\"/>\n"
@@ -249,12 +395,20 @@ std::string write_scene_mjcf(const SimScene& s, int width, int height, double fo
       << " " << c[3] << "\"/>\n";
   }
   for (const SimBolt& b : s.bolts) x << "    <mesh name=\"bolt" << b.id << "\" file=\"bolt" << b.id << ".stl\"/>\n";
+  for (std::size_t i = 0; i < s.distractors.size(); ++i)
+    if (s.distractors[i].shape == SimDistractor::Shape::kRing)
+      x << "    <mesh name=\"distractor" << i << "\" file=\"distractor" << i << ".stl\"/>\n";
   x << "    <mesh name=\"fixture\" file=\"fixture.stl\"/>\n"
     << "  </asset>\n"
     << "  <worldbody>\n"
     << "    <light directional=\"true\" castshadow=\"true\" dir=\"" << vec(s.light_dir) << "\" diffuse=\""
-    << s.light_intensity << " " << s.light_intensity << " " << s.light_intensity << "\" specular=\"0.3 0.3 0.3\"/>\n"
-    << "    <geom name=\"table\" type=\"box\" size=\"0.5 0.5 0.02\" pos=\""
+    << s.light_intensity << " " << s.light_intensity << " " << s.light_intensity << "\" specular=\"0.3 0.3 0.3\"/>\n";
+  for (std::size_t i = 0; i < s.extra_light_dirs.size(); ++i) {
+    const double e = s.extra_light_intensities[i];
+    x << "    <light directional=\"true\" castshadow=\"false\" dir=\"" << vec(s.extra_light_dirs[i]) << "\" diffuse=\""
+      << e << " " << e << " " << e << "\" specular=\"0.4 0.4 0.4\"/>\n";
+  }
+  x << "    <geom name=\"table\" type=\"box\" size=\"0.5 0.5 0.02\" pos=\""
     << vec(Vector3d(s.table_centre_xy.x(), s.table_centre_xy.y(), s.table_height_m - 0.02))
     << "\" material=\"table\" contype=\"1\" conaffinity=\"3\"/>\n";
   for (const SimBolt& b : s.bolts) {
@@ -312,8 +466,13 @@ std::string write_scene_mjcf(const SimScene& s, int width, int height, double fo
   for (std::size_t i = 0; i < s.distractors.size(); ++i) {
     const SimDistractor& d = s.distractors[i];
     x << "    <body name=\"distractor" << i << "\" mocap=\"true\" pos=\"" << vec(d.p_bottom_base) << "\" quat=\""
-      << quat_yaw(d.yaw_rad) << "\">\n      <geom material=\"distractor" << i << "\" ";
+      << quat_yaw(d.yaw_rad) << "\">\n      <geom material=\"";
+    if (d.metallic)
+      x << "steel\" ";
+    else
+      x << "distractor" << i << "\" ";
     switch (d.shape) {
+      case SimDistractor::Shape::kRing: x << "type=\"mesh\" mesh=\"distractor" << i << "\""; break;
       case SimDistractor::Shape::kBox:
         x << "type=\"box\" size=\"" << vec(0.5 * d.size_m) << "\" pos=\"0 0 " << 0.5 * d.size_m.z() << "\"";
         break;

@@ -6,7 +6,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
+#include <set>
 #include <sstream>
+#include <string>
 
 #include "vfix/perception/disparity.hpp"
 #include "vfix/sim/povray_camera.hpp"
@@ -186,6 +188,100 @@ TEST(SimScene, TheWideKnobsDrawTheirRangesAndTheDefaultsDrawNothingMore) {
   EXPECT_THROW(random_scene(bad, rng), std::invalid_argument);
 }
 
+TEST(SimScene, TheWiderWorldDrawsBoltSizesLengthsLookAlikesLightsAndTablesFromItsRanges) {
+  SceneRandomization wide;
+  wide.min_bolt_size_mm = 6, wide.max_bolt_size_mm = 16;
+  wide.min_bolt_length_m = 0.02, wide.max_bolt_length_m = 0.08;
+  wide.min_distractors = 3, wide.max_distractors = 4;
+  wide.lookalike_share = 1.0;
+  wide.max_extra_lights = 2;
+  wide.min_table_contrast = 0.2, wide.max_table_contrast = 1.0;
+  wide.min_table_gloss = 0.0, wide.max_table_gloss = 0.8;
+  std::set<double> shank_radii;
+  std::set<std::string> kinds;
+  double shortest = 1, longest = 0;
+  std::size_t most_lights = 0;
+  for (unsigned seed = 1; seed <= 40; ++seed) {
+    std::mt19937 rng(seed);
+    const SimScene s = random_scene(wide, rng);
+    for (const SimBolt& b : s.bolts) {
+      shank_radii.insert(b.shank_radius_m);
+      shortest = std::min(shortest, b.height_m());
+      longest = std::max(longest, b.height_m());
+      EXPECT_GT(b.head_across_flats_m, 2 * b.shank_radius_m);
+    }
+    for (const SimDistractor& d : s.distractors) {
+      kinds.insert(d.kind);
+      if (d.shape == SimDistractor::Shape::kRing) {
+        EXPECT_LT(d.hole_radius_m, 0.5 * d.size_m.x()) << d.kind;
+      }
+    }
+    EXPECT_LE(s.extra_light_dirs.size(), 2u);
+    EXPECT_EQ(s.extra_light_dirs.size(), s.extra_light_intensities.size());
+    most_lights = std::max(most_lights, s.extra_light_dirs.size());
+    EXPECT_GE(s.table_texture_contrast, 0.2);
+    EXPECT_LE(s.table_gloss, 0.8);
+  }
+  EXPECT_EQ(shank_radii.size(), 6u) << "M6, M8, M10, M12, M14 and M16";
+  EXPECT_GE(shortest, 0.02 - 1e-12);
+  EXPECT_LE(longest, 0.08 + 1e-12);
+  EXPECT_LT(shortest, 0.03) << "shorter than the default world's";
+  EXPECT_GT(longest, 0.065) << "longer than the default world's";
+  for (const char* k : {"nut", "washer", "short_cylinder", "bolt_size_box", "bolt_size_ball", "blue_object"})
+    EXPECT_EQ(kinds.count(k), 1u) << k;
+  EXPECT_EQ(most_lights, 2u);
+  // The defaults draw none of it.
+  std::mt19937 rng(9);
+  const SimScene d = random_scene(SceneRandomization{}, rng);
+  EXPECT_TRUE(d.extra_light_dirs.empty());
+  EXPECT_EQ(d.table_texture_contrast, 1.0);
+  EXPECT_EQ(d.table_gloss, 0.0);
+  for (const SimDistractor& x : d.distractors) EXPECT_NE(x.shape, SimDistractor::Shape::kRing);
+  for (const auto& [field, value] : {std::pair{"bolt sizes", 7}, std::pair{"bolt sizes", 18}}) {
+    SceneRandomization bad;
+    bad.max_bolt_size_mm = value;
+    try {
+      random_scene(bad, rng);
+      ADD_FAILURE() << "M" << value << " accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  }
+}
+
+// Seen from straight above, a washer's hole shows the table and its ring the steel: the ring
+// mesh is closed, hollow and drawn.
+TEST(SimScene, ANutOrAWasherIsARingWithAHoleThroughIt) {
+  for (const int sides : {6, 0}) {
+    SimScene scene;
+    scene.fixture.p_bottom_base = Eigen::Vector3d(0.7, 0.2, 0.0);
+    SimDistractor ring;
+    ring.shape = SimDistractor::Shape::kRing;
+    ring.kind = sides == 6 ? "nut" : "washer";
+    ring.sides = sides;
+    ring.size_m = Eigen::Vector3d(0.03, 0.03, 0.006);
+    ring.hole_radius_m = 0.008;
+    ring.metallic = true;
+    ring.p_bottom_base = Eigen::Vector3d(0.5, 0.0, 0.0);
+    scene.distractors.push_back(ring);
+    StereoRigSpec rig;
+    rig.width = 320, rig.height = 240;
+    const auto dir = std::filesystem::temp_directory_path() /
+                     ("vfix_test_sim_ring_" + std::to_string(sides) + "_" + std::to_string(::getpid()));
+    SimStereoCamera camera(write_scene_mjcf(scene, rig.width, rig.height, rig.fovy_deg, dir.string()), rig);
+    cv::Mat left, right;
+    camera.render(look_at_from_above(ring.p_bottom_base, 0.15, 0.0, 0.0), &left, &right);
+    // The optical axis goes through the hole's centre; 11 mm from it, through the ring.
+    const cv::Vec3b hole = left.at<cv::Vec3b>(rig.height / 2, rig.width / 2);
+    const double f = rig.calibration().left.K(0, 0);
+    const int ring_px = static_cast<int>(std::lround(0.011 * f / (0.15 - 0.006)));
+    const cv::Vec3b steel = left.at<cv::Vec3b>(rig.height / 2, rig.width / 2 + ring_px);
+    // The table is tan (R well above B), the steel grey (B close to R).
+    EXPECT_GT(hole[2] - hole[0], 20) << ring.kind << ": the table through the hole, BGR " << hole;
+    EXPECT_LT(std::abs(steel[0] - steel[2]), 20) << ring.kind << ": steel on the ring, BGR " << steel;
+  }
+}
+
 // From the side, the steel-grey pixels of each image row: a bolt on its head is wide at the
 // bottom (its head) and narrow on top (its shank), head up the other way round.
 std::vector<int> grey_widths_from_the_side(bool head_down, int* top_row, int* bottom_row) {
@@ -278,6 +374,40 @@ TEST(PovrayScene, ItsCameraProjectsLikeTheRigsCalibration) {
     EXPECT_NEAR(u, expected.x(), 1e-6);
     EXPECT_NEAR(v, expected.y(), 1e-6);
   }
+}
+
+TEST(PovrayScene, NutsAndWashersAreRingsWithTheirHoleAndExtraLightsAreLights) {
+  const Rendered& r = rendered();
+  SimScene scene = r.scene;
+  scene.distractors.clear();
+  for (const int sides : {6, 0}) {
+    SimDistractor d;
+    d.shape = SimDistractor::Shape::kRing;
+    d.sides = sides;
+    d.size_m = Eigen::Vector3d(0.02, 0.02, 0.005);
+    d.hole_radius_m = 0.0051;
+    d.metallic = true;
+    scene.distractors.push_back(d);
+  }
+  scene.extra_light_dirs = {Eigen::Vector3d(0.3, 0.2, -1.0), Eigen::Vector3d(-0.5, 0.1, -0.6)};
+  scene.extra_light_intensities = {0.4, 0.3};
+  SimScene plain = r.scene;
+  plain.distractors.clear();
+  const std::string pov = povray_scene(scene, r.rig, r.T_base_camera),
+                    without = povray_scene(plain, r.rig, r.T_base_camera);
+  // What the rings and lights add to the scene without them.
+  const auto added = [&](const std::string& what) {
+    const auto count = [&what](const std::string& text) {
+      long n = 0;
+      for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+      return n;
+    };
+    return count(pov) - count(without);
+  };
+  EXPECT_EQ(added(", 0.0051 }"), 2) << "both rings have their hole\n" << pov;
+  EXPECT_EQ(added("rotate <0, 0, 120>"), 1) << "the nut's third slab across flats";
+  EXPECT_EQ(added("light_source"), 2) << "the two extra lights";
+  EXPECT_EQ(added("metallic"), 2) << "bare steel";
 }
 
 TEST(PovrayScene, WhereInstalledPovrayRendersTheBlueFixtureWhereItProjects) {

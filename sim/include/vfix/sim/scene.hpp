@@ -35,9 +35,15 @@ struct SimFixture {
   Eigen::Vector3d top_centre_base() const { return p_bottom_base + Eigen::Vector3d(0, 0, size_z_m); }
 };
 
-/// Objects that are neither bolts nor the fixture (a tall box, a can, a ball...).
+/// Objects that are neither bolts nor the fixture (a tall box, a can, a ball... and, as
+/// look-alikes, nuts, washers, bolt-sized cylinders, boxes and balls, a second blue object).
 struct SimDistractor {
-  enum class Shape { kBox, kCylinder, kSphere } shape = Shape::kBox;
+  /// kRing: a nut (sides 6) or a washer (sides 0: round) with a through hole.
+  enum class Shape { kBox, kCylinder, kSphere, kRing } shape = Shape::kBox;
+  std::string kind = "box";  ///< What it is, for scores by kind (scene_parts.csv).
+  int sides = 0;             ///< kRing: 6 (a nut, size_m.x across flats) or 0 (round, size_m.x across).
+  double hole_radius_m = 0;  ///< kRing.
+  bool metallic = false;     ///< Bare steel (as the bolts), not a painted, textured object.
   Eigen::Vector3d p_bottom_base = Eigen::Vector3d::Zero();
   double yaw_rad = 0;
   Eigen::Vector3d size_m =
@@ -54,6 +60,13 @@ struct SimScene {
   Eigen::Vector3d light_dir = Eigen::Vector3d(0.2, 0.1, -1.0);
   double light_intensity = 0.7;
   unsigned texture_seed = 1;
+  /// More lights than the key light, each from its own direction and intensity (highlights and
+  /// shadows from several sides).
+  std::vector<Eigen::Vector3d> extra_light_dirs;
+  std::vector<double> extra_light_intensities;
+  /// The table top: how much its texture varies (1: the default speckle; towards 0: plain, little
+  /// for the stereo matcher) and how glossy it is (0: matte, 1: mirror-like highlights).
+  double table_texture_contrast = 1.0, table_gloss = 0.0;
 };
 
 struct SceneRandomization {
@@ -70,11 +83,23 @@ struct SceneRandomization {
   /// Each bolt stands on its head with this probability, and has a stamped head with the other;
   /// 0 or 1 draw nothing (the default, head up and stamped: the teleoperation world's bolts).
   double head_down_share = 0.0, stamped_share = 1.0;
+  /// ISO metric sizes drawn from (nominal diameter [mm], of 6, 8, 10, 12, 14, 16; the head's width
+  /// and height by ISO 4017) and the bolt's overall length [m]. Defaults: M8-M12, 30-60 mm.
+  int min_bolt_size_mm = 8, max_bolt_size_mm = 12;
+  double min_bolt_length_m = 0.030, max_bolt_length_m = 0.060;
+  /// Each distractor is a look-alike (nut, washer, bolt-sized cylinder, box or ball, a second
+  /// blue object) with this probability; 0 (the default) draws nothing.
+  double lookalike_share = 0.0;
+  /// Lights besides the key light: 0 .. max_extra_lights, drawn; tables: texture contrast and gloss
+  /// drawn uniformly from [min, max]. Equal bounds draw nothing (the defaults: one light, the
+  /// default table).
+  int max_extra_lights = 0;
+  double min_table_contrast = 1.0, max_table_contrast = 1.0, min_table_gloss = 0.0, max_table_gloss = 0.0;
   /// Throws std::invalid_argument naming the bound.
   void validate() const;
 };
 
-/// A scene with M8-M12 bolts 30-60 mm tall, the fixture and distractors, none overlapping.
+/// A scene with bolts (M8-M12, 30-60 mm tall by default), the fixture and distractors, none overlapping.
 SimScene random_scene(const SceneRandomization& options, std::mt19937& rng);
 
 /// Moves bolt `index` to another free spot of the layout (yaw redrawn); false when none is found.
