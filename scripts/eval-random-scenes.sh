@@ -4,7 +4,11 @@
 # one table: per class recall, precision, mean / p95 / max error over every sighting, and the
 # milliseconds per frame (median, p95), with the split it ran on.
 # Usage: scripts/eval-random-scenes.sh [--split tuning|validation] [--work DIR] [--frames N]
-#                                      [--seeds "S1 S2 ..."] [-- more render-dataset options]
+#                                      [--seeds "S1 S2 ..."] [--world default|wide]
+#                                      [-- more render-dataset options]
+# --world wide: M6-M16 bolts 20-80 mm long, 2-4 distractors of which 60 % look like parts, up to
+# two extra lights, plain to glossy tables, blur, noise, JPEG, a 0.2 px stereo calibration error
+# and a 0.5 mm / 0.05 deg camera pose error (docs/perception.md, "Scenes it was not tuned on").
 # The second renderer: -- --renderer povray (about 15 s a stereo pair; installs Debian's povray
 # when missing).
 # The splits are data/splits/perception_seeds.txt; render options change the scenes (and so the
@@ -13,7 +17,7 @@ set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 vfix="${VFIX:-$here/build/tools/vfix}"
 [ -x "$vfix" ] || { echo "eval-random-scenes: $vfix not built (run scripts/build.sh)" >&2; exit 1; }
-split=tuning work="" frames=2 seeds=""
+split=tuning work="" frames=2 seeds="" world=default
 render_options=()
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -21,17 +25,26 @@ while [ $# -gt 0 ]; do
     --work) work="$2"; shift 2 ;;
     --frames) frames="$2"; shift 2 ;;
     --seeds) seeds="$2"; split=custom; shift 2 ;;
+    --world) world="$2"; shift 2 ;;
     --) shift; render_options=("$@"); break ;;
-    -h|--help) sed -n "2,11p" "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n "2,15p" "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "eval-random-scenes: unknown option $1 (--help lists them)" >&2; exit 2 ;;
   esac
 done
+case "$world" in
+  default) ;;
+  wide)
+    render_options=(--bolt-sizes 6 16 --bolt-length 0.02 0.08 --distractors 2 4 --lookalike-share 0.6
+      --extra-lights 2 --table-contrast 0.2 1 --table-gloss 0 0.8 --blur-px 0 1 --noise 0 3 --jpeg-quality 80 95
+      --stereo-error-px 0.2 --pose-error-mm 0.5 --pose-error-deg 0.05 "${render_options[@]}") ;;
+  *) echo "eval-random-scenes: --world $world: default or wide" >&2; exit 2 ;;
+esac
 split_file="$here/data/splits/perception_seeds.txt"
 if [ -z "$seeds" ]; then
   seeds=$(sed -n "s/^$split: //p" "$split_file")
   [ -n "$seeds" ] || { echo "eval-random-scenes: no split '$split' in $split_file (tuning, validation)" >&2; exit 2; }
 fi
-work="${work:-/tmp/vfix-random-scenes-$split}"
+work="${work:-/tmp/vfix-random-scenes-$split$([ "$world" = default ] || echo "-$world")}"
 if [[ " ${render_options[*]} " == *" povray "* ]] && ! command -v povray > /dev/null; then
   echo "eval-random-scenes: installing Debian's povray (the second renderer)" >&2
   sudo_=$([ "$(id -u)" = 0 ] || echo sudo)
@@ -56,7 +69,7 @@ renderer=MuJoCo
 for ((k = 0; k + 1 < ${#render_options[@]}; ++k)); do
   [ "${render_options[k]}" = --renderer ] && [ "${render_options[k + 1]}" = povray ] && renderer=POV-Ray
 done
-echo "split: $split ($n scenes: $(head -c 60 <<< "$seeds")...), $frames frames each, renderer: $renderer${render_options:+, render options: ${render_options[*]}}"
+echo "world: $world; split: $split ($n scenes: $(head -c 60 <<< "$seeds")...), $frames frames each, renderer: $renderer${render_options:+, render options: ${render_options[*]}}"
 for s in $seeds; do tail -n +2 "$work/detect_s$s/evaluation.csv"; done | sort -t, -k1,1 -k4,4g | awk -F, '
   { n[$1]++; if ($2 == "found") { e[$1, ++f[$1]] = $4; sum[$1] += $4 } else if ($2 == "missed") m[$1]++; else fp[$1]++ }
   END {

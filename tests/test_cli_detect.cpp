@@ -183,6 +183,33 @@ namespace {
 // stand, and, once the known parts are cut out, a repulsive fixture from the distractors only.
 // A rendered scene of bolts standing on their heads, thread up, with bare steel ends, and a
 // fixture block of another size than the teleoperation world's (76 x 38 x 25 mm).
+// Long M14 and M16 bolts, beyond the default task's 64 mm: the dataset's task says how long its
+// bolts are, as their user would, and with it they are found; with the default task they are not.
+TEST(CliDetectWiderWorld, LongM14AndM16BoltsAreFoundWithTheLengthsTheDatasetsTaskStates) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("vfix_detect_long_bolts_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const auto render = run_vfix("render-dataset --out " + (dir / "data").string() +
+                               " --seed 5 --frames 1 --head-down-share 0 --bolt-sizes 14 16 --bolt-length 0.07 0.08");
+  ASSERT_EQ(render.status, 0) << render.out;
+  std::ifstream task(dir / "data" / "task.yaml");
+  std::stringstream text;
+  text << task.rdbuf();
+  EXPECT_NE(text.str().find("bolt_max_height_m: 0.0840"), std::string::npos) << text.str();
+  const auto own =
+      run_vfix("detect " + (dir / "data").string() + " --out " + (dir / "own").string() + " --evaluate --no-images");
+  ASSERT_EQ(own.status, 0) << own.out;
+  const auto scores = evaluation(own.out);
+  EXPECT_GE(scores.at("bolt").recall, 0.99) << own.out;
+  EXPECT_GE(scores.at("bolt").precision, 0.99) << own.out;
+  const auto defaults =
+      run_vfix("detect " + (dir / "data").string() + " --task " + VFIX_DATA_DIR + "/tasks/pick_and_place.yaml --out " +
+               (dir / "defaults").string() + " --evaluate --no-images");
+  ASSERT_EQ(defaults.status, 0) << defaults.out;
+  EXPECT_LT(evaluation(defaults.out).at("bolt").recall, 0.5) << "taller than the default task's bolts\n"
+                                                             << defaults.out;
+}
+
 TEST(CliDetectWiderWorld, BoltsOnTheirHeadsAndAFixtureOfItsOwnSizeAreFound) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / ("vfix_detect_head_down_" + std::to_string(::getpid()));
@@ -194,7 +221,7 @@ TEST(CliDetectWiderWorld, BoltsOnTheirHeadsAndAFixtureOfItsOwnSizeAreFound) {
   std::ifstream kinds(dir / "data" / "scene_parts.csv");
   std::string row;
   std::getline(kinds, row);
-  ASSERT_EQ(row, "id,class,kind,top_diameter_mm,height_mm");
+  ASSERT_EQ(row, "id,class,kind,top_diameter_mm,height_mm,x,y,z");
   std::getline(kinds, row);
   EXPECT_NE(row.find(",bolt,head_down_plain,"), std::string::npos) << row;
 

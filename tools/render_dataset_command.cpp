@@ -54,9 +54,9 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
   cmd->footer(
       "Writes the dataset layout of data/README.md: calib/left.yaml, calib/right.yaml, frames.csv, images/,\n"
       "camera_poses.txt, ground_truth.csv (bolt head top centres and the fixture's hole, base frame, for the parts\n"
-      "both cameras see), scene_parts.csv (what each part is: id,class,kind,top_diameter_mm,height_mm; distractors\n"
-      "200 on: their width), task.yaml\n"
-      "(the fixture's size, drawn from --fixture-*), render.txt (the command that\n"
+      "both cameras see), scene_parts.csv (what each part is: id,class,kind,top_diameter_mm,height_mm,x,y,z;\n"
+      "distractors 200 on: their width; x,y,z the top centre), task.yaml (the fixture's size, drawn from\n"
+      "--fixture-*, and the bolts' lengths, from --bolt-length), render.txt (the command that\n"
       "made it) and, with --keep-scene, scene/ (the MJCF, meshes and textures). Rendering: MuJoCo through Mesa,\n"
       "no display.\n"
       "--bag FILE.bag also writes the sequence as a ROS 1 bag: bgr8 images and CameraInfo on /stereo/{left,right}/\n"
@@ -294,33 +294,42 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     {
       // What each part is, for scores by kind (evaluation only, like ground_truth.csv).
       std::ostringstream parts;
-      parts << "id,class,kind,top_diameter_mm,height_mm\n";
+      // x,y,z: the top centre in the base frame [m] (where the last frame has it).
+      parts << "id,class,kind,top_diameter_mm,height_mm,x,y,z\n";
+      const auto at = [](const Eigen::Vector3d& p) {
+        return "," + std::to_string(p.x()) + "," + std::to_string(p.y()) + "," + std::to_string(p.z());
+      };
       for (const sim::SimBolt& b : scene.bolts)
         parts << b.id << ",bolt," << (b.head_down ? "head_down" : "head_up") << (b.stamped ? "_stamped" : "_plain")
-              << "," << 2000 * b.top_radius_m() << "," << 1000 * b.height_m() << "\n";
+              << "," << 2000 * b.top_radius_m() << "," << 1000 * b.height_m() << at(b.top_centre_base()) << "\n";
       parts << scene.fixture.id << ",fixture,block," << 2000 * scene.fixture.hole_radius_m << ","
-            << 1000 * scene.fixture.size_z_m << "\n";
+            << 1000 * scene.fixture.size_z_m << at(scene.fixture.top_centre_base()) << "\n";
       for (std::size_t i = 0; i < scene.distractors.size(); ++i) {
         const sim::SimDistractor& d = scene.distractors[i];
-        parts << 200 + i << ",distractor," << d.kind << "," << 1000 * d.size_m.x() << "," << 1000 * d.size_m.z()
-              << "\n";
+        const double height = d.shape == sim::SimDistractor::Shape::kSphere ? d.size_m.x() : d.size_m.z();
+        parts << 200 + i << ",distractor," << d.kind << "," << 1000 * d.size_m.x() << "," << 1000 * height
+              << at(d.p_bottom_base + Eigen::Vector3d(0, 0, height)) << "\n";
       }
       core::write_file_whole((out / "scene_parts.csv").string(), parts.str());
     }
     {
       // What a user knows about their fixture; `vfix detect DIR` reads it when no --task is given.
-      // And the bolts' lengths as their user would know them (the default task's 25-64 mm for the
-      // default 30-60 mm: a millimetre or so of slack either way).
-      char text[768];
-      std::snprintf(
-          text, sizeof text,
-          "# This dataset's task: the fixture's size and the bolts' lengths, as their user would know them;\n"
-          "# merged over the default task (data/tasks/default.yaml). vfix detect DIR reads it when no --task\n"
-          "# is given.\n"
-          "perception:\n  fixture_length_m: %.4f\n  fixture_width_m: %.4f\n  fixture_height_m: %.4f\n"
-          "  bolt_min_height_m: %.4f\n  bolt_max_height_m: %.4f\n",
-          scene.fixture.size_x_m, scene.fixture.size_y_m, scene.fixture.size_z_m, o->bolt_length[0] - 0.005,
-          o->bolt_length[1] + 0.004);
+      // And the bolts' lengths and sizes as their user would know them, with the default task's
+      // slack (25-64 mm tall for the default 30-60 mm; top faces 5-25 mm wide for M8-M12: 0.8 of
+      // the thinnest shank, 1.2 of the widest head across its corners).
+      const double corners_m = 0.001 * (1.5 * 1.155 * o->bolt_sizes_mm[1] + 1.0);   // about ISO 4017's
+      const double widest_m = o->bolt_sizes_mm[1] <= 12 ? 0.025 : 1.2 * corners_m;  // the default task's up to M12
+      const double narrowest_m = std::min(0.005, 0.0008 * o->bolt_sizes_mm[0]);
+      char text[1024];
+      std::snprintf(text, sizeof text,
+                    "# This dataset's task: the fixture's size and the bolts' lengths and sizes, as their user would\n"
+                    "# know them; merged over the default task (data/tasks/default.yaml). vfix detect DIR reads it\n"
+                    "# when no --task is given.\n"
+                    "perception:\n  fixture_length_m: %.4f\n  fixture_width_m: %.4f\n  fixture_height_m: %.4f\n"
+                    "  bolt_min_height_m: %.4f\n  bolt_max_height_m: %.4f\n  bolt_min_head_m: %.4f\n"
+                    "  bolt_max_head_m: %.4f\n",
+                    scene.fixture.size_x_m, scene.fixture.size_y_m, scene.fixture.size_z_m, o->bolt_length[0] - 0.005,
+                    o->bolt_length[1] + 0.004, narrowest_m, widest_m);
       core::write_file_whole((out / "task.yaml").string(), text);
     }
     std::ofstream((out / "render.txt").string())
