@@ -29,6 +29,8 @@ void DetectorConfig::validate() const {
   if (!(bolt_top_slab_m > 0 && bolt_shoulder_depth_m > bolt_top_slab_m))
     fail("need 0 < bolt_top_slab_m < bolt_shoulder_depth_m");
   if (!(bolt_min_top_fill >= 0 && bolt_min_top_fill <= 1)) fail("bolt_min_top_fill must be in [0, 1]");
+  if (!(bolt_max_top_rectangularity > 0 && bolt_max_top_rectangularity <= 1))
+    fail("bolt_max_top_rectangularity must be in (0, 1]");
   if (!(bolt_max_shoulder_ratio >= 1.0)) fail("bolt_max_shoulder_ratio must be >= 1 (the shoulder includes the top)");
   if (hue_min < 0 || hue_max > 180 || hue_min > hue_max) fail("need 0 <= hue_min <= hue_max <= 180");
   if (saturation_min < 0 || saturation_min > 255 || value_min < 0 || value_min > 255)
@@ -109,6 +111,7 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
                                    "bolt_shoulder_depth_m",
                                    "bolt_max_shoulder_ratio",
                                    "bolt_min_top_fill",
+                                   "bolt_max_top_rectangularity",
                                    "fixture_class",
                                    "hue_min",
                                    "hue_max",
@@ -159,6 +162,7 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
   r.get(p, "bolt_shoulder_depth_m", &c.bolt_shoulder_depth_m);
   r.get(p, "bolt_max_shoulder_ratio", &c.bolt_max_shoulder_ratio);
   r.get(p, "bolt_min_top_fill", &c.bolt_min_top_fill);
+  r.get(p, "bolt_max_top_rectangularity", &c.bolt_max_top_rectangularity);
   r.get(p, "fixture_class", &c.fixture_class);
   r.get(p, "hue_min", &c.hue_min);
   r.get(p, "hue_max", &c.hue_max);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 namespace vfix::perception {
 
@@ -99,6 +100,17 @@ std::optional<TopFace> measure_top_face(const std::vector<Vector3d>& points, con
   }
   f.extent = 2.0 * percentile(top_r, 0.95);
   f.shoulder = 2.0 * percentile(shoulder_r, 0.95);
+  if (slab_e1.size() >= 12) {
+    std::vector<cv::Point2f> face;
+    face.reserve(slab_e1.size());
+    for (std::size_t k = 0; k < slab_e1.size(); ++k)
+      face.emplace_back(static_cast<float>(1000 * slab_e1[k]), static_cast<float>(1000 * slab_e2[k]));  // mm
+    std::vector<cv::Point2f> hull;
+    cv::convexHull(face, hull);
+    const cv::RotatedRect box = cv::minAreaRect(hull);
+    const double box_area = static_cast<double>(box.size.width) * box.size.height;
+    if (box_area > 0) f.rectangularity = cv::contourArea(hull) / box_area;
+  }
   return f;
 }
 

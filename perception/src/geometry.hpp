@@ -65,6 +65,9 @@ struct TopFace {
   double extent = 0;       ///< Horizontal size of the top face [m] (twice the 95th percentile radius).
   double shoulder = 0;     ///< The same for the points down to shoulder depth below the top [m].
   int support = 0;         ///< Points on the top face.
+  /// How much of the smallest rectangle around the top face's points their convex hull fills: a
+  /// box's top fills it (near 1), a hexagon 0.75, a circle 0.79. 0 with too few points to tell.
+  double rectangularity = 0;
 };
 
 /// The top face of a cluster: from the highest slab-thick layer of heights that holds at least 5 %

@@ -856,7 +856,8 @@ bool PartDetector::Impl::fine_top_is_bolt(const TopFace& top, const Eigen::Isome
   const double top_px = calib.focal_px() * top.extent / (T_camera_base * top.centre).z();
   const double fill = top.support / (0.25 * M_PI * top_px * top_px);
   return has_bolt_size(top, cfg) && fill >= cfg.bolt_min_top_fill &&
-         (fill < kTopWidthTrustedFill || !widens_below_top(top, cfg));
+         (fill < kTopWidthTrustedFill ||
+          (!widens_below_top(top, cfg) && top.rectangularity <= cfg.bolt_max_top_rectangularity));
 }
 
 // Above a head on the table: the full-resolution points over it, from just above the head to the

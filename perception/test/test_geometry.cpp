@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <random>
 
 #include "geometry.hpp"
@@ -132,6 +133,49 @@ TEST(TopSlab, OfTwoEqualSlabsTheHigher) {
   const auto slab = top_slab(h, 0.001, 3, 0.3);
   ASSERT_TRUE(slab);
   EXPECT_NEAR(slab->height_m, 0.0301, 1e-9);
+}
+
+// A flat top 40 mm above the table, sampled on a 0.5 mm grid inside a shape, with 0.3 mm of
+// height noise: its rectangularity tells a box's top from a bolt's hexagon or round shank end.
+double rectangularity_of(const std::function<bool(double, double)>& inside, double half_m) {
+  std::mt19937 rng(4);
+  std::normal_distribution<double> noise(0.0, 0.0003);
+  std::vector<Eigen::Vector3d> points;
+  for (double x = -half_m; x <= half_m; x += 0.0005)
+    for (double y = -half_m; y <= half_m; y += 0.0005)
+      if (inside(x, y)) points.emplace_back(0.3 + x, 0.1 + y, 0.04 + noise(rng));
+  const TablePlane table(Eigen::Vector4d(0, 0, 1, 0));
+  const auto top = measure_top_face(points, table, DetectorConfig{});
+  EXPECT_TRUE(top.has_value());
+  return top ? top->rectangularity : -1;
+}
+
+TEST(TopFace, ABoxTopFillsItsRectangleAHeadOrAShankEndDoesNot) {
+  const double af = 0.016;  // an M10 head's across flats
+  const auto hexagon = [af](double x, double y) {
+    for (int k = 0; k < 3; ++k) {
+      const double a = k * M_PI / 3.0;
+      if (std::abs(x * std::cos(a) + y * std::sin(a)) > 0.5 * af) return false;
+    }
+    return true;
+  };
+  const double in_a_hexagon = rectangularity_of(hexagon, af);
+  const double in_a_circle = rectangularity_of([](double x, double y) { return std::hypot(x, y) <= 0.005; }, 0.006);
+  const double on_a_square =
+      rectangularity_of([](double x, double y) { return std::max(std::abs(x), std::abs(y)) <= 0.007; }, 0.008);
+  const double on_an_oblong = rectangularity_of(
+      [](double x, double y) {
+        const double u = 0.8 * x + 0.6 * y, v = -0.6 * x + 0.8 * y;  // turned: the rectangle is the smallest one
+        return std::abs(u) <= 0.009 && std::abs(v) <= 0.005;
+      },
+      0.011);
+  const DetectorConfig c;
+  EXPECT_NEAR(in_a_hexagon, 0.75, 0.06);
+  EXPECT_NEAR(in_a_circle, M_PI / 4, 0.06);
+  EXPECT_GT(on_a_square, 0.95);
+  EXPECT_GT(on_an_oblong, 0.95);
+  for (const double bolt : {in_a_hexagon, in_a_circle}) EXPECT_LT(bolt, c.bolt_max_top_rectangularity);
+  for (const double box : {on_a_square, on_an_oblong}) EXPECT_GT(box, c.bolt_max_top_rectangularity);
 }
 
 }  // namespace

@@ -45,6 +45,10 @@ struct DetectorConfig {
   /// rendered bolts), a bare shank's end far less (0.15-0.9), a textureless box's top with a few
   /// head-sized matches hardly (0.01-0.07).
   double bolt_min_top_fill = 0.1;
+  /// Largest share of its smallest enclosing rectangle a well-filled top face may fill: a bolt's
+  /// hexagon fills 0.75 of it and a shank's round end 0.79 (rendered bolts: 0.74-0.85, p5-p95,
+  /// with stereo's rounded edges), a box's square or oblong top nearly all of it (0.82-0.95).
+  double bolt_max_top_rectangularity = 0.9;
 
   // The colour-marked fixture: an HSV blob (OpenCV ranges: H 0-180, S and V 0-255), a vertical
   // prism standing on the table, referenced at the centre of its top face.
