@@ -520,7 +520,7 @@ struct SimTopics {
 TEST(SimSessionOverRos, TheCameraSideInAnotherProcessGivesTheSessionItsOwnDetectorsFixturesFrameByFrame) {
   const vfix::test::TestMaster& ros_master = master();
   ASSERT_TRUE(ros::master::check()) << "roscore did not answer at " << ros_master.uri() << ":\n" << ros_master.log();
-  const fs::path dir = fs::temp_directory_path() / "vfix_ros_sim";
+  const fs::path dir = fs::temp_directory_path() / ("vfix_ros_sim_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   const std::string trial = " --sim --ros --lockstep --seed 2 --max-duration 2 --no-plots";
   ros::AsyncSpinner spinner(1);
@@ -631,7 +631,8 @@ TEST(SimSessionOverRos, TheCameraSideInAnotherProcessGivesTheSessionItsOwnDetect
   // and each used 30 ms of session time after its capture, as the session's own detector's.
   EXPECT_GE(r.at("part_sets_received").get<std::size_t>(), frames - 1);
   EXPECT_EQ(r.at("part_sets_refused").get<int>(), 0);
-  EXPECT_NEAR(r.at("part_set_age_max_s").get<double>(), 0.03, 0.002);
+  EXPECT_NEAR(r.at("part_set_age_p50_s").get<double>(), 0.03, 0.002);
+  EXPECT_LT(r.at("part_set_age_max_s").get<double>(), 0.1) << "a frame sent again is answered late";
   const std::vector<FixtureRow> mine = read_fixtures(dir / "own" / "fixtures.csv"),
                                 theirs = read_fixtures(dir / "node" / "fixtures.csv");
   ASSERT_GT(theirs.size(), 100u);
@@ -646,7 +647,8 @@ TEST(SimSessionOverRos, TheCameraSideInAnotherProcessGivesTheSessionItsOwnDetect
   }
   // ...so the operator's trial is the same trial.
   EXPECT_NEAR(node_summary.at("path_length_m").get<double>(), own_summary.at("path_length_m").get<double>(), 1e-6);
-  std::printf("FIGURES sim on ROS: %zu frames; own detector: %s ms median; perception-node: %s\n", frames,
+  std::printf("FIGURES sim on ROS: %zu frames (%s sent again); own detector: %s ms median; perception-node: %s\n",
+              frames, r.at("frames_resent").dump().c_str(),
               own_summary.at("perception").at("detect_ms_median").dump().c_str(),
               node.output().substr(node.output().rfind("perception-node:")).c_str());
 

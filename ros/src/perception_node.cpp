@@ -149,9 +149,13 @@ PerceptionNodeFigures run_perception_node(const PerceptionNodeOptions& options) 
         m.left_info->header.frame_id.empty() ? m.left->header.frame_id : m.left_info->header.frame_id;
     Eigen::Isometry3d T_base_camera;
     try {
-      T_base_camera = to_isometry(
-          tf.lookupTransform(t.base_frame, camera_frame, m.left->header.stamp, ::ros::Duration(options.tf_timeout_s))
-              .transform);
+      // The wait for the pose is on the wall clock: under /use_sim_time a session that holds its
+      // clock while it waits for this very PartSet would otherwise hold the wait forever.
+      const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration<double>(options.tf_timeout_s);
+      while (!tf.canTransform(t.base_frame, camera_frame, m.left->header.stamp) &&
+             std::chrono::steady_clock::now() < give_up && ::ros::ok())
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      T_base_camera = to_isometry(tf.lookupTransform(t.base_frame, camera_frame, m.left->header.stamp).transform);
     } catch (const tf2::TransformException& e) {
       ++figures.pairs_without_pose;
       ROS_WARN_THROTTLE(5.0, "%s: no pose of '%s' in '%s': %s", where.c_str(), camera_frame.c_str(),

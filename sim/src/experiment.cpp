@@ -1,6 +1,7 @@
 #include "vfix/sim/experiment.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -208,10 +209,10 @@ void write_trial_summary(const ExperimentConfig& c, const TrialSummary& summary,
                      {"render_ms_median", summary.render_ms_median}};
   if (summary.on_ros) {
     const RosFigures& r = summary.ros;
-    j["ros"] = {{"frames_published", r.frames_published},     {"part_sets_received", r.part_sets_received},
-                {"part_sets_refused", r.part_sets_refused},   {"part_set_age_p50_s", r.part_set_age_p50_s},
-                {"part_set_age_max_s", r.part_set_age_max_s}, {"clock_messages", r.clock_messages},
-                {"states_published", r.states_published}};
+    j["ros"] = {{"frames_published", r.frames_published},     {"frames_resent", r.frames_resent},
+                {"part_sets_received", r.part_sets_received}, {"part_sets_refused", r.part_sets_refused},
+                {"part_set_age_p50_s", r.part_set_age_p50_s}, {"part_set_age_max_s", r.part_set_age_max_s},
+                {"clock_messages", r.clock_messages},         {"states_published", r.states_published}};
   }
   teleop::write_summary_json(j, file.string());
 }
@@ -398,7 +399,14 @@ TrialSummary run_trial(const ExperimentConfig& c) {
     }
     if (worker) {
       if (c.lockstep && pending_frame >= 0 && t + 1e-9 >= pending_frame + c.perception_latency_s) {
-        if (!worker->wait_processed(pending_frame, c.ros.parts_from_topic ? c.ros.wait_s : 1e9)) {
+        // Parts from a topic: a PartSet 10 s late has its pair sent again (a pair the node could
+        // not take, e.g. without its pose), until --ros-wait.
+        constexpr double kResendAfterS = 10.0;
+        bool answered = worker->wait_processed(pending_frame, c.ros.parts_from_topic ? kResendAfterS : 1e9);
+        const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration<double>(c.ros.wait_s);
+        while (!answered && std::chrono::steady_clock::now() < give_up && ros && ros->resend(pending_frame))
+          answered = worker->wait_processed(pending_frame, kResendAfterS);
+        if (!answered) {
           frame_not_answered = pending_frame;
           return false;
         }

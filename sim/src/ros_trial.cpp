@@ -40,6 +40,12 @@ struct RosTrial::Impl {
   std::string error;
   std::uint64_t refused = 0;
   bool stopped = false;
+  // Parts from the topic: the last pair published, to send again when its PartSet does not come.
+  std::mutex last_mutex;
+  cv::Mat last_left, last_right;
+  Eigen::Isometry3d last_T_base_tool = Eigen::Isometry3d::Identity();
+  double last_t_s = -1;
+  std::atomic<std::uint64_t> resent{0};
   RosFigures final_figures;
 
   std::int64_t stamp_ns(double t_s) const { return offset_ns + static_cast<std::int64_t>(std::llround(t_s * 1e9)); }
@@ -87,6 +93,12 @@ PerceptionHooks RosTrial::hooks() {
   PerceptionHooks h;
   h.on_frame = [&s](double t_s, const cv::Mat& left, const cv::Mat& right, const Eigen::Isometry3d& T_base_tool) {
     s.camera->publish(s.stamp_ns(t_s), left, right, T_base_tool);
+    if (!s.config.parts_from_topic) return;
+    std::lock_guard<std::mutex> lock(s.last_mutex);
+    left.copyTo(s.last_left);
+    right.copyTo(s.last_right);
+    s.last_T_base_tool = T_base_tool;
+    s.last_t_s = t_s;
   };
   h.detect = !s.config.parts_from_topic;
   if (h.detect) {
@@ -109,9 +121,12 @@ void RosTrial::take_parts_from_topic(const constraints::TaskConfig& task,
   const double max_age_s = s.lockstep ? 1e9 : 0.5;
   s.subscriber = std::make_unique<ros_bridge::PartSetSubscriber>(
       s.config.parts_topic, s.config.base_frame, max_age_s,
-      [&s, delivered = std::move(delivered)](const constraints::PartSet& parts) {
+      [&s, delivered = std::move(delivered), last_stamp_s = -1.0](const constraints::PartSet& parts) mutable {
         constraints::PartSet in_session_time = parts;
         in_session_time.stamp_s = parts.stamp_s - 1e-9 * static_cast<double>(s.offset_ns);
+        // A frame sent again can be answered twice: its fixtures count once.
+        if (in_session_time.stamp_s <= last_stamp_s + 1e-6) return;
+        last_stamp_s = in_session_time.stamp_s;
         try {
           s.fixtures_from_topic->publish(in_session_time);
         } catch (const std::invalid_argument& e) {
@@ -143,6 +158,15 @@ void RosTrial::take_parts_from_topic(const constraints::TaskConfig& task,
   }
 }
 
+bool RosTrial::resend(double t_s) {
+  Impl& s = *impl_;
+  std::lock_guard<std::mutex> lock(s.last_mutex);
+  if (s.last_t_s != t_s) return false;
+  s.camera->publish(s.stamp_ns(t_s), s.last_left, s.last_right, s.last_T_base_tool);
+  s.resent.fetch_add(1);
+  return true;
+}
+
 void RosTrial::sample(double t_s, const RosLoopSample& state) noexcept {
   impl_->now_ns.store(impl_->stamp_ns(t_s), std::memory_order_relaxed);
   impl_->mailbox.write(state);
@@ -153,7 +177,8 @@ void RosTrial::stop() {
   if (s.stopped) return;
   s.stopped = true;
   RosFigures& f = s.final_figures;
-  f.frames_published = s.camera->pairs_published();
+  f.frames_published = s.camera->pairs_published() - s.resent.load();
+  f.frames_resent = s.resent.load();
   if (s.clock) f.clock_messages = s.clock->published();
   if (s.state) f.states_published = s.state->published();
   if (s.subscriber) {
@@ -191,6 +216,7 @@ RosTrial::~RosTrial() = default;
 PerceptionHooks RosTrial::hooks() { return {}; }
 void RosTrial::take_parts_from_topic(const constraints::TaskConfig&, core::SnapshotChannel<constraints::FixtureSet>&,
                                      const std::string&, std::function<void(double)>) {}
+bool RosTrial::resend(double) { return false; }
 void RosTrial::sample(double, const RosLoopSample&) noexcept {}
 void RosTrial::stop() {}
 RosFigures RosTrial::figures() const { return {}; }

@@ -56,6 +56,10 @@ class RosTrial {
   /// config.wait_s for the node to be connected both ways; throws saying what is missing.
   void take_parts_from_topic(const constraints::TaskConfig& task, core::SnapshotChannel<constraints::FixtureSet>& out,
                              const std::string& fixtures_csv, std::function<void(double)> delivered);
+  /// Parts from the topic: publishes the pair of the frame at t_s again (lock-stepped, when its
+  /// PartSet is late); false when that is not the last pair published. Blocking I/O: for a
+  /// lock-stepped loop that waits anyway.
+  bool resend(double t_s);
   /// Loop side, wait-free and allocation-free: the session's time and state at t_s.
   void sample(double t_s, const RosLoopSample& state) noexcept;
   /// Stops the threads and deliveries; figures() and last_error() after this.

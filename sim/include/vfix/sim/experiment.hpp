@@ -55,6 +55,7 @@ struct ExperimentConfig {
 /// The session on ROS, in summary.json's "ros".
 struct RosFigures {
   std::uint64_t frames_published = 0;    ///< Stereo pairs (with CameraInfo and tf).
+  std::uint64_t frames_resent = 0;       ///< Parts from the topic: pairs sent again after 10 s without their PartSet.
   std::uint64_t part_sets_received = 0;  ///< Parts from the topic: PartSets turned into fixtures.
   std::uint64_t part_sets_refused = 0;   ///< ...and refused (frame, not finite, not buildable, stale).
   std::uint64_t clock_messages = 0, states_published = 0;
