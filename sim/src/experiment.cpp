@@ -402,10 +402,14 @@ TrialSummary run_trial(const ExperimentConfig& c) {
         // Parts from a topic: a PartSet 10 s late has its pair sent again (a pair the node could
         // not take, e.g. without its pose), until --ros-wait.
         constexpr double kResendAfterS = 10.0;
-        bool answered = worker->wait_processed(pending_frame, c.ros.parts_from_topic ? kResendAfterS : 1e9);
         const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration<double>(c.ros.wait_s);
-        while (!answered && std::chrono::steady_clock::now() < give_up && ros && ros->resend(pending_frame))
-          answered = worker->wait_processed(pending_frame, kResendAfterS);
+        const auto left_s = [&] {
+          return std::chrono::duration<double>(give_up - std::chrono::steady_clock::now()).count();
+        };
+        bool answered =
+            worker->wait_processed(pending_frame, c.ros.parts_from_topic ? std::min(kResendAfterS, c.ros.wait_s) : 1e9);
+        while (!answered && left_s() > 0 && ros && ros->resend(pending_frame))
+          answered = worker->wait_processed(pending_frame, std::min(kResendAfterS, left_s()));
         if (!answered) {
           frame_not_answered = pending_frame;
           return false;
