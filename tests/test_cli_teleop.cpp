@@ -247,6 +247,64 @@ TEST(CliTeleop, ATrialBatchResumesAndRefusesOtherOptions) {
   fs::remove_all(dir);
 }
 
+// A delay curve: a trial folder per delay, loss and seed, a row per point in curve.csv; run again,
+// it reads its trials back instead of running them, and it refuses a folder of other options.
+TEST(CliTeleop, ADelayCurveWritesARowPerPointAndResumes) {
+  const fs::path dir = out_dir("curve");
+  const std::string sweep =
+      "teleop --sim --lockstep --operator oracle --delay-curve 0,50 --losses 0.1 --trials 1 --seed 4 "
+      "--max-duration 1.5 --out " +
+      dir.string();
+  RunResult r = run_vfix(sweep);
+  ASSERT_EQ(r.status, 0) << "every trial passive: " << r.out;
+  EXPECT_TRUE(fs::exists(dir / "d50ms_loss0.1" / "seed4" / "summary.json"));
+  EXPECT_TRUE(fs::exists(dir / "curve.png"));
+  std::ifstream in(dir / "curve.csv");
+  std::stringstream csv_stream;
+  csv_stream << in.rdbuf();
+  const std::string csv = csv_stream.str();
+  std::stringstream lines(csv);
+  std::string line;
+  std::getline(lines, line);
+  EXPECT_EQ(line.rfind("delay_ms,loss,trials,successes,success_rate,place_time_median_s,tank_master_min_J", 0), 0u)
+      << line;
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(lines, line)) {
+    std::stringstream ss(line);
+    std::string cell;
+    rows.emplace_back();
+    while (std::getline(ss, cell, ',')) rows.back().push_back(cell);
+  }
+  ASSERT_EQ(rows.size(), 2u) << csv;
+  EXPECT_EQ(rows[0][0], "0");
+  EXPECT_EQ(rows[1][0], "50");
+  for (const auto& row : rows) {
+    EXPECT_EQ(row[1], "0.1");
+    EXPECT_EQ(row[2], "1") << "one seed per point";
+    EXPECT_EQ(row[3], "0") << "a 1.5 s trial cannot finish the task";
+    EXPECT_EQ(row[11], "1") << "passive";
+  }
+
+  r = run_vfix(sweep);
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_EQ(r.out.find("curve trial"), std::string::npos) << "nothing run again: " << r.out;
+  std::ifstream again(dir / "curve.csv");
+  std::stringstream csv_again;
+  csv_again << again.rdbuf();
+  EXPECT_EQ(csv_again.str(), csv);
+
+  r = run_vfix(
+      "teleop --sim --lockstep --operator oracle --delay-curve 0 --losses 0.1 --trials 1 --seed 4 "
+      "--max-duration 1.5 --transfer threshold --out " +
+      dir.string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.out.find("curve.txt: this folder holds a sweep run with other options"), std::string::npos) << r.out;
+  r = run_vfix("teleop --sim --lockstep --delay-curve 0,50 --out " + dir.string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.out.find("--delay-curve needs --trials"), std::string::npos) << r.out;
+  fs::remove_all(dir);
+}
+
 TEST(CliTeleop, BadInputIsNamed) {
   const std::string bad = write_temp_file("bad_operator.csv", "t,x,y,z,gripper\n0,0,0,0,0\n0.5,0,0,oops,0\n");
   RunResult r = run_vfix("teleop --sim --lockstep --operator-trajectory " + bad + " --out " + out_dir("bad").string());

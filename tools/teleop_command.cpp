@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "teleop_options.hpp"
 #include "vfix/constraints/fixture_set.hpp"
 #include "vfix/core/write_file.hpp"
 #include "vfix/live/live_session.hpp"
@@ -21,53 +22,24 @@
 
 namespace vfix::tools {
 
-namespace {
-
-struct Options {
-  bool sim = false, lockstep = false, no_fixtures = false, no_plots = false, quiet = false;
-  std::string scenario = "pick-and-place", out, task = VFIX_SOURCE_DIR "/data/tasks/pick_and_place.yaml";
-  std::string operator_trajectory, scheme = "position-force", config, transfer = "threshold";
-  std::string operator_model = "human";
-  bool ros = false;
-  std::string perception = "own", parts_topic = sim::RosConfig{}.parts_topic, base_frame = sim::RosConfig{}.base_frame;
-  double ros_wait_s = sim::RosConfig{}.wait_s;
-  double trust = sim::HumanOperatorConfig{}.trust;
-  double depth_bias_mm = 1e3 * sim::EyesConfig{}.depth_bias_sd_m;
-  double duration_s = -1;
-  unsigned seed = 1;
-  int trials = 0;
-  double low_tank_damping_Ns_m = 0;
-  double delay_ms = 0, loss = 0, camera_hz = 30, max_duration_s = 40, force_scale = 1.0, position_scale = 4.5;
-};
-
-sim::ExperimentConfig experiment(const Options& o, unsigned seed, bool fixtures, const std::string& out) {
-  sim::ExperimentConfig c;
-  c.seed = seed;
-  c.lockstep = o.lockstep;
-  c.delay_s = o.delay_ms / 1000.0;
-  c.loss = o.loss;
-  c.fixtures = fixtures;
-  c.transparency.scheme = teleop::parse_bilateral_scheme(o.scheme);
-  c.transparency.force_scale = o.force_scale;
-  c.transfer = teleop::parse_energy_transfer(o.transfer);
-  c.low_tank_damping_Ns_m = o.low_tank_damping_Ns_m;
-  c.position_scale = o.position_scale;
-  c.max_duration_s = o.max_duration_s;
-  c.camera_hz = o.camera_hz;
-  c.task_path = o.task;
-  c.operator_trajectory = o.operator_trajectory;
-  c.operator_model = o.operator_model;
-  c.human.trust = o.trust;
-  c.human.eyes.depth_bias_sd_m = o.depth_bias_mm / 1000.0;
-  c.out_dir = out;
-  c.write_plots = !o.no_plots;
-  c.ros.enabled = o.ros;
-  c.ros.parts_from_topic = o.perception == "ros";
-  c.ros.parts_topic = o.parts_topic;
-  c.ros.base_frame = o.base_frame;
-  c.ros.wait_s = o.ros_wait_s;
-  return c;
+std::string batch_description(const TeleopOptions& o) {
+  std::ostringstream d;
+  d.precision(9);
+  d << "operator: " << (o.operator_trajectory.empty() ? o.operator_model : "trajectory " + o.operator_trajectory)
+    << "\ntrust: " << o.trust << "\ndepth_bias_mm: " << o.depth_bias_mm << "\ndelay_ms: " << o.delay_ms
+    << "\nloss: " << o.loss << "\nscheme: " << o.scheme << "\ntransfer: " << o.transfer
+    << "\nlow_tank_damping: " << o.low_tank_damping_Ns_m << "\nforce_scale: " << o.force_scale
+    << "\nposition_scale: " << o.position_scale << "\ncamera_hz: " << o.camera_hz
+    << "\nmax_duration_s: " << o.max_duration_s << "\nlockstep: " << o.lockstep << "\n";
+  // The task by what it says, not where it lies: a batch resumes in another checkout.
+  std::ifstream task(o.task, std::ios::binary);
+  std::uint64_t fnv = 14695981039346656037ull;
+  for (char c; task.get(c);) fnv = (fnv ^ static_cast<unsigned char>(c)) * 1099511628211ull;
+  d << "task: " << std::filesystem::path(o.task).filename().string() << " (FNV-1a " << std::hex << fnv << ")\n";
+  return d.str();
 }
+
+namespace {
 
 void print_summary(const sim::TrialSummary& s, const std::string& out) {
   std::printf("success: %s (bolt %d%s)\n", s.success ? "yes" : "no", s.target_bolt, s.fixtures ? "" : ", no fixtures");
@@ -228,7 +200,7 @@ double number_in(const TrialRow& row, const std::string& column) {
 }
 
 // The paired table: each seed's trial with fixtures against its trial without.
-void print_paired_table(const std::vector<TrialRow>& rows, const Options& o) {
+void print_paired_table(const std::vector<TrialRow>& rows, const TeleopOptions& o) {
   std::map<unsigned, const TrialRow*> with, without;
   for (const TrialRow& r : rows) (r.at("fixtures") == "1" ? with : without)[std::stoul(r.at("seed"))] = &r;
   std::vector<unsigned> seeds;
@@ -269,25 +241,7 @@ void print_paired_table(const std::vector<TrialRow>& rows, const Options& o) {
   }
 }
 
-// What makes a batch's trials comparable: a resumed batch must have been started with the same.
-std::string batch_description(const Options& o) {
-  std::ostringstream d;
-  d.precision(9);
-  d << "operator: " << (o.operator_trajectory.empty() ? o.operator_model : "trajectory " + o.operator_trajectory)
-    << "\ntrust: " << o.trust << "\ndepth_bias_mm: " << o.depth_bias_mm << "\ndelay_ms: " << o.delay_ms
-    << "\nloss: " << o.loss << "\nscheme: " << o.scheme << "\ntransfer: " << o.transfer
-    << "\nlow_tank_damping: " << o.low_tank_damping_Ns_m << "\nforce_scale: " << o.force_scale
-    << "\nposition_scale: " << o.position_scale << "\ncamera_hz: " << o.camera_hz
-    << "\nmax_duration_s: " << o.max_duration_s << "\nlockstep: " << o.lockstep << "\n";
-  // The task by what it says, not where it lies: a batch resumes in another checkout.
-  std::ifstream task(o.task, std::ios::binary);
-  std::uint64_t fnv = 14695981039346656037ull;
-  for (char c; task.get(c);) fnv = (fnv ^ static_cast<unsigned char>(c)) * 1099511628211ull;
-  d << "task: " << std::filesystem::path(o.task).filename().string() << " (FNV-1a " << std::hex << fnv << ")\n";
-  return d.str();
-}
-
-int run_trials(const Options& o) {
+int run_trials(const TeleopOptions& o) {
   namespace fs = std::filesystem;
   fs::create_directories(o.out);
   const std::string batch_path = (fs::path(o.out) / "batch.txt").string();
@@ -368,7 +322,7 @@ int run_trials(const Options& o) {
 }  // namespace
 
 std::function<int()> add_teleop_command(CLI::App& app) {
-  auto o = std::make_shared<Options>();
+  auto o = std::make_shared<TeleopOptions>();
   CLI::App* cmd = app.add_subcommand("teleop", "Run a teleoperation session (--sim: the simulated pick-and-place)");
   cmd->footer(
       "The simulated session: a seeded MuJoCo table scene, the slave tool under Cartesian impedance, a\n"
@@ -398,6 +352,13 @@ std::function<int()> add_teleop_command(CLI::App& app) {
   cmd->add_flag("--no-fixtures", o->no_fixtures, "No guidance (perception is not run)");
   cmd->add_option("--trials", o->trials, "Run N seeded trials with and without fixtures")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--delay-curve", o->curve_delays_ms,
+                  "With --trials N: the N seeds at each of these one-way delays [ms] (e.g. 0,50,100,200,250,300,500) "
+                  "and each --losses, with fixtures (or --no-fixtures); DIR/curve.csv and DIR/curve.png; resumable")
+      ->delimiter(',');
+  cmd->add_option("--losses", o->curve_losses, "With --delay-curve: the packet losses each way")
+      ->delimiter(',')
+      ->capture_default_str();
   cmd->add_option("--task", o->task, "Task file")->capture_default_str()->check(CLI::ExistingFile);
   cmd->add_option("--operator", o->operator_model,
                   "human: a model of a person who sees only the left camera image on a monitor (docs/teleop.md); "
@@ -417,12 +378,14 @@ std::function<int()> add_teleop_command(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::IsMember({"position-force", "position-position"}));
   cmd->add_option("--transfer", o->transfer,
-                  "Tank energy transfer: threshold (beta of the level above 0.5 J, both ways), level-aware, or "
-                  "request (a side asks for what it lacks below H_desired)")
+                  "Tank energy transfer: request (a side below 1 J asks for what it lacks below H_desired; the "
+                  "other grants it from what it holds above 1 J), threshold (beta of the level above 0.5 J, both "
+                  "ways, every cycle) or level-aware")
       ->capture_default_str()
       ->check(CLI::IsMember({"threshold", "level-aware", "request"}));
   cmd->add_option("--low-tank-damping", o->low_tank_damping_Ns_m,
-                  "A handle damper [Ns/m] blended in as the master tank falls below H_desired (0: off)")
+                  "A handle damper [Ns/m] blended in as the master tank falls below 1 J, full at H_min; what it "
+                  "absorbs is not put back in the tank (0: off)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 200.0));
   cmd->add_option("--force-scale", o->force_scale, "Position-force: master force per wrist force")
@@ -469,6 +432,10 @@ std::function<int()> add_teleop_command(CLI::App& app) {
       throw std::runtime_error("teleop: choose --sim (the simulated session) or --config live.yaml (devices)");
     if (o->perception == "ros" && !o->ros) throw std::runtime_error("teleop: --perception ros needs --ros");
     if (o->ros && o->trials > 0) throw std::runtime_error("teleop: --ros runs single trials, not --trials");
+    if (!o->curve_delays_ms.empty()) {
+      if (o->ros) throw std::runtime_error("teleop: --ros runs single trials, not --delay-curve");
+      return run_delay_curve(*o);
+    }
     if (o->trials > 0) return run_trials(*o);
     std::fprintf(stderr, "teleop: seed %u, %s%s, %s, delay %.0f ms, loss %.2f\n", o->seed,
                  o->lockstep ? "lock-stepped" : "real time", o->no_fixtures ? ", no fixtures" : "", o->scheme.c_str(),

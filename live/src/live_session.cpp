@@ -380,6 +380,7 @@ teleop::SessionConfig live_session_config(const LiveConfig& c, const constraints
   session_config.blend_time_s = task.blend_time_s;
   session_config.goal_attracts_held_end = task.goal_attracts_held_end;
   session_config.master_tank.max_force_N = c.max_master_force_N;
+  session_config.master_tank.transfer = teleop::EnergyTransfer::kRequest;  // as the slave side's
   return session_config;
 }
 
@@ -527,6 +528,7 @@ int run_session(const LiveConfig& c, const LiveOptions& o, nlohmann::ordered_jso
   teleop::MasterSlaveMapping mapping(mapping_config, d.master->read().p_master_handle_m,
                                      T_base_tool_start.translation(), (T_base_tool_start * c.T_tool_camera).linear());
   teleop::SlaveSideConfig slave_config;  // the paper's impedance, as FriArm commands it
+  slave_config.tank.transfer = teleop::EnergyTransfer::kRequest;
   teleop::SlaveSide slave_side(*d.slave, slave_config);
   teleop::InProcessChannel channel(slave_side, 0, 0.0, 1);
 

@@ -166,7 +166,7 @@ void add_session_outcome(const teleop::SessionRecord& r, TrialSummary* summary) 
   summary->nonfinite_commands = static_cast<long>(r.stats.nonfinite_commands);
   summary->implausible_commands = static_cast<long>(r.stats.implausible_commands);
   summary->tank_master_overdrawn_cycles = static_cast<long>(r.stats.tank_overdrawn_cycles);
-  summary->tank_slave_overdrawn_cycles = r.slave.tank().overdrawn_cycles();
+  summary->tank_slave_overdrawn_cycles = r.slave.overdrawn_cycles();
   summary->stale_slave_cycles = static_cast<long>(r.stats.slave_stale_cycles);
 }
 
@@ -200,6 +200,8 @@ void write_trial_summary(const ExperimentConfig& c, const TrialSummary& summary,
   j["perception_error_grasp_m"] = summary.perception_error_grasp_m;
   j["perception_error_release_m"] = summary.perception_error_release_m;
   j["vf_to_ext_ratio"] = summary.vf_ext_ratio;
+  j["transparency_holding"] = {{"rms_cmd_minus_fb_N", summary.rms_cmd_minus_fb_holding_N},
+                               {"rms_cmd_minus_ext_N", summary.rms_cmd_minus_ext_holding_N}};
   j["roles_free_ok"] = summary.roles_free_ok;
   j["roles_holding_ok"] = summary.roles_holding_ok;
   teleop::add_session_figures(j, record);
@@ -253,7 +255,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
 
   teleop::SlaveSideConfig slave_config;
   slave_config.stiffness_N_m = world_config.stiffness_N_m;
-  slave_config.damping_Ns_m =
+  slave_config.credited_damping_Ns_m =  // the simulated controller's damper, exactly
       2 * world_config.damping_ratio *
       std::sqrt(world_config.stiffness_N_m * (world_config.arm_mass_kg + world_config.gripper_mass_kg));
   slave_config.tank.transfer = c.transfer;
@@ -324,6 +326,8 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   std::vector<Eigen::Isometry3d> T_base_bolt_start;
   for (const SimBolt& b : scene.bolts) T_base_bolt_start.push_back(world.T_base_bolt(b.id));
   double last_gripper = 0;
+  double cmd_fb_sq = 0, cmd_ext_sq = 0;  // transparency while holding
+  long holding_cycles = 0;
 
   const auto world_step = [&](std::int64_t cycle, double dt) {
     const double t = static_cast<double>(cycle) * dt;
@@ -339,6 +343,13 @@ TrialSummary run_trial(const ExperimentConfig& c) {
         Eigen::Map<Eigen::Matrix4d>(sample.T_base_tool) = world.T_base_tool().matrix();
         Eigen::Map<Vector3d>(sample.F_vf_base_N) = s.F_vf_base_N;
         ros->sample(t, sample);
+      }
+      if (s.phase.phase == constraints::TaskState::Phase::kHolding) {
+        const Vector3d F_cmd = session.last_master_force();
+        const Vector3d F_ext_now = c.transparency.force_scale * mapping.to_master(world.arm().read().F_ext_base_N);
+        cmd_fb_sq += (F_cmd - transparency.feedback_master_N()).squaredNorm();
+        cmd_ext_sq += (F_cmd - F_ext_now).squaredNorm();
+        ++holding_cycles;
       }
       if (s.phase.phase == constraints::TaskState::Phase::kHolding && summary.holding_phase_at_s < 0) {
         summary.holding_phase_at_s = s.t_s;
@@ -491,6 +502,10 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   const teleop::SessionRecord record{
       stats, figures, slave, channel, summary.initial_tanks_J, summary.tank_min_allowed_J, logger.get()};
   add_session_outcome(record, &summary);
+  if (holding_cycles > 0) {
+    summary.rms_cmd_minus_fb_holding_N = std::sqrt(cmd_fb_sq / static_cast<double>(holding_cycles));
+    summary.rms_cmd_minus_ext_holding_N = std::sqrt(cmd_ext_sq / static_cast<double>(holding_cycles));
+  }
   write_trial_summary(c, summary, record, out / "summary.json");
 
   if (c.write_plots) {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <functional>
+#include <iterator>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -199,6 +200,27 @@ void write_plots(const PlotInput& in, const std::string& dir) {
     panel(canvas, {0, 0, 1100, 420}, "energy tanks [J] and the task phase", "t [s]", "J", s);
     save(canvas, (d / "tanks.png").string());
   }
+}
+
+void write_curve_plot(const std::vector<CurvePanel>& panels, const std::string& path) {
+  const cv::Scalar colours[] = {kX, kY, kZ, cv::Scalar(150, 60, 150), cv::Scalar(30, 140, 200)};
+  const int w = 560, h = 330, columns = 2;
+  const int rows = static_cast<int>((panels.size() + columns - 1) / columns);
+  cv::Mat canvas(std::max(1, rows) * h, columns * w, CV_8UC3, cv::Scalar(255, 255, 255));
+  for (std::size_t i = 0; i < panels.size(); ++i) {
+    const CurvePanel& p = panels[i];
+    std::vector<Series> series;
+    for (std::size_t k = 0; k < p.series.size(); ++k)
+      series.push_back({p.series[k].name, p.series[k].x, p.series[k].y, colours[k % std::size(colours)]});
+    const cv::Rect area(static_cast<int>(i % columns) * w, static_cast<int>(i / columns) * h, w, h);
+    panel(canvas, area, p.title, p.x_label, p.y_label, series, false,
+          [&](const std::function<cv::Point(double, double)>& to_px) {
+            for (const Series& s : series)
+              for (std::size_t j = 0; j < s.x.size(); ++j)
+                cv::circle(canvas, to_px(s.x[j], s.y[j]), 3, s.colour, cv::FILLED);
+          });
+  }
+  save(canvas, path);
 }
 
 }  // namespace vfix::sim

@@ -52,6 +52,7 @@ void EnergyTank::clamp_top() noexcept {
 void EnergyTank::exchange(const Eigen::Vector3d& x) noexcept {
   if (!x.allFinite()) {  // a broken position reading: book nothing, apply nothing
     applied_.setZero();
+    discarding_.setZero();
     return;
   }
   if (has_position_) {
@@ -62,7 +63,10 @@ void EnergyTank::exchange(const Eigen::Vector3d& x) noexcept {
       delivered_ += to_operator;
     else
       absorbed_ -= to_operator;
-    if (to_operator > allowed_J_ + 1e-12) ++overdrawn_;
+    const double discarded = std::max(0.0, -discarding_.dot(dx));  // what that damper absorbed
+    level_ -= discarded;
+    damped_ += discarded;
+    if (to_operator + discarded > allowed_J_ + 1e-12) ++overdrawn_;
     last_dx_ = dx;
     clamp_top();
   }
@@ -70,13 +74,29 @@ void EnergyTank::exchange(const Eigen::Vector3d& x) noexcept {
   has_position_ = true;
 }
 
+void EnergyTank::book(double to_port_J) noexcept {
+  if (!std::isfinite(to_port_J)) return;
+  level_ -= to_port_J;
+  if (to_port_J > 0)
+    delivered_ += to_port_J;
+  else
+    absorbed_ -= to_port_J;
+  clamp_top();
+}
+
 Eigen::Vector3d EnergyTank::limit(const Eigen::Vector3d& F_desired) noexcept {
-  return limit(F_desired, Eigen::Vector3d::Zero());
+  return limit(F_desired, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
 }
 
 Eigen::Vector3d EnergyTank::limit(const Eigen::Vector3d& F_active, const Eigen::Vector3d& F_dissipative) noexcept {
+  return limit(F_active, F_dissipative, Eigen::Vector3d::Zero());
+}
+
+Eigen::Vector3d EnergyTank::limit(const Eigen::Vector3d& F_active, const Eigen::Vector3d& F_dissipative,
+                                  const Eigen::Vector3d& F_discarding) noexcept {
   Eigen::Vector3d D = F_dissipative.allFinite() ? F_dissipative : Eigen::Vector3d::Zero();
   Eigen::Vector3d F = F_active.allFinite() ? F_active : Eigen::Vector3d::Zero();
+  Eigen::Vector3d B = F_discarding.allFinite() ? F_discarding : Eigen::Vector3d::Zero();
   const double n = F.norm();
   if (n > config_.max_force_N) F *= config_.max_force_N / n;
   // Worst case over the next cycle: the device moves as it just did, give or take e in any
@@ -84,7 +104,18 @@ Eigen::Vector3d EnergyTank::limit(const Eigen::Vector3d& F_active, const Eigen::
   // reverses within e it too can deliver a little: it is kept in full while the budget covers
   // that, and cut back beyond (slow motion next to H_min); the active force goes first.
   const double e = config_.max_acceleration_m_s2 * config_.cycle_s * config_.cycle_s;
-  const double budget = level_ - config_.min_J;
+  // The discarding damper first: all it can cost is a delivery on a reversal, and it is cut back
+  // only if even that does not fit (it never adds to the budget, as its absorption is not kept).
+  double budget = level_ - config_.min_J;
+  const double worst_B = B.dot(last_dx_) + B.norm() * e;
+  if (worst_B > 0) {
+    if (budget <= 0)
+      B.setZero();
+    else if (worst_B > budget)
+      B *= budget / worst_B;
+  }
+  const double worst_B_spent = std::max(0.0, B.dot(last_dx_) + B.norm() * e);
+  budget -= worst_B_spent;
   const double worst_F = F.dot(last_dx_) + F.norm() * e;
   const double worst_D = D.dot(last_dx_) + D.norm() * e;
   if (budget <= 0 || worst_D >= budget) {
@@ -95,14 +126,17 @@ Eigen::Vector3d EnergyTank::limit(const Eigen::Vector3d& F_active, const Eigen::
     F *= (budget - worst_D) / worst_F;
     ++limited_;
   }
-  applied_ = F + D;
+  applied_ = F + D + B;
+  discarding_ = B;
   const double total = applied_.norm();
   if (total > config_.max_force_N) {  // scales the worst case down with it
     const double s = config_.max_force_N / total;
     applied_ *= s;
+    discarding_ *= s;
     F *= s;
   }
-  allowed_J_ = std::max(0.0, applied_.dot(last_dx_) + applied_.norm() * e);
+  allowed_J_ = std::max(0.0, (applied_ - discarding_).dot(last_dx_) + (applied_ - discarding_).norm() * e) +
+               std::max(0.0, discarding_.dot(last_dx_) + discarding_.norm() * e);
   return F;
 }
 
@@ -129,7 +163,9 @@ double EnergyTank::send_to(double peer_level_J, double peer_requested_total_J) n
       const double lacking = config_.desired_J - level_ - std::max(0.0, outstanding);
       if (level_ < config_.request_below_J && lacking > 0) requested_total_ += lacking;
       const double owed = std::isfinite(peer_requested_total_J) ? peer_requested_total_J - sent_total_ : 0.0;
-      packet = std::min(owed, level_ - config_.transfer_threshold_J);
+      // Granted only from above the level at which this side would ask itself: two tanks that
+      // both lack energy keep what they hold, rather than trade it back and forth.
+      packet = std::min(owed, level_ - config_.request_below_J);
       break;
     }
   }

@@ -95,14 +95,16 @@ SessionStats Session::run(const Controller& controller, const World& world) {
       F_damping.setZero();
       ++stats.implausible_commands;
     }
+    Eigen::Vector3d F_low_tank_damping = Eigen::Vector3d::Zero();  // dissipates, does not refill
     if (config_.low_tank_damping_Ns_m > 0) {
       const TankConfig& t = config_.master_tank;
-      const double blend = std::clamp((t.desired_J - tank.level_J()) / (t.desired_J - t.min_J), 0.0, 1.0);
-      F_damping -= config_.low_tank_damping_Ns_m * blend * s.master.v_master_handle_m_s;
+      const double blend = std::clamp((t.request_below_J - tank.level_J()) / (t.request_below_J - t.min_J), 0.0, 1.0);
+      F_low_tank_damping = -config_.low_tank_damping_Ns_m * blend * s.master.v_master_handle_m_s;
     }
     if (!s.slave_fresh || !s.master.valid) {
       F.setZero();
       F_damping.setZero();
+      F_low_tank_damping.setZero();
       ++stats.slave_stale_cycles;
     }
     // No force step at start: the operator's hand has not yet taken up the load.
@@ -113,7 +115,7 @@ SessionStats Session::run(const Controller& controller, const World& world) {
       energy_->send_energy(tank.send_to(energy_->peer_level_J(), energy_->peer_requested_J()));
       energy_->report_request(tank.requested_total_J());
     }
-    tank.limit(F, F_damping);
+    tank.limit(F, F_damping, F_low_tank_damping);
     last_force_ = tank.applied_force();
     tank_level_J_ = tank.level_J();
     if (energy_) energy_->report_level(tank_level_J_);
@@ -124,6 +126,7 @@ SessionStats Session::run(const Controller& controller, const World& world) {
   });
   stats.delivered_J = tank.delivered_J();
   stats.absorbed_J = tank.absorbed_J();
+  stats.damped_J = tank.damped_J();
   stats.tank_overdrawn_cycles = tank.overdrawn_cycles();
   return stats;
 }

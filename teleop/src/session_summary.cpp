@@ -15,8 +15,7 @@ void add_session_figures(nlohmann::ordered_json& j, const SessionRecord& r) {
   j["tank_master_min_J"] = r.log.tank_master_min_J;
   j["tank_slave_min_J"] = r.log.tank_slave_min_J;
   j["tank_H_min_J"] = r.tank_H_min_J;
-  j["tank_overdrawn_cycles"] = {{"master", r.stats.tank_overdrawn_cycles},
-                                {"slave", r.slave.tank().overdrawn_cycles()}};
+  j["tank_overdrawn_cycles"] = {{"master", r.stats.tank_overdrawn_cycles}, {"slave", r.slave.overdrawn_cycles()}};
   j["energy"] = {{"initial_tanks_J", r.initial_tanks_J},
                  {"delivered_to_operator_J", r.log.delivered_J},
                  {"absorbed_from_operator_J", r.log.absorbed_J},
@@ -24,6 +23,7 @@ void add_session_figures(nlohmann::ordered_json& j, const SessionRecord& r) {
                  {"passive", passive(r)},
                  {"master_tank_delivered_J", r.stats.delivered_J},
                  {"master_tank_absorbed_J", r.stats.absorbed_J},
+                 {"master_low_tank_damped_J", r.stats.damped_J},
                  {"slave_tank_delivered_J", r.slave.tank().delivered_J()},
                  {"slave_tank_absorbed_J", r.slave.tank().absorbed_J()},
                  {"slave_tank_dissipated_J", r.slave.tank().dissipated_J()},

@@ -2,12 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-
-#include <vector>
-
-#include <random>
-
+#include <cmath>
 #include <limits>
+#include <random>
+#include <vector>
 
 #include "vfix/teleop/bilateral_channel.hpp"
 
@@ -36,6 +34,12 @@ SlaveCommandMessage go_to(const Vector3d& p) {
   return m;
 }
 
+// The slave tank's level with what it sent to the master added back (the default transfer sends
+// a share of the level every cycle).
+double level_and_sent(const SlaveSide& slave) {
+  return slave.tank().level_J() + slave.sent_energy_J() - slave.credited_energy_J();
+}
+
 SlaveSideConfig empty_tank() {
   SlaveSideConfig config;
   config.tank.initial_J = config.tank.min_J;
@@ -48,6 +52,10 @@ TEST(SlaveSide, PassesASetPointItsTankCanPayFor) {
   const SlaveCommandMessage m = go_to(Vector3d(0.01, 0, 0));
   slave.cycle(&m);
   EXPECT_NEAR((arm.last_command.translation() - Vector3d(0.01, 0, 0)).norm(), 0.0, 1e-12);
+  // The spring stretched by 1 cm stores K d^2 / 2, paid from the tank.
+  const SlaveSideConfig c;
+  EXPECT_NEAR(slave.spring_energy_J(), 0.5 * c.stiffness_N_m * 1e-4, 1e-12);
+  EXPECT_NEAR(level_and_sent(slave), c.tank.initial_J - 0.5 * c.stiffness_N_m * 1e-4, 1e-12);
 }
 
 TEST(SlaveSide, AnEmptyTankHoldsTheSetPointAtTheArm) {
@@ -59,42 +67,136 @@ TEST(SlaveSide, AnEmptyTankHoldsTheSetPointAtTheArm) {
     slave.cycle(k == 0 ? &m : nullptr);
     EXPECT_NEAR(arm.last_command.translation().norm(), 0.0, 1e-12);  // the arm at rest stays at rest
   }
-  EXPECT_GT(slave.limited_cycles(), 0);
+  EXPECT_EQ(slave.limited_cycles(), 5);
   EXPECT_NEAR(slave.tank().level_J(), config.tank.min_J, 1e-12);
 }
 
-TEST(SlaveSide, TheDamperRefillsTheTankAndNeverGoesBelowHmin) {
+TEST(SlaveSide, APartlyPaidMoveGoesAsFarAsTheBudgetAndARelaxingMovePaysBack) {
   RecordingArm arm;
-  const SlaveSideConfig config = empty_tank();
+  SlaveSideConfig config;
+  config.tank.initial_J = config.tank.min_J + 0.02;  // 20 mJ to spend
   SlaveSide slave(arm, config);
-  const SlaveCommandMessage m = go_to(Vector3d(0.0, 0, 0));
-  // Pushed away from its set-point at 0.2 m/s: the spring would deliver nothing, the damper takes
-  // D v^2 dt = 5.5 mJ per cycle.
-  for (int k = 0; k <= 20; ++k) {
-    arm.state.T_base_tool.translation().x() = -0.0002 * k;
-    slave.cycle(k == 0 ? &m : nullptr);
-    EXPECT_GE(slave.tank().level_J(), config.tank.min_J - 1e-12);
-  }
-  // At least the damper's share (the spring, once paid, absorbs energy too: the arm moves against it).
-  EXPECT_GE(slave.tank().level_J() - config.tank.min_J, 19 * 138.0 * 0.2 * 0.0002 - 1e-9);
+  const double K = config.stiffness_N_m;
+  SlaveCommandMessage m = go_to(Vector3d(0.01, 0, 0));  // 125 mJ in full
+  slave.cycle(&m);
+  // The stretch 20 mJ buys, less the reserve for the next cycle's motion (K e^2 / 2 from rest,
+  // e = a_max T^2).
+  const double e = config.tank.max_acceleration_m_s2 * config.dt_s * config.dt_s, reserve = 0.5 * K * e * e;
+  const double d = std::sqrt(2 * (0.02 - reserve) / K);
+  EXPECT_NEAR(arm.last_command.translation().x(), d, 1e-9);
+  EXPECT_NEAR(slave.tank().level_J(), config.tank.min_J + reserve, 1e-12);
+  // Back towards the arm: the spring gives its energy back to the tank.
+  m = go_to(Vector3d(0, 0, 0));
+  slave.cycle(&m);
+  EXPECT_NEAR(arm.last_command.translation().x(), 0.0, 1e-12);
+  EXPECT_NEAR(level_and_sent(slave), config.tank.initial_J, 1e-12);
+  EXPECT_NEAR(slave.spring_energy_J(), 0.0, 1e-15);
 }
 
-TEST(SlaveSide, TheArmAppliesExactlyWhatTheTankBooked) {
+TEST(SlaveSide, TheDamperRefillsTheTankWithWhatItDissipates) {
   RecordingArm arm;
   const SlaveSideConfig config = empty_tank();
   SlaveSide slave(arm, config);
+  const double K = config.stiffness_N_m, D = config.credited_damping_Ns_m;
   const SlaveCommandMessage m = go_to(Vector3d(0.0, 0, 0));
-  // Drifting slowly away from the set-point next to an empty tank: the arm's own damper is partly
-  // cancelled by the set-point so that the force it applies is the one the tank could afford.
-  for (int k = 0; k <= 3; ++k) {
-    arm.state.T_base_tool.translation().x() = 0.00002 * k;
+  // Pushed away from its set-point at 0.2 m/s: the damper takes D v . dx = 5.5 mJ per cycle (from
+  // the second, once the controller has a velocity), less the sampled spring's K dx^2 / 2.
+  const double dx = 0.0002;
+  for (int k = 0; k <= 20; ++k) {
+    arm.state.T_base_tool.translation().x() = -dx * k;
+    arm.state.stamp_s = 0.001 * k;
+    slave.cycle(k == 0 ? &m : nullptr);
+    if (k >= 2) {
+      EXPECT_GE(slave.tank().level_J(), config.tank.min_J - 1e-12);
+    }
+  }
+  // The set-point stays where it was paid for (the arm's start), so nothing else is booked.
+  EXPECT_NEAR(level_and_sent(slave) - config.tank.min_J, 19 * D * 0.2 * dx - 20 * 0.5 * K * dx * dx, 1e-9);
+  // A state that missed a cycle spans two: credited at the speed it had, not twice that.
+  const double before = level_and_sent(slave);
+  arm.state.T_base_tool.translation().x() -= 2 * dx;
+  arm.state.stamp_s += 0.002;
+  slave.cycle(nullptr);
+  EXPECT_NEAR(level_and_sent(slave) - before, D * 0.2 * 2 * dx - 0.5 * K * 4 * dx * dx / 2, 1e-9);
+}
+
+TEST(SlaveSide, SteadyTrackingCostsNothing) {
+  // An arm that follows at 0.1 m/s with the damper's steady lag D v / K: each set-point move pays
+  // the spring's K lag v T, and the damper's D v^2 T comes back.
+  RecordingArm arm;
+  SlaveSideConfig config;
+  SlaveSide slave(arm, config);
+  const double K = config.stiffness_N_m, D = config.credited_damping_Ns_m, v = 0.1, T = config.dt_s;
+  const double lag = D * v / K;
+  for (int k = 0; k <= 1000; ++k) {
+    arm.state.T_base_tool.translation().x() = v * T * k - lag;
+    arm.state.stamp_s = T * k;
+    const SlaveCommandMessage m = go_to(Vector3d(v * T * k, 0, 0));
+    slave.cycle(&m);
+  }
+  const double spent = config.tank.initial_J - level_and_sent(slave);
+  // What is spent is the lag's stretch K lag^2 / 2, held in the spring, and the damper's share of
+  // the first cycle's motion (D v^2 T, not credited: the controller had no velocity yet).
+  EXPECT_NEAR(spent - slave.spring_energy_J(), D * v * v * T, 1e-9);
+  EXPECT_EQ(slave.limited_cycles(), 0);
+}
+
+// The booking's claim, on arbitrary motion: with the arm driven by the sampled impedance
+// F_k = K (x_d - x_k) - D v_k (held over the cycle, v_k the last cycle's velocity) plus an unknown
+// outside force, the energy the controller delivered to the arm and its environment is exactly
+// what the tank paid less the spring's energy; the level never falls below H_min while the arm
+// keeps to the acceleration bound, and a cycle that breaks it is counted.
+TEST(SlaveSide, TankAndSpringAccountForEveryJouleAndHminHolds) {
+  for (const unsigned seed : {1u, 2u, 3u}) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> n(0.0, 1.0);
+    RecordingArm arm;
+    SlaveSideConfig config;
+    config.tank.initial_J = 0.3;
+    SlaveSide slave(arm, config);
+    const double K = config.stiffness_N_m, D = config.credited_damping_Ns_m, T = config.dt_s, m_arm = 3.9;
+    const int substeps = 10;
+    Vector3d x = Vector3d::Zero(), v = Vector3d::Zero(), x_last = x, wanted = Vector3d::Zero();
+    double to_environment = 0;
+    for (int k = 0; k < 5000; ++k) {
+      if (k % 50 == 0) wanted = 0.03 * Vector3d(n(rng), n(rng), n(rng));  // jumps of centimetres
+      arm.state.T_base_tool.translation() = x;
+      arm.state.stamp_s = k * T;
+      const SlaveCommandMessage msg = go_to(k == 4999 ? arm.last_command.translation() : wanted);
+      slave.cycle(&msg);  // no energy arrives from the master in this test
+      ASSERT_GE(slave.tank().level_J(), config.tank.min_J - 1e-12) << "seed " << seed << " cycle " << k;
+      const Vector3d v_measured = k > 0 ? Vector3d((x - x_last) / T) : Vector3d::Zero();
+      const Vector3d F = K * (arm.last_command.translation() - x) - D * v_measured;
+      const Vector3d push = 20.0 * Vector3d(n(rng), n(rng), n(rng));
+      x_last = x;
+      for (int j = 0; j < substeps; ++j) {  // the arm's own motion under the held force
+        v += (T / substeps) * (F + push) / m_arm;
+        x += (T / substeps) * v;
+      }
+      to_environment += F.dot(x - x_last);
+    }
+    arm.state.T_base_tool.translation() = x;
+    arm.state.stamp_s = 5000 * T;
+    slave.cycle(nullptr);  // books the last cycle's motion
+    const double V = 0.5 * K * (arm.last_command.translation() - x).squaredNorm();
+    EXPECT_NEAR(to_environment, config.tank.initial_J - level_and_sent(slave) - V, 1e-9) << "seed " << seed;
+    EXPECT_GT(slave.limited_cycles(), 100) << "the budget bound the motion";
+    EXPECT_EQ(slave.overdrawn_cycles(), 0);
+  }
+}
+
+TEST(SlaveSide, AKickBeyondTheAccelerationBoundIsCountedAsOverdrawn) {
+  RecordingArm arm;
+  SlaveSide slave(arm, empty_tank());
+  const SlaveCommandMessage m = go_to(Vector3d(0.0, 0, 0));
+  for (int k = 0; k < 3; ++k) {
+    arm.state.stamp_s = 0.001 * k;
     slave.cycle(k == 0 ? &m : nullptr);
   }
-  const double K = config.stiffness_N_m, D = config.damping_Ns_m;
-  const double x = arm.state.T_base_tool.translation().x(), v = 0.00002 / config.dt_s;
-  const double arm_force = K * (arm.last_command.translation().x() - x) - D * v;
-  EXPECT_NEAR(arm_force, slave.tank().applied_force().x(), 1e-9);
-  EXPECT_GT(arm_force, -D * v) << "the damper was cut back";
+  arm.state.T_base_tool.translation().x() = 0.002;  // 2 mm in a cycle from rest: 2000 m/s^2
+  arm.state.stamp_s = 0.003;
+  slave.cycle(nullptr);
+  EXPECT_EQ(slave.overdrawn_cycles(), 1);
 }
 
 TEST(InProcessChannel, DelaysCommandsAndStatesByTheSameCyclesEachWay) {
@@ -256,8 +358,8 @@ TEST(EnergyTank, RequestTransferAsksOnceForWhatItLacksAndSendsOnlyWhatWasAsked) 
   EnergyTank full(c);
   EXPECT_NEAR(full.send_to(1.0, 0.3), 0.3, 1e-12) << "sends what was asked";
   EXPECT_EQ(full.send_to(1.0, 0.3), 0.0) << "once";
-  EXPECT_NEAR(full.send_to(1.0, 5.0), 2.0 - 0.3 - 0.5, 1e-12) << "never from below the threshold";
-  EXPECT_NEAR(full.level_J(), 0.5, 1e-12);
+  EXPECT_NEAR(full.send_to(1.0, 5.0), 2.0 - 0.3 - 1.0, 1e-12) << "never from below request_below";
+  EXPECT_NEAR(full.level_J(), 1.0, 1e-12);
   EXPECT_EQ(full.send_to(1.0, std::numeric_limits<double>::quiet_NaN()), 0.0);
 }
 

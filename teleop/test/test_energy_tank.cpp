@@ -1,5 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <random>
+
+#include <algorithm>
+
 #include <cmath>
 #include <limits>
 
@@ -186,6 +190,44 @@ TEST(EnergyTank, TheDamperIsCutOnlyWhereAReversalCouldOverdrawTheBudget) {
   tank.limit(Vector3d::Zero(), Vector3d(-10.0, 0, 0));
   EXPECT_LT(std::abs(tank.applied_force().x()), 10.0);
   EXPECT_GT(std::abs(tank.applied_force().x()), 0.0);
+}
+
+// The discarding damper (the session's low-tank damper) takes the operator's energy without
+// filling the tank: on random motion next to H_min with an active force and a harvested damper
+// beside it, the level moves by exactly what the other two exchanged, less whatever the discarding
+// damper delivered on a reversal; what it absorbed is counted in damped_J(); and the level keeps
+// to H_min (the motion keeps to the acceleration bound).
+TEST(EnergyTank, ADiscardingDamperNeverFillsTheTankAndKeepsHmin) {
+  TankConfig c;
+  c.initial_J = 0.06;
+  EnergyTank tank(c);
+  std::mt19937 rng(4);
+  std::normal_distribution<double> n(0.0, 1.0);
+  Vector3d x = Vector3d::Zero(), v = Vector3d::Zero(), F_other = Vector3d::Zero(), F_discarding = Vector3d::Zero();
+  double absorbed_by_discarding = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const double before = tank.level_J();
+    const Vector3d dx = v * c.cycle_s;
+    x += dx;
+    tank.exchange(x);
+    if (k > 0) {
+      const double expected = before - F_other.dot(dx) - std::max(0.0, F_discarding.dot(dx));
+      ASSERT_NEAR(tank.level_J(), std::min(expected, c.max_J), 1e-12) << "cycle " << k;
+      absorbed_by_discarding += std::max(0.0, -F_discarding.dot(dx));
+    }
+    ASSERT_GE(tank.level_J(), c.min_J - 1e-12) << "cycle " << k;
+    Vector3d a = 40.0 * Vector3d(n(rng), n(rng), n(rng));
+    if (a.norm() > 90.0) a *= 90.0 / a.norm();  // within the 100 m/s^2 bound
+    v += c.cycle_s * a;
+    v *= 0.999;
+    const Vector3d active = 5.0 * Vector3d(n(rng), n(rng), n(rng));
+    tank.limit(active, -5.0 * v, -40.0 * v);
+    F_discarding = tank.discarding_force();
+    F_other = tank.applied_force() - F_discarding;
+  }
+  EXPECT_EQ(tank.overdrawn_cycles(), 0);
+  EXPECT_GT(tank.damped_J(), 0.01);
+  EXPECT_NEAR(tank.damped_J(), absorbed_by_discarding, 1e-3);
 }
 
 }  // namespace

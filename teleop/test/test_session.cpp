@@ -231,33 +231,38 @@ TEST(Session, AnActiveControllerIsHeldPassive) {
   EXPECT_GE(stats.tank_min_J, rig.config.master_tank.min_J - 2e-3);
 }
 
-// A low master tank harvests the operator's motion through the blended damper instead of only
-// cutting the feedback: with the same reach the tank ends fuller, by about what the damper took.
-TEST(Session, ALowTankBlendsInAHandleDamperThatRefillsIt) {
-  double end_level[2] = {0, 0};
+// A low master tank blends in a handle damper that takes energy from the operator's motion and
+// does not keep it: with the same reach the tank ends where it would have ended without the
+// damper, and the damper's take is what integral of blend B v^2 dt predicts.
+TEST(Session, ALowTankBlendsInAHandleDamperThatDissipates) {
+  double end_level[2] = {0, 0}, damped[2] = {0, 0};
   for (int with_damper = 0; with_damper < 2; ++with_damper) {
     Rig rig;
     rig.config.master_tank.initial_J = 0.3;  // below H_desired 1.5 J: the blend is 0.83
     rig.config.low_tank_damping_Ns_m = with_damper ? 20.0 : 0.0;
     Session session(rig.master, rig.slave, rig.fixtures, rig.config);
-    session.run([&](const LoopState& s, double) { return follow(s); },
-                [&](std::int64_t k, double dt) {
-                  if (k == 10) rig.master.reach({Vector3d::Zero(), Vector3d(0.03, 0, 0), rig.master.time_s(), 0.5});
-                  rig.master.step(dt);
-                  rig.slave.step(dt);
-                  if (with_damper && k > 100 && k < 400) {
-                    const LoopState& st = session.last_state();
-                    EXPECT_LE(session.last_master_force().dot(st.master.v_master_handle_m_s), 1e-12)
-                        << "the damper only takes energy from the operator, at cycle " << k;
-                  }
-                  return k < 800;
-                });
+    const SessionStats stats =
+        session.run([&](const LoopState& s, double) { return follow(s); },
+                    [&](std::int64_t k, double dt) {
+                      if (k == 10) rig.master.reach({Vector3d::Zero(), Vector3d(0.03, 0, 0), rig.master.time_s(), 0.5});
+                      rig.master.step(dt);
+                      rig.slave.step(dt);
+                      if (with_damper && k > 100 && k < 400) {
+                        const LoopState& st = session.last_state();
+                        EXPECT_LE(session.last_master_force().dot(st.master.v_master_handle_m_s), 1e-12)
+                            << "the damper only takes energy from the operator, at cycle " << k;
+                      }
+                      return k < 800;
+                    });
     end_level[with_damper] = session.master_tank_J();
+    damped[with_damper] = stats.damped_J;
   }
   // A 3 cm minimum-jerk reach in 0.5 s: integral of v^2 dt is about 0.0026 m^2/s, so 20 Ns/m at a
-  // blend of 0.83 harvests about 0.04 J.
-  EXPECT_GT(end_level[1] - end_level[0], 0.02);
-  EXPECT_LT(end_level[1] - end_level[0], 0.08);
+  // blend of 0.83 takes about 0.04 J.
+  EXPECT_EQ(damped[0], 0.0);
+  EXPECT_GT(damped[1], 0.02);
+  EXPECT_LT(damped[1], 0.08);
+  EXPECT_NEAR(end_level[1], end_level[0], 0.005) << "the tank keeps none of it";
 }
 
 }  // namespace

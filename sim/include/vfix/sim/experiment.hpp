@@ -33,9 +33,9 @@ struct ExperimentConfig {
   double loss = 0.0;     ///< Packet loss probability, each way.
   bool fixtures = true;  ///< false: no guidance (perception is not run).
   teleop::TransparencyConfig transparency;
-  teleop::EnergyTransfer transfer = teleop::EnergyTransfer::kThreshold;  ///< The tanks' transfer rule.
-  double low_tank_damping_Ns_m = 0.0;  ///< teleop::SessionConfig::low_tank_damping_Ns_m.
-  double position_scale = 4.5;         ///< Tool motion per master motion (the layout within the Omega 7's reach).
+  teleop::EnergyTransfer transfer = teleop::EnergyTransfer::kRequest;  ///< The tanks' transfer rule.
+  double low_tank_damping_Ns_m = 100.0;  ///< teleop::SessionConfig::low_tank_damping_Ns_m.
+  double position_scale = 4.5;           ///< Tool motion per master motion (the layout within the Omega 7's reach).
   double max_duration_s = 40.0;
   double camera_hz = 30.0;
   double perception_latency_s = 0.03;  ///< Lockstep: a frame's fixtures are published this long after capture.
@@ -86,6 +86,10 @@ struct TrialSummary {
   /// hole at the release (-1: not reached; the oracle is told the truth: 0).
   double perception_error_grasp_m = -1, perception_error_release_m = -1;
   double max_F_vf_holding_N = 0, median_F_ext_holding_N = 0, vf_ext_ratio = 0;
+  /// Transparency while holding, master frame, RMS over the cycles: of F_cmd - F_fb (what the
+  /// passivity layer and the guidance changed of the feedback) and of F_cmd - F_ext (the wrist's
+  /// force at that instant, as the feedback would turn it: delay included) [N]; 0 if never held.
+  double rms_cmd_minus_fb_holding_N = 0, rms_cmd_minus_ext_holding_N = 0;
   bool roles_free_ok = false;     ///< At start every bolt attracts (the fixture does nothing).
   bool roles_holding_ok = false;  ///< At grasp the other bolts repel and the fixture attracts.
   double tank_master_min_J = 0, tank_slave_min_J = 0, tank_min_allowed_J = 0;

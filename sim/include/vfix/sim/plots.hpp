@@ -22,4 +22,17 @@ struct PlotInput {
 /// Writes DIR/path.png, DIR/forces.png, DIR/force_magnitude.png and DIR/tanks.png.
 void write_plots(const PlotInput& input, const std::string& dir);
 
+/// A figure of a few numbers against a swept parameter (e.g. the delay curves).
+struct CurveSeries {
+  std::string name;
+  std::vector<double> x, y;
+};
+struct CurvePanel {
+  std::string title, x_label, y_label;
+  std::vector<CurveSeries> series;
+};
+/// The panels in two columns, each series a line through dots; throws naming the path if it
+/// cannot be written.
+void write_curve_plot(const std::vector<CurvePanel>& panels, const std::string& path);
+
 }  // namespace vfix::sim

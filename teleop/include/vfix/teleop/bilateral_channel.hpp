@@ -7,12 +7,19 @@
 // (energy_transfer.hpp): subtracted at the sender, credited at the receiver once; loss delays
 // energy, it does not destroy it, and nothing is credited twice.
 //
-// The slave side wraps the arm's Cartesian impedance controller: its tank books the force the
-// controller applies, F = K (x_d - x) - D v, under zero-order hold. The spring is paid for (a
-// set-point the tank cannot pay for is pulled towards the measured position until it can); the
-// damper always acts, and the energy it dissipates fills the tank, which passes the surplus to
-// the master side. Position only: the
-// orientation set-point passes through (the rotational impedance holds a fixed orientation).
+// The slave side wraps the arm's Cartesian impedance controller, F = K (x_d - x) - D v, sampled
+// every cycle T, and books its tank at the port the set-point moves (Franken, Misra, Stramigioli
+// 2012): moving the held set-point from x_d to x_d + dx_d while the arm is at x changes the
+// spring's energy V by K (x_d - x) . dx_d + K |dx_d|^2 / 2, which the tank pays before the arm
+// sees the new set-point (a move it cannot pay for in full goes as far as it can; a move that
+// relaxes the spring pays the tank back). After each cycle it books what the sampled controller
+// did beyond that: its spring, held at the cycle's first position, did K |dx|^2 / 2 more work than
+// V fell, and its damper took D v_last . dx (credited: the damper's dissipation fills the tank).
+// So tank + spring is the storage, and the energy the arm delivered to its environment is what the
+// tank paid less what it holds and V. The level stays at or above H_min while the arm keeps to
+// the tank's acceleration bound (a reserve for the next cycle's motion is kept; docs/teleop.md,
+// "The slave's booking"). Position only: the orientation set-point passes through (the rotational
+// impedance holds a fixed orientation).
 //
 // Real-time safe: no allocation (storage is reserved at construction), no lock, no I/O.
 
@@ -61,26 +68,39 @@ struct SlaveSideConfig {
     t.max_force_N = 200.0;  // the arm's, not the haptic device's
     return t;
   }();
-  double stiffness_N_m = 2500.0;  ///< The arm's Cartesian impedance (must match the controller's).
-  double damping_Ns_m = 138.0;    ///< 2 * 0.7 * sqrt(2500 N/m * 3.9 kg).
+  double stiffness_N_m = 2500.0;  ///< The arm's Cartesian stiffness (must match the controller's).
+  /// The damping the tank books: the arm controller's (on the LWR4+ it follows the mass matrix,
+  /// so the least it applies in the workspace; here 2 * 0.7 * sqrt(2500 N/m * 3.9 kg)).
+  double credited_damping_Ns_m = 138.0;
   double dt_s = 0.001;
+  /// Throws std::invalid_argument naming the field unless stiffness > 0, credited damping >= 0
+  /// and dt > 0, all finite (and the tank's own validate()).
+  void validate() const;
 };
 
 class SlaveSide {
  public:
   SlaveSide(devices::SlaveRobot& arm, const SlaveSideConfig& config);
 
-  /// One slave cycle: books the energy the arm exchanged, takes the command and energy that
-  /// arrived (if any), commands the arm with the set-point its tank can pay for, and returns the
-  /// message for the master (state and an energy packet).
+  /// One slave cycle: books what the controller did over the last cycle, takes the command and
+  /// energy that arrived (if any), moves the set-point as far towards the command as its tank can
+  /// pay for, and returns the message for the master (state and an energy packet).
   SlaveStateMessage cycle(const SlaveCommandMessage* arrived) noexcept;
 
   const EnergyTank& tank() const noexcept { return tank_; }
   /// Energy the slave tank put into packets, and energy it was credited from the master's [J].
   double sent_energy_J() const noexcept { return to_master_.sent_J(); }
   double credited_energy_J() const noexcept { return from_master_.credited_J(); }
+  /// Cycles whose motion cost more than the tank had reserved for it (the arm broke the tank's
+  /// acceleration bound): the only way the level can fall below H_min.
+  long overdrawn_cycles() const noexcept { return overdrawn_cycles_; }
   /// Cycles in which the tank held the set-point back.
-  long limited_cycles() const noexcept { return tank_.limited_cycles(); }
+  long limited_cycles() const noexcept { return limited_cycles_; }
+  /// The set-point last sent to the arm (the one the tank paid for), and the one the master asked for.
+  const Eigen::Vector3d& p_base_setpoint() const noexcept { return setpoint_; }
+  Eigen::Vector3d p_base_wanted() const noexcept { return desired_.translation(); }
+  /// The spring's energy at the last command, K |x_d - x|^2 / 2 [J]: the tank's storage besides its level.
+  double spring_energy_J() const noexcept { return spring_J_; }
 
  private:
   devices::SlaveRobot& arm_;
@@ -88,8 +108,17 @@ class SlaveSide {
   EnergyTank tank_;
   Eigen::Isometry3d desired_ = Eigen::Isometry3d::Identity();
   bool has_desired_ = false;
+  bool has_setpoint_ = false;
+  Eigen::Vector3d setpoint_ = Eigen::Vector3d::Zero();
+  double spring_J_ = 0;
+  long limited_cycles_ = 0;
   bool has_last_ = false;
   Eigen::Vector3d last_x_ = Eigen::Vector3d::Zero();
+  double last_stamp_s_ = 0;
+  bool has_velocity_ = false;
+  Eigen::Vector3d v_last_ = Eigen::Vector3d::Zero();
+  double reserved_J_ = 0;
+  long overdrawn_cycles_ = 0;
   double master_level_J_;
   EnergySender to_master_;
   EnergyReceiver from_master_;

@@ -6,6 +6,7 @@
 // Units: J, N, m, s. Real-time safe: no allocation, no lock, no I/O.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <string>
 
 namespace vfix::teleop {
@@ -82,8 +83,25 @@ class EnergyTank {
   /// damping is harvested). Returns the active part as applied; applied_force() is the sum.
   /// Non-finite input counts as zero.
   Eigen::Vector3d limit(const Eigen::Vector3d& F_active_N, const Eigen::Vector3d& F_dissipative_N) noexcept;
+  /// As limit(F_active, F_dissipative), plus a damper whose dissipation leaves the system instead
+  /// of filling the tank (`F_discarding_N`, -B v from the last cycle's velocity): the budget
+  /// counts only what it could deliver (a reversal within a cycle), never what it will absorb,
+  /// and the next exchange() removes what it absorbed from the level (damped_J()). A damper
+  /// harvested into the tank that pays an active force that pumps the same motion settles where
+  /// its harvest equals what that force delivers, so it cannot damp that motion out; this one can.
+  Eigen::Vector3d limit(const Eigen::Vector3d& F_active_N, const Eigen::Vector3d& F_dissipative_N,
+                        const Eigen::Vector3d& F_discarding_N) noexcept;
+  /// For a side that computes its port's energy itself (SlaveSide): books `to_port_J` leaving the
+  /// tank (negative: arriving). The caller keeps the level at or above H_min with available_J();
+  /// non-finite input books nothing. A level above H_max is dissipated.
+  void book(double to_port_J) noexcept;
+  /// What the tank can pay without falling below H_min [J] (0 when it is there).
+  double available_J() const noexcept { return std::max(0.0, level_ - config_.min_J); }
+
   /// The force applied this cycle (what the next exchange() books) [N].
   const Eigen::Vector3d& applied_force() const noexcept { return applied_; }
+  /// The discarding damper's share of applied_force() [N].
+  const Eigen::Vector3d& discarding_force() const noexcept { return discarding_; }
 
   /// Energy leaving in a packet to the other side: beta times the level above the transfer threshold.
   double send() noexcept;
@@ -94,7 +112,8 @@ class EnergyTank {
   ///  - kRequest: this side, when below request_below, first asks for what it lacks below
   ///    H_desired that it has not already asked for and not yet been credited (requested_total_J() grows by it; it
   ///    travels in every message as a cumulative total, so a lost or repeated message changes nothing), then sends what
-  ///    the peer asked for and has not yet been sent, from what it holds above the transfer threshold. Nothing moves
+  ///    the peer asked for and has not yet been sent, from what it holds above request_below (a
+  ///    side that lacks energy itself grants nothing, so two low tanks do not trade it back and forth). Nothing moves
   ///    while both sides are at H_desired, and what is in flight is only what a side lacked.
   double send_to(double peer_level_J, double peer_requested_total_J = 0) noexcept;
   /// Energy arriving in a packet (negative or non-finite quanta are ignored).
@@ -109,6 +128,8 @@ class EnergyTank {
   double absorbed_J() const noexcept { return absorbed_; }
   /// Energy dissipated by the tank-level controller above H_max [J].
   double dissipated_J() const noexcept { return dissipated_; }
+  /// Energy the discarding damper (limit's third force) absorbed and the tank did not keep [J].
+  double damped_J() const noexcept { return damped_; }
   /// Cycles in which the desired force was cut back to protect H_min.
   long limited_cycles() const noexcept { return limited_; }
   /// Cycles whose booked work exceeded what limit() allowed for (the device broke the
@@ -120,7 +141,7 @@ class EnergyTank {
 
   TankConfig config_;
   double level_;
-  double delivered_ = 0, absorbed_ = 0, dissipated_ = 0;
+  double delivered_ = 0, absorbed_ = 0, dissipated_ = 0, damped_ = 0;
   double sent_total_ = 0, credited_total_ = 0, requested_total_ = 0;  // the transfer's books
   long limited_ = 0, overdrawn_ = 0;
   double allowed_J_ = 0;  ///< The most the force applied last cycle was allowed to deliver.
@@ -128,6 +149,7 @@ class EnergyTank {
   Eigen::Vector3d last_x_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d last_dx_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d applied_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d discarding_ = Eigen::Vector3d::Zero();  ///< Its share of applied_.
 };
 
 }  // namespace vfix::teleop

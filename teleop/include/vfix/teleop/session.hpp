@@ -41,10 +41,12 @@ struct SessionConfig {
   /// A desired master force above this is a fault (a broken sensor reading, a bad gain), not a
   /// strong wish: zeroed and counted. Forces between the tank's max_force and this are saturated.
   double implausible_force_N = 100.0;
-  /// A damper on the master handle blended in as the master tank falls below H_desired (full at
-  /// H_min), -B (H_d - H) / (H_d - H_min) v: it takes energy from the operator into the tank where
-  /// otherwise the feedback would be cut (Heck et al. 2018). 0: off.
-  double low_tank_damping_Ns_m = 0.0;
+  /// A damper on the master handle blended in as the master tank falls below the level at which
+  /// it asks for energy (TankConfig::request_below_J; full at H_min), -B (H_r - H) / (H_r - H_min) v
+  /// (after Heck et al. 2018). What it absorbs leaves the system: a damper that refilled the tank
+  /// would hand its take to the force that pumps the motion (a delayed force feedback near its
+  /// resonance), and the level would settle where the two balance, the motion undamped. 0: off.
+  double low_tank_damping_Ns_m = 100.0;
 };
 
 /// What the controller sees each cycle.
@@ -77,6 +79,7 @@ struct SessionStats {
   std::int64_t slave_stale_cycles = 0;     ///< Cycles with the master force held at zero.
   double tank_min_J = 0;
   double delivered_J = 0, absorbed_J = 0;  ///< Master port, from the tank's books.
+  double damped_J = 0;                     ///< Absorbed by the low-tank damper and not kept.
 };
 
 class Session {

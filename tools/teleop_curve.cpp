@@ -1,0 +1,232 @@
+// vfix teleop --sim --delay-curve D1,D2,... [--losses P1,P2] --trials N --seed S --out DIR: the
+// simulated session across delays. Each (delay, loss) runs the seeds S..S+N-1 (with fixtures, or
+// without under --no-fixtures), one folder per trial (DIR/d<D>ms_loss<P>/seed<S>); a trial whose
+// summary.json exists is read back, not run again, so the sweep resumes where it stopped and grows
+// when delays are added. Writes DIR/curve.csv (a row per delay and loss) and DIR/curve.png.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "teleop_options.hpp"
+#include "vfix/core/write_file.hpp"
+#include "vfix/sim/plots.hpp"
+
+namespace vfix::tools {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// One trial's figures, as its summary.json states them.
+struct CurveTrial {
+  bool success = false, passive = false;
+  double place_time_s = -1, tank_master_min_J = 0, tank_slave_min_J = 0, lost_J = 0, initial_J = 0;
+  double max_net_J = 0, rms_cmd_fb_N = 0, rms_cmd_ext_N = 0;
+  long overdrawn = 0;
+};
+
+CurveTrial read_trial(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) throw std::runtime_error(file.string() + ": cannot open");
+  nlohmann::json j;
+  try {
+    in >> j;
+    CurveTrial t;
+    t.success = j.at("success").get<bool>();
+    t.place_time_s = j.at("place_time_s").get<double>();
+    t.tank_master_min_J = j.at("tank_master_min_J").get<double>();
+    t.tank_slave_min_J = j.at("tank_slave_min_J").get<double>();
+    const nlohmann::json& e = j.at("energy");
+    t.passive = e.at("passive").get<bool>();
+    t.initial_J = e.at("initial_tanks_J").get<double>();
+    t.max_net_J = e.at("max_net_to_operator_J").get<double>();
+    t.lost_J = e.at("channel_sent_J").get<double>() - e.at("channel_received_J").get<double>();
+    t.rms_cmd_fb_N = j.at("transparency_holding").at("rms_cmd_minus_fb_N").get<double>();
+    t.rms_cmd_ext_N = j.at("transparency_holding").at("rms_cmd_minus_ext_N").get<double>();
+    t.overdrawn =
+        j.at("tank_overdrawn_cycles").at("master").get<long>() + j.at("tank_overdrawn_cycles").at("slave").get<long>();
+    return t;
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(file.string() + ": not a trial summary of this vfix (" + e.what() +
+                             "); remove its folder to run the trial again");
+  }
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::string folder_name(double delay_ms, double loss) {
+  std::ostringstream s;
+  s << "d" << delay_ms << "ms_loss" << loss;
+  return s.str();
+}
+
+struct CurvePoint {
+  double delay_ms = 0, loss = 0;
+  std::vector<CurveTrial> trials;
+};
+
+std::string curve_csv(const std::vector<CurvePoint>& points, double time_limit_s) {
+  std::ostringstream out;
+  out << "delay_ms,loss,trials,successes,success_rate,place_time_median_s,tank_master_min_J,tank_slave_min_J,"
+         "channel_lost_median_J,channel_lost_max_J,channel_lost_max_share,passive_trials,max_net_to_operator_J,"
+         "rms_cmd_minus_fb_holding_median_N,rms_cmd_minus_ext_holding_median_N,overdrawn_cycles\n";
+  for (const CurvePoint& p : points) {
+    int ok = 0, passive = 0;
+    long overdrawn = 0;
+    double master_min = 1e9, slave_min = 1e9, lost_max = 0, share_max = 0, net_max = 0;
+    std::vector<double> place, lost, fb, ext;
+    for (const CurveTrial& t : p.trials) {
+      ok += t.success;
+      passive += t.passive;
+      overdrawn += t.overdrawn;
+      master_min = std::min(master_min, t.tank_master_min_J);
+      slave_min = std::min(slave_min, t.tank_slave_min_J);
+      lost_max = std::max(lost_max, t.lost_J);
+      share_max = std::max(share_max, t.initial_J > 0 ? t.lost_J / t.initial_J : 0.0);
+      net_max = std::max(net_max, t.max_net_J);
+      place.push_back(t.success ? t.place_time_s : time_limit_s);  // a failure counts as the limit
+      lost.push_back(t.lost_J);
+      fb.push_back(t.rms_cmd_fb_N);
+      ext.push_back(t.rms_cmd_ext_N);
+    }
+    const double n = static_cast<double>(p.trials.size());
+    out << p.delay_ms << "," << p.loss << "," << p.trials.size() << "," << ok << "," << (n > 0 ? ok / n : 0) << ","
+        << median(place) << "," << master_min << "," << slave_min << "," << median(lost) << "," << lost_max << ","
+        << share_max << "," << passive << "," << net_max << "," << median(fb) << "," << median(ext) << "," << overdrawn
+        << "\n";
+  }
+  return out.str();
+}
+
+void plot_curve(const std::vector<CurvePoint>& points, const std::vector<double>& losses, double time_limit_s,
+                const std::string& path) {
+  sim::CurvePanel success{"success rate", "one-way delay [ms]", "share of trials", {}};
+  sim::CurvePanel place{"place time, median (a failure counts as " + std::to_string(int(time_limit_s)) + " s)",
+                        "one-way delay [ms]",
+                        "s",
+                        {}};
+  sim::CurvePanel tanks{"lowest tank level (H_min 0.05 J)", "one-way delay [ms]", "J", {}};
+  sim::CurvePanel lost{"energy lost in the channel, largest", "one-way delay [ms]", "J", {}};
+  sim::CurvePanel transparency{
+      "while holding: RMS of F_cmd - F_fb and of F_cmd - F_ext, median", "one-way delay [ms]", "N", {}};
+  for (const double loss : losses) {
+    std::ostringstream tag;
+    tag << "loss " << loss;
+    sim::CurveSeries s{tag.str(), {}, {}}, t{tag.str(), {}, {}}, m{"master, " + tag.str(), {}, {}},
+        sl{"slave, " + tag.str(), {}, {}}, l{tag.str(), {}, {}}, fb{"cmd-fb, " + tag.str(), {}, {}},
+        ext{"cmd-ext, " + tag.str(), {}, {}};
+    for (const CurvePoint& p : points) {
+      if (p.loss != loss || p.trials.empty()) continue;
+      int ok = 0;
+      double master_min = 1e9, slave_min = 1e9, lost_max = 0;
+      std::vector<double> times, f, e;
+      for (const CurveTrial& x : p.trials) {
+        ok += x.success;
+        master_min = std::min(master_min, x.tank_master_min_J);
+        slave_min = std::min(slave_min, x.tank_slave_min_J);
+        lost_max = std::max(lost_max, x.lost_J);
+        times.push_back(x.success ? x.place_time_s : time_limit_s);
+        f.push_back(x.rms_cmd_fb_N);
+        e.push_back(x.rms_cmd_ext_N);
+      }
+      const double d = p.delay_ms;
+      for (auto* series : {&s, &t, &m, &sl, &l, &fb, &ext}) series->x.push_back(d);
+      s.y.push_back(static_cast<double>(ok) / static_cast<double>(p.trials.size()));
+      t.y.push_back(median(times));
+      m.y.push_back(master_min);
+      sl.y.push_back(slave_min);
+      l.y.push_back(lost_max);
+      fb.y.push_back(median(f));
+      ext.y.push_back(median(e));
+    }
+    success.series.push_back(s);
+    place.series.push_back(t);
+    tanks.series.push_back(m);
+    tanks.series.push_back(sl);
+    lost.series.push_back(l);
+    transparency.series.push_back(fb);
+    transparency.series.push_back(ext);
+  }
+  sim::write_curve_plot({success, place, tanks, lost, transparency}, path);
+}
+
+}  // namespace
+
+int run_delay_curve(const TeleopOptions& o) {
+  if (o.trials <= 0) throw std::runtime_error("teleop: --delay-curve needs --trials N (seeds per point)");
+  for (const double d : o.curve_delays_ms)
+    if (!(std::isfinite(d) && d >= 0 && d <= 2000))
+      throw std::runtime_error("teleop: --delay-curve: " + std::to_string(d) + " ms: each delay must be 0..2000 ms");
+  for (const double p : o.curve_losses)
+    if (!(std::isfinite(p) && p >= 0 && p < 1))
+      throw std::runtime_error("teleop: --losses: " + std::to_string(p) + ": each loss must be in [0, 1)");
+  fs::create_directories(o.out);
+  // The sweep's folder holds one set of options; the delays and losses may grow between runs.
+  TeleopOptions described = o;
+  described.delay_ms = described.loss = -1;
+  const std::string description = batch_description(described) + "curve: " + (o.no_fixtures ? "without" : "with") +
+                                  " fixtures, seeds from " + std::to_string(o.seed) + "\n";
+  const fs::path batch_path = fs::path(o.out) / "curve.txt";
+  if (std::ifstream earlier{batch_path}) {
+    std::stringstream was;
+    was << earlier.rdbuf();
+    if (was.str() != description)
+      throw std::runtime_error(batch_path.string() + ": this folder holds a sweep run with other options:\n" +
+                               was.str() + "this run has:\n" + description + "choose another --out");
+  } else {
+    core::write_file_whole(batch_path.string(), description);
+  }
+  std::vector<CurvePoint> points;
+  const int total = static_cast<int>(o.curve_losses.size() * o.curve_delays_ms.size()) * o.trials;
+  int done = 0;
+  for (const double loss : o.curve_losses) {
+    for (const double delay : o.curve_delays_ms) {
+      CurvePoint point{delay, loss, {}};
+      for (int i = 0; i < o.trials; ++i) {
+        const unsigned seed = o.seed + static_cast<unsigned>(i);
+        const fs::path dir = fs::path(o.out) / folder_name(delay, loss) / ("seed" + std::to_string(seed));
+        const fs::path summary = dir / "summary.json";
+        ++done;
+        if (!fs::exists(summary)) {
+          TeleopOptions one = o;
+          one.delay_ms = delay;
+          one.loss = loss;
+          one.no_plots = true;
+          std::fprintf(stderr, "teleop: curve trial %d/%d: delay %g ms, loss %g, seed %u\n", done, total, delay, loss,
+                       seed);
+          sim::run_trial(experiment(one, seed, !o.no_fixtures, dir.string()));
+        }
+        point.trials.push_back(read_trial(summary));
+        const CurveTrial& t = point.trials.back();
+        std::printf("%6g ms %5g %6u %7s %7.2f %7.3f %7.3f %8.4f %8s\n", delay, loss, seed, t.success ? "yes" : "NO",
+                    t.place_time_s, t.tank_master_min_J, t.tank_slave_min_J, t.lost_J, t.passive ? "yes" : "NO");
+        std::fflush(stdout);
+      }
+      points.push_back(std::move(point));
+    }
+  }
+  const std::string csv = curve_csv(points, o.max_duration_s);
+  core::write_file_whole((fs::path(o.out) / "curve.csv").string(), csv);
+  plot_curve(points, o.curve_losses, o.max_duration_s, (fs::path(o.out) / "curve.png").string());
+  std::printf("%s", csv.c_str());
+  std::printf("curve: %s/curve.csv, %s/curve.png\n", o.out.c_str(), o.out.c_str());
+  bool all_passive = true;
+  for (const CurvePoint& p : points)
+    for (const CurveTrial& t : p.trials) all_passive = all_passive && t.passive;
+  return all_passive ? 0 : 2;
+}
+
+}  // namespace vfix::tools

@@ -1,0 +1,67 @@
+#pragma once
+// The options of `vfix teleop` and what they make of a simulated trial, shared by the single
+// trial, the paired batch (--trials) and the delay curves (--delay-curve).
+
+#include <string>
+#include <vector>
+
+#include "vfix/sim/experiment.hpp"
+#include "vfix/sim/human_operator.hpp"
+
+namespace vfix::tools {
+
+struct TeleopOptions {
+  bool sim = false, lockstep = false, no_fixtures = false, no_plots = false, quiet = false;
+  std::string scenario = "pick-and-place", out, task = VFIX_SOURCE_DIR "/data/tasks/pick_and_place.yaml";
+  std::string operator_trajectory, scheme = "position-force", config, transfer = "request";
+  std::string operator_model = "human";
+  bool ros = false;
+  std::string perception = "own", parts_topic = sim::RosConfig{}.parts_topic, base_frame = sim::RosConfig{}.base_frame;
+  double ros_wait_s = sim::RosConfig{}.wait_s;
+  double trust = sim::HumanOperatorConfig{}.trust;
+  double depth_bias_mm = 1e3 * sim::EyesConfig{}.depth_bias_sd_m;
+  double duration_s = -1;
+  unsigned seed = 1;
+  int trials = 0;
+  double low_tank_damping_Ns_m = 100;
+  double delay_ms = 0, loss = 0, camera_hz = 30, max_duration_s = 40, force_scale = 1.0, position_scale = 4.5;
+  std::vector<double> curve_delays_ms;            ///< --delay-curve: one-way delays [ms].
+  std::vector<double> curve_losses = {0.0, 0.1};  ///< --losses: packet loss each way.
+};
+
+inline sim::ExperimentConfig experiment(const TeleopOptions& o, unsigned seed, bool fixtures, const std::string& out) {
+  sim::ExperimentConfig c;
+  c.seed = seed;
+  c.lockstep = o.lockstep;
+  c.delay_s = o.delay_ms / 1000.0;
+  c.loss = o.loss;
+  c.fixtures = fixtures;
+  c.transparency.scheme = teleop::parse_bilateral_scheme(o.scheme);
+  c.transparency.force_scale = o.force_scale;
+  c.transfer = teleop::parse_energy_transfer(o.transfer);
+  c.low_tank_damping_Ns_m = o.low_tank_damping_Ns_m;
+  c.position_scale = o.position_scale;
+  c.max_duration_s = o.max_duration_s;
+  c.camera_hz = o.camera_hz;
+  c.task_path = o.task;
+  c.operator_trajectory = o.operator_trajectory;
+  c.operator_model = o.operator_model;
+  c.human.trust = o.trust;
+  c.human.eyes.depth_bias_sd_m = o.depth_bias_mm / 1000.0;
+  c.out_dir = out;
+  c.write_plots = !o.no_plots;
+  c.ros.enabled = o.ros;
+  c.ros.parts_from_topic = o.perception == "ros";
+  c.ros.parts_topic = o.parts_topic;
+  c.ros.base_frame = o.base_frame;
+  c.ros.wait_s = o.ros_wait_s;
+  return c;
+}
+
+/// What makes a batch's trials comparable: a resumed batch must have been started with the same.
+std::string batch_description(const TeleopOptions& o);
+
+/// `--delay-curve`: the trials of --trials N seeds from --seed at each delay and loss; resumable.
+int run_delay_curve(const TeleopOptions& o);
+
+}  // namespace vfix::tools
