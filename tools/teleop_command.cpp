@@ -379,10 +379,10 @@ std::function<int()> add_teleop_command(CLI::App& app) {
       ->check(CLI::IsMember({"position-force", "position-position"}));
   cmd->add_option("--transfer", o->transfer,
                   "Tank energy transfer: request (a side below 1 J asks for what it lacks below H_desired; the "
-                  "other grants it from what it holds above 1 J), threshold (beta of the level above 0.5 J, both "
-                  "ways, every cycle) or level-aware")
+                  "other grants it from what it holds above 1 J) or threshold (beta of the level above 0.5 J, "
+                  "both ways, every cycle: the classic rule, for comparison)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"threshold", "level-aware", "request"}));
+      ->check(CLI::IsMember({"threshold", "request"}));
   cmd->add_option("--low-tank-damping", o->low_tank_damping_Ns_m,
                   "A handle damper [Ns/m] blended in as the master tank falls below 1 J, full at H_min; what it "
                   "absorbs is not put back in the tank (0: off)")

@@ -16,7 +16,7 @@ void SlaveSideConfig::validate() const {
 }
 
 SlaveSide::SlaveSide(devices::SlaveRobot& arm, const SlaveSideConfig& config)
-    : arm_(arm), config_(config), tank_(config.tank), master_level_J_(config.tank.initial_J) {
+    : arm_(arm), config_(config), tank_(config.tank) {
   config_.validate();
 }
 
@@ -59,7 +59,6 @@ SlaveStateMessage SlaveSide::cycle(const SlaveCommandMessage* arrived) noexcept 
   }
   if (arrived) {
     tank_.receive(from_master_.receive(arrived->energy));
-    master_level_J_ = arrived->level_J;
     if (arrived->has_command && arrived->T_base_tool_desired.matrix().allFinite()) {
       desired_ = arrived->T_base_tool_desired;
       has_desired_ = true;
@@ -94,19 +93,12 @@ SlaveStateMessage SlaveSide::cycle(const SlaveCommandMessage* arrived) noexcept 
     last_stamp_s_ = out.state.stamp_s;
   }
   has_last_ = valid;
-  out.energy =
-      to_master_.send(tank_.send_to(master_level_J_, from_master_.peer_requested_J()), tank_.requested_total_J());
-  out.level_J = tank_.level_J();
+  out.energy = to_master_.send(tank_.send_to(from_master_.peer_requested_J()), tank_.requested_total_J());
   return out;
 }
 
 InProcessChannel::InProcessChannel(SlaveSide& slave, int delay_cycles, double loss, std::uint32_t seed)
-    : slave_(slave),
-      to_slave_(delay_cycles, loss, seed),
-      to_master_(delay_cycles, loss, seed + 7919),
-      slave_level_J_(slave.tank().level_J()) {
-  outgoing_.level_J = slave_level_J_;  // until the session reports the master's (both start alike)
-}
+    : slave_(slave), to_slave_(delay_cycles, loss, seed), to_master_(delay_cycles, loss, seed + 7919) {}
 
 void InProcessChannel::cycle() noexcept {
   // Every message repeats the latest command (as FRI's command packets do) and carries the
@@ -120,7 +112,6 @@ void InProcessChannel::cycle() noexcept {
   const std::optional<SlaveStateMessage> at_master = to_master_.cycle(reply);
   if (at_master) {
     latest_state_ = at_master->state;
-    slave_level_J_ = at_master->level_J;
     const double credit = from_slave_.receive(at_master->energy);
     arrived_energy_J_ += credit;
     received_J_ += credit;

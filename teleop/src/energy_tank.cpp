@@ -8,15 +8,14 @@
 namespace vfix::teleop {
 
 EnergyTransfer parse_energy_transfer(const std::string& word) {
-  for (EnergyTransfer t : {EnergyTransfer::kThreshold, EnergyTransfer::kLevelAware, EnergyTransfer::kRequest})
+  for (EnergyTransfer t : {EnergyTransfer::kThreshold, EnergyTransfer::kRequest})
     if (word == to_string(t)) return t;
-  throw std::invalid_argument("the energy transfer is threshold, level-aware or request, not '" + word + "'");
+  throw std::invalid_argument("the energy transfer is threshold or request, not '" + word + "'");
 }
 
 const char* to_string(EnergyTransfer transfer) noexcept {
   switch (transfer) {
     case EnergyTransfer::kThreshold: return "threshold";
-    case EnergyTransfer::kLevelAware: return "level-aware";
     case EnergyTransfer::kRequest: return "request";
   }
   return "threshold";
@@ -24,8 +23,8 @@ const char* to_string(EnergyTransfer transfer) noexcept {
 
 void TankConfig::validate() const {
   auto fail = [](const std::string& m) { throw std::invalid_argument("energy tank: " + m); };
-  for (const double v : {initial_J, min_J, desired_J, max_J, beta, max_force_N, transfer_threshold_J, level_aware_rate,
-                         request_below_J, max_acceleration_m_s2, cycle_s}) {
+  for (const double v : {initial_J, min_J, desired_J, max_J, beta, max_force_N, transfer_threshold_J, request_below_J,
+                         max_acceleration_m_s2, cycle_s}) {
     if (!std::isfinite(v)) fail("every parameter must be finite");
   }
   if (!(min_J >= 0 && min_J < desired_J && desired_J <= max_J)) fail("need 0 <= min_J < desired_J <= max_J");
@@ -33,7 +32,6 @@ void TankConfig::validate() const {
   if (!(beta >= 0 && beta <= 1)) fail("beta must be in [0, 1]");
   if (!(transfer_threshold_J >= min_J && transfer_threshold_J <= max_J))
     fail("need min_J <= transfer_threshold_J <= max_J");
-  if (!(level_aware_rate >= 0 && level_aware_rate <= 1)) fail("level_aware_rate must be in [0, 1]");
   if (!(request_below_J >= min_J && request_below_J <= desired_J)) fail("need min_J <= request_below_J <= desired_J");
   if (!(max_force_N > 0)) fail("max_force_N must be > 0");
   if (!(max_acceleration_m_s2 > 0)) fail("max_acceleration_m_s2 must be > 0");
@@ -149,15 +147,10 @@ double EnergyTank::send() noexcept {
   return packet;
 }
 
-double EnergyTank::send_to(double peer_level_J, double peer_requested_total_J) noexcept {
+double EnergyTank::send_to(double peer_requested_total_J) noexcept {
   double packet = 0;
   switch (config_.transfer) {
     case EnergyTransfer::kThreshold: return send();
-    case EnergyTransfer::kLevelAware:
-      if (!std::isfinite(peer_level_J)) return 0.0;
-      packet =
-          std::min(config_.level_aware_rate * 0.5 * (level_ - peer_level_J), level_ - config_.transfer_threshold_J);
-      break;
     case EnergyTransfer::kRequest: {
       const double outstanding = requested_total_ - credited_total_;
       const double lacking = config_.desired_J - level_ - std::max(0.0, outstanding);

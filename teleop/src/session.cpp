@@ -112,13 +112,12 @@ SessionStats Session::run(const Controller& controller, const World& world) {
     tank.exchange(s.master.p_master_handle_m);
     if (energy_) {
       tank.receive(energy_->receive_energy());
-      energy_->send_energy(tank.send_to(energy_->peer_level_J(), energy_->peer_requested_J()));
+      energy_->send_energy(tank.send_to(energy_->peer_requested_J()));
       energy_->report_request(tank.requested_total_J());
     }
     tank.limit(F, F_damping, F_low_tank_damping);
     last_force_ = tank.applied_force();
     tank_level_J_ = tank.level_J();
-    if (energy_) energy_->report_level(tank_level_J_);
     master_.command_force(last_force_);
     if (s.slave_fresh && cmd.T_base_tool_desired.matrix().allFinite()) slave_.command(cmd.T_base_tool_desired);
     stats.tank_min_J = std::min(stats.tank_min_J, tank.level_J());

@@ -292,49 +292,20 @@ void run_master_side(InProcessChannel& channel, EnergyTank& master, int cycles) 
   for (int k = 0; k < cycles; ++k) {
     channel.cycle();
     master.receive(channel.receive_energy());
-    channel.send_energy(master.send_to(channel.peer_level_J(), channel.peer_requested_J()));
-    channel.report_level(master.level_J());
+    channel.send_energy(master.send_to(channel.peer_requested_J()));
     channel.report_request(master.requested_total_J());
   }
 }
 
-TEST(EnergyTank, LevelAwareTransferSendsFromTheFullerSideOnly) {
-  TankConfig c;
-  c.transfer = EnergyTransfer::kLevelAware;
-  c.initial_J = 2.0;
-  EnergyTank full(c);
-  c.initial_J = 1.0;
-  EnergyTank empty(c);
-  EXPECT_NEAR(full.send_to(1.0), 0.01 * 0.5 * (2.0 - 1.0), 1e-12);
-  EXPECT_NEAR(full.level_J(), 2.0 - 0.005, 1e-12);
-  EXPECT_EQ(empty.send_to(2.0), 0.0);
-  EXPECT_EQ(empty.level_J(), 1.0);
-  // Never from below the transfer threshold (0.5 J), whatever the peer says.
-  c.initial_J = 0.5;
-  EnergyTank low(c);
-  EXPECT_EQ(low.send_to(0.05), 0.0);
-  // Without the option, send_to is the threshold rule.
+TEST(EnergyTank, ThresholdTransferSendsBetaOfTheLevelAboveTheThresholdWhateverThePeerAsked) {
   TankConfig t;
   t.initial_J = 2.0;
   EnergyTank threshold(t);
-  EXPECT_NEAR(threshold.send_to(3.0), 0.2 * (2.0 - 0.5), 1e-12);
-}
-
-TEST(InProcessChannel, LevelAwareTanksEqualizeWithoutSloshing) {
-  RecordingArm arm;
-  SlaveSideConfig config;
-  config.tank.transfer = EnergyTransfer::kLevelAware;
-  config.tank.initial_J = 0.6;
-  SlaveSide slave(arm, config);
-  InProcessChannel channel(slave, 5, 0.0);
-  TankConfig master_config;
-  master_config.transfer = EnergyTransfer::kLevelAware;
-  master_config.initial_J = 2.4;
-  EnergyTank master(master_config);
-  run_master_side(channel, master, 3000);
-  EXPECT_NEAR(master.level_J(), slave.tank().level_J(), 0.05);
-  EXPECT_NEAR(master.level_J() + slave.tank().level_J(), 3.0, 0.02);  // a little still in flight
-  EXPECT_LT(channel.sent_energy_J(), 1.2) << "about the 0.9 J that had to move, not kilojoules";
+  EXPECT_NEAR(threshold.send_to(5.0), 0.2 * (2.0 - 0.5), 1e-12);
+  EXPECT_NEAR(threshold.level_J(), 2.0 - 0.3, 1e-12);
+  t.initial_J = 0.5;
+  EnergyTank at_threshold(t);
+  EXPECT_EQ(at_threshold.send_to(1.0), 0.0) << "nothing from below the threshold";
 }
 
 TEST(EnergyTank, RequestTransferAsksOnceForWhatItLacksAndSendsOnlyWhatWasAsked) {
@@ -342,25 +313,25 @@ TEST(EnergyTank, RequestTransferAsksOnceForWhatItLacksAndSendsOnlyWhatWasAsked) 
   c.transfer = EnergyTransfer::kRequest;  // desired 1.5 J, asks below 1 J, threshold 0.5 J
   c.initial_J = 1.2;
   EnergyTank fair(c);
-  fair.send_to(1.5, 0.0);
+  fair.send_to(0.0);
   EXPECT_EQ(fair.requested_total_J(), 0.0) << "above request_below: asks for nothing";
   c.initial_J = 1.0 - 1e-9;
   EnergyTank low(c);
-  EXPECT_EQ(low.send_to(1.5, 0.0), 0.0) << "the peer asked for nothing";
+  EXPECT_EQ(low.send_to(0.0), 0.0) << "the peer asked for nothing";
   EXPECT_NEAR(low.requested_total_J(), 0.5, 1e-6) << "lacks 0.5 J below H_desired";
-  EXPECT_EQ(low.send_to(1.5, 0.0), 0.0);
+  EXPECT_EQ(low.send_to(0.0), 0.0);
   EXPECT_NEAR(low.requested_total_J(), 0.5, 1e-6) << "not asked again while it is on its way";
   low.receive(0.2);
-  low.send_to(1.5, 0.0);
+  low.send_to(0.0);
   EXPECT_NEAR(low.requested_total_J(), 0.5, 1e-6) << "0.3 J still outstanding covers the lack";
 
   c.initial_J = 2.0;
   EnergyTank full(c);
-  EXPECT_NEAR(full.send_to(1.0, 0.3), 0.3, 1e-12) << "sends what was asked";
-  EXPECT_EQ(full.send_to(1.0, 0.3), 0.0) << "once";
-  EXPECT_NEAR(full.send_to(1.0, 5.0), 2.0 - 0.3 - 1.0, 1e-12) << "never from below request_below";
+  EXPECT_NEAR(full.send_to(0.3), 0.3, 1e-12) << "sends what was asked";
+  EXPECT_EQ(full.send_to(0.3), 0.0) << "once";
+  EXPECT_NEAR(full.send_to(5.0), 2.0 - 0.3 - 1.0, 1e-12) << "never from below request_below";
   EXPECT_NEAR(full.level_J(), 1.0, 1e-12);
-  EXPECT_EQ(full.send_to(1.0, std::numeric_limits<double>::quiet_NaN()), 0.0);
+  EXPECT_EQ(full.send_to(std::numeric_limits<double>::quiet_NaN()), 0.0);
 }
 
 TEST(InProcessChannel, RequestTanksAtTheirDesiredLevelSendNothing) {
@@ -431,8 +402,8 @@ TEST(EnergyTransfer, RequestsAndGrantsSurviveLossBurstsReorderingAndDuplication)
     const bool kind = k >= 5000;
     if (k % 200 == 0) burst = u(rng) < 0.3;
     // Each grants what the other's packets asked for (its own receiver knows the largest request).
-    const EnergyPacket pa = a_out.send(a.send_to(b.level_J(), a_in.peer_requested_J()), a.requested_total_J());
-    const EnergyPacket pb = b_out.send(b.send_to(a.level_J(), b_in.peer_requested_J()), b.requested_total_J());
+    const EnergyPacket pa = a_out.send(a.send_to(a_in.peer_requested_J()), a.requested_total_J());
+    const EnergyPacket pb = b_out.send(b.send_to(b_in.peer_requested_J()), b.requested_total_J());
     if (kind || (!burst && u(rng) >= 0.5)) to_b.push_back(pa);
     if (kind || (!burst && u(rng) >= 0.5)) to_a.push_back(pb);
     deliver(to_a, a_in, a, kind);

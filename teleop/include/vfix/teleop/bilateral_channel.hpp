@@ -40,9 +40,6 @@ class EnergyLink {
   virtual void send_energy(double energy_J) noexcept = 0;
   /// Energy that arrived since the last call [J].
   virtual double receive_energy() noexcept = 0;
-  /// This side's tank level, sent with the next message; the peer's last level that arrived [J].
-  virtual void report_level(double level_J) noexcept = 0;
-  virtual double peer_level_J() const noexcept = 0;
   /// This side's requests so far (EnergyTransfer::kRequest), sent with the next message; the
   /// peer's largest request total that arrived [J].
   virtual void report_request(double requested_total_J) noexcept = 0;
@@ -53,13 +50,11 @@ struct SlaveCommandMessage {
   Eigen::Isometry3d T_base_tool_desired = Eigen::Isometry3d::Identity();
   bool has_command = false;
   EnergyPacket energy;  ///< The master tank's energy sent so far.
-  double level_J = 0;   ///< The master tank's level when sent.
 };
 
 struct SlaveStateMessage {
   devices::SlaveState state;
   EnergyPacket energy;  ///< The slave tank's energy sent so far.
-  double level_J = 0;   ///< The slave tank's level when sent.
 };
 
 struct SlaveSideConfig {
@@ -119,7 +114,6 @@ class SlaveSide {
   Eigen::Vector3d v_last_ = Eigen::Vector3d::Zero();
   double reserved_J_ = 0;
   long overdrawn_cycles_ = 0;
-  double master_level_J_;
   EnergySender to_master_;
   EnergyReceiver from_master_;
 };
@@ -145,8 +139,6 @@ class InProcessChannel final : public devices::SlaveRobot, public EnergyLink {
     arrived_energy_J_ = 0;
     return e;
   }
-  void report_level(double level_J) noexcept override { outgoing_.level_J = level_J; }
-  double peer_level_J() const noexcept override { return slave_level_J_; }
   void report_request(double requested_total_J) noexcept override { master_requested_J_ = requested_total_J; }
   double peer_requested_J() const noexcept override { return from_slave_.peer_requested_J(); }
 
@@ -161,7 +153,6 @@ class InProcessChannel final : public devices::SlaveRobot, public EnergyLink {
   SlaveCommandMessage outgoing_;
   devices::SlaveState latest_state_;
   double arrived_energy_J_ = 0, pending_energy_J_ = 0, master_requested_J_ = 0;
-  double slave_level_J_;
   EnergySender master_sender_;
   EnergyReceiver from_slave_;
   double received_J_ = 0;

@@ -13,11 +13,10 @@ namespace vfix::teleop {
 
 /// How the two tanks share energy (each message carries one packet; see EnergyTank::send_to).
 enum class EnergyTransfer {
-  kThreshold,   ///< Each side sends beta of its level above transfer_threshold every packet (both ways).
-  kLevelAware,  ///< Only the fuller side sends, level_aware_rate of half the difference.
-  kRequest,     ///< A side below desired asks for what it lacks; the other sends what was asked.
+  kThreshold,  ///< Each side sends beta of its level above transfer_threshold every packet (both ways).
+  kRequest,    ///< A side below request_below asks for what it lacks; the other sends what was asked.
 };
-/// "threshold", "level-aware" or "request"; throws std::invalid_argument naming the valid words.
+/// "threshold" or "request"; throws std::invalid_argument naming the valid words.
 EnergyTransfer parse_energy_transfer(const std::string& word);
 const char* to_string(EnergyTransfer transfer) noexcept;
 
@@ -31,9 +30,6 @@ struct TankConfig {
   /// sides keep sending and energy flows from the fuller tank to the emptier one.
   double transfer_threshold_J = 0.5;
   EnergyTransfer transfer = EnergyTransfer::kThreshold;
-  /// kLevelAware: messages carry the sender's level and only the fuller side sends,
-  /// `level_aware_rate` of half the difference per packet (never from below the threshold).
-  double level_aware_rate = 0.01;
   /// kRequest: a side asks only once its level is below this, and then for what it lacks below
   /// H_desired. The gap keeps a grant from being asked back at once (which would keep energy
   /// circling between the tanks), so energy moves in a few large packets, not every cycle.
@@ -105,17 +101,16 @@ class EnergyTank {
 
   /// Energy leaving in a packet to the other side: beta times the level above the transfer threshold.
   double send() noexcept;
-  /// The packet for a peer whose last reported level is `peer_level_J` and whose requests so far
-  /// total `peer_requested_total_J`, by the configured rule:
+  /// The packet for a peer whose requests so far total `peer_requested_total_J`, by the
+  /// configured rule:
   ///  - kThreshold: send();
-  ///  - kLevelAware: the fuller side sends level_aware_rate of half the difference;
   ///  - kRequest: this side, when below request_below, first asks for what it lacks below
   ///    H_desired that it has not already asked for and not yet been credited (requested_total_J() grows by it; it
   ///    travels in every message as a cumulative total, so a lost or repeated message changes nothing), then sends what
   ///    the peer asked for and has not yet been sent, from what it holds above request_below (a
   ///    side that lacks energy itself grants nothing, so two low tanks do not trade it back and forth). Nothing moves
   ///    while both sides are at H_desired, and what is in flight is only what a side lacked.
-  double send_to(double peer_level_J, double peer_requested_total_J = 0) noexcept;
+  double send_to(double peer_requested_total_J = 0) noexcept;
   /// Energy arriving in a packet (negative or non-finite quanta are ignored).
   void receive(double energy_J) noexcept;
   /// kRequest: everything this side asked its peer for so far [J].
