@@ -118,11 +118,10 @@ TEST(CliTeleop, PickAndPlaceWithFixturesSucceedsAsInThePaper) {
 
 // The hardest channel: 100 ms delay and 10 % loss each way. Passivity is what must hold
 // (recomputed from the log); the camera runs at 10 Hz to keep the test short.
-// Guaranteed under delay and loss: passivity from the log (the net energy delivered to the operator
-// never exceeds both tanks' initial budget), finite forces within the device limit, and a channel
-// that only loses energy. Not guaranteed: the tanks' lower bound. Under delay the tanks may end a
-// cycle below H_min by the margins asserted here (see the comment below); docs/teleop.md says so.
-TEST(CliTeleop, PassiveUnderDelayAndLossWhileTanksMayDipBelowHMinByStatedMargins) {
+// Under delay and loss: passivity from the log (the net energy delivered to the operator never
+// exceeds both tanks' initial budget), finite forces within the device limit, a channel that only
+// loses energy, and both tanks at or above H_min, with no cycle breaking the acceleration bound that makes it exact.
+TEST(CliTeleop, PassiveUnderDelayAndLossWithTheTanksAboveHMin) {
   const fs::path dir = out_dir("delay");
   const RunResult r = run_vfix(
       "teleop --sim --lockstep --operator oracle --seed 2 --delay-ms 100 --loss 0.1 --camera-hz 10 --no-plots --out " +
@@ -136,11 +135,10 @@ TEST(CliTeleop, PassiveUnderDelayAndLossWhileTanksMayDipBelowHMinByStatedMargins
   EXPECT_TRUE(s["energy"]["passive"].get<bool>());
   EXPECT_LE(s["energy"]["channel_received_J"].get<double>(), s["energy"]["channel_sent_J"].get<double>() + 1e-9)
       << "delay and loss can only lose energy";
-  // The advance payment bounds the next cycle's work from the last displacement, which a handle
-  // bouncing off its workspace wall can outgrow (measured: up to 0.2 mJ short); the slave tank
-  // books the arm's own damper, which a zero-order hold cannot bound exactly (up to 15 mJ short).
-  EXPECT_GE(s["tank_master_min_J"].get<double>(), s["tank_H_min_J"].get<double>() - 1e-3);
-  EXPECT_GE(s["tank_slave_min_J"].get<double>(), s["tank_H_min_J"].get<double>() - 0.03);
+  EXPECT_EQ(s["tank_overdrawn_cycles"]["master"].get<long>(), 0);
+  EXPECT_EQ(s["tank_overdrawn_cycles"]["slave"].get<long>(), 0);
+  EXPECT_GE(s["tank_master_min_J"].get<double>(), s["tank_H_min_J"].get<double>() - 1e-9);
+  EXPECT_GE(s["tank_slave_min_J"].get<double>(), s["tank_H_min_J"].get<double>() - 1e-9);
   fs::remove_all(dir);
 }
 
