@@ -291,6 +291,23 @@ TEST(CliTeleop, ADelayCurveWritesARowPerPointAndResumes) {
   csv_again << again.rdbuf();
   EXPECT_EQ(csv_again.str(), csv);
 
+  // Report only: a point without finished trials is left out, nothing runs.
+  r = run_vfix(
+      "teleop --sim --lockstep --operator oracle --delay-curve 0,50,100 --losses 0.1 --trials 2 --seed 4 "
+      "--max-duration 1.5 --report-only --out " +
+      dir.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_EQ(r.out.find("curve trial"), std::string::npos) << r.out;
+  std::ifstream reported(dir / "curve.csv");
+  std::stringstream reported_csv;
+  reported_csv << reported.rdbuf();
+  EXPECT_EQ(reported_csv.str(), csv) << "seed 5 and 100 ms have not run";
+  r = run_vfix("teleop --sim --lockstep --operator oracle --delay-curve 0 --trials 1 --report-only --out " +
+               out_dir("curve_none").string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.out.find("curve.txt: missing"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(out_dir("curve_none"))) << "nothing written";
+
   r = run_vfix(
       "teleop --sim --lockstep --operator oracle --delay-curve 0 --losses 0.1 --trials 1 --seed 4 "
       "--max-duration 1.5 --transfer threshold --out " +

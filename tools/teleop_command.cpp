@@ -356,6 +356,9 @@ std::function<int()> add_teleop_command(CLI::App& app) {
                   "With --trials N: the N seeds at each of these one-way delays [ms] (e.g. 0,50,100,200,250,300,500) "
                   "and each --losses, with fixtures (or --no-fixtures); DIR/curve.csv and DIR/curve.png; resumable")
       ->delimiter(',');
+  cmd->add_flag("--report-only", o->curve_report_only,
+                "With --delay-curve: run nothing, write the curve from the trials DIR holds (a point counts the "
+                "seeds that have finished; a point with none is left out)");
   cmd->add_option("--losses", o->curve_losses, "With --delay-curve: the packet losses each way")
       ->delimiter(',')
       ->capture_default_str();

@@ -2,7 +2,9 @@
 // simulated session across delays. Each (delay, loss) runs the seeds S..S+N-1 (with fixtures, or
 // without under --no-fixtures), one folder per trial (DIR/d<D>ms_loss<P>/seed<S>); a trial whose
 // summary.json exists is read back, not run again, so the sweep resumes where it stopped and grows
-// when delays are added. Writes DIR/curve.csv (a row per delay and loss) and DIR/curve.png.
+// when delays are added; --report-only runs nothing and reports the trials that have finished
+// (a long sweep can be looked at while it runs, or given fewer seeds at some points). Writes
+// DIR/curve.csv (a row per delay and loss) and DIR/curve.png.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -113,7 +115,7 @@ std::string curve_csv(const std::vector<CurvePoint>& points, double time_limit_s
 
 void plot_curve(const std::vector<CurvePoint>& points, const std::vector<double>& losses, double time_limit_s,
                 const std::string& path) {
-  sim::CurvePanel success{"success rate", "one-way delay [ms]", "share of trials", {}};
+  sim::CurvePanel success{"success rate", "one-way delay [ms]", "share", {}};
   sim::CurvePanel place{"place time, median (a failure counts as " + std::to_string(int(time_limit_s)) + " s)",
                         "one-way delay [ms]",
                         "s",
@@ -173,7 +175,6 @@ int run_delay_curve(const TeleopOptions& o) {
   for (const double p : o.curve_losses)
     if (!(std::isfinite(p) && p >= 0 && p < 1))
       throw std::runtime_error("teleop: --losses: " + std::to_string(p) + ": each loss must be in [0, 1)");
-  fs::create_directories(o.out);
   // The sweep's folder holds one set of options; the delays and losses may grow between runs.
   TeleopOptions described = o;
   described.delay_ms = described.loss = -1;
@@ -186,7 +187,11 @@ int run_delay_curve(const TeleopOptions& o) {
     if (was.str() != description)
       throw std::runtime_error(batch_path.string() + ": this folder holds a sweep run with other options:\n" +
                                was.str() + "this run has:\n" + description + "choose another --out");
+  } else if (o.curve_report_only) {
+    throw std::runtime_error(batch_path.string() + ": missing: --report-only reads a sweep's folder, and " + o.out +
+                             " holds none");
   } else {
+    fs::create_directories(o.out);
     core::write_file_whole(batch_path.string(), description);
   }
   std::vector<CurvePoint> points;
@@ -200,6 +205,7 @@ int run_delay_curve(const TeleopOptions& o) {
         const fs::path dir = fs::path(o.out) / folder_name(delay, loss) / ("seed" + std::to_string(seed));
         const fs::path summary = dir / "summary.json";
         ++done;
+        if (!fs::exists(summary) && o.curve_report_only) continue;
         if (!fs::exists(summary)) {
           TeleopOptions one = o;
           one.delay_ms = delay;
@@ -215,9 +221,10 @@ int run_delay_curve(const TeleopOptions& o) {
                     t.place_time_s, t.tank_master_min_J, t.tank_slave_min_J, t.lost_J, t.passive ? "yes" : "NO");
         std::fflush(stdout);
       }
-      points.push_back(std::move(point));
+      if (!point.trials.empty()) points.push_back(std::move(point));
     }
   }
+  if (points.empty()) throw std::runtime_error("teleop: " + o.out + ": no finished trial at these delays and losses");
   const std::string csv = curve_csv(points, o.max_duration_s);
   core::write_file_whole((fs::path(o.out) / "curve.csv").string(), csv);
   plot_curve(points, o.curve_losses, o.max_duration_s, (fs::path(o.out) / "curve.png").string());

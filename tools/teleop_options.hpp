@@ -27,6 +27,7 @@ struct TeleopOptions {
   double delay_ms = 0, loss = 0, camera_hz = 30, max_duration_s = 40, force_scale = 1.0, position_scale = 4.5;
   std::vector<double> curve_delays_ms;            ///< --delay-curve: one-way delays [ms].
   std::vector<double> curve_losses = {0.0, 0.1};  ///< --losses: packet loss each way.
+  bool curve_report_only = false;                 ///< --report-only: the trials that have run, none run.
 };
 
 inline sim::ExperimentConfig experiment(const TeleopOptions& o, unsigned seed, bool fixtures, const std::string& out) {
