@@ -51,6 +51,7 @@ CurveTrial read_trial(const fs::path& file) {
     t.initial_J = e.at("initial_tanks_J").get<double>();
     t.max_net_J = e.at("max_net_to_operator_J").get<double>();
     t.lost_J = e.at("channel_sent_J").get<double>() - e.at("channel_received_J").get<double>();
+    if (std::abs(t.lost_J) < 1e-9) t.lost_J = 0;  // the sums' rounding, not energy
     t.rms_cmd_fb_N = j.at("transparency_holding").at("rms_cmd_minus_fb_N").get<double>();
     t.rms_cmd_ext_N = j.at("transparency_holding").at("rms_cmd_minus_ext_N").get<double>();
     t.overdrawn =
