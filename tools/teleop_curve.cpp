@@ -10,7 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <map>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
@@ -81,35 +81,51 @@ struct CurvePoint {
   std::vector<CurveTrial> trials;
 };
 
+// A point's figures over its trials; a failed trial's place time counts as the time limit.
+struct PointFigures {
+  int successes = 0, passive = 0;
+  long overdrawn = 0;
+  double success_rate = 0, place_median_s = 0, master_min_J = 0, slave_min_J = 0, lost_median_J = 0, lost_max_J = 0;
+  double lost_max_share = 0, net_max_J = 0, rms_cmd_fb_median_N = 0, rms_cmd_ext_median_N = 0;
+};
+
+PointFigures figures(const CurvePoint& p, double time_limit_s) {
+  PointFigures f;
+  f.master_min_J = f.slave_min_J = std::numeric_limits<double>::infinity();
+  std::vector<double> place, lost, fb, ext;
+  for (const CurveTrial& t : p.trials) {
+    f.successes += t.success;
+    f.passive += t.passive;
+    f.overdrawn += t.overdrawn;
+    f.master_min_J = std::min(f.master_min_J, t.tank_master_min_J);
+    f.slave_min_J = std::min(f.slave_min_J, t.tank_slave_min_J);
+    f.lost_max_J = std::max(f.lost_max_J, t.lost_J);
+    f.lost_max_share = std::max(f.lost_max_share, t.initial_J > 0 ? t.lost_J / t.initial_J : 0.0);
+    f.net_max_J = std::max(f.net_max_J, t.max_net_J);
+    place.push_back(t.success ? t.place_time_s : time_limit_s);
+    lost.push_back(t.lost_J);
+    fb.push_back(t.rms_cmd_fb_N);
+    ext.push_back(t.rms_cmd_ext_N);
+  }
+  f.success_rate = static_cast<double>(f.successes) / static_cast<double>(p.trials.size());  // never empty
+  f.place_median_s = median(place);
+  f.lost_median_J = median(lost);
+  f.rms_cmd_fb_median_N = median(fb);
+  f.rms_cmd_ext_median_N = median(ext);
+  return f;
+}
+
 std::string curve_csv(const std::vector<CurvePoint>& points, double time_limit_s) {
   std::ostringstream out;
   out << "delay_ms,loss,trials,successes,success_rate,place_time_median_s,tank_master_min_J,tank_slave_min_J,"
          "channel_lost_median_J,channel_lost_max_J,channel_lost_max_share,passive_trials,max_net_to_operator_J,"
          "rms_cmd_minus_fb_holding_median_N,rms_cmd_minus_ext_holding_median_N,overdrawn_cycles\n";
   for (const CurvePoint& p : points) {
-    int ok = 0, passive = 0;
-    long overdrawn = 0;
-    double master_min = 1e9, slave_min = 1e9, lost_max = 0, share_max = 0, net_max = 0;
-    std::vector<double> place, lost, fb, ext;
-    for (const CurveTrial& t : p.trials) {
-      ok += t.success;
-      passive += t.passive;
-      overdrawn += t.overdrawn;
-      master_min = std::min(master_min, t.tank_master_min_J);
-      slave_min = std::min(slave_min, t.tank_slave_min_J);
-      lost_max = std::max(lost_max, t.lost_J);
-      share_max = std::max(share_max, t.initial_J > 0 ? t.lost_J / t.initial_J : 0.0);
-      net_max = std::max(net_max, t.max_net_J);
-      place.push_back(t.success ? t.place_time_s : time_limit_s);  // a failure counts as the limit
-      lost.push_back(t.lost_J);
-      fb.push_back(t.rms_cmd_fb_N);
-      ext.push_back(t.rms_cmd_ext_N);
-    }
-    const double n = static_cast<double>(p.trials.size());
-    out << p.delay_ms << "," << p.loss << "," << p.trials.size() << "," << ok << "," << (n > 0 ? ok / n : 0) << ","
-        << median(place) << "," << master_min << "," << slave_min << "," << median(lost) << "," << lost_max << ","
-        << share_max << "," << passive << "," << net_max << "," << median(fb) << "," << median(ext) << "," << overdrawn
-        << "\n";
+    const PointFigures f = figures(p, time_limit_s);
+    out << p.delay_ms << "," << p.loss << "," << p.trials.size() << "," << f.successes << "," << f.success_rate << ","
+        << f.place_median_s << "," << f.master_min_J << "," << f.slave_min_J << "," << f.lost_median_J << ","
+        << f.lost_max_J << "," << f.lost_max_share << "," << f.passive << "," << f.net_max_J << ","
+        << f.rms_cmd_fb_median_N << "," << f.rms_cmd_ext_median_N << "," << f.overdrawn << "\n";
   }
   return out.str();
 }
@@ -132,28 +148,16 @@ void plot_curve(const std::vector<CurvePoint>& points, const std::vector<double>
         sl{"slave, " + tag.str(), {}, {}}, l{tag.str(), {}, {}}, fb{"cmd-fb, " + tag.str(), {}, {}},
         ext{"cmd-ext, " + tag.str(), {}, {}};
     for (const CurvePoint& p : points) {
-      if (p.loss != loss || p.trials.empty()) continue;
-      int ok = 0;
-      double master_min = 1e9, slave_min = 1e9, lost_max = 0;
-      std::vector<double> times, f, e;
-      for (const CurveTrial& x : p.trials) {
-        ok += x.success;
-        master_min = std::min(master_min, x.tank_master_min_J);
-        slave_min = std::min(slave_min, x.tank_slave_min_J);
-        lost_max = std::max(lost_max, x.lost_J);
-        times.push_back(x.success ? x.place_time_s : time_limit_s);
-        f.push_back(x.rms_cmd_fb_N);
-        e.push_back(x.rms_cmd_ext_N);
-      }
-      const double d = p.delay_ms;
-      for (auto* series : {&s, &t, &m, &sl, &l, &fb, &ext}) series->x.push_back(d);
-      s.y.push_back(static_cast<double>(ok) / static_cast<double>(p.trials.size()));
-      t.y.push_back(median(times));
-      m.y.push_back(master_min);
-      sl.y.push_back(slave_min);
-      l.y.push_back(lost_max);
-      fb.y.push_back(median(f));
-      ext.y.push_back(median(e));
+      if (p.loss != loss) continue;
+      const PointFigures f = figures(p, time_limit_s);
+      for (auto* series : {&s, &t, &m, &sl, &l, &fb, &ext}) series->x.push_back(p.delay_ms);
+      s.y.push_back(f.success_rate);
+      t.y.push_back(f.place_median_s);
+      m.y.push_back(f.master_min_J);
+      sl.y.push_back(f.slave_min_J);
+      l.y.push_back(f.lost_max_J);
+      fb.y.push_back(f.rms_cmd_fb_median_N);
+      ext.y.push_back(f.rms_cmd_ext_median_N);
     }
     success.series.push_back(s);
     place.series.push_back(t);
