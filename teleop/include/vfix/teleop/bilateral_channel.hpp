@@ -91,9 +91,6 @@ class SlaveSide {
   long overdrawn_cycles() const noexcept { return overdrawn_cycles_; }
   /// Cycles in which the tank held the set-point back.
   long limited_cycles() const noexcept { return limited_cycles_; }
-  /// The set-point last sent to the arm (the one the tank paid for), and the one the master asked for.
-  const Eigen::Vector3d& p_base_setpoint() const noexcept { return setpoint_; }
-  Eigen::Vector3d p_base_wanted() const noexcept { return desired_.translation(); }
   /// The spring's energy at the last command, K |x_d - x|^2 / 2 [J]: the tank's storage besides its level.
   double spring_energy_J() const noexcept { return spring_J_; }
 
