@@ -37,7 +37,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(Threads REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d videoio)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d videoio highgui)
 find_package(mujoco REQUIRED)
 # Only the components perception links; PCL_LIBRARIES would drag in VTK, Qt and OpenNI.
 find_package(PCL 1.13 REQUIRED COMPONENTS common filters search kdtree sample_consensus segmentation io features registration)

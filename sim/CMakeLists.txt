@@ -24,11 +24,12 @@ add_library(vfix_sim
   src/perception_worker.cpp
   src/ros_trial.cpp
   src/camera_imperfections.cpp
-  src/plots.cpp)
+  src/plots.cpp
+  src/session_view.cpp)
 add_library(vfix::sim ALIAS vfix_sim)
 target_link_libraries(vfix_sim
   PUBLIC vfix::sim_devices vfix::teleop vfix::perception vfix::constraints vfix::core Eigen3::Eigen opencv_core
-  PRIVATE vfix::pipeline mujoco::mujoco PkgConfig::OSMesa nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs Threads::Threads)
+  PRIVATE vfix::pipeline mujoco::mujoco PkgConfig::OSMesa nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs opencv_videoio opencv_highgui Threads::Threads)
 if(VFIX_HAVE_ROS)  # vfix teleop --sim --ros
   target_link_libraries(vfix_sim PRIVATE vfix::ros_bridge)
   target_compile_definitions(vfix_sim PRIVATE VFIX_HAVE_ROS=1)

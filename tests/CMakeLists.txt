@@ -2,12 +2,14 @@
 vfix_test(test_cli
   SOURCES test_cli_force.cpp test_cli_perception.cpp test_cli_detect.cpp test_cli_teleop.cpp test_cli_bad_input.cpp
   LIBS vfix::constraints vfix::perception vfix_test_support octomap nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc
+       opencv_videoio
   LABELS e2e)
 target_include_directories(test_cli SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_compile_definitions(test_cli PRIVATE VFIX_BINARY="$<TARGET_FILE:vfix>"
                                             VFIX_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
-                                            VFIX_OPENCV_DATA="${VFIX_OPENCV_DATA}")
-add_dependencies(test_cli vfix)
+                                            VFIX_OPENCV_DATA="${VFIX_OPENCV_DATA}"
+                                            VFIX_FAKE_DHD="$<TARGET_FILE:fake_dhd>")
+add_dependencies(test_cli vfix fake_dhd)
 
 # The live session against every protocol peer at once (the hardware-in-the-loop dry run). It serves
 # a GigE Vision fake camera on the loopback interface, one at a time with the camera tests.

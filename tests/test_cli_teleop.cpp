@@ -2,12 +2,16 @@
 // summary; passivity recomputed here from the logged forces and positions.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
 #include <unistd.h>
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 #include <sstream>
 
 #include "cli_runner.hpp"
@@ -320,6 +324,71 @@ TEST(CliTeleop, ADelayCurveWritesARowPerPointAndResumes) {
   fs::remove_all(dir);
 }
 
+// An Omega 7 (here the fake libdhd, its handle held still) on the simulated world, in real time:
+// the person at it is the operator. The gripper's weight reaches the device and nothing above the
+// Omega 7's 12 N; the session ends at zero force with forces disabled; headless, the camera view
+// with the fixtures drawn over it is written to view.mp4 at the camera rate, one frame per period
+// of the session's time (a frame processed late is repeated).
+TEST(CliTeleop, ARealMasterOnTheSimulatedWorldFeelsTheLoadAndGetsTheCameraView) {
+  const fs::path out = out_dir("omega");
+  const std::string force_file =
+      (fs::temp_directory_path() / ("vfix_omega_force_" + std::to_string(::getpid()))).string();
+  fs::remove_all(out);
+  const pid_t child = fork();
+  if (child == 0) {
+    setenv("VFIX_FAKE_DHD_FORCE_FILE", force_file.c_str(), 1);
+    unsetenv("DISPLAY");
+    unsetenv("WAYLAND_DISPLAY");
+    const std::string o = out.string();
+    execl(VFIX_BINARY, VFIX_BINARY, "teleop", "--sim", "--master", "force-dimension", "--library", VFIX_FAKE_DHD,
+          "--max-duration", "4", "--camera-hz", "5", "--no-plots", "--out", o.c_str(), nullptr);
+    _exit(127);
+  }
+  int status = 0;
+  waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  double record[5] = {1, 1, 1, 0, 1};  // last force x y z, largest so far, enabled
+  std::ifstream(force_file, std::ios::binary).read(reinterpret_cast<char*>(record), sizeof record);
+  EXPECT_GT(record[3], 5.0) << "the master did feel the gripper's weight";
+  EXPECT_LE(record[3], 12.0 + 1e-9);
+  EXPECT_EQ(record[0] * record[0] + record[1] * record[1] + record[2] * record[2], 0.0);
+  EXPECT_EQ(record[4], 0.0) << "forces disabled";
+
+  const nlohmann::json s = summary(out);
+  EXPECT_EQ(s["operator"], "person");
+  EXPECT_EQ(s["master"], "force-dimension");
+  EXPECT_FALSE(s["lockstep"].get<bool>());
+  EXPECT_TRUE(s["energy"]["passive"].get<bool>());
+  EXPECT_NEAR(s["duration_s"].get<double>(), 4.0, 0.1);
+  const LogFigures log = read_log(out);
+  EXPECT_GT(log.rows, 3900u) << "1 kHz for 4 s";
+  EXPECT_TRUE(log.finite);
+
+  cv::VideoCapture video((out / "view.mp4").string());
+  ASSERT_TRUE(video.isOpened());
+  const cv::Mat start = cv::imread((out / "camera_start.png").string());
+  ASSERT_FALSE(start.empty());
+  const auto green = [](const cv::Mat& bgr) {  // the attracting fixtures' rings
+    cv::Mat mask;
+    cv::inRange(bgr, cv::Scalar(0, 170, 0), cv::Scalar(120, 255, 120), mask);
+    return cv::countNonZero(mask);
+  };
+  int frames = 0, most_green_added = 0;
+  for (cv::Mat frame; video.read(frame); ++frames) {
+    ASSERT_EQ(frame.size(), start.size());
+    most_green_added = std::max(most_green_added, green(frame) - green(start));
+  }
+  const int processed = s["perception"]["frames"].get<int>();
+  EXPECT_GE(processed, 2);
+  // From the first processed frame to the session's end at 5 frames per second.
+  EXPECT_GE(frames, processed);
+  EXPECT_LE(frames, 21);
+  EXPECT_GT(most_green_added, 100) << "the bolts, which attract while the gripper is empty, are ringed";
+  fs::remove_all(out);
+  std::remove(force_file.c_str());
+}
+
 TEST(CliTeleop, BadInputIsNamed) {
   const std::string bad = write_temp_file("bad_operator.csv", "t,x,y,z,gripper\n0,0,0,0,0\n0.5,0,0,oops,0\n");
   RunResult r = run_vfix("teleop --sim --lockstep --operator-trajectory " + bad + " --out " + out_dir("bad").string());
@@ -335,6 +404,13 @@ TEST(CliTeleop, BadInputIsNamed) {
   EXPECT_NE(r.out.find("telepath"), std::string::npos) << r.out;
   r = run_vfix("teleop --sim --trust 1.5 --out " + out_dir("bad").string());
   EXPECT_NE(r.status, 0);
+  r = run_vfix("teleop --sim --master force-dimension --lockstep --out " + out_dir("bad").string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.out.find("not --lockstep"), std::string::npos) << r.out;
+  r = run_vfix("teleop --sim --master force-dimension --library /nonexistent/libdhd.so --out " +
+               out_dir("bad").string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.out.find("/nonexistent/libdhd.so"), std::string::npos) << r.out;
   fs::remove_all(out_dir("bad"));
 }
 

@@ -1,12 +1,15 @@
 // vfix teleop: the teleoperation session. Today the simulated one (--sim): the paper's bolt
 // pick-and-place in MuJoCo, single trials or a seeded series with and without fixtures.
+#include <atomic>
 #include <cmath>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -16,6 +19,7 @@
 #include "teleop_options.hpp"
 #include "vfix/constraints/fixture_set.hpp"
 #include "vfix/core/write_file.hpp"
+#include "vfix/drivers/force_dimension.hpp"
 #include "vfix/live/live_session.hpp"
 #include "vfix/sim/experiment.hpp"
 #include "vfix/sim/paired_comparison.hpp"
@@ -241,6 +245,9 @@ void print_paired_table(const std::vector<TrialRow>& rows, const TeleopOptions& 
   }
 }
 
+std::atomic<bool> g_stop_requested{false};
+void on_stop_signal(int) { g_stop_requested.store(true); }
+
 int run_trials(const TeleopOptions& o) {
   namespace fs = std::filesystem;
   fs::create_directories(o.out);
@@ -375,6 +382,17 @@ std::function<int()> add_teleop_command(CLI::App& app) {
                   "Human operator: SD of its per-part depth misjudgement along the viewing ray [mm]")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 50.0));
+  cmd->add_option("--master", o->master,
+                  "sim: the simulated Omega 7 held by the operator model; force-dimension: a real Omega 7 through "
+                  "Force Dimension's SDK (the person at it is the operator; real time; the camera view is shown, "
+                  "see --view)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"sim", "force-dimension"}));
+  cmd->add_option("--library", o->master_library, "With --master force-dimension: the SDK's libdhd (name or path)")
+      ->capture_default_str();
+  cmd->add_flag("--view", o->view,
+                "Show the left camera image with the fixtures and the tool drawn over it: a window when a display is "
+                "present, else DIR/view.mp4 at the camera rate (on by default with --master force-dimension)");
   cmd->add_option("--operator-trajectory", o->operator_trajectory, "CSV t,x,y,z,gripper replacing the operator model")
       ->check(CLI::ExistingFile);
   cmd->add_option("--scheme", o->scheme, "Bilateral scheme")
@@ -439,12 +457,39 @@ std::function<int()> add_teleop_command(CLI::App& app) {
       if (o->ros) throw std::runtime_error("teleop: --ros runs single trials, not --delay-curve");
       return run_delay_curve(*o);
     }
+    const bool real_master = o->master == "force-dimension";
+    if (real_master) {
+      const auto refuse = [](const char* what) {
+        throw std::runtime_error(std::string("teleop: --master force-dimension runs one real-time session, not ") +
+                                 what);
+      };
+      if (o->lockstep) refuse("--lockstep (a person needs the world in real time)");
+      if (o->trials > 0) refuse("--trials");
+      if (!o->curve_delays_ms.empty()) refuse("--delay-curve");
+      if (o->ros) refuse("--ros");
+      if (!o->operator_trajectory.empty()) refuse("--operator-trajectory (the person is the operator)");
+    }
     if (o->trials > 0) return run_trials(*o);
     std::fprintf(stderr, "teleop: seed %u, %s%s, %s, delay %.0f ms, loss %.2f\n", o->seed,
                  o->lockstep ? "lock-stepped" : "real time", o->no_fixtures ? ", no fixtures" : "", o->scheme.c_str(),
                  o->delay_ms, o->loss);
     sim::ExperimentConfig c = experiment(*o, o->seed, !o->no_fixtures, o->out);
     c.progress = [](const std::string& m) { std::fprintf(stderr, "teleop: %s\n", m.c_str()); };
+    std::unique_ptr<drivers::ForceDimensionMaster> device;  // outlives the session: zero force when it ends
+    if (real_master) {
+      // Ctrl-C ends the session with its outputs; the driver's own handler, installed after this
+      // one, zeroes the device's force first.
+      g_stop_requested = false;
+      std::signal(SIGINT, on_stop_signal);
+      std::signal(SIGTERM, on_stop_signal);
+      c.stop_requested = &g_stop_requested;
+      drivers::ForceDimensionConfig fd;
+      fd.library = o->master_library;
+      device = std::make_unique<drivers::ForceDimensionMaster>(fd);
+      c.master_device = device.get();
+      c.master_name = "force-dimension";
+      c.view = true;
+    }
     const sim::TrialSummary s = sim::run_trial(c);
     print_summary(s, o->out);
     return 0;

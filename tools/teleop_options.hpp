@@ -16,6 +16,8 @@ struct TeleopOptions {
   std::string operator_trajectory, scheme = "position-force", config, transfer = "request";
   std::string operator_model = "human";
   bool ros = false;
+  std::string master = "sim", master_library = "libdhd.so";  ///< --master, --library.
+  bool view = false;                                         ///< --view (on with a real master).
   std::string perception = "own", parts_topic = sim::RosConfig{}.parts_topic, base_frame = sim::RosConfig{}.base_frame;
   double ros_wait_s = sim::RosConfig{}.wait_s;
   double trust = sim::HumanOperatorConfig{}.trust;
@@ -56,6 +58,7 @@ inline sim::ExperimentConfig experiment(const TeleopOptions& o, unsigned seed, b
   c.ros.parts_topic = o.parts_topic;
   c.ros.base_frame = o.base_frame;
   c.ros.wait_s = o.ros_wait_s;
+  c.view = o.view;
   return c;
 }
 

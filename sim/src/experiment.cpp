@@ -9,6 +9,7 @@
 
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 #include "vfix/teleop/session_summary.hpp"
 
 #include "ros_trial.hpp"
@@ -18,6 +19,7 @@
 #include "vfix/sim/operator.hpp"
 #include "vfix/sim/perception_worker.hpp"
 #include "vfix/sim/plots.hpp"
+#include "vfix/sim/session_view.hpp"
 #include "vfix/sim/world.hpp"
 #include "vfix/teleop/bilateral_channel.hpp"
 #include "vfix/teleop/log_figures.hpp"
@@ -63,6 +65,10 @@ void check(const ExperimentConfig& c) {
     throw std::runtime_error("teleop: --ros needs the fixtures (without them no camera frame is rendered)");
   if (c.ros.parts_from_topic && !c.ros.enabled) throw std::runtime_error("teleop: parts from a topic need --ros");
   if (c.ros.enabled && !(c.ros.wait_s > 0)) throw std::runtime_error("teleop: the ROS wait must be positive");
+  if (c.master_device && c.lockstep)
+    throw std::runtime_error("teleop: a real master (" + c.master_name + ") runs in real time, not lock-stepped");
+  if (c.master_device && c.ros.enabled)
+    throw std::runtime_error("teleop: a real master (" + c.master_name + ") on the simulated world is not on ROS");
 }
 
 // Ground truth, for evaluation only: nothing in the loop reads it.
@@ -183,6 +189,7 @@ void write_trial_summary(const ExperimentConfig& c, const TrialSummary& summary,
   j["low_tank_damping_Ns_m"] = c.low_tank_damping_Ns_m;
   j["lockstep"] = c.lockstep;
   j["operator"] = summary.operator_model;
+  j["master"] = c.master_name;
   j["target_bolt"] = summary.target_bolt;
   j["success"] = summary.success;
   j["grasp_time_s"] = summary.grasp_time_s;
@@ -243,7 +250,15 @@ TrialSummary run_trial(const ExperimentConfig& c) {
 
   sim::SimMasterConfig master_config;
   master_config.seed = c.seed;
-  sim::SimHapticMaster master(master_config);
+  sim::SimHapticMaster simulated_master(master_config);
+  devices::HapticDevice& master = c.master_device ? *c.master_device : simulated_master;
+  if (c.master_device) {
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+    while (!master.read().valid && std::chrono::steady_clock::now() < give_up)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    if (!master.read().valid)
+      throw std::runtime_error("teleop: the master (" + c.master_name + ") gave no valid state within 1 s");
+  }
 
   teleop::MappingConfig mapping_config;
   mapping_config.position_scale = c.position_scale;
@@ -271,25 +286,36 @@ TrialSummary run_trial(const ExperimentConfig& c) {
     ros = std::make_unique<RosTrial>(c.ros, rig.calibration(), world_config.T_tool_camera, detector, c.lockstep);
     hooks = ros->hooks();
   }
+  std::unique_ptr<SessionView> session_view;  // outlives the worker, whose thread draws into it
+  if (c.view) {
+    session_view =
+        std::make_unique<SessionView>(rig, view_output_for_this_machine(), (out / "view.mp4").string(), c.camera_hz);
+    hooks.on_view = [v = session_view.get()](double stamp_s, const cv::Mat& left,
+                                             const Eigen::Isometry3d& T_base_camera,
+                                             const Eigen::Isometry3d& T_base_tool, const constraints::FixtureSet* f) {
+      v->add(stamp_s, left, T_base_camera, T_base_tool.translation(), f);
+    };
+    if (!c.fixtures) hooks.detect = false;  // rendered for the view only
+  }
   std::unique_ptr<PerceptionWorker> worker;
   const auto stop_ros = [](RosTrial* r) {
     if (r) r->stop();
   };
   std::unique_ptr<RosTrial, decltype(stop_ros)> ros_deliveries(ros.get(), stop_ros);
-  if (c.fixtures) {
+  if (!c.fixtures) std::ofstream(out / "fixtures.csv") << "stamp,version,track_id,class,x,y,z,role_free,role_holding\n";
+  if (c.fixtures || session_view) {  // without fixtures, rendered for the view only
     worker = std::make_unique<PerceptionWorker>(world, rig, detector, task, fixtures, (out / "fixtures.csv").string(),
                                                 (out / "camera_start.png").string(), hooks);
     if (c.ros.parts_from_topic) {
       ros->take_parts_from_topic(task, fixtures, (out / "fixtures.csv").string(),
                                  [w = worker.get()](double stamp_s) { w->mark_processed(stamp_s); });
     }
-  } else {
-    std::ofstream(out / "fixtures.csv") << "stamp,version,track_id,class,x,y,z,role_free,role_holding\n";
   }
   auto roles_reader = fixtures.subscribe();
 
   int target = -1;  // the operator's choice, once it made it
-  const std::unique_ptr<Operator> op = make_operator(c, scene, mapping, world);
+  // With a real master the person at it is the operator: no model.
+  const std::unique_ptr<Operator> op = c.master_device ? nullptr : make_operator(c, scene, mapping, world);
   auto* const human = dynamic_cast<HumanOperator*>(op.get());
 
   teleop::SessionConfig session_config;
@@ -306,7 +332,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   TrialSummary summary;
   summary.seed = c.seed;
   summary.fixtures = c.fixtures;
-  summary.operator_model = c.operator_trajectory.empty() ? c.operator_model : "trajectory";
+  summary.operator_model = c.master_device ? "person" : c.operator_trajectory.empty() ? c.operator_model : "trajectory";
   summary.scheme = to_string(c.transparency.scheme);
   summary.tank_min_allowed_J = session_config.master_tank.min_J;
   summary.initial_tanks_J = session_config.master_tank.initial_J + slave_config.tank.initial_J;
@@ -370,9 +396,14 @@ TrialSummary run_trial(const ExperimentConfig& c) {
     view.p_tool_base = world.T_base_tool().translation();
     view.grasped_bolt = world.grasped_bolt();
     if (view.grasped_bolt >= 0) view.p_held_bolt_end_base = world.T_base_bolt(view.grasped_bolt).translation();
-    op->act(view, master);
-    target = op->target_bolt_id();
-    master.step(dt);
+    if (session_view && cycle > 0) session_view->set_phase(session.last_state().phase);
+    if (op) {
+      op->act(view, simulated_master);
+      target = op->target_bolt_id();
+      simulated_master.step(dt);
+    } else if (target < 0 && world.grasped_bolt() >= 0) {
+      target = world.grasped_bolt();  // the person's choice: the first bolt grasped
+    }
     const double gripper = master.read().gripper_closure;
     if (gripper >= 0.5 && last_gripper < 0.5) {
       ++summary.grasp_attempts;
@@ -401,7 +432,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
 
     if (t + 1e-9 >= next_camera_t) {
       // The operator's monitor shows the left image after the video's delay (the channel's).
-      op->show(what_the_left_image_shows(world, rig, t, c.delay_s));
+      if (op) op->show(what_the_left_image_shows(world, rig, t, c.delay_s));
       if (worker) {
         worker->offer(t, world);
         pending_frame = t;
@@ -409,7 +440,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
       next_camera_t += camera_period;
     }
     if (worker) {
-      if (c.lockstep && pending_frame >= 0 && t + 1e-9 >= pending_frame + c.perception_latency_s) {
+      if (c.lockstep && c.fixtures && pending_frame >= 0 && t + 1e-9 >= pending_frame + c.perception_latency_s) {
         // Parts from a topic: a PartSet 10 s late has its pair sent again (a pair the node could
         // not take, e.g. without its pose), until --ros-wait.
         constexpr double kResendAfterS = 10.0;
@@ -437,10 +468,11 @@ TrialSummary run_trial(const ExperimentConfig& c) {
       next_progress += 1.0;
       std::ostringstream m;
       m.precision(3);
-      m << "t = " << t << " s: " << op->activity();
+      m << "t = " << t << " s: " << (op ? op->activity() : std::string("the person at the master"));
       c.progress(m.str());
     }
-    if (op->done() && done_at < 0) done_at = t;
+    if (done_at < 0 && (op ? op->done() : bolt_placed(world, scene, target))) done_at = t;
+    if (c.stop_requested && c.stop_requested->load(std::memory_order_relaxed)) return false;
     if (done_at >= 0 && t >= done_at + 0.5) return false;
     return t < c.max_duration_s;
   };

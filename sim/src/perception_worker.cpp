@@ -105,12 +105,16 @@ void PerceptionWorker::run() {
       if (frames_ == 0 && !first_frame_png_.empty()) cv::imwrite(first_frame_png_, left);
       if (hooks_.on_frame) hooks_.on_frame(frame.stamp_s, left, right, frame.T_base_tool);
       ++frames_;
-      if (!fixture_pipeline) continue;
+      if (!fixture_pipeline) {
+        if (hooks_.on_view) hooks_.on_view(frame.stamp_s, left, frame.T_base_camera, frame.T_base_tool, nullptr);
+        continue;
+      }
       t0 = std::chrono::steady_clock::now();
       const auto fixtures = fixture_pipeline->process(frame.stamp_s, left, right, frame.T_base_camera);
       detect_ms_.push_back(ms_since(t0));
       if (hooks_.on_parts)
         hooks_.on_parts(frame.stamp_s, fixture_pipeline->last_parts(), *fixtures, fixture_pipeline->last_result());
+      if (hooks_.on_view) hooks_.on_view(frame.stamp_s, left, frame.T_base_camera, frame.T_base_tool, fixtures.get());
       processed_stamp_.store(frame.stamp_s, std::memory_order_release);
     }
   } catch (const std::exception& e) {

@@ -3,10 +3,12 @@
 // through the whole vfix loop (perception on rendered images, fixtures, phase, transparency and
 // passivity layers, the delayed channel), with its logs, summary and plots.
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <string>
 
+#include "vfix/devices/haptic_device.hpp"
 #include "vfix/sim/human_operator.hpp"
 #include "vfix/teleop/energy_tank.hpp"
 #include "vfix/teleop/transparency.hpp"
@@ -45,6 +47,15 @@ struct ExperimentConfig {
   /// told the true positions (regression tests).
   std::string operator_model = "human";
   HumanOperatorConfig human;  ///< seed and video delay are set from the trial's.
+  /// A real haptic master (the Omega 7 through its SDK) in place of the simulated one and its
+  /// operator model: the person at it is the operator. Real time only (lockstep false). Not owned.
+  devices::HapticDevice* master_device = nullptr;
+  std::string master_name = "sim";  ///< For summary.json: "sim", or the device's ("force-dimension").
+  /// The camera view a person needs: the left image with the fixtures and the tool drawn over it,
+  /// in a window when a display is present, else in DIR/view.mp4 (sim::SessionView).
+  bool view = false;
+  /// Set (by a Ctrl-C handler) to end the session early; the outputs are written as at the end.
+  const std::atomic<bool>* stop_requested = nullptr;
   RosConfig ros;
   std::string out_dir;  ///< log.csv, fixtures.csv, summary.json, plots/*.png, world/.
   bool write_plots = true;

@@ -36,6 +36,11 @@ struct PerceptionHooks {
                      const perception::FrameResult& result)>
       on_parts;
   bool detect = true;  ///< false: render and hand on only; the FixtureSets come from elsewhere.
+  /// After each frame: its left image with the camera and tool poses it was taken at, and the
+  /// FixtureSet built from it (null when this worker does not detect).
+  std::function<void(double stamp_s, const cv::Mat& left, const Eigen::Isometry3d& T_base_camera,
+                     const Eigen::Isometry3d& T_base_tool, const constraints::FixtureSet* fixtures)>
+      on_view;
 };
 
 struct PerceptionStats {
