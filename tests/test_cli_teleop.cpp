@@ -2,6 +2,7 @@
 // summary; passivity recomputed here from the logged forces and positions.
 #include <gtest/gtest.h>
 
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 #include <algorithm>
@@ -13,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <sstream>
+#include <thread>
 
 #include "cli_runner.hpp"
 #include "test_files.hpp"
@@ -385,6 +387,48 @@ TEST(CliTeleop, ARealMasterOnTheSimulatedWorldFeelsTheLoadAndGetsTheCameraView) 
   EXPECT_GE(frames, processed);
   EXPECT_LE(frames, 21);
   EXPECT_GT(most_green_added, 100) << "the bolts, which attract while the gripper is empty, are ringed";
+  fs::remove_all(out);
+  std::remove(force_file.c_str());
+}
+
+// Ctrl-C in a session with a real master: the loop stops, the outputs are written as at the end,
+// and the device is left at zero force with forces disabled.
+TEST(CliTeleop, CtrlCEndsARealMasterSessionWithItsOutputsAtZeroForce) {
+  const fs::path out = out_dir("omega_int");
+  const std::string force_file =
+      (fs::temp_directory_path() / ("vfix_omega_int_" + std::to_string(::getpid()))).string();
+  fs::remove_all(out);
+  const pid_t child = fork();
+  if (child == 0) {
+    setenv("VFIX_FAKE_DHD_FORCE_FILE", force_file.c_str(), 1);
+    unsetenv("DISPLAY");
+    unsetenv("WAYLAND_DISPLAY");
+    const std::string o = out.string();
+    execl(VFIX_BINARY, VFIX_BINARY, "teleop", "--sim", "--master", "force-dimension", "--library", VFIX_FAKE_DHD,
+          "--max-duration", "60", "--camera-hz", "5", "--no-plots", "--out", o.c_str(), nullptr);
+    _exit(127);
+  }
+  bool running = false;
+  for (int i = 0; i < 200 && !running; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    running = fs::exists(out / "log.csv");
+  }
+  ASSERT_TRUE(running) << "the session did not start";
+  std::this_thread::sleep_for(std::chrono::milliseconds(2000));
+  kill(child, SIGINT);
+  int status = 0;
+  waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status)) << "ended by its own hand, not killed";
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  double record[5] = {1, 1, 1, 0, 1};
+  std::ifstream(force_file, std::ios::binary).read(reinterpret_cast<char*>(record), sizeof record);
+  EXPECT_GT(record[3], 5.0);
+  EXPECT_EQ(record[0] * record[0] + record[1] * record[1] + record[2] * record[2], 0.0);
+  EXPECT_EQ(record[4], 0.0) << "forces disabled";
+  const nlohmann::json s = summary(out);
+  EXPECT_GT(s["duration_s"].get<double>(), 1.0);
+  EXPECT_LT(s["duration_s"].get<double>(), 30.0) << "stopped, not run to --max-duration";
+  EXPECT_TRUE(fs::exists(out / "view.mp4"));
   fs::remove_all(out);
   std::remove(force_file.c_str());
 }
