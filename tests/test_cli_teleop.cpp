@@ -433,6 +433,42 @@ TEST(CliTeleop, CtrlCEndsARealMasterSessionWithItsOutputsAtZeroForce) {
   std::remove(force_file.c_str());
 }
 
+// The depth-error x trust sweep, from trials that have finished: a cell's figures over the seeds
+// asked for, failed trials counted at the time limit. The cell's table is the held-out batch's
+// (seeds 1001-1004: with fixtures 3 of 4 placed, at 17.865, 17.711 and 14.649 s; without, 2 of 4,
+// at 18.001 and 14.649 s); a cell with no trials yet counts none.
+TEST(CliTeleop, AnOperatorSweepReportsEachCellFromItsTrials) {
+  const fs::path out = out_dir("sweep");
+  fs::remove_all(out);
+  fs::create_directories(out / "bias6mm_trust0.7");
+  fs::copy_file(fs::path(VFIX_DATA_DIR) / "trials/held_out/trials.csv", out / "bias6mm_trust0.7/trials.csv");
+  const RunResult r = run_vfix(
+      "teleop --sim --trials 4 --seed 1001 --sweep-depth-bias-mm 6 --sweep-trust 0.7,1 "
+      "--report-only --out " +
+      out.string());
+  EXPECT_EQ(r.status, 0) << r.out;
+  std::ifstream in(out / "sweep.csv");
+  std::string header, first, second;
+  std::getline(in, header);
+  std::getline(in, first);
+  std::getline(in, second);
+  EXPECT_EQ(header.rfind("depth_bias_mm,trust,seeds,success_with,success_without,place_time_median_with_s,", 0), 0u);
+  std::vector<double> v;
+  std::stringstream ss(first);
+  for (std::string cell; std::getline(ss, cell, ',');) v.push_back(std::stod(cell));
+  ASSERT_EQ(v.size(), 15u) << first;
+  EXPECT_EQ(v[0], 6);
+  EXPECT_DOUBLE_EQ(v[1], 0.7);
+  EXPECT_EQ(v[2], 4) << "seeds";
+  EXPECT_EQ(v[3], 3) << "placed with fixtures";
+  EXPECT_EQ(v[4], 2) << "placed without";
+  EXPECT_NEAR(v[5], 0.5 * (17.711 + 17.865), 1e-6);
+  EXPECT_NEAR(v[6], 0.5 * (18.001 + 40.0), 1e-6) << "two failures at the 40 s limit";
+  EXPECT_EQ(v[13], 8) << "passive trials";
+  EXPECT_EQ(second.rfind("6,1,0,0,0,", 0), 0u) << "no trials in the second cell yet: " << second;
+  fs::remove_all(out);
+}
+
 TEST(CliTeleop, BadInputIsNamed) {
   const std::string bad = write_temp_file("bad_operator.csv", "t,x,y,z,gripper\n0,0,0,0,0\n0.5,0,0,oops,0\n");
   RunResult r = run_vfix("teleop --sim --lockstep --operator-trajectory " + bad + " --out " + out_dir("bad").string());

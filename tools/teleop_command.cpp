@@ -88,6 +88,8 @@ void print_summary(const sim::TrialSummary& s, const std::string& out) {
 }
 
 // trials.csv: one row per trial, in this order of columns (the first twenty are the older table's).
+}  // namespace
+
 const std::vector<std::string> kTrialColumns = {"seed",
                                                 "fixtures",
                                                 "success",
@@ -118,8 +120,6 @@ const std::vector<std::string> kTrialColumns = {"seed",
                                                 "max_net_energy_J",
                                                 "perception_error_grasp_m",
                                                 "perception_error_release_m"};
-
-using TrialRow = std::map<std::string, std::string>;
 
 std::string csv_line(const TrialRow& row) {
   std::string line;
@@ -203,6 +203,8 @@ double number_in(const TrialRow& row, const std::string& column) {
   }
 }
 
+namespace {
+
 // The paired table: each seed's trial with fixtures against its trial without.
 void print_paired_table(const std::vector<TrialRow>& rows, const TeleopOptions& o) {
   std::map<unsigned, const TrialRow*> with, without;
@@ -247,6 +249,8 @@ void print_paired_table(const std::vector<TrialRow>& rows, const TeleopOptions& 
 
 std::atomic<bool> g_stop_requested{false};
 void on_stop_signal(int) { g_stop_requested.store(true); }
+
+}  // namespace
 
 int run_trials(const TeleopOptions& o) {
   namespace fs = std::filesystem;
@@ -326,8 +330,6 @@ int run_trials(const TeleopOptions& o) {
   return with_ok == with_n && passive == with_n + without_n ? 0 : 2;
 }
 
-}  // namespace
-
 std::function<int()> add_teleop_command(CLI::App& app) {
   auto o = std::make_shared<TeleopOptions>();
   CLI::App* cmd = app.add_subcommand("teleop", "Run a teleoperation session (--sim: the simulated pick-and-place)");
@@ -364,11 +366,19 @@ std::function<int()> add_teleop_command(CLI::App& app) {
                   "and each --losses, with fixtures (or --no-fixtures); DIR/curve.csv and DIR/curve.png; resumable")
       ->delimiter(',');
   cmd->add_flag("--report-only", o->curve_report_only,
-                "With --delay-curve: run nothing, write the curve from the trials DIR holds (a point counts the "
-                "seeds that have finished; a point with none is left out)");
+                "With --delay-curve or a sweep: run nothing, write the curve (sweep.csv) from the trials DIR holds (a "
+                "point counts the seeds that have finished; a curve's point with none is left out)");
   cmd->add_option("--losses", o->curve_losses, "With --delay-curve: the packet losses each way")
       ->delimiter(',')
       ->capture_default_str();
+  cmd->add_option("--sweep-depth-bias-mm", o->sweep_depth_bias_mm,
+                  "With --trials N: the paired batch at each of these depth-error SDs [mm] of the human operator "
+                  "(e.g. 2,6,12) and each --sweep-trust; DIR/sweep.csv; resumable")
+      ->delimiter(',');
+  cmd->add_option("--sweep-trust", o->sweep_trust,
+                  "With --trials N: the paired batch at each of these trusts in guidance (e.g. 0,0.5,1) and each "
+                  "--sweep-depth-bias-mm")
+      ->delimiter(',');
   cmd->add_option("--task", o->task, "Task file")->capture_default_str()->check(CLI::ExistingFile);
   cmd->add_option("--operator", o->operator_model,
                   "human: a model of a person who sees only the left camera image on a monitor (docs/teleop.md); "
@@ -468,6 +478,11 @@ std::function<int()> add_teleop_command(CLI::App& app) {
       if (!o->curve_delays_ms.empty()) refuse("--delay-curve");
       if (o->ros) refuse("--ros");
       if (!o->operator_trajectory.empty()) refuse("--operator-trajectory (the person is the operator)");
+    }
+    if (!o->sweep_depth_bias_mm.empty() || !o->sweep_trust.empty()) {
+      if (real_master || o->ros || !o->curve_delays_ms.empty())
+        throw std::runtime_error("teleop: a sweep of the operator model runs the simulated operator, alone");
+      return run_operator_sweep(*o);
     }
     if (o->trials > 0) return run_trials(*o);
     std::fprintf(stderr, "teleop: seed %u, %s%s, %s, delay %.0f ms, loss %.2f\n", o->seed,

@@ -2,6 +2,7 @@
 // The options of `vfix teleop` and what they make of a simulated trial, shared by the single
 // trial, the paired batch (--trials) and the delay curves (--delay-curve).
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,8 @@ struct TeleopOptions {
   std::vector<double> curve_delays_ms;            ///< --delay-curve: one-way delays [ms].
   std::vector<double> curve_losses = {0.0, 0.1};  ///< --losses: packet loss each way.
   bool curve_report_only = false;                 ///< --report-only: the trials that have run, none run.
+  std::vector<double> sweep_depth_bias_mm;        ///< --sweep-depth-bias-mm: the human operator's depth error SDs.
+  std::vector<double> sweep_trust;                ///< --sweep-trust: its trust in guidance.
 };
 
 inline sim::ExperimentConfig experiment(const TeleopOptions& o, unsigned seed, bool fixtures, const std::string& out) {
@@ -62,10 +65,28 @@ inline sim::ExperimentConfig experiment(const TeleopOptions& o, unsigned seed, b
   return c;
 }
 
+/// A row of a batch's DIR/trials.csv: column name to cell.
+using TrialRow = std::map<std::string, std::string>;
+/// trials.csv's columns, in order.
+extern const std::vector<std::string> kTrialColumns;
+/// The rows of DIR/trials.csv (none when the file does not exist). Throws std::runtime_error
+/// naming the file and line when its header is not this version's or a row has the wrong count.
+std::vector<TrialRow> read_finished_trials(const std::string& path);
+/// The cell as a number; NaN when it is not one.
+double number_in(const TrialRow& row, const std::string& column);
+
+/// `--trials N`: the seeds with and without fixtures into o.out, resumable; prints the table and
+/// the paired comparison. 0 when every trial with fixtures succeeded and every trial was passive, else 2.
+int run_trials(const TeleopOptions& o);
+
 /// What makes a batch's trials comparable: a resumed batch must have been started with the same.
 std::string batch_description(const TeleopOptions& o);
 
 /// `--delay-curve`: the trials of --trials N seeds from --seed at each delay and loss; resumable.
 int run_delay_curve(const TeleopOptions& o);
+
+/// `--sweep-depth-bias-mm` / `--sweep-trust`: the paired batch (run_trials) in each cell of depth
+/// error x trust, DIR/bias<B>mm_trust<T>/; DIR/sweep.csv and a table; resumable; --report-only runs nothing.
+int run_operator_sweep(const TeleopOptions& o);
 
 }  // namespace vfix::tools
