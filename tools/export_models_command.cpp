@@ -21,7 +21,7 @@ std::function<int()> add_export_models_command(CLI::App& app) {
     const std::string bolt_path = (std::filesystem::path(*out) / "bolt_m10x40.stl").string();
     const std::string fixture_path = (std::filesystem::path(*out) / "fixture_block.stl").string();
     constraints::save_triangle_mesh(constraints::make_hex_bolt(bolt.shank_radius_m, 0.040 - bolt.head_height_m,
-                                                               bolt.head_across_flats_m, bolt.head_height_m),
+                                                               bolt.head_width_m, bolt.head_height_m),
                                     bolt_path);
     constraints::save_triangle_mesh(
         constraints::make_block_with_hole(fixture.size_x_m, fixture.size_y_m, fixture.size_z_m, fixture.hole_radius_m,

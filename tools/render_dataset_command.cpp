@@ -38,6 +38,7 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     // Wider than the teleoperation world's block (60 x 45 x 30 mm), which the defaults contain.
     std::vector<double> fixture_length{0.045, 0.08}, fixture_width{0.035, 0.06}, fixture_height{0.02, 0.045};
     double head_down_share = 0.5, stamped_share = 0.5;
+    double flange_share = 0, socket_cap_share = 0, threaded_share = 0, finish_share = 0;
     // A real camera's imperfections: none by default (the renderer's clean pixels, as calibrated).
     std::vector<double> blur_px{0, 0}, noise{0, 0};
     std::vector<int> jpeg_quality{0, 0};
@@ -104,6 +105,18 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--stamped-share", o->stamped_share,
                   "Share of the bolts whose head top carries markings (the others: bare steel)")
+      ->capture_default_str();
+  cmd->add_option("--flange-share", o->flange_share, "Share of the bolts with a flange head (ISO 4162)")
+      ->capture_default_str();
+  cmd->add_option("--socket-cap-share", o->socket_cap_share,
+                  "Share of the bolts with a socket-cap head (ISO 4762: round, a hexagon socket in its top)")
+      ->capture_default_str();
+  cmd->add_option("--threaded-share", o->threaded_share,
+                  "Share of the bolts with a modelled thread (ISO coarse pitch) along the shank")
+      ->capture_default_str();
+  cmd->add_option("--finish-share", o->finish_share,
+                  "Share of the bolts in a real finish (bright zinc, black oxide, brass or stainless) instead of "
+                  "MuJoCo's steel (POV-Ray draws every bolt in one of these)")
       ->capture_default_str();
   cmd->add_flag("--keep-scene", o->keep_scene, "Keep the MJCF, meshes and textures in DIR/scene/");
   cmd->add_option("--bolt-sizes", o->bolt_sizes_mm,
@@ -179,6 +192,10 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     randomization.max_fixture_height_m = o->fixture_height[1];
     randomization.head_down_share = o->head_down_share;
     randomization.stamped_share = o->stamped_share;
+    randomization.flange_share = o->flange_share;
+    randomization.socket_cap_share = o->socket_cap_share;
+    randomization.threaded_share = o->threaded_share;
+    randomization.finish_share = o->finish_share;
     randomization.min_bolt_size_mm = o->bolt_sizes_mm[0], randomization.max_bolt_size_mm = o->bolt_sizes_mm[1];
     randomization.min_bolt_length_m = o->bolt_length[0], randomization.max_bolt_length_m = o->bolt_length[1];
     randomization.min_distractors = o->distractors[0], randomization.max_distractors = o->distractors[1];
@@ -300,8 +317,12 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
         return "," + std::to_string(p.x()) + "," + std::to_string(p.y()) + "," + std::to_string(p.z());
       };
       for (const sim::SimBolt& b : scene.bolts)
-        parts << b.id << ",bolt," << (b.head_down ? "head_down" : "head_up") << (b.stamped ? "_stamped" : "_plain")
-              << "," << 2000 * b.top_radius_m() << "," << 1000 * b.height_m() << at(b.top_centre_base()) << "\n";
+        parts << b.id << ",bolt," << (b.head_down ? "head_down" : "head_up")
+              << (b.head == constraints::BoltShape::Head::kFlange      ? "_flange"
+                  : b.head == constraints::BoltShape::Head::kSocketCap ? "_socket_cap"
+                                                                       : "")
+              << (b.stamped ? "_stamped" : "_plain") << (b.thread_pitch_m > 0 ? "_threaded" : "") << ","
+              << 2000 * b.top_radius_m() << "," << 1000 * b.height_m() << at(b.top_centre_base()) << "\n";
       parts << scene.fixture.id << ",fixture,block," << 2000 * scene.fixture.hole_radius_m << ","
             << 1000 * scene.fixture.size_z_m << at(scene.fixture.top_centre_base()) << "\n";
       for (std::size_t i = 0; i < scene.distractors.size(); ++i) {
@@ -341,15 +362,16 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
         << o->move_at << " --fixture-length " << o->fixture_length[0] << " " << o->fixture_length[1]
         << " --fixture-width " << o->fixture_width[0] << " " << o->fixture_width[1] << " --fixture-height "
         << o->fixture_height[0] << " " << o->fixture_height[1] << " --head-down-share " << o->head_down_share
-        << " --stamped-share " << o->stamped_share << " --blur-px " << o->blur_px[0] << " " << o->blur_px[1]
-        << " --noise " << o->noise[0] << " " << o->noise[1] << " --jpeg-quality " << o->jpeg_quality[0] << " "
-        << o->jpeg_quality[1] << " --stereo-error-px " << o->stereo_error_px << " --pose-error-mm " << o->pose_error_mm
-        << " --pose-error-deg " << o->pose_error_deg << " --bolt-sizes " << o->bolt_sizes_mm[0] << " "
-        << o->bolt_sizes_mm[1] << " --bolt-length " << o->bolt_length[0] << " " << o->bolt_length[1]
-        << " --distractors " << o->distractors[0] << " " << o->distractors[1] << " --lookalike-share "
-        << o->lookalike_share << " --extra-lights " << o->extra_lights << " --table-contrast " << o->table_contrast[0]
-        << " " << o->table_contrast[1] << " --table-gloss " << o->table_gloss[0] << " " << o->table_gloss[1]
-        << (o->bag.empty() ? "" : " --bag " + o->bag) << "\n";
+        << " --stamped-share " << o->stamped_share << " --flange-share " << o->flange_share << " --socket-cap-share "
+        << o->socket_cap_share << " --threaded-share " << o->threaded_share << " --finish-share " << o->finish_share
+        << " --blur-px " << o->blur_px[0] << " " << o->blur_px[1] << " --noise " << o->noise[0] << " " << o->noise[1]
+        << " --jpeg-quality " << o->jpeg_quality[0] << " " << o->jpeg_quality[1] << " --stereo-error-px "
+        << o->stereo_error_px << " --pose-error-mm " << o->pose_error_mm << " --pose-error-deg " << o->pose_error_deg
+        << " --bolt-sizes " << o->bolt_sizes_mm[0] << " " << o->bolt_sizes_mm[1] << " --bolt-length "
+        << o->bolt_length[0] << " " << o->bolt_length[1] << " --distractors " << o->distractors[0] << " "
+        << o->distractors[1] << " --lookalike-share " << o->lookalike_share << " --extra-lights " << o->extra_lights
+        << " --table-contrast " << o->table_contrast[0] << " " << o->table_contrast[1] << " --table-gloss "
+        << o->table_gloss[0] << " " << o->table_gloss[1] << (o->bag.empty() ? "" : " --bag " + o->bag) << "\n";
     std::printf(
         "render-dataset: %d frames of %dx%d, %zu bolts (%d head down, %d stamped), 1 fixture %.0f x %.0f x %.0f mm, "
         "%zu distractors, table at z = %.3f m, camera %.2f m away, tilted %.1f deg -> %s\n",

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace vfix::constraints {
@@ -88,26 +89,118 @@ TriangleMesh make_cylinder(double radius, double height, int segments, int rings
 
 TriangleMesh make_hex_bolt(double shank_radius, double shank_length, double head_across_flats, double head_height,
                            int segments, int rings) {
-  if (segments % 6 != 0 || segments < 6 || rings < 1) throw std::invalid_argument("make_hex_bolt: bad resolution");
-  if (head_across_flats <= 2.0 * shank_radius) throw std::invalid_argument("make_hex_bolt: head narrower than shank");
-  TriangleMesh m;
-  // The hexagon's boundary along the ray at theta (flats facing +-x at theta = 0 after rotation by 30 deg).
-  const double apothem = 0.5 * head_across_flats;
-  auto hex = [&](double th) {
-    const double sector = std::fmod(th + M_PI / 6.0, M_PI / 3.0) - M_PI / 6.0;
-    return apothem / std::cos(sector);
-  };
-  const int prev = add_capped_tube(&m, shank_radius, shank_length, segments, rings);
-  // Underside of the head: an annulus facing down from the shank circle out to the hexagon.
-  const int hex_low = add_ring(&m, segments, shank_length, hex);
+  BoltShape b;
+  b.shank_radius_m = shank_radius;
+  b.shank_length_m = shank_length;
+  b.head_width_m = head_across_flats;
+  b.head_height_m = head_height;
+  return make_bolt(b, segments, rings);
+}
+
+namespace {
+
+// The annulus between two rings at one height, facing up or down.
+void annulus(TriangleMesh* m, int inner, int outer, int segments, bool up) {
   for (int s = 0; s < segments; ++s) {
     const int s1 = (s + 1) % segments;
-    m.triangles.emplace_back(prev + s, prev + s1, hex_low + s1);
-    m.triangles.emplace_back(prev + s, hex_low + s1, hex_low + s);
+    if (up) {
+      m->triangles.emplace_back(inner + s, outer + s1, inner + s1);
+      m->triangles.emplace_back(inner + s, outer + s, outer + s1);
+    } else {
+      m->triangles.emplace_back(inner + s, inner + s1, outer + s1);
+      m->triangles.emplace_back(inner + s, outer + s1, outer + s);
+    }
   }
-  const int hex_high = add_ring(&m, segments, shank_length + head_height, hex);
-  stitch(&m, hex_low, hex_high, segments);
-  cap(&m, hex_high, segments, shank_length + head_height, true);
+}
+
+// The boundary of a hexagon (flats facing +-x) of the given width across flats along the ray at theta.
+double hexagon_radius(double across_flats, double theta) {
+  const double sector = std::fmod(theta + M_PI / 6.0, M_PI / 3.0) - M_PI / 6.0;
+  return 0.5 * across_flats / std::cos(sector);
+}
+
+}  // namespace
+
+TriangleMesh make_bolt(const BoltShape& b, int segments, int rings) {
+  using Head = BoltShape::Head;
+  const auto fail = [](const std::string& why) { throw std::invalid_argument("make_bolt: " + why); };
+  if (segments % 6 != 0 || segments < 6 || rings < 1) fail("bad resolution");
+  if (!(b.shank_radius_m > 0 && b.shank_length_m > 0 && b.head_height_m > 0)) fail("sizes must be positive");
+  if (b.head_width_m <= 2.0 * b.shank_radius_m) fail("head narrower than shank");
+  if (b.thread_pitch_m < 0 || (b.thread_pitch_m > 0 && !(b.thread_depth_m > 0 && b.thread_depth_m < b.shank_radius_m)))
+    fail("a thread needs a depth between 0 and the shank's radius");
+  if (b.head == Head::kFlange && !(b.flange_radius_m >= b.head_width_m / std::sqrt(3.0) && b.flange_thickness_m > 0 &&
+                                   b.flange_thickness_m < b.head_height_m))
+    fail("a flange must reach the hexagon's corners and be thinner than the head");
+  if (b.head == Head::kSocketCap &&
+      !(b.socket_across_flats_m > 0 && b.socket_across_flats_m * 2.0 / std::sqrt(3.0) < b.head_width_m &&
+        b.socket_depth_m > 0 && b.socket_depth_m < b.head_height_m))
+    fail("a socket must fit inside the head (narrower and shallower)");
+  TriangleMesh m;
+  const double L = b.shank_length_m, H = b.head_height_m;
+  // The shank, from its end at z = 0 up to the head. Threaded: a helix cut into it, the crest at
+  // shank_radius, a V profile down to the root, advancing one pitch per turn.
+  int top;
+  if (b.thread_pitch_m > 0) {
+    const double pitch = b.thread_pitch_m;
+    const auto helix = [&](double z) {
+      return [&b, pitch, z](double th) {
+        double u = z / pitch - th / (2.0 * M_PI);
+        u -= std::floor(u);
+        return b.shank_radius_m - b.thread_depth_m * (1.0 - std::abs(2.0 * u - 1.0));
+      };
+    };
+    const int bands = std::max(1, static_cast<int>(std::ceil(8.0 * L / pitch)));
+    top = add_ring(&m, segments, 0.0, helix(0.0));
+    cap(&m, top, segments, 0.0, false);
+    for (int k = 1; k <= bands; ++k) {
+      const double z = L * k / bands;
+      const int next = add_ring(&m, segments, z, helix(z));
+      stitch(&m, top, next, segments);
+      top = next;
+    }
+  } else {
+    top = add_capped_tube(&m, b.shank_radius_m, L, segments, rings);
+  }
+  const auto hexagon = [&](double th) { return hexagon_radius(b.head_width_m, th); };
+  const auto circle = [](double r) { return [r](double) { return r; }; };
+  switch (b.head) {
+    case Head::kHex: {
+      const int low = add_ring(&m, segments, L, hexagon);
+      annulus(&m, top, low, segments, false);
+      const int high = add_ring(&m, segments, L + H, hexagon);
+      stitch(&m, low, high, segments);
+      cap(&m, high, segments, L + H, true);
+      break;
+    }
+    case Head::kFlange: {
+      const double t = b.flange_thickness_m;
+      const int disc_low = add_ring(&m, segments, L, circle(b.flange_radius_m));
+      annulus(&m, top, disc_low, segments, false);
+      const int disc_high = add_ring(&m, segments, L + t, circle(b.flange_radius_m));
+      stitch(&m, disc_low, disc_high, segments);
+      const int hex_low = add_ring(&m, segments, L + t, hexagon);
+      annulus(&m, hex_low, disc_high, segments, true);
+      const int hex_high = add_ring(&m, segments, L + H, hexagon);
+      stitch(&m, hex_low, hex_high, segments);
+      cap(&m, hex_high, segments, L + H, true);
+      break;
+    }
+    case Head::kSocketCap: {
+      const double R = 0.5 * b.head_width_m;
+      const int low = add_ring(&m, segments, L, circle(R));
+      annulus(&m, top, low, segments, false);
+      const int high = add_ring(&m, segments, L + H, circle(R));
+      stitch(&m, low, high, segments);
+      const auto socket = [&](double th) { return hexagon_radius(b.socket_across_flats_m, th + M_PI / 6.0); };
+      const int rim = add_ring(&m, segments, L + H, socket);
+      annulus(&m, rim, high, segments, true);
+      const int floor = add_ring(&m, segments, L + H - b.socket_depth_m, socket);
+      stitch(&m, rim, floor, segments);  // top above bottom: the walls face the axis, into the socket
+      cap(&m, floor, segments, L + H - b.socket_depth_m, true);
+      break;
+    }
+  }
   return m;
 }
 

@@ -49,6 +49,83 @@ TEST(Meshes, SyntheticBoltIsClosedWithAboutTwoThousandTriangles) {
   EXPECT_NO_THROW(m.validate_closed("bolt"));
 }
 
+// The enclosed volume by the divergence theorem: positive only when every face points outwards.
+double enclosed_volume(const TriangleMesh& m) {
+  double v = 0;
+  for (const auto& t : m.triangles) v += m.vertices_m[t[0]].dot(m.vertices_m[t[1]].cross(m.vertices_m[t[2]])) / 6.0;
+  return v;
+}
+
+// The area of the 72-gon a circle of radius r becomes, and of a hexagon w across flats.
+double polygon_area(double r) { return 36.0 * r * r * std::sin(2.0 * M_PI / 72.0); }
+double hexagon_area(double w) { return std::sqrt(3.0) / 2.0 * w * w; }
+
+TEST(Meshes, FlangeSocketCapAndThreadedBoltsAreClosedWithTheirVolume) {
+  BoltShape flange;  // M8 flange bolt: 13 mm across flats, an 8.5 mm flange 1.5 mm thick, 8 mm head
+  flange.head = BoltShape::Head::kFlange;
+  flange.shank_radius_m = 0.004;
+  flange.shank_length_m = 0.03;
+  flange.head_width_m = 0.013;
+  flange.head_height_m = 0.008;
+  flange.flange_radius_m = 0.0085;
+  flange.flange_thickness_m = 0.0015;
+  BoltShape socket;  // M10 socket cap: a 16 mm round head 10 mm high, an 8 mm socket 5 mm deep
+  socket.head = BoltShape::Head::kSocketCap;
+  socket.shank_radius_m = 0.005;
+  socket.shank_length_m = 0.04;
+  socket.head_width_m = 0.016;
+  socket.head_height_m = 0.010;
+  socket.socket_across_flats_m = 0.008;
+  socket.socket_depth_m = 0.005;
+  BoltShape threaded;  // an M10 hex bolt threaded 1.5 mm pitch, 0.9 mm deep
+  threaded.thread_pitch_m = 0.0015;
+  threaded.thread_depth_m = 0.0009;
+  const struct Case {
+    const char* name;
+    BoltShape shape;
+    double volume_m3;
+  } cases[] = {
+      {"flange", flange,
+       polygon_area(0.004) * 0.03 + polygon_area(0.0085) * 0.0015 + hexagon_area(0.013) * (0.008 - 0.0015)},
+      {"socket cap", socket, polygon_area(0.005) * 0.04 + polygon_area(0.008) * 0.010 - hexagon_area(0.008) * 0.005},
+      // A V thread: over a turn the radius runs evenly from crest to root, so the mean of r^2 is
+      // r^2 - r d + d^2 / 3.
+      {"threaded", threaded,
+       polygon_area(1.0) * (0.005 * 0.005 - 0.005 * 0.0009 + 0.0009 * 0.0009 / 3.0) * 0.04 +
+           hexagon_area(0.016) * 0.0064},
+  };
+  for (const Case& c : cases) {
+    const TriangleMesh m = make_bolt(c.shape);
+    EXPECT_EQ(m.open_edge_count(), 0u) << c.name;
+    EXPECT_NEAR(enclosed_volume(m), c.volume_m3, 0.003 * c.volume_m3) << c.name;
+    EXPECT_NEAR(m.max_corner().z(), c.shape.shank_length_m + c.shape.head_height_m, 1e-12) << c.name;
+  }
+  // The socket is empty: its centre lies outside the solid, the head's material beside it inside.
+  const MeshDistanceField field(make_bolt(socket), 0.03, 0.01);
+  GridSample in_socket, in_head;
+  ASSERT_TRUE(field.sample({0.0, 0.0, 0.04 + 0.010 - 0.0025}, &in_socket));
+  ASSERT_TRUE(field.sample({0.0065, 0.0, 0.045}, &in_head));
+  EXPECT_GT(in_socket.distance_m, 0.002);
+  EXPECT_LT(in_head.distance_m, 0.0);
+  // A threaded shank's radius spans the thread: crest and root both on the surface.
+  const TriangleMesh t = make_bolt(threaded);
+  double r_min = 1, r_max = 0;
+  for (const Vector3d& v : t.vertices_m)
+    if (v.z() > 0.001 && v.z() < 0.039) {
+      const double r = std::hypot(v.x(), v.y());
+      r_min = std::min(r_min, r);
+      r_max = std::max(r_max, r);
+    }
+  EXPECT_NEAR(r_max, 0.005, 2e-5);
+  EXPECT_NEAR(r_min, 0.005 - 0.0009, 2e-5);
+  BoltShape bad = socket;
+  bad.socket_depth_m = 0.011;
+  EXPECT_THROW(make_bolt(bad), std::invalid_argument);
+  bad = flange;
+  bad.flange_radius_m = 0.006;
+  EXPECT_THROW(make_bolt(bad), std::invalid_argument);
+}
+
 TEST(Meshes, RoundTripThroughStlPlyAndObj) {
   for (const char* ext : {"stl", "ply", "obj"}) {
     const std::string path = temp_path(std::string("bolt.") + ext);

@@ -120,7 +120,7 @@ ImageContent what_the_left_image_shows(const SimWorld& world, const StereoRigSpe
     // A person judges a bolt by its head: the head's top centre, at least half a head inside.
     const Eigen::Isometry3d T = world.T_base_bolt(b.id);
     const Vector3d top = T * Vector3d(0, 0, b.height_m());
-    const double margin = f * 0.5 * b.head_across_flats_m / std::max(0.05, (T_camera_base * top).z());
+    const double margin = f * 0.5 * b.head_width_m / std::max(0.05, (T_camera_base * top).z());
     shown(b.id, top, margin, b.height_m());
   }
   const SimFixture& fx = world.scene().fixture;

@@ -57,23 +57,53 @@ std::string bolt_texture(int finish, bool threads, bool stamped, double pitch_m)
   return os.str();
 }
 
+// A hexagonal prism of width w across flats from z0 to z1, as three slabs' intersection.
+std::string hex_prism(double w, double z0, double z1, double turn_deg = 0) {
+  std::ostringstream os;
+  const double a = 0.5 * w, big = 2 * w;
+  os << "intersection { ";
+  for (int k = 0; k < 3; ++k)
+    os << "box { <" << -a << ", " << -big << ", " << z0 << ">, <" << a << ", " << big << ", " << z1
+       << "> rotate <0, 0, " << 60 * k + turn_deg << "> } ";
+  os << "}";
+  return os.str();
+}
+
 void write_bolt(std::ostream& os, const SimBolt& b, int finish) {
-  const double L = b.shank_length_m, h = b.head_height_m, a = 0.5 * b.head_across_flats_m, big = 2 * a;
-  const double pitch = b.shank_radius_m >= 0.006 ? 0.00175 : b.shank_radius_m >= 0.005 ? 0.0015 : 0.00125;
+  using Head = constraints::BoltShape::Head;
+  const constraints::BoltShape shape = b.shape();
+  const double L = b.shank_length_m, h = b.head_height_m, a = 0.5 * b.head_width_m;
+  // The shank's thread: the scene's pitch where it models one, else the coarse pitch of its size.
+  const double pitch = b.thread_pitch_m > 0        ? b.thread_pitch_m
+                       : b.shank_radius_m >= 0.006 ? 0.00175
+                       : b.shank_radius_m >= 0.005 ? 0.0015
+                                                   : 0.00125;
   os << "union {\n"
      << "  cylinder { <0, 0, 0>, <0, 0, " << L + 0.0005 << ">, " << b.shank_radius_m << " "
-     << bolt_texture(finish, true, false, pitch) << " }\n"
-     << "  intersection {\n";
-  for (int k = 0; k < 3; ++k)
-    os << "    box { <" << -a << ", " << -big << ", " << L << ">, <" << a << ", " << big << ", " << L + h
-       << "> rotate <0, 0, " << 60 * k << "> }\n";
-  // A chamfered head: a 30 degree cone cuts the corners of its top, which stays a circle of
-  // nearly the width across flats.
-  os << "    cone { <0, 0, " << L << ">, " << 0.97 * a + std::sqrt(3.0) * h << ", <0, 0, " << L + h << ">, " << 0.97 * a
-     << " }\n"
-     << "    " << bolt_texture(finish, false, b.stamped, pitch) << "\n"
-     << "  }\n"
-     << "  " << pov_matrix(b.T_base_bolt()) << "\n}\n";
+     << bolt_texture(finish, true, false, pitch) << " }\n";
+  if (b.head == Head::kSocketCap) {
+    // A round head with a chamfered top edge and a hexagon socket in its top.
+    os << "  difference {\n"
+       << "    intersection { cylinder { <0, 0, " << L << ">, <0, 0, " << L + h << ">, " << a << " } cone { <0, 0, "
+       << L << ">, " << a + h << ", <0, 0, " << L + h << ">, " << 0.92 * a << " } }\n"
+       << "    " << hex_prism(shape.socket_across_flats_m, L + h - shape.socket_depth_m, L + h + 0.001, 30) << "\n"
+       << "    " << bolt_texture(finish, false, false, pitch) << "\n"
+       << "  }\n";
+  } else {
+    const double z0 = b.head == Head::kFlange ? L + shape.flange_thickness_m : L;
+    if (b.head == Head::kFlange)
+      os << "  cylinder { <0, 0, " << L << ">, <0, 0, " << z0 + 0.0002 << ">, " << shape.flange_radius_m << " "
+         << bolt_texture(finish, false, false, pitch) << " }\n";
+    // A chamfered head: a 30 degree cone cuts the corners of its top, which stays a circle of
+    // nearly the width across flats.
+    os << "  intersection {\n"
+       << "    " << hex_prism(b.head_width_m, z0, L + h) << "\n"
+       << "    cone { <0, 0, " << z0 << ">, " << 0.97 * a + std::sqrt(3.0) * (L + h - z0) << ", <0, 0, " << L + h
+       << ">, " << 0.97 * a << " }\n"
+       << "    " << bolt_texture(finish, false, b.stamped, pitch) << "\n"
+       << "  }\n";
+  }
+  os << "  " << pov_matrix(b.T_base_bolt()) << "\n}\n";
 }
 
 }  // namespace
@@ -121,7 +151,11 @@ std::string povray_scene(const SimScene& s, const StereoRigSpec& rig, const Eige
      << 0.1 - 0.09 * s.table_gloss << " reflection { " << 0.2 * s.table_gloss << " } } }\n"
      << "  }\n";
   for (const SimBolt& b : s.bolts)
-    write_bolt(os, b, static_cast<int>((static_cast<unsigned>(b.id) + s.texture_seed) % 4u));
+    // The scene's finish where it draws one; else one of the four by the bolt (never MuJoCo's steel).
+    write_bolt(os, b,
+               b.finish != SimBolt::Finish::kSteel
+                   ? static_cast<int>(b.finish) - 1
+                   : static_cast<int>((static_cast<unsigned>(b.id) + s.texture_seed) % 4u));
   const SimFixture& fx = s.fixture;
   Eigen::Isometry3d T_base_fixture = Eigen::Translation3d(fx.p_bottom_base) *
                                      Eigen::AngleAxisd(fx.yaw_rad, Vector3d::UnitZ()) * Eigen::Isometry3d::Identity();

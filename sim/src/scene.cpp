@@ -80,8 +80,7 @@ std::vector<Footprint> footprints(const SimScene& s, int skip_bolt) {
   std::vector<Footprint> out;
   out.push_back({s.fixture.p_bottom_base.head<2>(), 0.5 * std::hypot(s.fixture.size_x_m, s.fixture.size_y_m)});
   for (int i = 0; i < static_cast<int>(s.bolts.size()); ++i) {
-    if (i != skip_bolt)
-      out.push_back({s.bolts[i].p_bottom_base.head<2>(), s.bolts[i].head_across_flats_m / std::sqrt(3.0)});
+    if (i != skip_bolt) out.push_back({s.bolts[i].p_bottom_base.head<2>(), s.bolts[i].outline_radius_m()});
   }
   for (const auto& d : s.distractors)
     out.push_back({d.p_bottom_base.head<2>(), 0.5 * std::hypot(d.size_m.x(), d.size_m.y())});
@@ -95,7 +94,7 @@ bool relocate_bolt(SimScene* s, std::size_t index, const SceneRandomization& o, 
   std::vector<Footprint> taken = footprints(*s, static_cast<int>(index));
   SimBolt& b = s->bolts[index];
   Eigen::Vector2d xy;
-  if (!place(o, s->table_centre_xy, b.head_across_flats_m / std::sqrt(3.0), kGap, &taken, rng, &xy)) return false;
+  if (!place(o, s->table_centre_xy, b.outline_radius_m(), kGap, &taken, rng, &xy)) return false;
   b.p_bottom_base.head<2>() = xy;
   b.yaw_rad = uniform(rng, -M_PI, M_PI);
   return true;
@@ -113,6 +112,13 @@ void SceneRandomization::validate() const {
   if (min_fixture_width_m > max_fixture_length_m) throw std::invalid_argument("fixture width: above every length");
   if (!(head_down_share >= 0 && head_down_share <= 1)) throw std::invalid_argument("head-down share: need 0..1");
   if (!(stamped_share >= 0 && stamped_share <= 1)) throw std::invalid_argument("stamped share: need 0..1");
+  for (const auto& [name, share] : {std::pair<const char*, double>{"flange share", flange_share},
+                                    {"socket-cap share", socket_cap_share},
+                                    {"threaded share", threaded_share},
+                                    {"finish share", finish_share}})
+    if (!(share >= 0 && share <= 1)) throw std::invalid_argument(std::string(name) + ": need 0..1");
+  if (flange_share + socket_cap_share > 1)
+    throw std::invalid_argument("flange and socket-cap shares: at most 1 together");
   const auto iso = [](int d) { return d >= 6 && d <= 16 && d % 2 == 0; };
   if (!(iso(min_bolt_size_mm) && iso(max_bolt_size_mm) && min_bolt_size_mm <= max_bolt_size_mm))
     throw std::invalid_argument("bolt sizes: need M6 <= MIN <= MAX <= M16, even (6, 8, 10, 12, 14, 16)");
@@ -124,6 +130,33 @@ void SceneRandomization::validate() const {
   if (max_table_contrast > 1) throw std::invalid_argument("table contrast: at most 1");
   check("table gloss", min_table_gloss, max_table_gloss, 0.0);
   if (max_table_gloss > 1) throw std::invalid_argument("table gloss: at most 1");
+}
+
+constraints::BoltShape SimBolt::shape() const {
+  constraints::BoltShape b;
+  b.head = head;
+  b.shank_radius_m = shank_radius_m;
+  b.shank_length_m = shank_length_m;
+  b.head_width_m = head_width_m;
+  b.head_height_m = head_height_m;
+  // ISO 4162's flange: about 1.4 times the width across flats, a fifth of the head's height.
+  b.flange_radius_m = 0.7 * head_width_m;
+  b.flange_thickness_m = 0.2 * head_height_m;
+  // ISO 4762's socket: 0.8 d across flats (d: the nominal diameter), half the head's height deep.
+  b.socket_across_flats_m = 1.6 * shank_radius_m;
+  b.socket_depth_m = 0.5 * head_height_m;
+  b.thread_pitch_m = thread_pitch_m;
+  b.thread_depth_m = 0.6 * thread_pitch_m;  // ISO 68-1: 5/8 of the fundamental triangle's 0.866 P
+  return b;
+}
+
+double SimBolt::outline_radius_m() const {
+  switch (head) {
+    case constraints::BoltShape::Head::kFlange: return 0.7 * head_width_m;
+    case constraints::BoltShape::Head::kSocketCap: return 0.5 * head_width_m;
+    case constraints::BoltShape::Head::kHex: break;
+  }
+  return head_width_m / std::sqrt(3.0);
 }
 
 Eigen::Isometry3d SimBolt::T_base_bolt() const {
@@ -254,13 +287,34 @@ SimScene random_scene(const SceneRandomization& o, std::mt19937& rng) {
     b.id = i + 1;
     const auto& m = iso[first_size + std::uniform_int_distribution<int>(0, sizes - 1)(rng)];
     b.shank_radius_m = m[0];
-    b.head_across_flats_m = m[1];
+    b.head_width_m = m[1];
     b.head_height_m = m[2];
     b.shank_length_m = uniform(rng, o.min_bolt_length_m, o.max_bolt_length_m) - b.head_height_m;
     b.yaw_rad = uniform(rng, -M_PI, M_PI);
     b.head_down = chance(o.head_down_share);
     b.stamped = chance(o.stamped_share);
-    if (!place(o, c, b.head_across_flats_m / std::sqrt(3.0), gap, &taken, rng, &xy)) continue;
+    // Draws only where a share asks for variety, so that a seed's default scene stays what it was.
+    if (o.flange_share + o.socket_cap_share > 0) {
+      const double u = uniform(rng, 0.0, 1.0);
+      const double overall = b.height_m(), d = 2 * b.shank_radius_m;
+      if (u < o.flange_share) {
+        b.head = constraints::BoltShape::Head::kFlange;
+        b.head_height_m *= 1.5;  // ISO 4162's head with its flange: about 1.5 times ISO 4017's
+      } else if (u < o.flange_share + o.socket_cap_share) {
+        b.head = constraints::BoltShape::Head::kSocketCap;  // ISO 4762: a round head 1.5 d across, d high
+        b.head_width_m = 1.5 * d;
+        b.head_height_m = d;
+        b.stamped = false;  // its top is the socket's rim: nothing to stamp
+      }
+      b.shank_length_m = overall - b.head_height_m;
+    }
+    if (chance(o.threaded_share)) {
+      // ISO 261's coarse pitches of M6 .. M16.
+      const double pitch[6] = {0.001, 0.00125, 0.0015, 0.00175, 0.002, 0.002};
+      b.thread_pitch_m = pitch[static_cast<int>(std::lround(b.shank_radius_m * 1000)) - 3];
+    }
+    if (chance(o.finish_share)) b.finish = static_cast<SimBolt::Finish>(std::uniform_int_distribution<int>(1, 4)(rng));
+    if (!place(o, c, b.outline_radius_m(), gap, &taken, rng, &xy)) continue;
     b.p_bottom_base = Vector3d(xy.x(), xy.y(), s.table_height_m);
     s.bolts.push_back(b);
   }
@@ -350,9 +404,8 @@ std::string write_scene_mjcf(const SimScene& s, int width, int height, double fo
   }
   cv::imwrite((root / "marks.png").string(), noise_texture(256, s.texture_seed + 1, {90, 90, 95}, {235, 235, 240}));
   for (const SimBolt& b : s.bolts) {
-    constraints::save_triangle_mesh(
-        constraints::make_hex_bolt(b.shank_radius_m, b.shank_length_m, b.head_across_flats_m, b.head_height_m),
-        (root / ("bolt" + std::to_string(b.id) + ".stl")).string());
+    constraints::save_triangle_mesh(constraints::make_bolt(b.shape()),
+                                    (root / ("bolt" + std::to_string(b.id) + ".stl")).string());
   }
   for (std::size_t i = 0; i < s.distractors.size(); ++i) {
     const SimDistractor& d = s.distractors[i];
@@ -385,6 +438,14 @@ std::string write_scene_mjcf(const SimScene& s, int width, int height, double fo
                           : std::string())
     << "/>\n"
     << "    <material name=\"steel\" rgba=\"0.6 0.61 0.63 1\" specular=\"0.7\" shininess=\"0.6\"/>\n"
+    // Real bolts' finishes: bright zinc (bluish, mirror-like), black oxide (dark, dull), brass, stainless.
+    << "    <material name=\"bright_zinc\" rgba=\"0.72 0.75 0.8 1\" specular=\"1\" shininess=\"0.9\" "
+       "reflectance=\"0.25\"/>\n"
+    << "    <material name=\"black_oxide\" rgba=\"0.08 0.08 0.09 1\" specular=\"0.35\" shininess=\"0.3\"/>\n"
+    << "    <material name=\"brass\" rgba=\"0.78 0.6 0.26 1\" specular=\"0.8\" shininess=\"0.8\" "
+       "reflectance=\"0.15\"/>\n"
+    << "    <material name=\"stainless\" rgba=\"0.58 0.59 0.6 1\" specular=\"0.6\" shininess=\"0.7\" "
+       "reflectance=\"0.2\"/>\n"
     << "    <material name=\"stamped\" texture=\"marks\" texuniform=\"true\" texrepeat=\"10 10\" rgba=\"0.85 0.85 0.87 "
        "1\" specular=\"0.4\"/>\n"
     << "    <material name=\"blue\" rgba=\"0.06 0.2 0.85 1\" specular=\"1\" shininess=\"1\" reflectance=\"0.2\"/>\n";
@@ -415,8 +476,11 @@ std::string write_scene_mjcf(const SimScene& s, int width, int height, double fo
     if (b.head_down && extras.dynamic_parts)
       throw std::invalid_argument("write_scene_mjcf: bolt " + std::to_string(b.id) +
                                   " stands on its head; the physics world's bolts stand head up");
+    if (b.head != constraints::BoltShape::Head::kHex && extras.dynamic_parts)
+      throw std::invalid_argument("write_scene_mjcf: bolt " + std::to_string(b.id) +
+                                  " has no hex head; the physics world's gripper grasps hex heads");
     // A stamped head's top carries markings (texture), as many real bolt heads do.
-    const double a = 0.45 * b.head_across_flats_m;
+    const double a = 0.45 * b.head_width_m;
     const Eigen::Isometry3d T = b.T_base_bolt();
     const Eigen::Quaterniond q(T.linear());
     x << "    <body name=\"bolt" << b.id << "\"" << (extras.dynamic_parts ? "" : " mocap=\"true\"") << " pos=\""
@@ -427,7 +491,7 @@ std::string write_scene_mjcf(const SimScene& s, int width, int height, double fo
       // floors; boxes collide analytically), each with the mass of the steel cylinder it stands for.
       const double shank_half = 0.5 * b.shank_length_m, head_half = 0.5 * b.head_height_m;
       const double shank_mass = 7850 * M_PI * b.shank_radius_m * b.shank_radius_m * b.shank_length_m;
-      const double head_r = 0.5 * b.head_across_flats_m, head_mass = 7850 * M_PI * head_r * head_r * b.head_height_m;
+      const double head_r = 0.5 * b.head_width_m, head_mass = 7850 * M_PI * head_r * head_r * b.head_height_m;
       x << "      <freejoint name=\"bolt" << b.id << "\"/>\n"
         << "      <geom type=\"box\" group=\"3\" mass=\"" << shank_mass << "\" size=\"" << 0.8 * b.shank_radius_m << " "
         << 0.8 * b.shank_radius_m << " " << shank_half << "\" pos=\"0 0 " << shank_half
@@ -436,9 +500,10 @@ std::string write_scene_mjcf(const SimScene& s, int width, int height, double fo
         << 0.8 * head_r << " " << head_half << "\" pos=\"0 0 " << b.shank_length_m + head_half
         << "\" contype=\"1\" conaffinity=\"1\"/>\n";
     }
-    x << "      <geom type=\"mesh\" mesh=\"bolt" << b.id << "\" material=\"steel\""
-      << (extras.dynamic_parts ? " contype=\"0\" conaffinity=\"0\" mass=\"0\"" : "") << "/>\n";
-    if (b.stamped)
+    static const char* kMaterial[5] = {"steel", "bright_zinc", "black_oxide", "brass", "stainless"};
+    x << "      <geom type=\"mesh\" mesh=\"bolt" << b.id << "\" material=\"" << kMaterial[static_cast<int>(b.finish)]
+      << "\"" << (extras.dynamic_parts ? " contype=\"0\" conaffinity=\"0\" mass=\"0\"" : "") << "/>\n";
+    if (b.stamped && b.head != constraints::BoltShape::Head::kSocketCap)  // a socket cap's top is its socket
       x << "      <geom type=\"box\" size=\"" << a << " " << a * 0.8 << " 0.00005\" pos=\"0 0 "
         << b.height_m() - 0.00004 << "\" material=\"stamped\" contype=\"0\" conaffinity=\"0\"/>\n";
     x << "    </body>\n";

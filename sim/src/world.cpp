@@ -260,7 +260,7 @@ void SimWorld::step() noexcept {
   // Gripper: position targets; a held bolt keeps the pads at its head's width.
   const double half_open = 0.5 * c.gripper_open_gap_m;
   double half_target = half_open * gripper_cmd_;
-  if (grasped_ >= 0) half_target = std::min(half_target, half_open - 0.5 * scene_.bolts[grasped_].head_across_flats_m);
+  if (grasped_ >= 0) half_target = std::min(half_target, half_open - 0.5 * scene_.bolts[grasped_].head_width_m);
   d->ctrl[s.finger_act[0]] = d->ctrl[s.finger_act[1]] = half_target;
 
   // Grasp and release.
@@ -277,11 +277,10 @@ void SimWorld::step() noexcept {
       const Vector3d head = Vector3d(d->xpos[3 * body], d->xpos[3 * body + 1], d->xpos[3 * body + 2]) +
                             R_bolt * Vector3d(0, 0, b.shank_length_m + 0.5 * b.head_height_m);
       const Vector3d p = T.inverse() * head;
-      const bool between =
-          std::abs(p.x()) < 0.009 && std::abs(p.y()) < 0.5 * b.head_across_flats_m && std::abs(p.z()) < 0.012;
+      const bool between = std::abs(p.x()) < 0.009 && std::abs(p.y()) < 0.5 * b.head_width_m && std::abs(p.z()) < 0.012;
       // The pads close onto the head now: a gripper that is already shut grabs nothing.
       const double gap = gripper_gap_m();
-      if (!between || gap > b.head_across_flats_m + 0.001 || gap < b.head_across_flats_m - 0.002) continue;
+      if (!between || gap > b.head_width_m + 0.001 || gap < b.head_width_m - 0.002) continue;
       // Weld at the current relative pose: anchor at the bolt's origin, relpose = q_gripper^-1 q_bolt.
       mjtNum* e = m->eq_data + mjNEQDATA * s.bolt_weld[i];
       const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R_g(d->xmat + 9 * gripper);

@@ -1,6 +1,8 @@
 // The simulated camera renders what its calibration says: checked through stereo and colour.
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include <unistd.h>
 #include <cmath>
 #include <cstdlib>
@@ -124,7 +126,7 @@ std::vector<double> drawn(const SimScene& s) {
       s.light_dir.y(),  s.light_dir.z(),       s.light_intensity,     static_cast<double>(s.texture_seed)};
   for (const SimBolt& b : s.bolts) {
     v.insert(v.end(), {b.p_bottom_base.x(), b.p_bottom_base.y(), b.yaw_rad, b.shank_radius_m, b.shank_length_m,
-                       b.head_across_flats_m, b.head_height_m});
+                       b.head_width_m, b.head_height_m});
   }
   v.insert(v.end(), {s.fixture.p_bottom_base.x(), s.fixture.p_bottom_base.y(), s.fixture.yaw_rad});
   for (const SimDistractor& d : s.distractors) {
@@ -208,7 +210,7 @@ TEST(SimScene, TheWiderWorldDrawsBoltSizesLengthsLookAlikesLightsAndTablesFromIt
       shank_radii.insert(b.shank_radius_m);
       shortest = std::min(shortest, b.height_m());
       longest = std::max(longest, b.height_m());
-      EXPECT_GT(b.head_across_flats_m, 2 * b.shank_radius_m);
+      EXPECT_GT(b.head_width_m, 2 * b.shank_radius_m);
     }
     for (const SimDistractor& d : s.distractors) {
       kinds.insert(d.kind);
@@ -247,6 +249,66 @@ TEST(SimScene, TheWiderWorldDrawsBoltSizesLengthsLookAlikesLightsAndTablesFromIt
       EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
     }
   }
+}
+
+TEST(SimScene, TheWiderWorldDrawsHeadsThreadsAndFinishesAndSharesOfZeroOrOneDrawNothing) {
+  SceneRandomization wide;
+  wide.min_bolt_size_mm = 6, wide.max_bolt_size_mm = 16;
+  wide.min_bolt_length_m = 0.02, wide.max_bolt_length_m = 0.08;
+  wide.flange_share = 0.3, wide.socket_cap_share = 0.3, wide.threaded_share = 0.5, wide.finish_share = 0.5;
+  std::map<constraints::BoltShape::Head, int> heads;
+  std::set<SimBolt::Finish> finishes;
+  int threaded = 0, bolts = 0;
+  for (unsigned seed = 1; seed <= 40; ++seed) {
+    std::mt19937 rng(seed);
+    const SimScene s = random_scene(wide, rng);
+    for (const SimBolt& b : s.bolts) {
+      ++bolts;
+      ++heads[b.head];
+      finishes.insert(b.finish);
+      EXPECT_GE(b.height_m(), 0.02 - 1e-12);
+      EXPECT_LE(b.height_m(), 0.08 + 1e-12) << "the overall length kept whatever the head";
+      const double d = 2 * b.shank_radius_m;
+      if (b.head == constraints::BoltShape::Head::kSocketCap) {
+        EXPECT_NEAR(b.head_width_m, 1.5 * d, 1e-12) << "ISO 4762";
+        EXPECT_NEAR(b.head_height_m, d, 1e-12);
+        EXPECT_FALSE(b.stamped);
+      }
+      if (b.thread_pitch_m > 0) {
+        ++threaded;
+        EXPECT_GE(b.thread_pitch_m, 0.001 - 1e-12);
+        EXPECT_LE(b.thread_pitch_m, 0.002 + 1e-12);
+        EXPECT_LT(b.thread_pitch_m, 0.3 * d) << "a coarse metric pitch is well under a third of d";
+      }
+      EXPECT_EQ(constraints::make_bolt(b.shape()).open_edge_count(), 0u) << "seed " << seed << ", bolt " << b.id;
+    }
+  }
+  EXPECT_GT(heads[constraints::BoltShape::Head::kFlange], bolts / 6);
+  EXPECT_GT(heads[constraints::BoltShape::Head::kSocketCap], bolts / 6);
+  EXPECT_GT(heads[constraints::BoltShape::Head::kHex], bolts / 6);
+  EXPECT_GT(threaded, bolts / 4);
+  EXPECT_LT(threaded, 3 * bolts / 4);
+  EXPECT_EQ(finishes.size(), 5u) << "steel and the four real finishes";
+  // Shares of 0 or 1 draw no number: a seed's scene keeps its layout, so the teleoperation world
+  // (all shares 0) is the scene it always was.
+  SceneRandomization all_threaded;
+  all_threaded.threaded_share = 1;
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    std::mt19937 a(seed), b(seed);
+    const SimScene plain = random_scene(SceneRandomization{}, a), with_threads = random_scene(all_threaded, b);
+    ASSERT_EQ(plain.bolts.size(), with_threads.bolts.size());
+    for (std::size_t i = 0; i < plain.bolts.size(); ++i) {
+      EXPECT_EQ(plain.bolts[i].p_bottom_base, with_threads.bolts[i].p_bottom_base);
+      EXPECT_EQ(plain.bolts[i].thread_pitch_m, 0.0);
+      EXPECT_GT(with_threads.bolts[i].thread_pitch_m, 0.0);
+      EXPECT_EQ(plain.bolts[i].head, constraints::BoltShape::Head::kHex);
+      EXPECT_EQ(plain.bolts[i].finish, SimBolt::Finish::kSteel);
+    }
+  }
+  SceneRandomization bad;
+  bad.flange_share = 0.7, bad.socket_cap_share = 0.5;
+  std::mt19937 rng(1);
+  EXPECT_THROW(random_scene(bad, rng), std::invalid_argument);
 }
 
 // Seen from straight above, a washer's hole shows the table and its ring the steel: the ring
@@ -289,7 +351,7 @@ std::vector<int> grey_widths_from_the_side(bool head_down, int* top_row, int* bo
   SimBolt b;
   b.id = 1;
   b.head_down = head_down;
-  b.shank_radius_m = 0.005, b.head_across_flats_m = 0.02, b.head_height_m = 0.01, b.shank_length_m = 0.04;
+  b.shank_radius_m = 0.005, b.head_width_m = 0.02, b.head_height_m = 0.01, b.shank_length_m = 0.04;
   b.p_bottom_base = Eigen::Vector3d(0.5, 0.0, 0.0);
   scene.bolts.push_back(b);
   scene.fixture.p_bottom_base = Eigen::Vector3d(0.7, 0.2, 0.0);

@@ -77,12 +77,12 @@ TEST_F(WorldFixture, GraspsABoltCarriesItAndDropsItIntoTheHole) {
   world->set_gripper(1.0);
   move_to(head, 0.0, 0.5);
   ASSERT_EQ(world->grasped_bolt(), bolt.id);
-  EXPECT_NEAR(world->gripper_gap_m(), bolt.head_across_flats_m, 0.002);
+  EXPECT_NEAR(world->gripper_gap_m(), bolt.head_width_m, 0.002);
   move_to(head + Vector3d(0, 0, 0.08), 1.0);
   // The bolt's weight now hangs on the sensor too (steel, its two cylinders).
   const double bolt_mass = 7850 * M_PI *
                            (std::pow(bolt.shank_radius_m, 2) * bolt.shank_length_m +
-                            std::pow(0.5 * bolt.head_across_flats_m, 2) * bolt.head_height_m);
+                            std::pow(0.5 * bolt.head_width_m, 2) * bolt.head_height_m);
   EXPECT_NEAR(world->arm().read().F_ext_base_N.z() - before, -bolt_mass * 9.81, 0.05);
   EXPECT_GT(world->T_base_bolt(bolt.id).translation().z(), scene.table_height_m + 0.07);
 

@@ -7,21 +7,33 @@
 #include <string>
 #include <vector>
 
+#include "vfix/constraints/mesh_shapes.hpp"
+
 namespace vfix::sim {
 
 struct SimBolt {
   int id = 0;
   Eigen::Vector3d p_bottom_base = Eigen::Vector3d::Zero();  ///< Centre of what it stands on, on the table.
   double yaw_rad = 0;
-  double shank_radius_m = 0.005, shank_length_m = 0.04, head_across_flats_m = 0.017, head_height_m = 0.0064;
-  bool head_down = false;  ///< Standing on its head, thread up (as it ends in the fixture).
-  bool stamped = true;     ///< The head's top carries markings (a texture); a plain head is bare steel.
+  /// head_width_m: a hexagon's width across flats (kHex, kFlange), a round head's diameter
+  /// (kSocketCap); head_height_m includes a flange.
+  double shank_radius_m = 0.005, shank_length_m = 0.04, head_width_m = 0.017, head_height_m = 0.0064;
+  constraints::BoltShape::Head head = constraints::BoltShape::Head::kHex;
+  bool head_down = false;     ///< Standing on its head, thread up (as it ends in the fixture).
+  bool stamped = true;        ///< The head's top carries markings (a texture); a plain head is bare steel.
+  double thread_pitch_m = 0;  ///< A modelled ISO thread of this pitch along the shank; 0: smooth.
+  /// The finish: kSteel (MuJoCo's one material, the teleoperation world's) or a real bolt's.
+  enum class Finish { kSteel, kBrightZinc, kBlackOxide, kBrass, kStainless } finish = Finish::kSteel;
+  /// The mesh's shape: the head's sizes by ISO 4017 (hex), 4162 (flange) and 4762 (socket cap).
+  constraints::BoltShape shape() const;
+  /// The radius of the circle around its widest part (a hexagon's corners, a flange, a round head) [m].
+  double outline_radius_m() const;
   double height_m() const { return shank_length_m + head_height_m; }
   /// The bolt's reference point: the centre of its top face, the head's top or, head down, the
   /// shank's end.
   Eigen::Vector3d top_centre_base() const { return p_bottom_base + Eigen::Vector3d(0, 0, height_m()); }
   /// The radius of that top face (across flats / 2 of a head) [m].
-  double top_radius_m() const { return head_down ? shank_radius_m : 0.5 * head_across_flats_m; }
+  double top_radius_m() const { return head_down ? shank_radius_m : 0.5 * head_width_m; }
   /// The pose of the bolt's own frame (origin at the shank's end, z along the axis to the head).
   Eigen::Isometry3d T_base_bolt() const;
 };
@@ -83,6 +95,11 @@ struct SceneRandomization {
   /// Each bolt stands on its head with this probability, and has a stamped head with the other;
   /// 0 or 1 draw nothing (the default, head up and stamped: the teleoperation world's bolts).
   double head_down_share = 0.0, stamped_share = 1.0;
+  /// Each bolt has a flange head, or a socket-cap head, with these probabilities (the rest hex); a
+  /// modelled thread with threaded_share; one of the four real finishes (bright zinc, black oxide,
+  /// brass, stainless) with finish_share, MuJoCo's steel otherwise. 0 draws nothing (the defaults:
+  /// the teleoperation world's plain hex bolts).
+  double flange_share = 0.0, socket_cap_share = 0.0, threaded_share = 0.0, finish_share = 0.0;
   /// ISO metric sizes drawn from (nominal diameter [mm], of 6, 8, 10, 12, 14, 16; the head's width
   /// and height by ISO 4017) and the bolt's overall length [m]. Defaults: M8-M12, 30-60 mm.
   int min_bolt_size_mm = 8, max_bolt_size_mm = 12;
