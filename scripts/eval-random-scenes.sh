@@ -8,7 +8,8 @@
 #                                      [-- more render-dataset options]
 # --world wide: M6-M16 bolts 20-80 mm long, a quarter with flange heads and a quarter with
 # socket-cap heads, half with modelled threads, half in a real finish (bright zinc, black oxide,
-# brass, stainless), 2-4 distractors of which 60 % look like parts, up to
+# brass, stainless), the fixture's hole 5-10 mm in radius, its paint's hue 200-260 deg (stated in
+# the dataset's task.yaml) and its gloss 0.3-1, 2-4 distractors of which 60 % look like parts, up to
 # two extra lights, plain to glossy tables, blur, noise, JPEG, a 0.2 px stereo calibration error
 # and a 0.5 mm / 0.05 deg camera pose error (docs/perception.md, "Scenes it was not tuned on").
 # The second renderer: -- --renderer povray (about 15 s a stereo pair; installs Debian's povray
@@ -37,7 +38,8 @@ case "$world" in
   default) ;;
   wide)
     render_options=(--bolt-sizes 6 16 --bolt-length 0.02 0.08 --flange-share 0.25 --socket-cap-share 0.25
-      --threaded-share 0.5 --finish-share 0.5 --distractors 2 4 --lookalike-share 0.6
+      --threaded-share 0.5 --finish-share 0.5 --fixture-hole-radius 0.005 0.01 --fixture-hue 200 260
+      --fixture-gloss 0.3 1 --distractors 2 4 --lookalike-share 0.6
       --extra-lights 2 --table-contrast 0.2 1 --table-gloss 0 0.8 --blur-px 0 1 --noise 0 3 --jpeg-quality 80 95
       --stereo-error-px 0.2 --pose-error-mm 0.5 --pose-error-deg 0.05 "${render_options[@]}") ;;
   *) echo "eval-random-scenes: --world $world: default or wide" >&2; exit 2 ;;

@@ -39,6 +39,7 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     std::vector<double> fixture_length{0.045, 0.08}, fixture_width{0.035, 0.06}, fixture_height{0.02, 0.045};
     double head_down_share = 0.5, stamped_share = 0.5;
     double flange_share = 0, socket_cap_share = 0, threaded_share = 0, finish_share = 0;
+    std::vector<double> fixture_hole_radius{0.0075, 0.0075}, fixture_hue_deg{229.4, 229.4}, fixture_gloss{1, 1};
     // A real camera's imperfections: none by default (the renderer's clean pixels, as calibrated).
     std::vector<double> blur_px{0, 0}, noise{0, 0};
     std::vector<int> jpeg_quality{0, 0};
@@ -98,6 +99,17 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
       ->expected(2)
       ->capture_default_str();
   cmd->add_option("--fixture-height", o->fixture_height, "... its height: MIN MAX [m]")
+      ->expected(2)
+      ->capture_default_str();
+  cmd->add_option("--fixture-hole-radius", o->fixture_hole_radius, "... its hole's radius: MIN MAX [m]")
+      ->expected(2)
+      ->capture_default_str();
+  cmd->add_option("--fixture-hue", o->fixture_hue_deg,
+                  "... its paint's hue: MIN MAX [deg] (0 red, 120 green, 240 blue); a range writes the dataset's "
+                  "hue band into task.yaml (hue_min, hue_max: the hue drawn +-16 deg, in OpenCV's half degrees)")
+      ->expected(2)
+      ->capture_default_str();
+  cmd->add_option("--fixture-gloss", o->fixture_gloss, "... its gloss: MIN MAX in 0..1 (1: the shiny default)")
       ->expected(2)
       ->capture_default_str();
   cmd->add_option("--head-down-share", o->head_down_share,
@@ -190,6 +202,11 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     randomization.max_fixture_width_m = o->fixture_width[1];
     randomization.min_fixture_height_m = o->fixture_height[0];
     randomization.max_fixture_height_m = o->fixture_height[1];
+    randomization.min_fixture_hole_radius_m = o->fixture_hole_radius[0];
+    randomization.max_fixture_hole_radius_m = o->fixture_hole_radius[1];
+    randomization.min_fixture_hue_deg = o->fixture_hue_deg[0],
+    randomization.max_fixture_hue_deg = o->fixture_hue_deg[1];
+    randomization.min_fixture_gloss = o->fixture_gloss[0], randomization.max_fixture_gloss = o->fixture_gloss[1];
     randomization.head_down_share = o->head_down_share;
     randomization.stamped_share = o->stamped_share;
     randomization.flange_share = o->flange_share;
@@ -208,10 +225,10 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     try {
       randomization.validate();
     } catch (const std::invalid_argument& e) {
-      throw std::runtime_error(
-          std::string("render-dataset: --fixture-*, --head-down-share, --stamped-share, --bolt-*, --lookalike-share, "
-                      "--extra-lights, --table-*: ") +
-          e.what());
+      throw std::runtime_error(std::string("render-dataset: --fixture-*, --head-down-share, --stamped-share, the head, "
+                                           "thread and finish shares, --bolt-*, --lookalike-share, "
+                                           "--extra-lights, --table-*: ") +
+                               e.what());
     }
     sim::CameraImperfectionRanges imperfect;
     imperfect.blur_sigma_px[0] = o->blur_px[0], imperfect.blur_sigma_px[1] = o->blur_px[1];
@@ -351,7 +368,19 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
                     "  bolt_max_head_m: %.4f\n",
                     scene.fixture.size_x_m, scene.fixture.size_y_m, scene.fixture.size_z_m, o->bolt_length[0] - 0.005,
                     o->bolt_length[1] + 0.004, narrowest_m, widest_m);
-      core::write_file_whole((out / "task.yaml").string(), text);
+      std::string task = text;
+      if (o->fixture_hue_deg[0] < o->fixture_hue_deg[1]) {
+        // The paint's hue as its user would state it: the drawn hue, give or take 16 degrees.
+        const Eigen::Vector3d& c = scene.fixture.rgb;
+        const double top = c.maxCoeff(), chroma = top - c.minCoeff();
+        double hue = top == c.x()   ? std::fmod((c.y() - c.z()) / chroma + 6, 6.0)
+                     : top == c.y() ? (c.z() - c.x()) / chroma + 2
+                                    : (c.x() - c.y()) / chroma + 4;
+        hue *= 30;  // OpenCV's 8-bit hue: half degrees
+        task += "  hue_min: " + std::to_string(std::max(0, static_cast<int>(std::floor(hue - 8)))) +
+                "\n  hue_max: " + std::to_string(std::min(180, static_cast<int>(std::ceil(hue + 8)))) + "\n";
+      }
+      core::write_file_whole((out / "task.yaml").string(), task);
     }
     std::ofstream((out / "render.txt").string())
         << "vfix render-dataset --out " << o->out << " --frames " << o->frames << " --seed " << o->seed << " --size "
@@ -362,16 +391,19 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
         << o->move_at << " --fixture-length " << o->fixture_length[0] << " " << o->fixture_length[1]
         << " --fixture-width " << o->fixture_width[0] << " " << o->fixture_width[1] << " --fixture-height "
         << o->fixture_height[0] << " " << o->fixture_height[1] << " --head-down-share " << o->head_down_share
-        << " --stamped-share " << o->stamped_share << " --flange-share " << o->flange_share << " --socket-cap-share "
-        << o->socket_cap_share << " --threaded-share " << o->threaded_share << " --finish-share " << o->finish_share
-        << " --blur-px " << o->blur_px[0] << " " << o->blur_px[1] << " --noise " << o->noise[0] << " " << o->noise[1]
-        << " --jpeg-quality " << o->jpeg_quality[0] << " " << o->jpeg_quality[1] << " --stereo-error-px "
-        << o->stereo_error_px << " --pose-error-mm " << o->pose_error_mm << " --pose-error-deg " << o->pose_error_deg
-        << " --bolt-sizes " << o->bolt_sizes_mm[0] << " " << o->bolt_sizes_mm[1] << " --bolt-length "
-        << o->bolt_length[0] << " " << o->bolt_length[1] << " --distractors " << o->distractors[0] << " "
-        << o->distractors[1] << " --lookalike-share " << o->lookalike_share << " --extra-lights " << o->extra_lights
-        << " --table-contrast " << o->table_contrast[0] << " " << o->table_contrast[1] << " --table-gloss "
-        << o->table_gloss[0] << " " << o->table_gloss[1] << (o->bag.empty() ? "" : " --bag " + o->bag) << "\n";
+        << " --stamped-share " << o->stamped_share << " --fixture-hole-radius " << o->fixture_hole_radius[0] << " "
+        << o->fixture_hole_radius[1] << " --fixture-hue " << o->fixture_hue_deg[0] << " " << o->fixture_hue_deg[1]
+        << " --fixture-gloss " << o->fixture_gloss[0] << " " << o->fixture_gloss[1] << " --flange-share "
+        << o->flange_share << " --socket-cap-share " << o->socket_cap_share << " --threaded-share " << o->threaded_share
+        << " --finish-share " << o->finish_share << " --blur-px " << o->blur_px[0] << " " << o->blur_px[1]
+        << " --noise " << o->noise[0] << " " << o->noise[1] << " --jpeg-quality " << o->jpeg_quality[0] << " "
+        << o->jpeg_quality[1] << " --stereo-error-px " << o->stereo_error_px << " --pose-error-mm " << o->pose_error_mm
+        << " --pose-error-deg " << o->pose_error_deg << " --bolt-sizes " << o->bolt_sizes_mm[0] << " "
+        << o->bolt_sizes_mm[1] << " --bolt-length " << o->bolt_length[0] << " " << o->bolt_length[1]
+        << " --distractors " << o->distractors[0] << " " << o->distractors[1] << " --lookalike-share "
+        << o->lookalike_share << " --extra-lights " << o->extra_lights << " --table-contrast " << o->table_contrast[0]
+        << " " << o->table_contrast[1] << " --table-gloss " << o->table_gloss[0] << " " << o->table_gloss[1]
+        << (o->bag.empty() ? "" : " --bag " + o->bag) << "\n";
     std::printf(
         "render-dataset: %d frames of %dx%d, %zu bolts (%d head down, %d stamped), 1 fixture %.0f x %.0f x %.0f mm, "
         "%zu distractors, table at z = %.3f m, camera %.2f m away, tilted %.1f deg -> %s\n",

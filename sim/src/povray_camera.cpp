@@ -163,9 +163,13 @@ std::string povray_scene(const SimScene& s, const StereoRigSpec& rig, const Eige
      << "    box { <" << -0.5 * fx.size_x_m << ", " << -0.5 * fx.size_y_m << ", 0>, <" << 0.5 * fx.size_x_m << ", "
      << 0.5 * fx.size_y_m << ", " << fx.size_z_m << "> }\n"
      << "    cylinder { <0, 0, " << fx.size_z_m - fx.hole_depth_m << ">, <0, 0, " << fx.size_z_m + 0.001 << ">, "
-     << fx.hole_radius_m << " }\n"
-     << "    texture { pigment { rgb <0.04, 0.16, 0.78> } finish { ambient 0.05 diffuse 0.6 specular 0.9 roughness "
-        "0.004 reflection { 0.12 } } }\n"
+     << fx.hole_radius_m
+     << " }\n"
+     // POV-Ray's own paint for the default block, moved with the scene's hue; as glossy as it says.
+     << "    texture { pigment { " << rgb(Vector3d(0.04, 0.16, 0.78) + 0.92 * (fx.rgb - SimFixture{}.rgb))
+     << " } finish { ambient 0.05 "
+     << "diffuse 0.6 specular " << 0.9 * fx.gloss << " roughness " << 0.004 / std::max(0.05, fx.gloss * fx.gloss)
+     << " reflection { " << 0.12 * fx.gloss << " } } }\n"
      << "    " << pov_matrix(T_base_fixture) << "\n  }\n";
   for (const SimDistractor& d : s.distractors) {
     const Vector3d c = d.rgba.head<3>();

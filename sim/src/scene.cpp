@@ -110,6 +110,13 @@ void SceneRandomization::validate() const {
   check("fixture width [m]", min_fixture_width_m, max_fixture_width_m, 0.025);
   check("fixture height [m]", min_fixture_height_m, max_fixture_height_m, 0.015);
   if (min_fixture_width_m > max_fixture_length_m) throw std::invalid_argument("fixture width: above every length");
+  check("fixture hole radius [m]", min_fixture_hole_radius_m, max_fixture_hole_radius_m, 0.002);
+  if (2 * max_fixture_hole_radius_m >= 0.8 * min_fixture_width_m)
+    throw std::invalid_argument("fixture hole radius [m]: the hole must leave a rim (2 r < 0.8 of the least width)");
+  check("fixture hue [deg]", min_fixture_hue_deg, max_fixture_hue_deg, 0.0);
+  if (max_fixture_hue_deg > 360) throw std::invalid_argument("fixture hue [deg]: at most 360");
+  check("fixture gloss", min_fixture_gloss, max_fixture_gloss, 0.0);
+  if (max_fixture_gloss > 1) throw std::invalid_argument("fixture gloss: at most 1");
   if (!(head_down_share >= 0 && head_down_share <= 1)) throw std::invalid_argument("head-down share: need 0..1");
   if (!(stamped_share >= 0 && stamped_share <= 1)) throw std::invalid_argument("stamped share: need 0..1");
   for (const auto& [name, share] : {std::pair<const char*, double>{"flange share", flange_share},
@@ -270,6 +277,22 @@ SimScene random_scene(const SceneRandomization& o, std::mt19937& rng) {
   s.fixture.size_z_m = draw(o.min_fixture_height_m, o.max_fixture_height_m);
   s.fixture.hole_depth_m = std::min(s.fixture.hole_depth_m, 0.7 * s.fixture.size_z_m);
   s.fixture.yaw_rad = uniform(rng, -M_PI, M_PI);
+  s.fixture.hole_radius_m = draw(o.min_fixture_hole_radius_m, o.max_fixture_hole_radius_m);
+  if (o.min_fixture_hue_deg < o.max_fixture_hue_deg) {
+    // The default paint's saturation and value at another hue (HSV to RGB).
+    const double h = uniform(rng, o.min_fixture_hue_deg, o.max_fixture_hue_deg) / 60.0, v = 0.85,
+                 chroma = v * (1 - 0.06 / 0.85);
+    const double x = chroma * (1 - std::abs(std::fmod(h, 2.0) - 1)), m = v - chroma;
+    const int sector = static_cast<int>(h) % 6;
+    const Vector3d rgb = sector == 0   ? Vector3d(chroma, x, 0)
+                         : sector == 1 ? Vector3d(x, chroma, 0)
+                         : sector == 2 ? Vector3d(0, chroma, x)
+                         : sector == 3 ? Vector3d(0, x, chroma)
+                         : sector == 4 ? Vector3d(x, 0, chroma)
+                                       : Vector3d(chroma, 0, x);
+    s.fixture.rgb = rgb + Vector3d::Constant(m);
+  }
+  s.fixture.gloss = draw(o.min_fixture_gloss, o.max_fixture_gloss);
   Eigen::Vector2d xy;
   const double fixture_radius = 0.5 * std::hypot(s.fixture.size_x_m, s.fixture.size_y_m);
   if (!place(o, c, fixture_radius, gap, &taken, rng, &xy))
@@ -448,7 +471,8 @@ std::string write_scene_mjcf(const SimScene& s, int width, int height, double fo
        "reflectance=\"0.2\"/>\n"
     << "    <material name=\"stamped\" texture=\"marks\" texuniform=\"true\" texrepeat=\"10 10\" rgba=\"0.85 0.85 0.87 "
        "1\" specular=\"0.4\"/>\n"
-    << "    <material name=\"blue\" rgba=\"0.06 0.2 0.85 1\" specular=\"1\" shininess=\"1\" reflectance=\"0.2\"/>\n";
+    << "    <material name=\"blue\" rgba=\"" << vec(s.fixture.rgb) << " 1\" specular=\"" << s.fixture.gloss
+    << "\" shininess=\"" << s.fixture.gloss << "\" reflectance=\"" << 0.2 * s.fixture.gloss << "\"/>\n";
   for (std::size_t i = 0; i < s.distractors.size(); ++i) {
     const auto& c = s.distractors[i].rgba;
     x << "    <material name=\"distractor" << i

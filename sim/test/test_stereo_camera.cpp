@@ -311,6 +311,41 @@ TEST(SimScene, TheWiderWorldDrawsHeadsThreadsAndFinishesAndSharesOfZeroOrOneDraw
   EXPECT_THROW(random_scene(bad, rng), std::invalid_argument);
 }
 
+TEST(SimScene, TheFixturesHoleHueAndGlossAreDrawnFromTheirRanges) {
+  SceneRandomization wide;
+  wide.min_fixture_hole_radius_m = 0.005, wide.max_fixture_hole_radius_m = 0.01;
+  wide.min_fixture_hue_deg = 190, wide.max_fixture_hue_deg = 270;
+  wide.min_fixture_gloss = 0.2, wide.max_fixture_gloss = 1.0;
+  double least_hue = 360, most_hue = 0;
+  for (unsigned seed = 1; seed <= 30; ++seed) {
+    std::mt19937 rng(seed);
+    const SimFixture f = random_scene(wide, rng).fixture;
+    EXPECT_GE(f.hole_radius_m, 0.005);
+    EXPECT_LE(f.hole_radius_m, 0.01);
+    EXPECT_GE(f.gloss, 0.2);
+    EXPECT_LE(f.gloss, 1.0);
+    // Back to HSV: the hue drawn, the default paint's saturation and value kept.
+    const double top = f.rgb.maxCoeff(), chroma = top - f.rgb.minCoeff();
+    EXPECT_NEAR(top, 0.85, 1e-9);
+    EXPECT_NEAR(chroma / top, 0.79 / 0.85, 1e-9);
+    const double hue =
+        60 * (top == f.rgb.z() ? (f.rgb.x() - f.rgb.y()) / chroma + 4 : (f.rgb.z() - f.rgb.x()) / chroma + 2);
+    EXPECT_GE(hue, 190 - 1e-6);
+    EXPECT_LE(hue, 270 + 1e-6);
+    least_hue = std::min(least_hue, hue);
+    most_hue = std::max(most_hue, hue);
+  }
+  EXPECT_LT(least_hue, 210);
+  EXPECT_GT(most_hue, 250);
+  std::mt19937 rng(3);
+  const SimFixture d = random_scene(SceneRandomization{}, rng).fixture;
+  EXPECT_EQ(d.rgb, SimFixture{}.rgb) << "the defaults draw nothing";
+  EXPECT_EQ(d.hole_radius_m, 0.0075);
+  EXPECT_EQ(d.gloss, 1.0);
+  wide.max_fixture_hole_radius_m = 0.02;
+  EXPECT_THROW(random_scene(wide, rng), std::invalid_argument) << "no rim left";
+}
+
 // Seen from straight above, a washer's hole shows the table and its ring the steel: the ring
 // mesh is closed, hollow and drawn.
 TEST(SimScene, ANutOrAWasherIsARingWithAHoleThroughIt) {

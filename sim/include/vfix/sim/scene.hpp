@@ -44,6 +44,8 @@ struct SimFixture {
   Eigen::Vector3d p_bottom_base = Eigen::Vector3d::Zero();  ///< Centre of its bottom face.
   double yaw_rad = 0;
   double size_x_m = 0.06, size_y_m = 0.045, size_z_m = 0.03, hole_radius_m = 0.0075, hole_depth_m = 0.02;
+  Eigen::Vector3d rgb = Eigen::Vector3d(0.06, 0.2, 0.85);  ///< Its paint (linear 0..1).
+  double gloss = 1.0;  ///< 1: the shiny block of the teleoperation world; towards 0: satin, then matte.
   Eigen::Vector3d top_centre_base() const { return p_bottom_base + Eigen::Vector3d(0, 0, size_z_m); }
 };
 
@@ -92,6 +94,12 @@ struct SceneRandomization {
   double min_fixture_length_m = 0.06, max_fixture_length_m = 0.06;
   double min_fixture_width_m = 0.045, max_fixture_width_m = 0.045;
   double min_fixture_height_m = 0.03, max_fixture_height_m = 0.03;
+  /// Its hole's radius, its paint's hue [deg, 0..360: 0 red, 120 green, 240 blue] at the default
+  /// paint's saturation and value, and its gloss (0..1), each drawn likewise (the defaults: the
+  /// teleoperation world's 7.5 mm hole in shiny blue, hue 229 deg).
+  double min_fixture_hole_radius_m = 0.0075, max_fixture_hole_radius_m = 0.0075;
+  double min_fixture_hue_deg = 229.4, max_fixture_hue_deg = 229.4;
+  double min_fixture_gloss = 1.0, max_fixture_gloss = 1.0;
   /// Each bolt stands on its head with this probability, and has a stamped head with the other;
   /// 0 or 1 draw nothing (the default, head up and stamped: the teleoperation world's bolts).
   double head_down_share = 0.0, stamped_share = 1.0;
