@@ -30,7 +30,7 @@ while [ $# -gt 0 ]; do
     --seeds) seeds="$2"; split=custom; shift 2 ;;
     --world) world="$2"; shift 2 ;;
     --) shift; render_options=("$@"); break ;;
-    -h|--help) sed -n "2,15p" "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n "2,18p" "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "eval-random-scenes: unknown option $1 (--help lists them)" >&2; exit 2 ;;
   esac
 done
