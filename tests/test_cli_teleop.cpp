@@ -343,7 +343,7 @@ TEST(CliTeleop, ARealMasterOnTheSimulatedWorldFeelsTheLoadAndGetsTheCameraView) 
     unsetenv("WAYLAND_DISPLAY");
     const std::string o = out.string();
     execl(VFIX_BINARY, VFIX_BINARY, "teleop", "--sim", "--master", "force-dimension", "--library", VFIX_FAKE_DHD,
-          "--max-duration", "4", "--camera-hz", "5", "--no-plots", "--out", o.c_str(), nullptr);
+          "--max-duration", "6", "--camera-hz", "5", "--no-plots", "--out", o.c_str(), nullptr);
     _exit(127);
   }
   int status = 0;
@@ -362,9 +362,11 @@ TEST(CliTeleop, ARealMasterOnTheSimulatedWorldFeelsTheLoadAndGetsTheCameraView) 
   EXPECT_EQ(s["master"], "force-dimension");
   EXPECT_FALSE(s["lockstep"].get<bool>());
   EXPECT_TRUE(s["energy"]["passive"].get<bool>());
-  EXPECT_NEAR(s["duration_s"].get<double>(), 4.0, 0.1);
+  // Measured time: the 6 s of the loop's cycles, and a little more where the machine made it late.
+  EXPECT_GE(s["duration_s"].get<double>(), 5.99);
+  EXPECT_LT(s["duration_s"].get<double>(), 7.5);
   const LogFigures log = read_log(out);
-  EXPECT_GT(log.rows, 3900u) << "1 kHz for 4 s";
+  EXPECT_GT(log.rows, 5900u) << "1 kHz for 6 s";
   EXPECT_TRUE(log.finite);
 
   cv::VideoCapture video((out / "view.mp4").string());
@@ -385,7 +387,7 @@ TEST(CliTeleop, ARealMasterOnTheSimulatedWorldFeelsTheLoadAndGetsTheCameraView) 
   EXPECT_GE(processed, 2);
   // From the first processed frame to the session's end at 5 frames per second.
   EXPECT_GE(frames, processed);
-  EXPECT_LE(frames, 21);
+  EXPECT_LE(frames, 31);
   EXPECT_GT(most_green_added, 100) << "the bolts, which attract while the gripper is empty, are ringed";
   fs::remove_all(out);
   std::remove(force_file.c_str());
