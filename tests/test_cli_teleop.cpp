@@ -326,6 +326,32 @@ TEST(CliTeleop, ADelayCurveWritesARowPerPointAndResumes) {
   fs::remove_all(dir);
 }
 
+// vfix teleop --sim --master force-dimension on the fake libdhd (its handle held still), headless,
+// its forces recorded in `force_file`: the child's pid.
+pid_t start_real_master_session(const fs::path& out, const std::string& force_file, const char* max_duration_s) {
+  const pid_t child = fork();
+  if (child == 0) {
+    setenv("VFIX_FAKE_DHD_FORCE_FILE", force_file.c_str(), 1);
+    unsetenv("DISPLAY");
+    unsetenv("WAYLAND_DISPLAY");
+    const std::string o = out.string();
+    execl(VFIX_BINARY, VFIX_BINARY, "teleop", "--sim", "--master", "force-dimension", "--library", VFIX_FAKE_DHD,
+          "--max-duration", max_duration_s, "--camera-hz", "5", "--no-plots", "--out", o.c_str(), nullptr);
+    _exit(127);
+  }
+  return child;
+}
+
+// The fake libdhd's record: the last force x y z, the largest magnitude so far, forces enabled.
+struct ForceRecord {
+  double last[3] = {1, 1, 1}, largest_N = 0, enabled = 1;
+};
+ForceRecord read_force_record(const std::string& force_file) {
+  double v[5] = {1, 1, 1, 0, 1};
+  std::ifstream(force_file, std::ios::binary).read(reinterpret_cast<char*>(v), sizeof v);
+  return {{v[0], v[1], v[2]}, v[3], v[4]};
+}
+
 // An Omega 7 (here the fake libdhd, its handle held still) on the simulated world, in real time:
 // the person at it is the operator. The gripper's weight reaches the device and nothing above the
 // Omega 7's 12 N; the session ends at zero force with forces disabled; headless, the camera view
@@ -336,26 +362,16 @@ TEST(CliTeleop, ARealMasterOnTheSimulatedWorldFeelsTheLoadAndGetsTheCameraView) 
   const std::string force_file =
       (fs::temp_directory_path() / ("vfix_omega_force_" + std::to_string(::getpid()))).string();
   fs::remove_all(out);
-  const pid_t child = fork();
-  if (child == 0) {
-    setenv("VFIX_FAKE_DHD_FORCE_FILE", force_file.c_str(), 1);
-    unsetenv("DISPLAY");
-    unsetenv("WAYLAND_DISPLAY");
-    const std::string o = out.string();
-    execl(VFIX_BINARY, VFIX_BINARY, "teleop", "--sim", "--master", "force-dimension", "--library", VFIX_FAKE_DHD,
-          "--max-duration", "6", "--camera-hz", "5", "--no-plots", "--out", o.c_str(), nullptr);
-    _exit(127);
-  }
+  const pid_t child = start_real_master_session(out, force_file, "6");
   int status = 0;
   waitpid(child, &status, 0);
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0);
-  double record[5] = {1, 1, 1, 0, 1};  // last force x y z, largest so far, enabled
-  std::ifstream(force_file, std::ios::binary).read(reinterpret_cast<char*>(record), sizeof record);
-  EXPECT_GT(record[3], 5.0) << "the master did feel the gripper's weight";
-  EXPECT_LE(record[3], 12.0 + 1e-9);
-  EXPECT_EQ(record[0] * record[0] + record[1] * record[1] + record[2] * record[2], 0.0);
-  EXPECT_EQ(record[4], 0.0) << "forces disabled";
+  const ForceRecord force = read_force_record(force_file);
+  EXPECT_GT(force.largest_N, 5.0) << "the master did feel the gripper's weight";
+  EXPECT_LE(force.largest_N, 12.0 + 1e-9);
+  EXPECT_EQ(force.last[0] * force.last[0] + force.last[1] * force.last[1] + force.last[2] * force.last[2], 0.0);
+  EXPECT_EQ(force.enabled, 0.0) << "forces disabled";
 
   const nlohmann::json s = summary(out);
   EXPECT_EQ(s["operator"], "person");
@@ -400,16 +416,7 @@ TEST(CliTeleop, CtrlCEndsARealMasterSessionWithItsOutputsAtZeroForce) {
   const std::string force_file =
       (fs::temp_directory_path() / ("vfix_omega_int_" + std::to_string(::getpid()))).string();
   fs::remove_all(out);
-  const pid_t child = fork();
-  if (child == 0) {
-    setenv("VFIX_FAKE_DHD_FORCE_FILE", force_file.c_str(), 1);
-    unsetenv("DISPLAY");
-    unsetenv("WAYLAND_DISPLAY");
-    const std::string o = out.string();
-    execl(VFIX_BINARY, VFIX_BINARY, "teleop", "--sim", "--master", "force-dimension", "--library", VFIX_FAKE_DHD,
-          "--max-duration", "60", "--camera-hz", "5", "--no-plots", "--out", o.c_str(), nullptr);
-    _exit(127);
-  }
+  const pid_t child = start_real_master_session(out, force_file, "60");
   bool running = false;
   for (int i = 0; i < 200 && !running; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
@@ -422,11 +429,10 @@ TEST(CliTeleop, CtrlCEndsARealMasterSessionWithItsOutputsAtZeroForce) {
   waitpid(child, &status, 0);
   ASSERT_TRUE(WIFEXITED(status)) << "ended by its own hand, not killed";
   EXPECT_EQ(WEXITSTATUS(status), 0);
-  double record[5] = {1, 1, 1, 0, 1};
-  std::ifstream(force_file, std::ios::binary).read(reinterpret_cast<char*>(record), sizeof record);
-  EXPECT_GT(record[3], 5.0);
-  EXPECT_EQ(record[0] * record[0] + record[1] * record[1] + record[2] * record[2], 0.0);
-  EXPECT_EQ(record[4], 0.0) << "forces disabled";
+  const ForceRecord force = read_force_record(force_file);
+  EXPECT_GT(force.largest_N, 5.0);
+  EXPECT_EQ(force.last[0] * force.last[0] + force.last[1] * force.last[1] + force.last[2] * force.last[2], 0.0);
+  EXPECT_EQ(force.enabled, 0.0) << "forces disabled";
   const nlohmann::json s = summary(out);
   EXPECT_GT(s["duration_s"].get<double>(), 1.0);
   EXPECT_LT(s["duration_s"].get<double>(), 30.0) << "stopped, not run to --max-duration";
