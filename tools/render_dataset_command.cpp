@@ -371,12 +371,7 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
       std::string task = text;
       if (o->fixture_hue_deg[0] < o->fixture_hue_deg[1]) {
         // The paint's hue as its user would state it: the drawn hue, give or take 16 degrees.
-        const Eigen::Vector3d& c = scene.fixture.rgb;
-        const double top = c.maxCoeff(), chroma = top - c.minCoeff();
-        double hue = top == c.x()   ? std::fmod((c.y() - c.z()) / chroma + 6, 6.0)
-                     : top == c.y() ? (c.z() - c.x()) / chroma + 2
-                                    : (c.x() - c.y()) / chroma + 4;
-        hue *= 30;  // OpenCV's 8-bit hue: half degrees
+        const double hue = 0.5 * scene.fixture.hue_deg();  // OpenCV's 8-bit hue: half degrees
         task += "  hue_min: " + std::to_string(std::max(0, static_cast<int>(std::floor(hue - 8)))) +
                 "\n  hue_max: " + std::to_string(std::min(180, static_cast<int>(std::ceil(hue + 8)))) + "\n";
       }

@@ -157,6 +157,15 @@ constraints::BoltShape SimBolt::shape() const {
   return b;
 }
 
+double SimFixture::hue_deg() const {
+  const double top = rgb.maxCoeff(), chroma = top - rgb.minCoeff();
+  if (!(chroma > 0)) return 0;
+  const double sextant = top == rgb.x()   ? std::fmod((rgb.y() - rgb.z()) / chroma + 6, 6.0)
+                         : top == rgb.y() ? (rgb.z() - rgb.x()) / chroma + 2
+                                          : (rgb.x() - rgb.y()) / chroma + 4;
+  return 60 * sextant;
+}
+
 double SimBolt::outline_radius_m() const {
   switch (head) {
     case constraints::BoltShape::Head::kFlange: return 0.7 * head_width_m;

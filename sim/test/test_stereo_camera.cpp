@@ -330,6 +330,7 @@ TEST(SimScene, TheFixturesHoleHueAndGlossAreDrawnFromTheirRanges) {
     EXPECT_NEAR(chroma / top, 0.79 / 0.85, 1e-9);
     const double hue =
         60 * (top == f.rgb.z() ? (f.rgb.x() - f.rgb.y()) / chroma + 4 : (f.rgb.z() - f.rgb.x()) / chroma + 2);
+    EXPECT_NEAR(f.hue_deg(), hue, 1e-9);
     EXPECT_GE(hue, 190 - 1e-6);
     EXPECT_LE(hue, 270 + 1e-6);
     least_hue = std::min(least_hue, hue);

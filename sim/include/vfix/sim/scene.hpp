@@ -46,6 +46,8 @@ struct SimFixture {
   double size_x_m = 0.06, size_y_m = 0.045, size_z_m = 0.03, hole_radius_m = 0.0075, hole_depth_m = 0.02;
   Eigen::Vector3d rgb = Eigen::Vector3d(0.06, 0.2, 0.85);  ///< Its paint (linear 0..1).
   double gloss = 1.0;  ///< 1: the shiny block of the teleoperation world; towards 0: satin, then matte.
+  /// The paint's hue [deg, 0..360) (HSV; 0 red, 120 green, 240 blue).
+  double hue_deg() const;
   Eigen::Vector3d top_centre_base() const { return p_bottom_base + Eigen::Vector3d(0, 0, size_z_m); }
 };
 
