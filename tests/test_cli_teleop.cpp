@@ -251,6 +251,45 @@ TEST(CliTeleop, ATrialBatchResumesAndRefusesOtherOptions) {
   fs::remove_all(dir);
 }
 
+std::string row_of(const fs::path& batch_dir, const std::string& seed_and_fixtures) {
+  std::ifstream in(batch_dir / "trials.csv");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind(seed_and_fixtures + ",", 0) == 0) return line;
+  return "";
+}
+
+// A second guidance design reuses a batch's trials without fixtures: without fixtures the task
+// plays no part (a trial run with the other task gives the same row), so only the trials with
+// fixtures run; a batch of other options is refused.
+TEST(CliTeleop, ABatchOfAnotherTaskTakesTheTrialsWithoutFixturesFromAnEarlierOne) {
+  const fs::path first = out_dir("design_a"), second = out_dir("design_b"), rerun = out_dir("design_b_all");
+  const std::string options = "teleop --sim --lockstep --operator oracle --trials 1 --seed 4 --no-plots";
+  const std::string limit = " --max-duration 1.5";
+  const std::string strong = " --task " + (fs::path(VFIX_DATA_DIR) / "tasks" / "pick_and_place_strong.yaml").string();
+  ASSERT_NE(run_vfix(options + limit + " --out " + first.string()).status, 1);
+  ASSERT_NE(run_vfix(options + limit + strong + " --out " + rerun.string()).status, 1);
+  const std::string without = row_of(first, "4,0");
+  ASSERT_FALSE(without.empty());
+  EXPECT_EQ(row_of(rerun, "4,0"), without) << "the task changes nothing without fixtures";
+  EXPECT_NE(row_of(rerun, "4,1"), row_of(first, "4,1")) << "but it does with them";
+
+  RunResult r = run_vfix(options + limit + strong + " --without-from " + first.string() + " --out " + second.string());
+  ASSERT_NE(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("without fixtures: 1 trials taken from"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(second / "seed4_novf")) << "not run again";
+  EXPECT_TRUE(fs::exists(second / "seed4_vf" / "summary.json"));
+  EXPECT_EQ(row_of(second, "4,0"), without);
+  EXPECT_EQ(row_of(second, "4,1"), row_of(rerun, "4,1"));
+  EXPECT_NE(r.out.find("paired over 1 seeds"), std::string::npos) << r.out;
+
+  r = run_vfix(options + " --max-duration 1.2" + strong + " --without-from " + first.string() + " --out " +
+               out_dir("design_c").string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.out.find("that batch ran with other options than this one (only the task may differ)"), std::string::npos)
+      << r.out;
+  for (const fs::path& d : {first, second, rerun, out_dir("design_c")}) fs::remove_all(d);
+}
+
 // A delay curve: a trial folder per delay, loss and seed, a row per point in curve.csv; run again,
 // it reads its trials back instead of running them, and it refuses a folder of other options.
 TEST(CliTeleop, ADelayCurveWritesARowPerPointAndResumes) {

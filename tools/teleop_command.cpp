@@ -40,8 +40,23 @@ std::string batch_description(const TeleopOptions& o) {
   std::uint64_t fnv = 14695981039346656037ull;
   for (char c; task.get(c);) fnv = (fnv ^ static_cast<unsigned char>(c)) * 1099511628211ull;
   d << "task: " << std::filesystem::path(o.task).filename().string() << " (FNV-1a " << std::hex << fnv << ")\n";
+  if (!o.without_from.empty()) d << "without_from: " << o.without_from << "\n";
   return d.str();
 }
+
+namespace {
+
+// A batch's description without the lines that do not shape its trials without fixtures: the task
+// (without fixtures no guidance is computed, so the task plays no part) and where those came from.
+std::string description_of_trials_without_fixtures(const std::string& description) {
+  std::istringstream in(description);
+  std::string kept;
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("task: ", 0) != 0 && line.rfind("without_from: ", 0) != 0) kept += line + "\n";
+  return kept;
+}
+
+}  // namespace
 
 namespace {
 
@@ -247,6 +262,32 @@ void print_paired_table(const std::vector<TrialRow>& rows, const TeleopOptions& 
   }
 }
 
+// --without-from DIR: this batch's seeds without fixtures taken from DIR's batch, when it ran with
+// the same options but for the task; seeds DIR lacks are run here.
+void take_trials_without_fixtures(const TeleopOptions& o, std::vector<TrialRow>& rows) {
+  namespace fs = std::filesystem;
+  const std::string their_batch = (fs::path(o.without_from) / "batch.txt").string();
+  std::ifstream in(their_batch);
+  if (!in) throw std::runtime_error("--without-from " + o.without_from + ": no batch.txt (not a --trials folder)");
+  std::stringstream theirs;
+  theirs << in.rdbuf();
+  const std::string wanted = description_of_trials_without_fixtures(batch_description(o));
+  if (description_of_trials_without_fixtures(theirs.str()) != wanted) {
+    throw std::runtime_error(their_batch +
+                             ": that batch ran with other options than this one (only the task may differ):\n" +
+                             theirs.str() + "this run has:\n" + wanted);
+  }
+  int taken = 0;
+  for (const TrialRow& r : read_finished_trials((fs::path(o.without_from) / "trials.csv").string())) {
+    const unsigned seed = static_cast<unsigned>(std::stoul(r.at("seed")));
+    if (r.at("fixtures") != "0" || seed < o.seed || seed >= o.seed + static_cast<unsigned>(o.trials)) continue;
+    bool have = false;
+    for (const TrialRow& mine : rows) have |= mine.at("seed") == r.at("seed") && mine.at("fixtures") == "0";
+    if (!have) rows.push_back(r), ++taken;
+  }
+  std::printf("without fixtures: %d trials taken from %s\n", taken, o.without_from.c_str());
+}
+
 std::atomic<bool> g_stop_requested{false};
 void on_stop_signal(int) { g_stop_requested.store(true); }
 
@@ -268,6 +309,15 @@ int run_trials(const TeleopOptions& o) {
   }
   const std::string table_path = (fs::path(o.out) / "trials.csv").string();
   std::vector<TrialRow> rows = read_finished_trials(table_path);
+  const auto write_table = [&] {
+    // Rewritten whole after every trial: a reader (or a crash) never sees half a row.
+    std::string table;
+    for (const std::string& c : kTrialColumns) table += (table.empty() ? "" : ",") + c;
+    table += "\n";
+    for (const TrialRow& r : rows) table += csv_line(r);
+    core::write_file_whole(table_path, table);
+  };
+  if (!o.without_from.empty()) take_trials_without_fixtures(o, rows), write_table();
   const auto finished = [&](unsigned seed, bool fixtures) {
     for (const TrialRow& r : rows)
       if (r.at("seed") == std::to_string(seed) && r.at("fixtures") == (fixtures ? "1" : "0")) return &r;
@@ -295,12 +345,7 @@ int run_trials(const TeleopOptions& o) {
                   s.vf_ext_ratio, s.passive ? "yes" : "NO");
       std::fflush(stdout);
       rows.push_back(trial_row(s));
-      // Rewritten whole after every trial: a reader (or a crash) never sees half a row.
-      std::string table;
-      for (const std::string& c : kTrialColumns) table += (table.empty() ? "" : ",") + c;
-      table += "\n";
-      for (const TrialRow& r : rows) table += csv_line(r);
-      core::write_file_whole(table_path, table);
+      write_table();
     }
   }
   // The figures of this batch's seeds (rows of other seeds in the table are kept, not counted).
@@ -380,6 +425,10 @@ std::function<int()> add_teleop_command(CLI::App& app) {
                   "--sweep-depth-bias-mm")
       ->delimiter(',');
   cmd->add_option("--task", o->task, "Task file")->capture_default_str()->check(CLI::ExistingFile);
+  cmd->add_option("--without-from", o->without_from,
+                  "With --trials N: take the trials without fixtures from this batch folder, run with the same "
+                  "options but another --task (without fixtures the task plays no part); its missing seeds run here")
+      ->check(CLI::ExistingDirectory);
   cmd->add_option("--operator", o->operator_model,
                   "human: a model of a person who sees only the left camera image on a monitor (docs/teleop.md); "
                   "oracle: the scripted operator told the true positions")
@@ -463,6 +512,9 @@ std::function<int()> add_teleop_command(CLI::App& app) {
       throw std::runtime_error("teleop: choose --sim (the simulated session) or --config live.yaml (devices)");
     if (o->perception == "ros" && !o->ros) throw std::runtime_error("teleop: --perception ros needs --ros");
     if (o->ros && o->trials > 0) throw std::runtime_error("teleop: --ros runs single trials, not --trials");
+    if (!o->without_from.empty() &&
+        (o->trials == 0 || !o->curve_delays_ms.empty() || !o->sweep_depth_bias_mm.empty() || !o->sweep_trust.empty()))
+      throw std::runtime_error("teleop: --without-from belongs to a paired batch (--trials N, no curve or sweep)");
     if (!o->curve_delays_ms.empty()) {
       if (o->ros) throw std::runtime_error("teleop: --ros runs single trials, not --delay-curve");
       return run_delay_curve(*o);

@@ -33,6 +33,7 @@ struct TeleopOptions {
   bool curve_report_only = false;                 ///< --report-only: the trials that have run, none run.
   std::vector<double> sweep_depth_bias_mm;        ///< --sweep-depth-bias-mm: the human operator's depth error SDs.
   std::vector<double> sweep_trust;                ///< --sweep-trust: its trust in guidance.
+  std::string without_from;                       ///< --without-from: a batch whose trials without fixtures to reuse.
 };
 
 inline sim::ExperimentConfig experiment(const TeleopOptions& o, unsigned seed, bool fixtures, const std::string& out) {

@@ -19,6 +19,9 @@ Role Fixture::role(const TaskState& state) const noexcept {
 // fixture acts, shared by the force and the potential.
 template <class Visit>
 void FixtureSet::visit_terms(const Vector3d& p, const TaskState& state, Visit&& visit) const noexcept {
+  const double table_normal_norm = table_plane_base_.head<3>().norm();
+  const bool has_table = table_normal_norm > 1e-9;
+  const Vector3d up = has_table ? Vector3d(table_plane_base_.head<3>() / table_normal_norm) : Vector3d::UnitZ();
   for (const Fixture& f : fixtures_) {
     const Role role = f.role(state);
     if (role == Role::kNone) continue;
@@ -34,7 +37,12 @@ void FixtureSet::visit_terms(const Vector3d& p, const TaskState& state, Visit&& 
     }
     // While holding, the goal may pull on the held part's end rather than on the tool centre.
     const bool on_held_end = role == Role::kAttract && state.phase == TaskState::Phase::kHolding;
-    const Vector3d r = (on_held_end ? Vector3d(p + state.held_end_from_tool_base) : p) - f.p_base;
+    Vector3d r = (on_held_end ? Vector3d(p + state.held_end_from_tool_base) : p) - f.p_base;
+    if (role == Role::kAttract && f.attract_to == AttractTo::kAxis && has_table) {
+      // The distance to the half-line down the axis: below its start only the part across it.
+      const double along = r.dot(up);
+      if (along < 0) r -= along * up;
+    }
     const double d = r.norm();
     if (d >= f.profile.range_m) continue;
     const double sign = role == Role::kAttract ? -1.0 : 1.0;
@@ -123,6 +131,7 @@ std::shared_ptr<const FixtureSet> FixtureSetBuilder::build(const PartSet& parts,
     f.role_holding = cls.holding;
     f.graspable = cls.graspable;
     f.profile = cls.profile;
+    f.attract_to = cls.attract_to;
     const bool repels = cls.free == Role::kRepel || cls.holding == Role::kRepel;
     if (part.mesh && repels) {
       if (!part.T_base_part) throw std::invalid_argument(what + ": has a mesh but no pose (T_base_part)");

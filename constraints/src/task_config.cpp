@@ -177,15 +177,24 @@ TaskConfig parse_task_config(const std::string& yaml_text, const std::string& so
     for (const auto& kv : classes) {
       const auto name = kv.first.as<std::string>();
       const std::string where = "fixtures.classes." + name;
-      r.expect_keys(
-          kv.second, where,
-          {"free", "holding", "graspable", "gain_N", "length_m", "core_radius_m", "range_m", "exclusion_radius_m"});
+      r.expect_keys(kv.second, where,
+                    {"free", "holding", "graspable", "gain_N", "length_m", "core_radius_m", "range_m",
+                     "exclusion_radius_m", "attract_to"});
       ClassConfig cls;
       cls.profile = c.profile;
       r.role(kv.second, "free", where, &cls.free);
       r.role(kv.second, "holding", where, &cls.holding);
       r.boolean(kv.second, "graspable", where, &cls.graspable);
       r.number(kv.second, "exclusion_radius_m", where, &cls.exclusion_radius_m);
+      if (const YAML::Node a = kv.second["attract_to"]) {
+        const auto s = a.as<std::string>();
+        if (s == "point")
+          cls.attract_to = AttractTo::kPoint;
+        else if (s == "axis")
+          cls.attract_to = AttractTo::kAxis;
+        else
+          r.fail(a, where + ".attract_to", "expected point or axis, got '" + s + "'");
+      }
       r.profile(kv.second, where, &cls.profile);
       c.classes[name] = cls;
     }

@@ -43,6 +43,51 @@ TEST(PointFixture, AttractsAlongTheLineWithTheProfilesMagnitude) {
   EXPECT_NEAR(f.normalized().dot(-r.normalized()), 1.0, 1e-12) << "points at the part";
 }
 
+// A hole's axis: above its top the goal pulls towards the top centre as a point does; once the
+// held end is below it, only across the axis (never back up), and F = -grad V still holds.
+TEST(PointFixture, AnAxisGoalCentresWhatIsInTheHoleWithoutPullingItUp) {
+  TaskConfig axis = TaskConfig::defaults();
+  axis.classes["fixture"].attract_to = AttractTo::kAxis;
+  PartSet s = scene();
+  s.table_plane_base = Eigen::Vector4d(0, 0, 1, -0.015);  // the block's top 3 cm above the table
+  const auto point_set = build(s), axis_set = build(s, axis);
+  const TaskState holding = TaskState::holding(1);
+  const Vector3d top = s.parts[3].p_base;
+
+  const Vector3d above = top + Vector3d(0.004, -0.003, 0.02);
+  EXPECT_LT((axis_set->unsaturated_force(above, holding) - point_set->unsaturated_force(above, holding)).norm(), 1e-12);
+  const Vector3d in_hole = top + Vector3d(0.003, 0.0, -0.012);
+  const Vector3d f = axis_set->unsaturated_force(in_hole, holding);
+  EXPECT_GT(point_set->unsaturated_force(in_hole, holding).z(), 0.1) << "a point goal pulls the end back up";
+  // The other bolts still repel a little; the goal's own share has no vertical part.
+  TaskConfig goal_only = axis;
+  goal_only.classes["bolt"].holding = Role::kNone;
+  const Vector3d g = build(s, goal_only)->unsaturated_force(in_hole, holding);
+  EXPECT_NEAR(g.z(), 0.0, 1e-12);
+  EXPECT_LT(g.x(), -0.1) << "towards the axis";
+  EXPECT_NEAR(g.norm(), axis.classes["fixture"].profile.magnitude(0.003), 1e-12);
+  EXPECT_NEAR(f.x(), g.x(), 0.05);
+
+  const double h = 1e-6;
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> off(-0.02, 0.02);
+  for (int i = 0; i < 200; ++i) {
+    const Vector3d p = top + Vector3d(off(rng), off(rng), off(rng));
+    Vector3d grad;
+    for (int a = 0; a < 3; ++a) {
+      Vector3d dp = Vector3d::Zero();
+      dp[a] = h;
+      grad[a] = (axis_set->potential(p + dp, holding) - axis_set->potential(p - dp, holding)) / (2 * h);
+    }
+    EXPECT_LT((axis_set->unsaturated_force(p, holding) + grad).norm(), 1e-5) << p.transpose();
+  }
+  // Without a table the axis is unknown: the goal is its point.
+  s.table_plane_base = Eigen::Vector4d::Zero();
+  EXPECT_LT(
+      (build(s, axis)->unsaturated_force(in_hole, holding) - build(s)->unsaturated_force(in_hole, holding)).norm(),
+      1e-12);
+}
+
 TEST(PointFixture, ForceIsMinusTheGradientOfThePotential) {
   const auto set = build(scene());
   std::mt19937 rng(4);

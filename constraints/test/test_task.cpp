@@ -51,6 +51,7 @@ TEST(TaskConfig, TheShippedDefaultTaskFileEqualsTheBuiltInDefaults) {
     EXPECT_EQ(f.profile.core_radius_m, cls.profile.core_radius_m) << name;
     EXPECT_EQ(f.profile.range_m, cls.profile.range_m) << name;
     EXPECT_EQ(f.exclusion_radius_m, cls.exclusion_radius_m) << name;
+    EXPECT_EQ(f.attract_to, cls.attract_to) << name;
   }
   EXPECT_EQ(file.occupancy.enabled, d.occupancy.enabled);
   EXPECT_EQ(file.occupancy.profile.gain_N, d.occupancy.profile.gain_N);
@@ -89,6 +90,13 @@ TEST(TaskConfig, BadFilesAreErrorsNamingKeyAndLine) {
   EXPECT_NE(e.find("attract, repel or none"), std::string::npos) << e;
   e = parse_error("fixtures:\n  classes:\n    bolt: {free: attract, gain_N: -2}\n");
   EXPECT_NE(e.find("gain_N"), std::string::npos) << e;
+  e = parse_error("fixtures:\n  classes:\n    fixture: {holding: attract, attract_to: line}\n");
+  EXPECT_NE(e.find("task.yaml:3"), std::string::npos) << e;
+  EXPECT_NE(e.find("fixtures.classes.fixture.attract_to: expected point or axis, got 'line'"), std::string::npos) << e;
+  EXPECT_EQ(parse_task_config("fixtures:\n  classes:\n    fixture: {holding: attract, attract_to: axis}\n", "t")
+                .class_config("fixture")
+                .attract_to,
+            AttractTo::kAxis);
   e = parse_error("fixtures:\n  profile: {length_m: abc}\n");
   EXPECT_NE(e.find("expected a number"), std::string::npos) << e;
   e = parse_error("fixtures: [1, 2\n");

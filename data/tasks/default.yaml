@@ -20,6 +20,7 @@ fixtures:
       free: none
       holding: attract     # the goal, while a bolt is held
       graspable: false
+      attract_to: point    # point: its reference point; axis: the half-line down from it (a hole: never pulls back up)
       exclusion_radius_m: 0.045  # the occupancy fixture leaves this much room around it (0: occupancy's default)
   occupancy:               # occupied space that is no known part repels
     enabled: true

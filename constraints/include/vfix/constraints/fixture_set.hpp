@@ -48,6 +48,7 @@ struct Fixture {
   Role role_holding = Role::kNone;
   bool graspable = false;
   ExponentialProfile profile;                         ///< Of the point fixture.
+  AttractTo attract_to = AttractTo::kPoint;           ///< ClassConfig::attract_to.
   ExponentialProfile surface_profile;                 ///< Of the mesh fixture: the class profile without core.
   std::shared_ptr<const MeshDistanceField> sdf_part;  ///< Signed distance in the part frame, or null.
   Eigen::Isometry3d T_part_base = Eigen::Isometry3d::Identity();  ///< Valid with sdf_part.

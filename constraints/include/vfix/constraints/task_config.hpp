@@ -12,6 +12,11 @@ namespace vfix::constraints {
 enum class Role : unsigned char { kNone, kAttract, kRepel };
 const char* to_string(Role role) noexcept;
 
+/// What an attracting part pulls towards: its reference point, or the half-line from it down the
+/// table's normal (a hole's axis: what is already below the reference point is centred on the
+/// axis and never pulled back up).
+enum class AttractTo : unsigned char { kPoint, kAxis };
+
 struct ClassConfig {
   Role free = Role::kNone;     ///< Role while the gripper holds nothing.
   Role holding = Role::kNone;  ///< Role while the gripper holds another part (the held part does nothing).
@@ -20,6 +25,7 @@ struct ClassConfig {
   /// Radius around its parts that the occupancy fixture leaves out [m]; 0: occupancy's default.
   /// A part wider than a bolt (the fixture block) needs more.
   double exclusion_radius_m = 0.0;
+  AttractTo attract_to = AttractTo::kPoint;  ///< Of its attracting role (needs the table plane; else a point).
 };
 
 struct OccupancyConfig {
