@@ -196,8 +196,8 @@ TEST(CliDetectWiderWorld, LongM14AndM16BoltsAreFoundWithTheLengthsTheDatasetsTas
   std::stringstream text;
   text << task.rdbuf();
   EXPECT_NE(text.str().find("bolt_max_height_m: 0.0840"), std::string::npos) << text.str();
-  const auto own =
-      run_vfix("detect " + (dir / "data").string() + " --out " + (dir / "own").string() + " --evaluate --no-images");
+  const auto own = run_vfix("detect " + (dir / "data").string() + " --out " + (dir / "own").string() +
+                            " --evaluate --no-images --explain");
   ASSERT_EQ(own.status, 0) << own.out;
   const auto scores = evaluation(own.out);
   EXPECT_GE(scores.at("bolt").recall, 0.99) << own.out;
@@ -226,8 +226,8 @@ TEST(CliDetectWiderWorld, BoltsOnTheirHeadsAndAFixtureOfItsOwnSizeAreFound) {
   EXPECT_NE(row.find(",bolt,head_down_plain,"), std::string::npos) << row;
 
   // The dataset's own task.yaml: the block's true size.
-  const auto own =
-      run_vfix("detect " + (dir / "data").string() + " --out " + (dir / "own").string() + " --evaluate --no-images");
+  const auto own = run_vfix("detect " + (dir / "data").string() + " --out " + (dir / "own").string() +
+                            " --evaluate --no-images --explain");
   ASSERT_EQ(own.status, 0) << own.out;
   EXPECT_NE(own.out.find("task.yaml (the dataset's own"), std::string::npos) << own.out;
   auto scores = evaluation(own.out);
@@ -239,6 +239,28 @@ TEST(CliDetectWiderWorld, BoltsOnTheirHeadsAndAFixtureOfItsOwnSizeAreFound) {
   int found = 0;
   while (std::getline(sightings, row)) found += row.rfind("bolt,found,", 0) == 0;
   EXPECT_EQ(found, 6) << "three bolts in two frames";
+  // --explain: each bolt found is an accepted row; every other row names where and why it was turned down.
+  std::ifstream tests(dir / "own" / "bolt_tests.csv");
+  std::getline(tests, row);
+  EXPECT_EQ(row, "stamp,stage,reason,x,y,z,height_m,top_width_m,shoulder_m,fill,rectangularity");
+  int accepted = 0;
+  while (std::getline(tests, row)) {
+    std::stringstream cells(row);
+    std::string stamp, stage, reason;
+    std::getline(cells, stamp, ',');
+    std::getline(cells, stage, ',');
+    std::getline(cells, reason, ',');
+    if (stage == "accepted") {
+      ++accepted;
+      EXPECT_EQ(reason, "\"\"") << row;
+      continue;
+    }
+    EXPECT_TRUE(stage == "coarse" || stage == "under_another" || stage == "under_wider" || stage == "fine" ||
+                stage == "above_head" || stage == "view_edge")
+        << row;
+    EXPECT_GT(reason.size(), 4u) << row;
+  }
+  EXPECT_EQ(accepted, 6) << "the bolts found";
 
   // A task stating the teleoperation world's block (60 x 45 x 30 mm): the height is measured.
   const std::string wrong = vfix::test::write_temp_file(

@@ -174,7 +174,7 @@ std::function<int()> add_detect_command(CLI::App& app) {
                    "/stereo/right/camera_info", "base_link"};
     int save_cloud = -1, octree = -1;
     double octree_resolution = 0.005;
-    bool evaluate = false, no_images = false;
+    bool evaluate = false, no_images = false, explain = false;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand(
@@ -204,6 +204,11 @@ std::function<int()> add_detect_command(CLI::App& app) {
   cmd->add_option("--octree-resolution", o->octree_resolution, "Octree voxel [m]")->capture_default_str();
   cmd->add_flag("--evaluate", o->evaluate, "Score against the dataset's ground_truth.csv (match radius 10 mm)");
   cmd->add_flag("--no-images", o->no_images, "Skip the overlay and disparity images");
+  cmd->add_flag(
+      "--explain", o->explain,
+      "Also write DIR/bolt_tests.csv: every standing cluster the bolt tests looked at, accepted or where and why "
+      "turned down "
+      "(stamp,stage,reason,x,y,z,height_m,top_width_m,shoulder_m,fill,rectangularity)");
   std::vector<CLI::Option*> bag_only{
       cmd->add_option("--left-image", o->bag.left_image, "Bag: left sensor_msgs/Image topic")->capture_default_str(),
       cmd->add_option("--right-image", o->bag.right_image, "Bag: right image topic")->capture_default_str(),
@@ -264,8 +269,10 @@ std::function<int()> add_detect_command(CLI::App& app) {
     parts << "stamp,track_id,class,x,y,z\n";
     timing << "stamp,rectify_ms,disparity_ms,cloud_ms,plane_ms,colour_ms,cut_ms,clusters_ms,refine_ms,cad_ms,tracking_"
               "ms,total_ms\n";
-    std::ostringstream poses;
+    std::ostringstream poses, bolt_tests;
     poses << "stamp,track_id,class,tx,ty,tz,qx,qy,qz,qw,rmse_mm,inlier_ratio\n";
+    bolt_tests << "stamp,stage,reason,x,y,z,height_m,top_width_m,shoulder_m,fill,rectangularity\n";
+    bolt_tests.precision(6);
     poses.precision(9);
     parts.precision(9);
     std::vector<perception::ReportedPart> reported;
@@ -308,6 +315,11 @@ std::function<int()> add_detect_command(CLI::App& app) {
           poses << "\n";
         }
         ++found[r.detections[i].class_name];
+      }
+      for (const perception::BoltTest& c : r.bolt_tests) {
+        bolt_tests << frame.stamp_text << "," << c.stage << ",\"" << c.reason << "\"," << c.p_base.x() << ","
+                   << c.p_base.y() << "," << c.p_base.z() << "," << c.height_m << "," << c.top_width_m << ","
+                   << c.shoulder_m << "," << c.fill << "," << c.rectangularity << "\n";
       }
       const auto& t = r.times;
       const double total = t.wall_ms + tracking_ms;
@@ -371,6 +383,7 @@ std::function<int()> add_detect_command(CLI::App& app) {
     core::write_file_whole((out / "parts.csv").string(), parts.str());
     core::write_file_whole((out / "poses.csv").string(), poses.str());
     core::write_file_whole((out / "timing.csv").string(), timing.str());
+    if (o->explain) core::write_file_whole((out / "bolt_tests.csv").string(), bolt_tests.str());
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::printf("detect: %zu frames of %s\n", k, o->dataset.c_str());
     for (const auto& [cls, n] : found)

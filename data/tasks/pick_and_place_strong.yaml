@@ -1,10 +1,10 @@
 # The second guidance design of the simulated teleoperation session (vfix teleop --sim --task
-# data/tasks/pick_and_place_strong.yaml): pick_and_place.yaml with the guidance three times as
-# strong, beyond the paper's ratio (the fixtures' pull may reach about 30 % of the ~9 N the wrist
-# carries while holding), to measure what guidance the operator would accept buys.
+# data/tasks/pick_and_place_strong.yaml): the goal as the hole's axis (pick_and_place_axis.yaml)
+# and the guidance three times as strong, beyond the paper's ratio (the fixtures' pull reaches about
+# 22 % of the ~9 N the wrist carries while holding), to measure what stronger guidance buys.
 # Units: N, m, s. Base frame: x forward, y left, z up.
 fixtures:
-  saturation_N: 2.7        # total guidance; about 30 % of the ~9 N the wrist carries while holding
+  saturation_N: 2.7        # total guidance; about 22 % of the ~9 N the wrist carries while holding
   capture_radius_m: 0.02
   blend_time_s: 0.2
   tool_radius_m: 0.01
@@ -23,6 +23,7 @@ fixtures:
       free: none
       holding: attract
       graspable: false
+      attract_to: axis     # holding: towards the half-line down the hole's axis (never pulls the end back up)
       exclusion_radius_m: 0.045
   occupancy:
     enabled: false

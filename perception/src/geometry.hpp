@@ -3,6 +3,7 @@
 
 #include <Eigen/Geometry>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "vfix/perception/detector_config.hpp"
@@ -83,6 +84,8 @@ std::optional<TopFace> measure_top_face(const std::vector<Eigen::Vector3d>& poin
 /// `slack` widens the size limits, for the coarse grid whose edges are blurred by matching at
 /// reduced resolution.
 bool has_bolt_size(const TopFace& top, const DetectorConfig& config, double slack = 1.0);
+/// Why has_bolt_size fails (e.g. "height 0.071 m > bolt_max_height_m 0.064"); empty when it passes.
+std::string bolt_size_failure(const TopFace& top, const DetectorConfig& config, double slack = 1.0);
 
 /// Whether the part is much wider just below its top than the top itself: a ball or a dome has a
 /// small flat-looking cap but widens quickly below it; a head does not. Only meaningful when the

@@ -126,12 +126,13 @@ struct PartDetector::Impl {
   pcl::PointCloud<pcl::PointXYZ>::Ptr height_cut(const TablePlane& table, int k, const cv::Mat& fixture_mask,
                                                  const cv::Mat& colour_half, FrameResult& out) const;
   std::vector<Candidate> bolt_candidates(const pcl::PointCloud<pcl::PointXYZ>::Ptr& voxels, const TablePlane& table,
-                                         bool refines) const;
-  bool fine_top_is_bolt(const TopFace& top, const Eigen::Isometry3d& T_camera_base) const;
+                                         bool refines, std::vector<BoltTest>& rejected) const;
+  // Empty when the full-resolution top is a bolt's; else the check it fails. Sets *fill.
+  std::string fine_top_failure(const TopFace& top, const Eigen::Isometry3d& T_camera_base, double* fill) const;
   std::optional<Detection> measure_above_head(const Candidate& head, const Eigen::Isometry3d& T,
-                                              const TablePlane& table, const Images& images) const;
+                                              const TablePlane& table, const Images& images, BoltTest* why) const;
   std::optional<Detection> measure_bolt(const Candidate& candidate, const Eigen::Isometry3d& T, const TablePlane& table,
-                                        const Images* images, int k, bool refines) const;
+                                        const Images* images, int k, bool refines, BoltTest* why) const;
   void register_bolts(const std::vector<Candidate>& bolts, const TablePlane& table, FrameResult& out) const;
 
   struct CadEntry {
@@ -558,17 +559,18 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
   const pcl::PointCloud<pcl::PointXYZ>::Ptr voxels = height_cut(table, k, fixture_mask, colour.colour_half, out);
   out.times.cut_ms = clock.lap();
 
-  const std::vector<Candidate> bolts = bolt_candidates(voxels, table, refines);
+  const std::vector<Candidate> bolts = bolt_candidates(voxels, table, refines, out.bolt_tests);
   out.times.clusters_ms = clock.lap();
 
   // The candidates' regions are matched independently: both cores take a share.
   std::vector<std::optional<Detection>> measured(bolts.size());
+  std::vector<BoltTest> why(bolts.size());
   std::vector<std::exception_ptr> failures(bolts.size());
   cv::parallel_for_(cv::Range(0, static_cast<int>(bolts.size())), [&](const cv::Range& range) {
     for (int i = range.start; i < range.end; ++i) {
       try {
-        measured[i] = bolts[i].head_on_table ? measure_above_head(bolts[i], T, table, *images)
-                                             : measure_bolt(bolts[i], T, table, images, k, refines);
+        measured[i] = bolts[i].head_on_table ? measure_above_head(bolts[i], T, table, *images, &why[i])
+                                             : measure_bolt(bolts[i], T, table, images, k, refines, &why[i]);
       } catch (...) {
         failures[i] = std::current_exception();
       }
@@ -576,7 +578,12 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
   });
   for (std::size_t i = 0; i < bolts.size(); ++i) {
     if (failures[i]) std::rethrow_exception(failures[i]);
-    if (measured[i]) out.detections.push_back(std::move(*measured[i]));
+    if (measured[i]) {
+      out.detections.push_back(std::move(*measured[i]));
+      why[i].stage = "accepted";
+      why[i].reason.clear();
+    }
+    out.bolt_tests.push_back(std::move(why[i]));
   }
   out.times.refine_ms = clock.lap();
 
@@ -726,8 +733,25 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr PartDetector::Impl::height_cut(const TablePl
 }
 
 // Clusters of the cut cloud, and which of them are bolts (on the coarse cloud).
+namespace {
+
+BoltTest rejection(const TopFace& top, const char* stage, std::string reason) {
+  BoltTest r;
+  r.p_base = top.centre;
+  r.stage = stage;
+  r.reason = std::move(reason);
+  r.height_m = top.height;
+  r.top_width_m = top.extent;
+  r.shoulder_m = top.shoulder;
+  r.rectangularity = top.rectangularity;
+  return r;
+}
+
+}  // namespace
+
 std::vector<PartDetector::Impl::Candidate> PartDetector::Impl::bolt_candidates(
-    const pcl::PointCloud<pcl::PointXYZ>::Ptr& voxels, const TablePlane& table, bool refines) const {
+    const pcl::PointCloud<pcl::PointXYZ>::Ptr& voxels, const TablePlane& table, bool refines,
+    std::vector<BoltTest>& rejected) const {
   std::vector<Candidate> candidates, heads;
   std::vector<std::vector<Vector3d>> all_clusters;
   if (voxels->size() >= static_cast<std::size_t>(cfg.min_cluster_points)) {
@@ -752,6 +776,10 @@ std::vector<PartDetector::Impl::Candidate> PartDetector::Impl::bolt_candidates(
       } else if (top && refines && top->height <= kMaxHeadHeightM && top->extent >= cfg.bolt_min_head_m &&
                  top->extent <= cfg.bolt_max_head_m * kCoarseSlack) {
         heads.push_back({*top, std::move(points), true});
+      } else if (top) {
+        std::string reason = bolt_size_failure(*top, cfg, refines ? kCoarseSlack : 1.0);
+        if (reason.empty()) reason = "widens below its top (shoulder / top width > bolt_max_shoulder_ratio)";
+        rejected.push_back(rejection(*top, "coarse", std::move(reason)));
       }
     }
   }
@@ -765,7 +793,10 @@ std::vector<PartDetector::Impl::Candidate> PartDetector::Impl::bolt_candidates(
     for (const Candidate& kept : bolts) {
       under_another |= (table.coords(c.top.centre) - table.coords(kept.top.centre)).norm() < 0.5 * cfg.bolt_max_head_m;
     }
-    if (!under_another) bolts.push_back(std::move(c));
+    if (!under_another)
+      bolts.push_back(std::move(c));
+    else
+      rejected.push_back(rejection(c.top, "under_another", "stands under a taller candidate (its shank)"));
   }
   // A head on the table seeds a look above it only where nothing wider stands over it (the foot
   // of a can or a box seen as a cluster of its own has the rest of that part above it).
@@ -789,7 +820,12 @@ std::vector<PartDetector::Impl::Candidate> PartDetector::Impl::bolt_candidates(
     bool under_another = false;
     for (std::size_t i = 0; i < standing; ++i)
       under_another |= (table.coords(h.top.centre) - table.coords(bolts[i].top.centre)).norm() < cfg.bolt_max_head_m;
-    if (!under_another && !under_something_wider(h)) bolts.push_back(std::move(h));
+    if (under_another)
+      rejected.push_back(rejection(h.top, "under_another", "a head on the table under a standing candidate"));
+    else if (under_something_wider(h))
+      rejected.push_back(rejection(h.top, "under_wider", "the foot of something wider above it"));
+    else
+      bolts.push_back(std::move(h));
   }
   return bolts;
 }
@@ -799,7 +835,7 @@ std::vector<PartDetector::Impl::Candidate> PartDetector::Impl::bolt_candidates(
 // strict shape test.
 std::optional<Detection> PartDetector::Impl::measure_bolt(const Candidate& candidate, const Eigen::Isometry3d& T,
                                                           const TablePlane& table, const Images* images, int k,
-                                                          bool refines) const {
+                                                          bool refines, BoltTest* why) const {
   const Eigen::Isometry3d T_camera_base = T.inverse();
   const double f = calib.focal_px(), cx = calib.left.P(0, 2), cy = calib.left.P(1, 2);
   const cv::Mat left_grey = images ? *images->left_grey : cv::Mat(),
@@ -822,6 +858,8 @@ std::optional<Detection> PartDetector::Impl::measure_bolt(const Candidate& candi
   // With images, the full-resolution measurement decides: a candidate it cannot measure at
   // least as well as the coarse grid did is not taken on the coarse grid's word.
   bool accepted = !refines && looks_like_bolt(coarse_top, cfg);
+  *why = rejection(coarse_top, "fine",
+                   accepted ? "" : "the full resolution measured less of its top than the coarse grid");
   double top_extent_m = coarse_top.extent;
   if (images && k > 1 && roi.area() > 0) {
     const double z_top = pc.z(),
@@ -834,14 +872,22 @@ std::optional<Detection> PartDetector::Impl::measure_bolt(const Candidate& candi
                       });
     const auto fine_top = measure_top_face(near_top, table, cfg);
     if (fine_top && fine_top->support >= coarse_top.support) {
-      accepted = fine_top_is_bolt(*fine_top, T_camera_base);
+      double fill = -1;
+      std::string failure = fine_top_failure(*fine_top, T_camera_base, &fill);
+      accepted = failure.empty();
+      *why = rejection(*fine_top, "fine", std::move(failure));
+      why->fill = fill;
       det.p_base = fine_top->centre;
       det.support = fine_top->support;
       top_extent_m = fine_top->extent;
     }
     // A head that either camera sees only in part is measured off-centre (the matches stop at
     // the image's edge): the part is left to a later frame.
-    accepted = accepted && whole_in_both_images(T_camera_base * det.p_base, 0.5 * top_extent_m);
+    if (accepted && !whole_in_both_images(T_camera_base * det.p_base, 0.5 * top_extent_m)) {
+      accepted = false;
+      why->stage = "view_edge";
+      why->reason = "a camera sees its top only in part";
+    }
   }
   return accepted ? std::optional<Detection>(det) : std::nullopt;
 }
@@ -851,22 +897,41 @@ std::optional<Detection> PartDetector::Impl::measure_bolt(const Candidate& candi
 // is mostly empty. A top with holes looks narrower than it is, so only a well-filled one is
 // compared with its flanks (a ball's cap is dense: 1.0; a far M8 head matched at 0.47 measured
 // 1.5 times narrower than its flanks).
-bool PartDetector::Impl::fine_top_is_bolt(const TopFace& top, const Eigen::Isometry3d& T_camera_base) const {
+std::string PartDetector::Impl::fine_top_failure(const TopFace& top, const Eigen::Isometry3d& T_camera_base,
+                                                 double* fill_out) const {
   constexpr double kTopWidthTrustedFill = 0.6;
   const double top_px = calib.focal_px() * top.extent / (T_camera_base * top.centre).z();
   const double fill = top.support / (0.25 * M_PI * top_px * top_px);
-  return has_bolt_size(top, cfg) && fill >= cfg.bolt_min_top_fill &&
-         (fill < kTopWidthTrustedFill ||
-          (!widens_below_top(top, cfg) && top.rectangularity <= cfg.bolt_max_top_rectangularity));
+  *fill_out = fill;
+  if (std::string size = bolt_size_failure(top, cfg); !size.empty()) return size;
+  char text[128];
+  if (fill < cfg.bolt_min_top_fill) {
+    std::snprintf(text, sizeof text, "top fill %.2f < bolt_min_top_fill %.2f", fill, cfg.bolt_min_top_fill);
+    return text;
+  }
+  if (fill < kTopWidthTrustedFill) return {};
+  if (widens_below_top(top, cfg)) {
+    std::snprintf(text, sizeof text, "shoulder / top width %.2f > bolt_max_shoulder_ratio %.2f",
+                  top.shoulder / top.extent, cfg.bolt_max_shoulder_ratio);
+    return text;
+  }
+  if (top.rectangularity > cfg.bolt_max_top_rectangularity) {
+    std::snprintf(text, sizeof text, "top rectangularity %.2f > bolt_max_top_rectangularity %.2f", top.rectangularity,
+                  cfg.bolt_max_top_rectangularity);
+    return text;
+  }
+  return {};
 }
 
 // Above a head on the table: the full-resolution points over it, from just above the head to the
 // tallest bolt, within a head's reach of its axis, and the shape test on their top face (the
 // shank's end).
 std::optional<Detection> PartDetector::Impl::measure_above_head(const Candidate& head, const Eigen::Isometry3d& T,
-                                                                const TablePlane& table, const Images& images) const {
+                                                                const TablePlane& table, const Images& images,
+                                                                BoltTest* why) const {
   const Eigen::Isometry3d T_camera_base = T.inverse();
   const Eigen::Vector2d axis = table.coords(head.top.centre);
+  *why = rejection(head.top, "above_head", "no shank's end measured above this head on the table");
   const double reach = 0.5 * cfg.bolt_max_head_m;
   std::vector<cv::Point> corners;
   double z_near = std::numeric_limits<double>::infinity(), z_far = 0;
@@ -893,9 +958,16 @@ std::optional<Detection> PartDetector::Impl::measure_above_head(const Candidate&
   constexpr std::size_t kMinPoints = 30;
   if (above.size() < kMinPoints) return std::nullopt;
   const auto top = measure_top_face(above, table, cfg);
-  if (!top || !fine_top_is_bolt(*top, T_camera_base) ||
-      !whole_in_both_images(T_camera_base * top->centre, 0.5 * top->extent))
+  if (!top) return std::nullopt;
+  double fill = -1;
+  if (std::string failure = fine_top_failure(*top, T_camera_base, &fill); !failure.empty()) {
+    *why = rejection(*top, "above_head", std::move(failure));
+    why->fill = fill;
     return std::nullopt;
+  }
+  *why = rejection(*top, "view_edge", "a camera sees its top only in part");
+  why->fill = fill;
+  if (!whole_in_both_images(T_camera_base * top->centre, 0.5 * top->extent)) return std::nullopt;
   Detection det;
   det.class_name = cfg.bolt_class;
   det.p_base = top->centre;

@@ -40,8 +40,23 @@ struct StageTimes {
   double wall_ms = 0;
 };
 
+/// A standing cluster the bolt tests looked at, and their verdict: what `vfix detect --explain`
+/// writes, so a user can tell which check a missed part failed, or what a false one measured.
+struct BoltTest {
+  Eigen::Vector3d p_base = Eigen::Vector3d::Zero();  ///< Its top face's centre [m].
+  /// "accepted", or where it was turned down: "coarse" (the size test on the reduced grid), "under_another" (below a
+  /// taller candidate), "under_wider" (a head-sized foot of something wider), "fine" (the full-resolution shape test),
+  /// "above_head" (nothing bolt-like above a head on the table), "view_edge" (seen only in part by a camera).
+  std::string stage;
+  std::string reason;  ///< The check that failed, with its value and limit (empty when accepted).
+  double height_m = 0, top_width_m = 0, shoulder_m = 0;
+  double fill = -1;  ///< Share of the top's image with a match (-1: not measured).
+  double rectangularity = 0;
+};
+
 struct FrameResult {
   std::vector<Detection> detections;
+  std::vector<BoltTest> bolt_tests;  ///< Every standing cluster's verdict (see BoltTest).
   StageTimes times;
   bool table_found = false;
   Eigen::Vector4d table_plane_base = Eigen::Vector4d::Zero();  ///< n.x + d = 0, n up (towards the camera).
