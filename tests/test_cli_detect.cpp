@@ -242,7 +242,7 @@ TEST(CliDetectWiderWorld, BoltsOnTheirHeadsAndAFixtureOfItsOwnSizeAreFound) {
   // --explain: each bolt found is an accepted row; every other row names where and why it was turned down.
   std::ifstream tests(dir / "own" / "bolt_tests.csv");
   std::getline(tests, row);
-  EXPECT_EQ(row, "stamp,stage,reason,x,y,z,height_m,top_width_m,shoulder_m,fill,rectangularity");
+  EXPECT_EQ(row, "stamp,stage,reason,x,y,z,height_m,top_width_m,shoulder_m,fill,rectangularity,profile");
   int accepted = 0;
   while (std::getline(tests, row)) {
     std::stringstream cells(row);

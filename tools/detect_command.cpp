@@ -208,7 +208,7 @@ std::function<int()> add_detect_command(CLI::App& app) {
       "--explain", o->explain,
       "Also write DIR/bolt_tests.csv: every standing cluster the bolt tests looked at, accepted or where and why "
       "turned down "
-      "(stamp,stage,reason,x,y,z,height_m,top_width_m,shoulder_m,fill,rectangularity)");
+      "(stamp,stage,reason,x,y,z,height_m,top_width_m,shoulder_m,fill,rectangularity,profile)");
   std::vector<CLI::Option*> bag_only{
       cmd->add_option("--left-image", o->bag.left_image, "Bag: left sensor_msgs/Image topic")->capture_default_str(),
       cmd->add_option("--right-image", o->bag.right_image, "Bag: right image topic")->capture_default_str(),
@@ -271,7 +271,7 @@ std::function<int()> add_detect_command(CLI::App& app) {
               "ms,total_ms\n";
     std::ostringstream poses, bolt_tests;
     poses << "stamp,track_id,class,tx,ty,tz,qx,qy,qz,qw,rmse_mm,inlier_ratio\n";
-    bolt_tests << "stamp,stage,reason,x,y,z,height_m,top_width_m,shoulder_m,fill,rectangularity\n";
+    bolt_tests << "stamp,stage,reason,x,y,z,height_m,top_width_m,shoulder_m,fill,rectangularity,profile\n";
     bolt_tests.precision(6);
     poses.precision(9);
     parts.precision(9);
@@ -319,7 +319,10 @@ std::function<int()> add_detect_command(CLI::App& app) {
       for (const perception::BoltTest& c : r.bolt_tests) {
         bolt_tests << frame.stamp_text << "," << c.stage << ",\"" << c.reason << "\"," << c.p_base.x() << ","
                    << c.p_base.y() << "," << c.p_base.z() << "," << c.height_m << "," << c.top_width_m << ","
-                   << c.shoulder_m << "," << c.fill << "," << c.rectangularity << "\n";
+                   << c.shoulder_m << "," << c.fill << "," << c.rectangularity << ",\"";
+        for (std::size_t i = 0; i < c.profile.size(); ++i)
+          bolt_tests << (i ? ";" : "") << c.profile[i].x() << ":" << c.profile[i].y() << ":" << c.profile[i].z();
+        bolt_tests << "\"\n";
       }
       const auto& t = r.times;
       const double total = t.wall_ms + tracking_ms;

@@ -735,6 +735,26 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr PartDetector::Impl::height_cut(const TablePl
 // Clusters of the cut cloud, and which of them are bolts (on the coarse cloud).
 namespace {
 
+std::vector<Vector3d> side_profile(const std::vector<Vector3d>& points, const Vector3d& top_centre,
+                                   const TablePlane& table) {
+  constexpr double kBandM = 0.004;
+  const double top = table.height(top_centre);
+  const Eigen::Vector2d axis = table.coords(top_centre);
+  std::map<int, std::vector<double>> radii;
+  for (const Vector3d& p : points) {
+    const double below = top - table.height(p);
+    if (below < 0) continue;
+    radii[static_cast<int>(below / kBandM)].push_back((table.coords(p) - axis).norm());
+  }
+  std::vector<Vector3d> out;
+  for (auto& [band, r] : radii) {
+    std::sort(r.begin(), r.end());
+    out.emplace_back(top - (band + 0.5) * kBandM, r[std::min(r.size() - 1, static_cast<std::size_t>(0.9 * r.size()))],
+                     static_cast<double>(r.size()));
+  }
+  return out;
+}
+
 BoltTest rejection(const TopFace& top, const char* stage, std::string reason) {
   BoltTest r;
   r.p_base = top.centre;
@@ -883,6 +903,7 @@ std::optional<Detection> PartDetector::Impl::measure_bolt(const Candidate& candi
     }
     // A head that either camera sees only in part is measured off-centre (the matches stop at
     // the image's edge): the part is left to a later frame.
+    why->profile = side_profile(candidate.points, det.p_base, table);
     if (accepted && !whole_in_both_images(T_camera_base * det.p_base, 0.5 * top_extent_m)) {
       accepted = false;
       why->stage = "view_edge";

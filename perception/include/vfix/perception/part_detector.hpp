@@ -52,6 +52,9 @@ struct BoltTest {
   double height_m = 0, top_width_m = 0, shoulder_m = 0;
   double fill = -1;  ///< Share of the top's image with a match (-1: not measured).
   double rectangularity = 0;
+  /// The cluster's side below its top, in bands of 4 mm from the top down: (band's middle height
+  /// [m], radius from the top's axis that 90 % of its coarse points lie within [m], points).
+  std::vector<Eigen::Vector3d> profile;
 };
 
 struct FrameResult {
