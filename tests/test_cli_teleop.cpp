@@ -282,6 +282,16 @@ TEST(CliTeleop, ABatchOfAnotherTaskTakesTheTrialsWithoutFixturesFromAnEarlierOne
   EXPECT_EQ(row_of(second, "4,1"), row_of(rerun, "4,1"));
   EXPECT_NE(r.out.find("paired over 1 seeds"), std::string::npos) << r.out;
 
+  // The two designs against each other, from what ran: nothing runs again.
+  r = run_vfix(options + limit + strong + " --without-from " + first.string() + " --report-only --against " +
+               first.string() + " --out " + second.string());
+  ASSERT_NE(r.status, 1) << r.out;
+  EXPECT_EQ(r.out.find("finished before"), std::string::npos) << "report only: " << r.out;
+  EXPECT_NE(r.out.find("paired over 1 seeds (with fixtures: " + second.string() + " - " + first.string()),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(run_vfix(options + " --report-only --out " + out_dir("design_none").string()).status, 1);
+
   r = run_vfix(options + " --max-duration 1.2" + strong + " --without-from " + first.string() + " --out " +
                out_dir("design_c").string());
   EXPECT_EQ(r.status, 1);

@@ -220,16 +220,14 @@ double number_in(const TrialRow& row, const std::string& column) {
 
 namespace {
 
-// The paired table: each seed's trial with fixtures against its trial without.
-void print_paired_table(const std::vector<TrialRow>& rows, const TeleopOptions& o) {
-  std::map<unsigned, const TrialRow*> with, without;
-  for (const TrialRow& r : rows) (r.at("fixtures") == "1" ? with : without)[std::stoul(r.at("seed"))] = &r;
+// The paired table of two sets of trials by seed (a - b), over the seeds both hold.
+void print_paired(const std::map<unsigned, const TrialRow*>& with, const std::map<unsigned, const TrialRow*>& without,
+                  const char* title, const char* label_a, const char* label_b, const TeleopOptions& o) {
   std::vector<unsigned> seeds;
   for (const auto& [seed, row] : with)
     if (without.count(seed)) seeds.push_back(seed);
-  std::printf("\npaired over %zu seeds (with fixtures - without; Wilcoxon signed-rank, exact two-sided p):\n",
-              seeds.size());
-  std::printf("%-28s %12s %12s %12s %6s %9s\n", "", "median with", "without", "median diff", "n", "p");
+  std::printf("\npaired over %zu seeds (%s; Wilcoxon signed-rank, exact two-sided p):\n", seeds.size(), title);
+  std::printf("%-28s %12s %12s %12s %6s %9s\n", "", label_a, label_b, "median diff", "n", "p");
   struct Metric {
     const char* column;
     const char* label;
@@ -243,11 +241,12 @@ void print_paired_table(const std::vector<TrialRow>& rows, const TeleopOptions& 
         Metric{"max_net_energy_J", "largest net energy out [J]"}}) {
     std::vector<double> a, b;
     for (unsigned seed : seeds) {
-      double x = number_in(*with[seed], m.column), y = number_in(*without[seed], m.column);
+      const TrialRow &ra = *with.at(seed), &rb = *without.at(seed);
+      double x = number_in(ra, m.column), y = number_in(rb, m.column);
       if (std::string(m.column) == "place_time_s") {
         // A trial that failed counts as taking the whole time limit (a censored time).
-        if (number_in(*with[seed], "success") != 1) x = o.max_duration_s;
-        if (number_in(*without[seed], "success") != 1) y = o.max_duration_s;
+        if (number_in(ra, "success") != 1) x = o.max_duration_s;
+        if (number_in(rb, "success") != 1) y = o.max_duration_s;
       }
       if (std::string(m.column) == "perception_error_release_m") {
         if (x < 0) x = std::nan("");
@@ -260,6 +259,31 @@ void print_paired_table(const std::vector<TrialRow>& rows, const TeleopOptions& 
     std::printf("%-28s %12.4g %12.4g %12.4g %6zu %9.3g\n", m.label, c.median_a, c.median_b, c.median_difference,
                 c.nonzero, c.p_two_sided);
   }
+}
+
+// The paired table: each seed's trial with fixtures against its trial without.
+void print_paired_table(const std::vector<TrialRow>& rows, const TeleopOptions& o) {
+  std::map<unsigned, const TrialRow*> with, without;
+  for (const TrialRow& r : rows) (r.at("fixtures") == "1" ? with : without)[std::stoul(r.at("seed"))] = &r;
+  print_paired(with, without, "with fixtures - without", "median with", "without", o);
+}
+
+// --against DIR2: this batch's trials with fixtures against DIR2's (two guidance designs), by seed.
+void print_designs_paired(const std::vector<TrialRow>& rows, const TeleopOptions& o) {
+  namespace fs = std::filesystem;
+  const std::vector<TrialRow> theirs = read_finished_trials((fs::path(o.against) / "trials.csv").string());
+  if (theirs.empty()) throw std::runtime_error("--against " + o.against + ": no trials.csv with rows there");
+  std::map<unsigned, const TrialRow*> mine_with, their_with;
+  const auto in_batch = [&](const TrialRow& r) {
+    const unsigned seed = static_cast<unsigned>(std::stoul(r.at("seed")));
+    return seed >= o.seed && seed < o.seed + static_cast<unsigned>(o.trials) && r.at("fixtures") == "1";
+  };
+  for (const TrialRow& r : rows)
+    if (in_batch(r)) mine_with[std::stoul(r.at("seed"))] = &r;
+  for (const TrialRow& r : theirs)
+    if (in_batch(r)) their_with[std::stoul(r.at("seed"))] = &r;
+  const std::string title = "with fixtures: " + o.out + " - " + o.against;
+  print_paired(mine_with, their_with, title.c_str(), "median this", "against", o);
 }
 
 // --without-from DIR: this batch's seeds without fixtures taken from DIR's batch, when it ran with
@@ -295,6 +319,8 @@ void on_stop_signal(int) { g_stop_requested.store(true); }
 
 int run_trials(const TeleopOptions& o) {
   namespace fs = std::filesystem;
+  if (o.curve_report_only && !fs::exists(fs::path(o.out) / "trials.csv"))
+    throw std::runtime_error("teleop --report-only: " + o.out + " holds no trials.csv (no batch ran there)");
   fs::create_directories(o.out);
   const std::string batch_path = (fs::path(o.out) / "batch.txt").string();
   if (std::ifstream earlier{batch_path}) {
@@ -325,7 +351,7 @@ int run_trials(const TeleopOptions& o) {
   };
   std::printf("%5s %4s %7s %6s %7s %5s %5s %7s %8s %6s %6s %8s\n", "seed", "vf", "success", "bolt", "place_s", "grasp",
               "place", "path_m", "closest", "roles", "ratio", "passive");
-  for (int i = 0; i < o.trials; ++i) {
+  for (int i = 0; i < o.trials && !o.curve_report_only; ++i) {
     const unsigned seed = o.seed + static_cast<unsigned>(i);
     for (const bool fixtures : {true, false}) {
       if (const TrialRow* done = finished(seed, fixtures)) {
@@ -371,6 +397,7 @@ int run_trials(const TeleopOptions& o) {
   std::printf("with fixtures: roles right in %d/%d trials; largest max|F_vf| / median|F_ext| while holding %.3f\n",
               roles, with_n, max_ratio);
   print_paired_table(batch, o);
+  if (!o.against.empty()) print_designs_paired(batch, o);
   std::printf("table: %s\n", table_path.c_str());
   return with_ok == with_n && passive == with_n + without_n ? 0 : 2;
 }
@@ -410,9 +437,10 @@ std::function<int()> add_teleop_command(CLI::App& app) {
                   "With --trials N: the N seeds at each of these one-way delays [ms] (e.g. 0,50,100,200,250,300,500) "
                   "and each --losses, with fixtures (or --no-fixtures); DIR/curve.csv and DIR/curve.png; resumable")
       ->delimiter(',');
-  cmd->add_flag("--report-only", o->curve_report_only,
-                "With --delay-curve or a sweep: run nothing, write the curve (sweep.csv) from the trials DIR holds (a "
-                "point counts the seeds that have finished; a curve's point with none is left out)");
+  cmd->add_flag(
+      "--report-only", o->curve_report_only,
+      "With --delay-curve, a sweep or --trials: run nothing, write the curve (sweep.csv) or the tables from the "
+      "trials DIR holds (a point counts the seeds that have finished; a curve's point with none is left out)");
   cmd->add_option("--losses", o->curve_losses, "With --delay-curve: the packet losses each way")
       ->delimiter(',')
       ->capture_default_str();
@@ -425,6 +453,10 @@ std::function<int()> add_teleop_command(CLI::App& app) {
                   "--sweep-depth-bias-mm")
       ->delimiter(',');
   cmd->add_option("--task", o->task, "Task file")->capture_default_str()->check(CLI::ExistingFile);
+  cmd->add_option("--against", o->against,
+                  "With --trials N: also the paired table of this batch's trials with fixtures against those of the "
+                  "batch in this folder (another guidance design), over the seeds both have finished")
+      ->check(CLI::ExistingDirectory);
   cmd->add_option("--without-from", o->without_from,
                   "With --trials N: take the trials without fixtures from this batch folder, run with the same "
                   "options but another --task (without fixtures the task plays no part); its missing seeds run here")
@@ -512,9 +544,13 @@ std::function<int()> add_teleop_command(CLI::App& app) {
       throw std::runtime_error("teleop: choose --sim (the simulated session) or --config live.yaml (devices)");
     if (o->perception == "ros" && !o->ros) throw std::runtime_error("teleop: --perception ros needs --ros");
     if (o->ros && o->trials > 0) throw std::runtime_error("teleop: --ros runs single trials, not --trials");
-    if (!o->without_from.empty() &&
-        (o->trials == 0 || !o->curve_delays_ms.empty() || !o->sweep_depth_bias_mm.empty() || !o->sweep_trust.empty()))
-      throw std::runtime_error("teleop: --without-from belongs to a paired batch (--trials N, no curve or sweep)");
+    for (const auto& [option, given] : {std::pair<const char*, bool>{"--without-from", !o->without_from.empty()},
+                                        std::pair<const char*, bool>{"--against", !o->against.empty()}}) {
+      if (given &&
+          (o->trials == 0 || !o->curve_delays_ms.empty() || !o->sweep_depth_bias_mm.empty() || !o->sweep_trust.empty()))
+        throw std::runtime_error(std::string("teleop: ") + option +
+                                 " belongs to a paired batch (--trials N, no curve or sweep)");
+    }
     if (!o->curve_delays_ms.empty()) {
       if (o->ros) throw std::runtime_error("teleop: --ros runs single trials, not --delay-curve");
       return run_delay_curve(*o);

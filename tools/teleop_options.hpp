@@ -34,6 +34,7 @@ struct TeleopOptions {
   std::vector<double> sweep_depth_bias_mm;        ///< --sweep-depth-bias-mm: the human operator's depth error SDs.
   std::vector<double> sweep_trust;                ///< --sweep-trust: its trust in guidance.
   std::string without_from;                       ///< --without-from: a batch whose trials without fixtures to reuse.
+  std::string against;                            ///< --against: a batch of another design to compare with.
 };
 
 inline sim::ExperimentConfig experiment(const TeleopOptions& o, unsigned seed, bool fixtures, const std::string& out) {
