@@ -224,26 +224,26 @@ std::optional<Rectangle2d> fit_known_rectangle(const std::vector<FootprintEdge>&
   return fits[0];
 }
 
-bool has_bolt_size(const TopFace& t, const DetectorConfig& c, double slack) {
-  return t.height >= c.bolt_min_height_m && t.height <= c.bolt_max_height_m && t.extent >= c.bolt_min_head_m / slack &&
-         t.extent <= c.bolt_max_head_m * slack && t.shoulder <= c.bolt_max_head_m * slack;
-}
-
 std::string bolt_size_failure(const TopFace& t, const DetectorConfig& c, double slack) {
+  // Written as negations: a NaN measurement fails.
   char text[128];
   const auto out = [&](const char* what, double value, const char* op, const char* key, double limit) {
     std::snprintf(text, sizeof text, "%s %.4f m %s %s %.4f", what, value, op, key, limit);
     return std::string(text);
   };
-  if (t.height < c.bolt_min_height_m) return out("height", t.height, "<", "bolt_min_height_m", c.bolt_min_height_m);
-  if (t.height > c.bolt_max_height_m) return out("height", t.height, ">", "bolt_max_height_m", c.bolt_max_height_m);
-  if (t.extent < c.bolt_min_head_m / slack)
+  if (!(t.height >= c.bolt_min_height_m)) return out("height", t.height, "<", "bolt_min_height_m", c.bolt_min_height_m);
+  if (!(t.height <= c.bolt_max_height_m)) return out("height", t.height, ">", "bolt_max_height_m", c.bolt_max_height_m);
+  if (!(t.extent >= c.bolt_min_head_m / slack))
     return out("top width", t.extent, "<", "bolt_min_head_m", c.bolt_min_head_m / slack);
-  if (t.extent > c.bolt_max_head_m * slack)
+  if (!(t.extent <= c.bolt_max_head_m * slack))
     return out("top width", t.extent, ">", "bolt_max_head_m", c.bolt_max_head_m * slack);
-  if (t.shoulder > c.bolt_max_head_m * slack)
+  if (!(t.shoulder <= c.bolt_max_head_m * slack))
     return out("shoulder width", t.shoulder, ">", "bolt_max_head_m", c.bolt_max_head_m * slack);
   return {};
+}
+
+bool has_bolt_size(const TopFace& t, const DetectorConfig& c, double slack) {
+  return bolt_size_failure(t, c, slack).empty();
 }
 
 bool widens_below_top(const TopFace& t, const DetectorConfig& c) {
