@@ -56,9 +56,11 @@ std::string description_of_trials_without_fixtures(const std::string& descriptio
   return kept;
 }
 
-}  // namespace
-
-namespace {
+// Whether the row's seed is one of the batch's (--seed S --trials N: S .. S + N - 1).
+bool seed_in_batch(const TeleopOptions& o, const TrialRow& r) {
+  const unsigned seed = static_cast<unsigned>(std::stoul(r.at("seed")));
+  return seed >= o.seed && seed < o.seed + static_cast<unsigned>(o.trials);
+}
 
 void print_summary(const sim::TrialSummary& s, const std::string& out) {
   std::printf("success: %s (bolt %d%s)\n", s.success ? "yes" : "no", s.target_bolt, s.fixtures ? "" : ", no fixtures");
@@ -221,11 +223,12 @@ double number_in(const TrialRow& row, const std::string& column) {
 namespace {
 
 // The paired table of two sets of trials by seed (a - b), over the seeds both hold.
-void print_paired(const std::map<unsigned, const TrialRow*>& with, const std::map<unsigned, const TrialRow*>& without,
-                  const char* title, const char* label_a, const char* label_b, const TeleopOptions& o) {
+void print_paired(const std::map<unsigned, const TrialRow*>& a_by_seed,
+                  const std::map<unsigned, const TrialRow*>& b_by_seed, const char* title, const char* label_a,
+                  const char* label_b, const TeleopOptions& o) {
   std::vector<unsigned> seeds;
-  for (const auto& [seed, row] : with)
-    if (without.count(seed)) seeds.push_back(seed);
+  for (const auto& [seed, row] : a_by_seed)
+    if (b_by_seed.count(seed)) seeds.push_back(seed);
   std::printf("\npaired over %zu seeds (%s; Wilcoxon signed-rank, exact two-sided p):\n", seeds.size(), title);
   std::printf("%-28s %12s %12s %12s %6s %9s\n", "", label_a, label_b, "median diff", "n", "p");
   struct Metric {
@@ -241,7 +244,7 @@ void print_paired(const std::map<unsigned, const TrialRow*>& with, const std::ma
         Metric{"max_net_energy_J", "largest net energy out [J]"}}) {
     std::vector<double> a, b;
     for (unsigned seed : seeds) {
-      const TrialRow &ra = *with.at(seed), &rb = *without.at(seed);
+      const TrialRow &ra = *a_by_seed.at(seed), &rb = *b_by_seed.at(seed);
       double x = number_in(ra, m.column), y = number_in(rb, m.column);
       if (std::string(m.column) == "place_time_s") {
         // A trial that failed counts as taking the whole time limit (a censored time).
@@ -274,10 +277,7 @@ void print_designs_paired(const std::vector<TrialRow>& rows, const TeleopOptions
   const std::vector<TrialRow> theirs = read_finished_trials((fs::path(o.against) / "trials.csv").string());
   if (theirs.empty()) throw std::runtime_error("--against " + o.against + ": no trials.csv with rows there");
   std::map<unsigned, const TrialRow*> mine_with, their_with;
-  const auto in_batch = [&](const TrialRow& r) {
-    const unsigned seed = static_cast<unsigned>(std::stoul(r.at("seed")));
-    return seed >= o.seed && seed < o.seed + static_cast<unsigned>(o.trials) && r.at("fixtures") == "1";
-  };
+  const auto in_batch = [&](const TrialRow& r) { return seed_in_batch(o, r) && r.at("fixtures") == "1"; };
   for (const TrialRow& r : rows)
     if (in_batch(r)) mine_with[std::stoul(r.at("seed"))] = &r;
   for (const TrialRow& r : theirs)
@@ -303,8 +303,7 @@ void take_trials_without_fixtures(const TeleopOptions& o, std::vector<TrialRow>&
   }
   int taken = 0;
   for (const TrialRow& r : read_finished_trials((fs::path(o.without_from) / "trials.csv").string())) {
-    const unsigned seed = static_cast<unsigned>(std::stoul(r.at("seed")));
-    if (r.at("fixtures") != "0" || seed < o.seed || seed >= o.seed + static_cast<unsigned>(o.trials)) continue;
+    if (r.at("fixtures") != "0" || !seed_in_batch(o, r)) continue;
     bool have = false;
     for (const TrialRow& mine : rows) have |= mine.at("seed") == r.at("seed") && mine.at("fixtures") == "0";
     if (!have) rows.push_back(r), ++taken;
@@ -376,10 +375,8 @@ int run_trials(const TeleopOptions& o) {
   }
   // The figures of this batch's seeds (rows of other seeds in the table are kept, not counted).
   std::vector<TrialRow> batch;
-  for (const TrialRow& r : rows) {
-    const unsigned seed = static_cast<unsigned>(std::stoul(r.at("seed")));
-    if (seed >= o.seed && seed < o.seed + static_cast<unsigned>(o.trials)) batch.push_back(r);
-  }
+  for (const TrialRow& r : rows)
+    if (seed_in_batch(o, r)) batch.push_back(r);
   int with_n = 0, with_ok = 0, without_n = 0, without_ok = 0, passive = 0, roles = 0;
   double max_ratio = 0;
   for (const TrialRow& r : batch) {

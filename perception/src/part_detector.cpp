@@ -126,7 +126,7 @@ struct PartDetector::Impl {
   pcl::PointCloud<pcl::PointXYZ>::Ptr height_cut(const TablePlane& table, int k, const cv::Mat& fixture_mask,
                                                  const cv::Mat& colour_half, FrameResult& out) const;
   std::vector<Candidate> bolt_candidates(const pcl::PointCloud<pcl::PointXYZ>::Ptr& voxels, const TablePlane& table,
-                                         bool refines, std::vector<BoltTest>& rejected) const;
+                                         bool refines, std::vector<BoltTest>& tests) const;
   // Empty when the full-resolution top is a bolt's; else the check it fails. Sets *fill.
   std::string fine_top_failure(const TopFace& top, const Eigen::Isometry3d& T_camera_base, double* fill) const;
   std::optional<Detection> measure_above_head(const Candidate& head, const Eigen::Isometry3d& T,
@@ -732,8 +732,9 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr PartDetector::Impl::height_cut(const TablePl
   return voxelized(cut, cfg.voxel_m);
 }
 
-// Clusters of the cut cloud, and which of them are bolts (on the coarse cloud).
 namespace {
+
+// The radius of a cluster's points around the top's axis, in bands of height below the top.
 
 std::vector<Vector3d> side_profile(const std::vector<Vector3d>& points, const Vector3d& top_centre,
                                    const TablePlane& table) {
@@ -769,9 +770,11 @@ BoltTest rejection(const TopFace& top, const char* stage, std::string reason) {
 
 }  // namespace
 
+// Clusters of the cut cloud, and which of them are bolts (on the coarse cloud); the verdict on
+// each one turned down goes to `tests`.
 std::vector<PartDetector::Impl::Candidate> PartDetector::Impl::bolt_candidates(
     const pcl::PointCloud<pcl::PointXYZ>::Ptr& voxels, const TablePlane& table, bool refines,
-    std::vector<BoltTest>& rejected) const {
+    std::vector<BoltTest>& tests) const {
   std::vector<Candidate> candidates, heads;
   std::vector<std::vector<Vector3d>> all_clusters;
   if (voxels->size() >= static_cast<std::size_t>(cfg.min_cluster_points)) {
@@ -799,7 +802,7 @@ std::vector<PartDetector::Impl::Candidate> PartDetector::Impl::bolt_candidates(
       } else if (top) {
         std::string reason = bolt_size_failure(*top, cfg, refines ? kCoarseSlack : 1.0);
         if (reason.empty()) reason = "widens below its top (shoulder / top width > bolt_max_shoulder_ratio)";
-        rejected.push_back(rejection(*top, "coarse", std::move(reason)));
+        tests.push_back(rejection(*top, "coarse", std::move(reason)));
       }
     }
   }
@@ -816,7 +819,7 @@ std::vector<PartDetector::Impl::Candidate> PartDetector::Impl::bolt_candidates(
     if (!under_another)
       bolts.push_back(std::move(c));
     else
-      rejected.push_back(rejection(c.top, "under_another", "stands under a taller candidate (its shank)"));
+      tests.push_back(rejection(c.top, "under_another", "stands under a taller candidate (its shank)"));
   }
   // A head on the table seeds a look above it only where nothing wider stands over it (the foot
   // of a can or a box seen as a cluster of its own has the rest of that part above it).
@@ -841,9 +844,9 @@ std::vector<PartDetector::Impl::Candidate> PartDetector::Impl::bolt_candidates(
     for (std::size_t i = 0; i < standing; ++i)
       under_another |= (table.coords(h.top.centre) - table.coords(bolts[i].top.centre)).norm() < cfg.bolt_max_head_m;
     if (under_another)
-      rejected.push_back(rejection(h.top, "under_another", "a head on the table under a standing candidate"));
+      tests.push_back(rejection(h.top, "under_another", "a head on the table under a standing candidate"));
     else if (under_something_wider(h))
-      rejected.push_back(rejection(h.top, "under_wider", "the foot of something wider above it"));
+      tests.push_back(rejection(h.top, "under_wider", "the foot of something wider above it"));
     else
       bolts.push_back(std::move(h));
   }
