@@ -12,11 +12,13 @@ target_compile_definitions(test_cli PRIVATE VFIX_BINARY="$<TARGET_FILE:vfix>"
 add_dependencies(test_cli vfix fake_dhd)
 
 # The live session against every protocol peer at once (the hardware-in-the-loop dry run). It serves
-# a GigE Vision fake camera on the loopback interface, one at a time with the camera tests.
+# a GigE Vision fake camera on the loopback interface, one at a time with the camera tests. Its
+# 1 kHz loop and the peers' threads are judged in real time (stale cycles, poll rates): it runs
+# alone, not beside a test that takes both cores.
 vfix_test(test_cli_live
   SOURCES test_cli_live.cpp
   LIBS vfix_test_support nlohmann_json::nlohmann_json
-  PROPERTIES RESOURCE_LOCK gige_loopback
+  PROPERTIES RESOURCE_LOCK gige_loopback RUN_SERIAL TRUE
   LABELS e2e)
 target_compile_definitions(test_cli_live PRIVATE VFIX_BINARY="$<TARGET_FILE:vfix>"
                                                  VFIX_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
@@ -24,11 +26,11 @@ target_compile_definitions(test_cli_live PRIVATE VFIX_BINARY="$<TARGET_FILE:vfix
 add_dependencies(test_cli_live vfix fake_dhd)
 
 # Faults injected into the dry run: every peer a process of its own (vfix peer), stopped, garbled
-# or closed from outside while the session runs.
+# or closed from outside while the session runs; timed in real time, so alone as the dry run.
 vfix_test(test_live_faults
   SOURCES test_live_faults.cpp
   LIBS vfix_test_support nlohmann_json::nlohmann_json
-  PROPERTIES RESOURCE_LOCK gige_loopback
+  PROPERTIES RESOURCE_LOCK gige_loopback RUN_SERIAL TRUE
   LABELS e2e)
 target_compile_definitions(test_live_faults PRIVATE VFIX_BINARY="$<TARGET_FILE:vfix>"
                                                     VFIX_DATA_DIR="${PROJECT_SOURCE_DIR}/data"

@@ -118,7 +118,9 @@ struct DryRun {
                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir);
     fs::create_directories(dir);
-    base_port = 41000 + static_cast<int>(::getpid() % 500) * 8;
+    // Below Linux's ephemeral range (32768-60999), where another test's client socket can hold
+    // the port the peer is about to bind.
+    base_port = 20000 + static_cast<int>(::getpid() % 1000) * 8;
   }
   ~DryRun() {
     for (Child* c : {&session, &krc, &netft, &robotiq, &gige}) c->stop();
