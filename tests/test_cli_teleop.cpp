@@ -91,6 +91,11 @@ TEST(CliTeleop, PickAndPlaceWithFixturesSucceedsAsInThePaper) {
   EXPECT_NE(r.out.find("success: yes"), std::string::npos) << r.out;
   const nlohmann::json s = summary(dir);
   EXPECT_TRUE(s["success"].get<bool>());
+  // Where the bolt ended: in the hole (7.5 mm radius in this world), down past the rim, upright.
+  EXPECT_LT(s["target_end"]["off_axis_m"].get<double>(), 0.008);
+  EXPECT_GT(s["target_end"]["below_rim_m"].get<double>(), 0.005);
+  EXPECT_LT(s["target_end"]["tilt_deg"].get<double>(), 18.0);
+  EXPECT_NE(r.out.find("target_end: "), std::string::npos) << r.out;
   EXPECT_TRUE(s["roles_free_ok"].get<bool>()) << "all bolts attract at start";
   EXPECT_TRUE(s["roles_holding_ok"].get<bool>()) << "at grasp the others repel and the fixture attracts";
   EXPECT_GT(s["holding_phase_at_s"].get<double>(), 0.0);

@@ -64,6 +64,9 @@ bool seed_in_batch(const TeleopOptions& o, const TrialRow& r) {
 
 void print_summary(const sim::TrialSummary& s, const std::string& out) {
   std::printf("success: %s (bolt %d%s)\n", s.success ? "yes" : "no", s.target_bolt, s.fixtures ? "" : ", no fixtures");
+  if (s.target_bolt >= 0)
+    std::printf("target_end: %.1f mm off the hole's axis, base %.1f mm below the rim, tilted %.0f deg\n",
+                1e3 * s.target_off_axis_m, 1e3 * s.target_below_rim_m, s.target_tilt_deg);
   std::printf("grasp_time_s: %.2f\nplace_time_s: %.2f\nduration_s: %.2f\npath_length_m: %.3f\n", s.grasp_time_s,
               s.place_time_s, s.duration_s, s.path_length_m);
   std::printf("closest_other_bolt_m: %.4f\n", s.closest_other_bolt_m);

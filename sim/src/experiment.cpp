@@ -131,13 +131,20 @@ bool roles_right(const constraints::FixtureSet* f, const constraints::TaskState&
 }
 
 // Success, from the world's ground truth: the target bolt let go, upright, inside the hole.
-bool bolt_placed(const sim::SimWorld& world, const sim::SimScene& scene, int target) {
+// `summary` (if given) takes where the target ended.
+bool bolt_placed(const sim::SimWorld& world, const sim::SimScene& scene, int target, TrialSummary* summary = nullptr) {
   if (target < 0) return false;
   const Eigen::Isometry3d T_bolt = world.T_base_bolt(target);
   const sim::SimFixture& f = scene.fixture;
   const double off_axis = (T_bolt.translation().head<2>() - f.top_centre_base().head<2>()).norm();
-  return world.grasped_bolt() < 0 && off_axis < f.hole_radius_m &&
-         T_bolt.translation().z() < f.top_centre_base().z() - 0.005 && T_bolt.linear()(2, 2) > 0.95;
+  const double below_rim = f.top_centre_base().z() - T_bolt.translation().z();
+  const double upright = T_bolt.linear()(2, 2);
+  if (summary) {
+    summary->target_off_axis_m = off_axis;
+    summary->target_below_rim_m = below_rim;
+    summary->target_tilt_deg = std::acos(std::clamp(upright, -1.0, 1.0)) * 180.0 / M_PI;
+  }
+  return world.grasped_bolt() < 0 && off_axis < f.hole_radius_m && below_rim > 0.005 && upright > 0.95;
 }
 
 // The tool's path, its closest approach to each bolt (the target is known only once the operator
@@ -192,6 +199,9 @@ void write_trial_summary(const ExperimentConfig& c, const TrialSummary& summary,
   j["master"] = c.master_name;
   j["target_bolt"] = summary.target_bolt;
   j["success"] = summary.success;
+  j["target_end"] = {{"off_axis_m", summary.target_off_axis_m},
+                     {"below_rim_m", summary.target_below_rim_m},
+                     {"tilt_deg", summary.target_tilt_deg}};
   j["grasp_time_s"] = summary.grasp_time_s;
   j["holding_phase_at_s"] = summary.holding_phase_at_s;
   j["held_track_id"] = summary.held_track_id;
@@ -507,7 +517,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   // Outcome (ground truth) and the log's figures.
   summary.duration_s = records.empty() ? 0 : records.back().t_s;
   summary.target_bolt = target;
-  summary.success = bolt_placed(world, scene, target);
+  summary.success = bolt_placed(world, scene, target, &summary);
   for (std::size_t i = 0; i < scene.bolts.size(); ++i) {
     if (scene.bolts[i].id == target) continue;
     summary.closest_other_bolt_m = std::min(summary.closest_other_bolt_m, closest_per_bolt[i]);

@@ -327,8 +327,12 @@ void HumanOperator::act(const OperatorView& view, sim::SimHapticMaster& master) 
         if (blocked_since_ < 0) {
           blocked_since_ = t;
           // How far down the hand believes the bolt's end was below the hole's rim when it stopped.
+          // The stop felt now happened where the hand was a round trip ago (the command's way out,
+          // the force's way back): a hand that knows the delay judges the depth from there, not
+          // from where it has gone on to since.
           const Vector3d rim = hand_goal(fixture_id_, end_below_tool_m() * kUp) + search_offset_;
-          stopped_below_rim_m_ = -mapping_.to_base(hand_at(t) - rim).z() * scale_;
+          const Vector3d hand_at_stop = hand_at(t - 2 * config_.video_delay_s);
+          stopped_below_rim_m_ = -mapping_.to_base(hand_at_stop - rim).z() * scale_;
         }
       } else {
         blocked_since_ = -1;

@@ -78,7 +78,11 @@ struct TrialSummary {
   unsigned seed = 0;
   bool fixtures = true;
   int target_bolt = -1;
-  bool success = false;            ///< The target bolt ended inside the fixture's hole.
+  bool success = false;  ///< The target bolt ended inside the fixture's hole.
+  /// Where the target ended against the hole (ground truth, for reading a failure): its base's
+  /// distance from the hole's axis, how far its base is below the rim (success needs > 5 mm,
+  /// off the axis < the hole's radius, upright within 18 degrees, not held); -1 without a target.
+  double target_off_axis_m = -1, target_below_rim_m = -1, target_tilt_deg = -1;
   double grasp_time_s = -1;        ///< The gripper took the target bolt (world).
   double holding_phase_at_s = -1;  ///< vfix switched to holding:<id> (-1: never).
   int held_track_id = -1;
