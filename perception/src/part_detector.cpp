@@ -735,7 +735,6 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr PartDetector::Impl::height_cut(const TablePl
 namespace {
 
 // The radius of a cluster's points around the top's axis, in bands of height below the top.
-
 std::vector<Vector3d> side_profile(const std::vector<Vector3d>& points, const Vector3d& top_centre,
                                    const TablePlane& table) {
   constexpr double kBandM = 0.004;
