@@ -102,6 +102,7 @@ TEST(CliTeleop, PickAndPlaceWithFixturesSucceedsAsInThePaper) {
   EXPECT_NEAR(s["holding_phase_at_s"].get<double>(), s["grasp_time_s"].get<double>(), 0.5) << "vfix saw the grasp";
   EXPECT_LE(s["vf_to_ext_ratio"].get<double>(), 0.10);
   EXPECT_GT(s["max_F_vf_holding_N"].get<double>(), 0.05) << "guidance was felt while holding";
+  EXPECT_EQ(s["wrist"], "untared") << "no delay: the paper's wrist";
   EXPECT_GT(s["median_F_ext_holding_N"].get<double>(), 8.0) << "the untared sensor carries the gripper";
   EXPECT_GE(s["tank_master_min_J"].get<double>(), s["tank_H_min_J"].get<double>() - 1e-9);
   EXPECT_GE(s["tank_slave_min_J"].get<double>(), s["tank_H_min_J"].get<double>() - 1e-9);
@@ -139,6 +140,10 @@ TEST(CliTeleop, PassiveUnderDelayAndLossWithTheTanksAboveHMin) {
       dir.string());
   ASSERT_EQ(r.status, 0) << r.out;
   const nlohmann::json s = summary(dir);
+  // Delayed: the wrist is tared at the start, so what it feeds back while holding is the bolt's
+  // weight and contacts (a few tenths of a newton), not the gripper's 8.8 N.
+  EXPECT_EQ(s["wrist"], "tared");
+  EXPECT_LT(s["median_F_ext_holding_N"].get<double>(), 1.0);
   const LogFigures log = read_log(dir);
   EXPECT_TRUE(log.finite);
   EXPECT_LE(log.largest_force_N, 12.0 + 1e-6);

@@ -35,6 +35,9 @@ std::string batch_description(const TeleopOptions& o) {
     << "\nlow_tank_damping: " << o.low_tank_damping_Ns_m << "\nforce_scale: " << o.force_scale
     << "\nposition_scale: " << o.position_scale << "\ncamera_hz: " << o.camera_hz
     << "\nmax_duration_s: " << o.max_duration_s << "\nlockstep: " << o.lockstep << "\n";
+  // Left out where the trials are as they were before the option (untared), so those batches
+  // still resume; a curve (delay -1) that takes auto says so, since auto tares its delayed points.
+  if (!(o.wrist == "untared" || (o.wrist == "auto" && o.delay_ms == 0))) d << "wrist: " << o.wrist << "\n";
   // The task by what it says, not where it lies: a batch resumes in another checkout.
   std::ifstream task(o.task, std::ios::binary);
   std::uint64_t fnv = 14695981039346656037ull;
@@ -500,6 +503,12 @@ std::function<int()> add_teleop_command(CLI::App& app) {
                   "absorbs is not put back in the tank (0: off)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 200.0));
+  cmd->add_option("--wrist", o->wrist,
+                  "The wrist force-torque sensor: untared (the operator feels the gripper's 8.8 N, as in the paper), "
+                  "tared at the start with the gripper hanging still (contact forces and the held part's weight "
+                  "only), or auto: untared without delay, tared with --delay-ms above 0")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "untared", "tared"}));
   cmd->add_option("--force-scale", o->force_scale, "Position-force: master force per wrist force")
       ->capture_default_str();
   cmd->add_option("--position-scale", o->position_scale, "Tool motion per master motion")->capture_default_str();
@@ -573,10 +582,10 @@ std::function<int()> add_teleop_command(CLI::App& app) {
       return run_operator_sweep(*o);
     }
     if (o->trials > 0) return run_trials(*o);
-    std::fprintf(stderr, "teleop: seed %u, %s%s, %s, delay %.0f ms, loss %.2f\n", o->seed,
-                 o->lockstep ? "lock-stepped" : "real time", o->no_fixtures ? ", no fixtures" : "", o->scheme.c_str(),
-                 o->delay_ms, o->loss);
     sim::ExperimentConfig c = experiment(*o, o->seed, !o->no_fixtures, o->out);
+    std::fprintf(stderr, "teleop: seed %u, %s%s, %s, delay %.0f ms, loss %.2f, wrist %s\n", o->seed,
+                 o->lockstep ? "lock-stepped" : "real time", o->no_fixtures ? ", no fixtures" : "", o->scheme.c_str(),
+                 o->delay_ms, o->loss, sim::wrist_tared(c) ? "tared" : "untared");
     c.progress = [](const std::string& m) { std::fprintf(stderr, "teleop: %s\n", m.c_str()); };
     std::unique_ptr<drivers::ForceDimensionMaster> device;  // outlives the session: zero force when it ends
     if (real_master) {

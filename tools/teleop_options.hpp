@@ -27,6 +27,7 @@ struct TeleopOptions {
   unsigned seed = 1;
   int trials = 0;
   double low_tank_damping_Ns_m = 100;
+  std::string wrist = "auto";  ///< --wrist: auto, tared or untared (sim::WristTare).
   double delay_ms = 0, loss = 0, camera_hz = 30, max_duration_s = 40, force_scale = 1.0, position_scale = 4.5;
   std::vector<double> curve_delays_ms;            ///< --delay-curve: one-way delays [ms].
   std::vector<double> curve_losses = {0.0, 0.1};  ///< --losses: packet loss each way.
@@ -48,6 +49,7 @@ inline sim::ExperimentConfig experiment(const TeleopOptions& o, unsigned seed, b
   c.transparency.force_scale = o.force_scale;
   c.transfer = teleop::parse_energy_transfer(o.transfer);
   c.low_tank_damping_Ns_m = o.low_tank_damping_Ns_m;
+  c.wrist = sim::parse_wrist_tare(o.wrist);
   c.position_scale = o.position_scale;
   c.max_duration_s = o.max_duration_s;
   c.camera_hz = o.camera_hz;

@@ -194,6 +194,7 @@ void write_trial_summary(const ExperimentConfig& c, const TrialSummary& summary,
   j["loss"] = c.loss;
   j["transfer"] = teleop::to_string(c.transfer);
   j["low_tank_damping_Ns_m"] = c.low_tank_damping_Ns_m;
+  j["wrist"] = wrist_tared(c) ? "tared" : "untared";
   j["lockstep"] = c.lockstep;
   j["operator"] = summary.operator_model;
   j["master"] = c.master_name;
@@ -238,6 +239,26 @@ void write_trial_summary(const ExperimentConfig& c, const TrialSummary& summary,
 
 }  // namespace
 
+WristTare parse_wrist_tare(const std::string& word) {
+  if (word == "auto") return WristTare::kAuto;
+  if (word == "tared") return WristTare::kTared;
+  if (word == "untared") return WristTare::kUntared;
+  throw std::invalid_argument("wrist: '" + word + "' is not one of: auto, tared, untared");
+}
+
+const char* to_string(WristTare wrist) noexcept {
+  switch (wrist) {
+    case WristTare::kTared: return "tared";
+    case WristTare::kUntared: return "untared";
+    case WristTare::kAuto: break;
+  }
+  return "auto";
+}
+
+bool wrist_tared(const ExperimentConfig& c) noexcept {
+  return c.wrist == WristTare::kTared || (c.wrist == WristTare::kAuto && c.delay_s > 0);
+}
+
 TrialSummary run_trial(const ExperimentConfig& c) {
   check(c);
   fs::create_directories(c.out_dir);
@@ -255,6 +276,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   T_start.translation() =
       Vector3d(scene.table_centre_xy.x() - 0.16, scene.table_centre_xy.y(), scene.table_height_m + 0.15);
   sim::SimWorld world(scene, rig, world_config, T_start, (out / "world").string());
+  if (wrist_tared(c)) world.tare_wrist();
   write_ground_truth(scene, out / "scene.csv");
   if (!detector.has_self_filter()) set_self_filter(world_config, rig, &detector);
 

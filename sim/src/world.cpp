@@ -79,6 +79,10 @@ std::string model_xml(const SimScene& scene, const SimWorldConfig& c) {
   return x.str();
 }
 
+Eigen::Matrix3d R_base_sensor(const mjData* d, int ft_site) {
+  return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->site_xmat + 9 * ft_site);
+}
+
 }  // namespace
 
 Eigen::Isometry3d SimWorldConfig::default_hand_eye() {
@@ -186,6 +190,16 @@ SimWorld::SimWorld(const SimScene& scene, const StereoRigSpec& rig, const SimWor
 SimWorld::~SimWorld() = default;
 
 devices::SlaveRobot& SimWorld::arm() noexcept { return *impl_; }
+
+Eigen::Vector3d SimWorld::F_ext_base_N() const noexcept {
+  return F_filtered_ - R_base_sensor(impl_->data, impl_->ft_site) * wrist_bias_sensor_N_;
+}
+
+void SimWorld::tare_wrist() noexcept {
+  wrist_bias_sensor_N_ = R_base_sensor(impl_->data, impl_->ft_site).transpose() * F_filtered_;
+  if (impl_->answering) impl_->state.F_ext_base_N = F_ext_base_N();
+}
+
 void SimWorld::set_arm_answering(bool answering) noexcept { impl_->answering = answering; }
 double SimWorld::time_s() const noexcept { return impl_->data->time; }
 Eigen::Isometry3d SimWorld::T_base_tool() const noexcept { return impl_->tcp_pose(); }
@@ -333,7 +347,7 @@ void SimWorld::step() noexcept {
   // The wrist sensor: MuJoCo gives the force the flange exerts on the gripper, in the sensor's
   // frame; the external force at the wrist is what the gripper exerts on the flange, in the base
   // frame, low-passed.
-  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R_ft(d->site_xmat + 9 * s.ft_site);
+  const Eigen::Matrix3d R_ft = R_base_sensor(d, s.ft_site);
   const Vector3d f_sensor(d->sensordata[s.ft_force_adr], d->sensordata[s.ft_force_adr + 1],
                           d->sensordata[s.ft_force_adr + 2]);
   const Vector3d F_raw = -(R_ft * f_sensor);
@@ -343,7 +357,7 @@ void SimWorld::step() noexcept {
   if (s.answering) {
     s.state.stamp_s = d->time;
     s.state.T_base_tool = s.tcp_pose();
-    s.state.F_ext_base_N = F_filtered_;
+    s.state.F_ext_base_N = F_filtered_ - R_ft * wrist_bias_sensor_N_;
     s.state.gripper_holds_object = grasped_ >= 0;
     s.state.valid = true;
   }

@@ -1,4 +1,4 @@
-// The simulated slave world: impedance tracking, the untared wrist sensor, grasping a bolt and
+// The simulated slave world: impedance tracking, the wrist sensor untared and tared, grasping a bolt and
 // dropping it into the fixture's hole.
 #include <gtest/gtest.h>
 
@@ -48,6 +48,46 @@ TEST_F(WorldFixture, HangingGripperLoadsTheUntaredSensorWithItsWeight) {
   const Vector3d F = world->arm().read().F_ext_base_N;
   EXPECT_NEAR(F.z(), -0.9 * 9.81, 0.15);
   EXPECT_LT(F.head<2>().norm(), 0.05);
+}
+
+TEST_F(WorldFixture, ATaredWristReadsZeroHangingTheBoltsWeightHoldingAndItsBiasTurnsWithTheSensor) {
+  const Vector3d p0 = world->arm().read().T_base_tool.translation();
+  move_to(p0, 0.0, 0.5);
+  world->tare_wrist();
+  EXPECT_LT(world->arm().read().F_ext_base_N.norm(), 1e-9);
+  move_to(p0, 0.0, 0.3);
+  EXPECT_LT(world->arm().read().F_ext_base_N.norm(), 0.02) << "still hanging: nothing but noise";
+
+  // Tilted by 0.1 rad about x, the gripper's weight keeps pointing down while the bias, held in
+  // the sensor's frame, turns with it: the reading is the difference, about m g 0.1 across.
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = p0;
+  T.linear() = Eigen::AngleAxisd(0.1, Vector3d::UnitX()).toRotationMatrix();
+  for (int k = 0; k < 1500; ++k) {
+    world->arm().command(T);
+    world->step();
+  }
+  const double tilt = Eigen::AngleAxisd(world->T_base_tool().linear()).angle();
+  ASSERT_GT(tilt, 0.08);
+  const Vector3d across = world->F_ext_base_N();
+  EXPECT_NEAR(across.norm(), 2 * 0.9 * 9.81 * std::sin(0.5 * tilt), 0.1);
+  EXPECT_NEAR(world->arm().read().F_ext_base_N.y(), across.y(), 1e-12) << "the state reports the tared reading";
+
+  // Back level and holding a bolt: the bolt's weight alone.
+  T.linear().setIdentity();
+  move_to(p0, 0.0, 1.0);
+  const SimBolt& bolt = scene.bolts.front();
+  const Vector3d head = bolt.top_centre_base() - Vector3d(0, 0, 0.5 * bolt.head_height_m);
+  move_to(head + Vector3d(0, 0, 0.06), 1.0);
+  move_to(head, 0.8);
+  world->set_gripper(1.0);
+  move_to(head, 0.0, 0.5);
+  ASSERT_EQ(world->grasped_bolt(), bolt.id);
+  move_to(head + Vector3d(0, 0, 0.08), 1.0);
+  const double bolt_mass = 7850 * M_PI *
+                           (std::pow(bolt.shank_radius_m, 2) * bolt.shank_length_m +
+                            std::pow(0.5 * bolt.head_width_m, 2) * bolt.head_height_m);
+  EXPECT_NEAR(world->arm().read().F_ext_base_N.z(), -bolt_mass * 9.81, 0.05);
 }
 
 TEST_F(WorldFixture, ImpedanceTracksTheSetPointAndHasTheConfiguredStiffness) {

@@ -86,9 +86,9 @@ class NetFtSensor {
   /// The latest filtered wrench, sensor frame. Real-time safe. Invalid while no record arrived
   /// within timeout_s, or while the sensor reports a non-zero status.
   Wrench read() noexcept;
-  /// Asks the sensor to take its current reading as zero (RDT set-bias). The wrist sensor is
-  /// deliberately untared in vfix's sessions (the operator feels the gripper's weight, as in the
-  /// paper); this is for calibration.
+  /// Asks the sensor to take its current reading as zero (RDT set-bias). The live session keeps
+  /// the wrist untared (the operator feels the gripper's weight, as in the paper); this is for
+  /// calibration and for a session that tares at its start.
   void tare();
   NetFtFigures figures() const;
 

@@ -28,6 +28,11 @@ struct RosConfig {
   double wait_s = 30.0;
 };
 
+enum class WristTare { kAuto, kTared, kUntared };
+/// "auto", "tared", "untared"; throws std::invalid_argument listing them otherwise.
+WristTare parse_wrist_tare(const std::string& word);
+const char* to_string(WristTare wrist) noexcept;
+
 struct ExperimentConfig {
   unsigned seed = 1;     ///< Scene, camera start, operator choice and noise.
   bool lockstep = true;  ///< As fast as the machine allows; false: 1 kHz wall clock.
@@ -37,7 +42,12 @@ struct ExperimentConfig {
   teleop::TransparencyConfig transparency;
   teleop::EnergyTransfer transfer = teleop::EnergyTransfer::kRequest;  ///< The tanks' transfer rule.
   double low_tank_damping_Ns_m = 100.0;  ///< teleop::SessionConfig::low_tank_damping_Ns_m.
-  double position_scale = 4.5;           ///< Tool motion per master motion (the layout within the Omega 7's reach).
+  /// The wrist sensor at the start: untared, the operator feels the gripper's 8.8 N as in the
+  /// paper; tared (the gripper hanging still, open), contact forces and the held part's weight
+  /// only. Auto: untared on an undelayed channel, tared on a delayed one, where that steady load,
+  /// ramped into the delayed loop at the start, throws the handle (docs/teleop.md).
+  WristTare wrist = WristTare::kAuto;
+  double position_scale = 4.5;  ///< Tool motion per master motion (the layout within the Omega 7's reach).
   double max_duration_s = 40.0;
   double camera_hz = 30.0;
   double perception_latency_s = 0.03;  ///< Lockstep: a frame's fixtures are published this long after capture.
@@ -62,6 +72,9 @@ struct ExperimentConfig {
   /// Called about once per simulated second, lock-stepped only (in real time the loop does no I/O).
   std::function<void(const std::string&)> progress;
 };
+
+/// Whether the trial tares the wrist: as `wrist` says, auto resolved by the channel's delay.
+bool wrist_tared(const ExperimentConfig& c) noexcept;
 
 /// The session on ROS, in summary.json's "ros".
 struct RosFigures {

@@ -7,7 +7,8 @@
 // a body with six joints (translations and small rotations about the base axes) and the arm's
 // apparent mass, driven by F = K (x_d - x) - D v (and the rotational analogue), with the weight
 // of the flange and gripper compensated as a KRC does with configured load data. The wrist
-// sensor sits between flange and gripper and is not tared: it carries the gripper's weight.
+// sensor sits between flange and gripper; untared it carries the gripper's weight, and
+// tare_wrist() zeroes it as the sensor's set-bias command does (a bias held in the sensor's frame).
 //
 // Grasping: the fingers are driven by position actuators; when they close on a bolt's head (the
 // head between the pads and the gap down to its width), the bolt is attached to the gripper by a
@@ -66,7 +67,11 @@ class SimWorld {
   double time_s() const noexcept;
   Eigen::Isometry3d T_base_tool() const noexcept;
   Eigen::Isometry3d T_base_camera() const noexcept { return T_base_tool() * config_.T_tool_camera; }
-  Eigen::Vector3d F_ext_base_N() const noexcept { return F_filtered_; }
+  /// The wrist's filtered force less its bias, base frame [N] (what arm().read() reports).
+  Eigen::Vector3d F_ext_base_N() const noexcept;
+  /// Takes the wrist's current reading as zero, as a force-torque sensor's set-bias does: the bias
+  /// is held in the sensor's frame, so a tilted gripper reads its weight's change of direction.
+  void tare_wrist() noexcept;
   double gripper_gap_m() const noexcept;
   /// The bolt id held by the gripper (ground truth), or -1.
   int grasped_bolt() const noexcept { return grasped_ >= 0 ? scene_.bolts[grasped_].id : -1; }
@@ -99,6 +104,7 @@ class SimWorld {
   std::vector<int> gripper_events_, held_events_;
   std::vector<char> gripper_touching_, held_touching_, touching_now_gripper_, touching_now_held_;
   Eigen::Vector3d F_filtered_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d wrist_bias_sensor_N_ = Eigen::Vector3d::Zero();
 };
 
 }  // namespace vfix::sim
