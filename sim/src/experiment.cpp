@@ -246,15 +246,6 @@ WristTare parse_wrist_tare(const std::string& word) {
   throw std::invalid_argument("wrist: '" + word + "' is not one of: auto, tared, untared");
 }
 
-const char* to_string(WristTare wrist) noexcept {
-  switch (wrist) {
-    case WristTare::kTared: return "tared";
-    case WristTare::kUntared: return "untared";
-    case WristTare::kAuto: break;
-  }
-  return "auto";
-}
-
 bool wrist_tared(const ExperimentConfig& c) noexcept {
   return c.wrist == WristTare::kTared || (c.wrist == WristTare::kAuto && c.delay_s > 0);
 }

@@ -31,7 +31,6 @@ struct RosConfig {
 enum class WristTare { kAuto, kTared, kUntared };
 /// "auto", "tared", "untared"; throws std::invalid_argument listing them otherwise.
 WristTare parse_wrist_tare(const std::string& word);
-const char* to_string(WristTare wrist) noexcept;
 
 struct ExperimentConfig {
   unsigned seed = 1;     ///< Scene, camera start, operator choice and noise.
