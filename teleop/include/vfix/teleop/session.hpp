@@ -46,7 +46,7 @@ struct SessionConfig {
   /// (after Heck et al. 2018). What it absorbs leaves the system: a damper that refilled the tank
   /// would hand its take to the force that pumps the motion (a delayed force feedback near its
   /// resonance), and the level would settle where the two balance, the motion undamped. 0: off.
-  double low_tank_damping_Ns_m = 100.0;
+  double low_tank_damping_Ns_m = 20.0;
 };
 
 /// What the controller sees each cycle.
