@@ -26,7 +26,7 @@ struct TeleopOptions {
   double duration_s = -1;
   unsigned seed = 1;
   int trials = 0;
-  double low_tank_damping_Ns_m = 20;
+  double low_tank_damping_Ns_m = sim::ExperimentConfig{}.low_tank_damping_Ns_m;
   std::string wrist = "auto";  ///< --wrist: auto, tared or untared (sim::WristTare).
   double delay_ms = 0, loss = 0, camera_hz = 30, max_duration_s = 40, force_scale = 1.0, position_scale = 4.5;
   std::vector<double> curve_delays_ms;            ///< --delay-curve: one-way delays [ms].
