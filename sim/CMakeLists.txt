@@ -40,7 +40,7 @@ vfix_warnings(vfix_sim)
 
 vfix_test(test_sim_devices SOURCES test/test_haptic_master.cpp LIBS vfix::sim_devices LABELS unit)
 vfix_test(test_sim
-  SOURCES test/test_stereo_camera.cpp test/test_world.cpp test/test_human_operator.cpp
+  SOURCES test/test_stereo_camera.cpp test/test_world.cpp test/test_human_operator.cpp test/test_human_operator_task.cpp
           test/test_camera_imperfections.cpp test/test_experiment.cpp
   LIBS vfix::sim vfix::perception opencv_imgproc opencv_calib3d
   LABELS unit)

@@ -536,6 +536,25 @@ TEST(CliTeleop, AnOperatorSweepReportsEachCellFromItsTrials) {
   fs::remove_all(out);
 }
 
+// A batch of an earlier revision of the human operator model is never resumed with this one (its
+// rows would mix two models), but its rows can still be reported, with a note of their revision.
+TEST(CliTeleop, ABatchOfAnEarlierHumanModelIsReportedButNotResumed) {
+  const fs::path out = out_dir("earlier_model");
+  fs::remove_all(out);
+  fs::create_directories(out);
+  for (const char* f : {"batch.txt", "trials.csv"})
+    fs::copy_file(fs::path(VFIX_DATA_DIR) / "trials/held_out" / f, out / f);
+  const std::string options = "teleop --sim --lockstep --trials 40 --seed 1001 --low-tank-damping 100 --no-plots";
+  RunResult r = run_vfix(options + " --out " + out.string());
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("human_model_revision: "), std::string::npos) << "the difference is shown: " << r.out;
+  r = run_vfix(options + " --report-only --out " + out.string());
+  EXPECT_NE(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("ran with the human operator model's revision 1"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("with fixtures: success 32/40; without: 13/40"), std::string::npos) << r.out;
+  fs::remove_all(out);
+}
+
 TEST(CliTeleop, BadInputIsNamed) {
   const std::string bad = write_temp_file("bad_operator.csv", "t,x,y,z,gripper\n0,0,0,0,0\n0.5,0,0,oops,0\n");
   RunResult r = run_vfix("teleop --sim --lockstep --operator-trajectory " + bad + " --out " + out_dir("bad").string());

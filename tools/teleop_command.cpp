@@ -35,6 +35,9 @@ std::string batch_description(const TeleopOptions& o) {
     << "\nlow_tank_damping: " << o.low_tank_damping_Ns_m << "\nforce_scale: " << o.force_scale
     << "\nposition_scale: " << o.position_scale << "\ncamera_hz: " << o.camera_hz
     << "\nmax_duration_s: " << o.max_duration_s << "\nlockstep: " << o.lockstep << "\n";
+  // Batches of the first revision predate the line: they carry none.
+  if (o.operator_trajectory.empty() && o.operator_model == "human" && sim::kHumanOperatorRevision > 1)
+    d << "human_model_revision: " << sim::kHumanOperatorRevision << "\n";
   // Left out where the trials are as they were before the option (untared), so those batches
   // still resume; a curve (delay -1) that takes auto says so, since auto tares its delayed points.
   if (!(o.wrist == "untared" || (o.wrist == "auto" && o.delay_ms == 0))) d << "wrist: " << o.wrist << "\n";
@@ -45,6 +48,27 @@ std::string batch_description(const TeleopOptions& o) {
   d << "task: " << std::filesystem::path(o.task).filename().string() << " (FNV-1a " << std::hex << fnv << ")\n";
   if (!o.without_from.empty()) d << "without_from: " << o.without_from << "\n";
   return d.str();
+}
+
+bool batch_fits(const std::string& was, const std::string& now, bool report_only, const std::string& folder) {
+  if (was == now) return true;
+  if (!report_only) return false;
+  const std::string key = "human_model_revision: ";
+  const auto revision_line = [&](const std::string& d) {
+    const auto at = d.find(key);
+    return at == std::string::npos ? std::string() : d.substr(at, d.find('\n', at) + 1 - at);
+  };
+  const auto without = [&](std::string d) {
+    const std::string line = revision_line(d);
+    if (!line.empty()) d.erase(d.find(line), line.size());
+    return d;
+  };
+  if (without(was) != without(now)) return false;
+  const std::string theirs = revision_line(was);
+  std::printf("note: the trials in %s ran with the human operator model's revision %s, not this build's %d\n",
+              folder.c_str(), theirs.empty() ? "1" : theirs.substr(key.size(), theirs.size() - key.size() - 1).c_str(),
+              sim::kHumanOperatorRevision);
+  return true;
 }
 
 namespace {
@@ -331,7 +355,7 @@ int run_trials(const TeleopOptions& o) {
   if (std::ifstream earlier{batch_path}) {
     std::stringstream was;
     was << earlier.rdbuf();
-    if (was.str() != batch_description(o)) {
+    if (!batch_fits(was.str(), batch_description(o), o.curve_report_only, o.out)) {
       throw std::runtime_error(batch_path + ": this folder holds a batch run with other options:\n" + was.str() +
                                "this run has:\n" + batch_description(o) + "choose another --out");
     }

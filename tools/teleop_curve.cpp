@@ -189,7 +189,7 @@ int run_delay_curve(const TeleopOptions& o) {
   if (std::ifstream earlier{batch_path}) {
     std::stringstream was;
     was << earlier.rdbuf();
-    if (was.str() != description)
+    if (!batch_fits(was.str(), description, o.curve_report_only, o.out))
       throw std::runtime_error(batch_path.string() + ": this folder holds a sweep run with other options:\n" +
                                was.str() + "this run has:\n" + description + "choose another --out");
   } else if (o.curve_report_only) {

@@ -85,6 +85,10 @@ int run_trials(const TeleopOptions& o);
 
 /// What makes a batch's trials comparable: a resumed batch must have been started with the same.
 std::string batch_description(const TeleopOptions& o);
+/// Whether a folder's recorded description `was` fits this run's `now`: equal, or, for a
+/// --report-only run (which only reads rows), equal but for the human model's revision (then a
+/// note saying which revision the rows are from is printed).
+bool batch_fits(const std::string& was, const std::string& now, bool report_only, const std::string& folder);
 
 /// `--delay-curve`: the trials of --trials N seeds from --seed at each delay and loss; resumable.
 int run_delay_curve(const TeleopOptions& o);

@@ -17,8 +17,31 @@ constexpr double kStillWindowS = 0.15;
 constexpr double kStillHandM = 0.0003;
 // How long the hand waits after a blind move (the part out of view) before it goes on.
 constexpr double kBlindSettleS = 0.25;
+// The grip's stiffness: a pull of F displaces a yielding hand by F / k (SimMasterConfig's).
+constexpr double kHandStiffness = 300.0;
 
 }  // namespace
+
+Vector3d yield_to_pull(const Vector3d& pull_N, const Vector3d& direction, double trust, double grip_stiffness_N_per_m) {
+  Vector3d followed = pull_N;
+  const double back = pull_N.dot(direction);
+  if (back < 0) followed -= back * direction;
+  return trust * followed / grip_stiffness_N_per_m;
+}
+
+InsertionJudgement::InsertionJudgement(double hole_depth_m) : half_depth_m_(0.5 * hole_depth_m) {
+  if (!(hole_depth_m > 0 && std::isfinite(hole_depth_m)))
+    throw std::invalid_argument("InsertionJudgement: the hole's depth must be > 0 m");
+}
+
+bool InsertionJudgement::in(double below_believed_rim_m, double stop_height_m) noexcept {
+  const bool in = felt_rim_ ? rim_height_m_ - stop_height_m > half_depth_m_ : below_believed_rim_m > half_depth_m_;
+  if (!in) {
+    rim_height_m_ = felt_rim_ ? std::max(rim_height_m_, stop_height_m) : stop_height_m;
+    felt_rim_ = true;
+  }
+  return in;
+}
 
 HumanOperator::HumanOperator(const teleop::MasterSlaveMapping& mapping, double position_scale,
                              const Eigen::Matrix3d& R_base_camera, const Vector3d& p_camera_tool_m,
@@ -29,12 +52,13 @@ HumanOperator::HumanOperator(const teleop::MasterSlaveMapping& mapping, double p
       p_camera_tool_(p_camera_tool_m),
       config_(config),
       eyes_(config.eyes),
-      rng_(config.seed * 2246822519u + 3) {
+      rng_(config.seed * 2246822519u + 3),
+      insertion_(config.hole_depth_m) {
   if (!(position_scale > 0)) throw std::invalid_argument("HumanOperator: position_scale must be > 0");
   if (!(config.trust >= 0 && config.trust <= 1)) throw std::invalid_argument("HumanOperator: trust must be in [0, 1]");
   if (!(config.fitts_a_s >= 0 && config.fitts_b_s_per_bit >= 0 && config.endpoint_spread >= 0 &&
-        config.video_delay_s >= 0)) {
-    throw std::invalid_argument("HumanOperator: Fitts constants, end-point spread and delay must be >= 0");
+        config.video_delay_s >= 0 && config.search_step_m >= 0)) {
+    throw std::invalid_argument("HumanOperator: Fitts constants, end-point spread, delay and search step must be >= 0");
   }
 }
 
@@ -69,6 +93,8 @@ Vector3d HumanOperator::hand_at(double t) const {
 }
 
 Vector3d HumanOperator::hand_delta(const Vector3d& d_base) const { return mapping_.to_master(d_base) / scale_; }
+
+double HumanOperator::tool_height_of(const Vector3d& hand) const { return mapping_.to_base(hand).z() * scale_; }
 
 Vector3d HumanOperator::hand_goal(int id, const Vector3d& offset_base) const {
   const Belief* b = belief(id);
@@ -129,6 +155,7 @@ void HumanOperator::submove(const Vector3d& to, double t, double tolerance_m, si
     end += sd * Vector3d(unit_(rng_), unit_(rng_), unit_(rng_));
   }
   master.reach({from, end, t, duration});
+  if ((end - from).norm() > 1e-6) move_direction_ = (end - from).normalized();
   aim_ = end;
   move_end_s_ = t + duration;
 }
@@ -144,17 +171,16 @@ void HumanOperator::update_yield(double t, bool allowed, sim::SimHapticMaster& m
     load_baseline_ += (kDt / 3.0) * (felt - load_baseline_);
     return;
   }
-  const Vector3d handle = hand_at(t);
-  const Vector3d to_goal = stage_goal_ - handle;
-  const Vector3d pull = felt - load_baseline_;
+  // Near means near the line it moves along towards its goal: going down to a part or into the
+  // hole, how deep it gets is the contact's to say, not the eyes'.
+  Vector3d off_line = stage_goal_ - hand_at(t);
+  off_line -= off_line.dot(move_direction_) * move_direction_;
   Vector3d wanted = Vector3d::Zero();
-  const bool near = to_goal.norm() * scale_ < config_.yield_radius_m;
-  const bool away = to_goal.norm() > 1e-5 && pull.dot(to_goal.normalized()) < -0.3 * pull.norm();
-  if (near && !away) {
-    // The grip's stiffness: a pull of F displaces a yielding hand by F / k.
-    constexpr double kHandStiffness = 300.0;
-    wanted = config_.trust * pull / kHandStiffness;
-  }
+  if (off_line.norm() * scale_ < config_.yield_radius_m)
+    wanted = yield_to_pull(felt - load_baseline_, move_direction_, config_.trust, kHandStiffness);
+  // It never lets a pull take it farther than the radius it trusts a pull within.
+  const double most = config_.yield_radius_m / scale_;
+  if (wanted.norm() > most) wanted *= most / wanted.norm();
   yield_ += (kDt / 0.15) * (wanted - yield_);
   master.set_yield(yield_);
 }
@@ -205,9 +231,11 @@ void HumanOperator::enter(Stage s, double t, sim::SimHapticMaster& master) {
       break;
     }
     case Stage::kLiftBlocked: {
-      // Search around the believed hole: each try a little farther out, turning by the golden angle.
-      const double k = place_attempts_ % 3 == 0 ? 0 : place_attempts_;
-      const double radius = 0.002 * std::sqrt(k), angle = 2.39996 * k;
+      // Search around the believed hole: each try a little farther out, turning by the golden
+      // angle, also around a fresh look's estimate (the look refreshes the centre, the eyes'
+      // bias stays: restarting at the centre would try the same spot again).
+      const double k = place_attempts_;
+      const double radius = config_.search_step_m * std::sqrt(k), angle = 2.39996 * k;
       search_offset_ = hand_delta(radius * Vector3d(std::cos(angle), std::sin(angle), 0));
       stage_goal_ = aim_ + yield_ + hand_delta(0.012 * kUp);
       submove(stage_goal_, t, config_.gross_tolerance_m, master, false);
@@ -333,12 +361,13 @@ void HumanOperator::act(const OperatorView& view, sim::SimHapticMaster& master) 
           const Vector3d rim = hand_goal(fixture_id_, end_below_tool_m() * kUp) + search_offset_;
           const Vector3d hand_at_stop = hand_at(t - 2 * config_.video_delay_s);
           stopped_below_rim_m_ = -mapping_.to_base(hand_at_stop - rim).z() * scale_;
+          stop_height_m_ = tool_height_of(hand_at_stop);
         }
       } else {
         blocked_since_ = -1;
       }
       if (blocked_since_ >= 0 && t - blocked_since_ > 0.15) {
-        if (stopped_below_rim_m_ > config_.in_depth_m) {
+        if (insertion_.in(stopped_below_rim_m_, stop_height_m_)) {
           enter(Stage::kOpen, t, master);  // it went in and reached the floor
         } else if (place_attempts_ >= config_.max_place_attempts) {
           gave_up_ = true;

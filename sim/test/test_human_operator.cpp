@@ -178,6 +178,48 @@ TEST(HumanOperator, SeesMovesAndActsWithoutAllocating) {
   EXPECT_NE(std::string(op.activity()), "looking at the scene") << "and went to work";
 }
 
+// Pressing a part down onto a stop, the hand pushes against the stop's force and follows a
+// sideways pull (a fixture centring the part); holding still, it follows any pull.
+TEST(HumanOperator, YieldsToAPullExceptWhereItPushesBackAgainstItsOwnDirection) {
+  const Vector3d down(0, 0, -1);
+  const Vector3d on_the_rim(0.5, 0, 4.0);  // sideways 0.5 N, the stop's 4 N up
+  const Vector3d y = yield_to_pull(on_the_rim, down, 0.7, 300.0);
+  EXPECT_NEAR(y.x(), 0.7 * 0.5 / 300.0, 1e-12) << "it follows the sideways pull by trust x pull / stiffness";
+  EXPECT_NEAR(y.z(), 0.0, 1e-12) << "and does not let the stop push it back up";
+  const Vector3d onwards = yield_to_pull(Vector3d(0, 0, -1.0), down, 0.7, 300.0);
+  EXPECT_NEAR(onwards.z(), -0.7 / 300.0, 1e-12) << "a pull the way it goes is followed";
+  const Vector3d still = yield_to_pull(on_the_rim, Vector3d::Zero(), 1.0, 300.0);
+  EXPECT_TRUE(still.isApprox(on_the_rim / 300.0)) << "holding still, full trust follows all of it";
+  EXPECT_TRUE(yield_to_pull(on_the_rim, down, 0.0, 300.0).isZero()) << "trust 0 resists";
+}
+
+// Its eyes place the rim with an error of several millimetres; its hand knows where it stopped.
+TEST(InsertionJudgement, TheFirstStopIsJudgedByEyeLaterOnesAgainstTheRimTheHandFelt) {
+  InsertionJudgement judge(0.02);
+  EXPECT_FALSE(judge.felt_rim());
+  // Its eyes put the rim 7 mm too high: a stop on the rim looks 7 mm deep, not yet half the depth.
+  EXPECT_FALSE(judge.in(0.007, 0.100)) << "7 mm below the believed rim is not half of a 20 mm hole";
+  ASSERT_TRUE(judge.felt_rim());
+  EXPECT_DOUBLE_EQ(judge.rim_height_m(), 0.100);
+  // The same eyes now see a stop 12 mm below their rim, but the hand is where it stopped on the
+  // rim before (shifted sideways): still the rim, whatever the eyes say.
+  EXPECT_FALSE(judge.in(0.012, 0.0995));
+  EXPECT_DOUBLE_EQ(judge.rim_height_m(), 0.100) << "the highest rim stop is kept";
+  // 19 mm below the felt rim: on the hole's floor, even if the eyes believe it only 2 mm deep.
+  EXPECT_TRUE(judge.in(0.002, 0.081));
+}
+
+TEST(InsertionJudgement, AFloorMistakenForTheRimIsCorrectedByAHigherStop) {
+  InsertionJudgement judge(0.02);
+  // Its eyes put the rim 12 mm too low: the bolt on the floor looks only 8 mm deep.
+  EXPECT_FALSE(judge.in(0.008, 0.080));
+  EXPECT_FALSE(judge.in(0.0, 0.080)) << "the floor again, against a 'rim' it felt there";
+  EXPECT_FALSE(judge.in(-0.012, 0.100)) << "a real rim stop, 20 mm higher";
+  EXPECT_DOUBLE_EQ(judge.rim_height_m(), 0.100);
+  EXPECT_TRUE(judge.in(0.008, 0.080)) << "now the floor is recognised for what it is";
+  EXPECT_THROW(InsertionJudgement(0.0), std::invalid_argument);
+}
+
 struct ImageOfTheWorld : ::testing::Test {
   void SetUp() override {
     std::mt19937 rng(5);

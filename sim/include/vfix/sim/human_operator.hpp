@@ -9,12 +9,13 @@
 //   from a still view, and under delay it moves and waits: it judges only an image taken after the
 //   tool settled. (No corrective loop at a stage's end: there the part is under the tool, out of view.)
 // - Feeling: the hand holds the handle through its impedance (sim::SimHapticMaster); near where it
-//   means to go it yields to a pull towards its goal (trust: 0 resists, 1 follows) and pushes back
-//   against a pull away from it.
+//   means to go it yields to a felt pull (trust: 0 resists, 1 follows), but pushes back against
+//   the part of a pull that points back against the way it is going (yield_to_pull), and never
+//   lets a pull take it farther from its goal than the yield radius.
 // - Acting: closes the gripper when it believes the pads are around the head; a grasp that holds
 //   nothing is opened, backed off from and tried again; it lowers the bolt where it believes the
-//   hole is until it stops, lets go when it stopped deep enough to be in, and when it stopped on
-//   the rim lifts, shifts and tries again.
+//   hole is until it stops, lets go when it stopped deep enough to be in (InsertionJudgement), and
+//   when it stopped on the rim lifts, shifts along a search spiral and tries again.
 // It never reads a true position: the experiment hands it images (what_the_left_image_shows), the
 // gripper's object flag and the handle. Figures and their sources: docs/teleop.md.
 
@@ -27,6 +28,41 @@
 #include "vfix/sim/operator_eyes.hpp"
 
 namespace vfix::sim {
+
+/// Raised whenever the model's behaviour changes: trial batches record it, so rows of one
+/// revision are never resumed or compared as if they came from another.
+constexpr int kHumanOperatorRevision = 2;
+
+/// What a hand that means to move along `direction` (a unit vector, or zero when it holds still)
+/// lets a felt `pull_N` [N] do to its aim: it follows trust x pull / grip stiffness, except for the
+/// component of the pull back against its direction, which it pushes against (a stop in its way,
+/// a barrier, a repulsion). Returns the wanted offset of the aim [m], in the pull's frame.
+Eigen::Vector3d yield_to_pull(const Eigen::Vector3d& pull_N, const Eigen::Vector3d& direction, double trust,
+                              double grip_stiffness_N_per_m);
+
+/// What a person lowering a part into a blind hole makes of a felt stop. Before it has felt the
+/// rim, it has only its eyes: the part is in when its end stopped more than half the hole's depth
+/// below the rim it believes in. Once it has stopped on this hole's rim, its hand knows where that
+/// was (proprioception: relative heights are far better than depth from a monitor), and a stop
+/// more than half the hole's depth below that height means in. A stop judged "rim" is remembered;
+/// the highest one is the rim (a stop on the hole's floor misjudged as the rim is corrected by
+/// any later, higher one).
+class InsertionJudgement {
+ public:
+  /// hole_depth_m: the hole's depth as the task describes the fixture [m], > 0.
+  explicit InsertionJudgement(double hole_depth_m);
+  /// below_believed_rim_m: how far below the rim it believes in (from the image) the part's end
+  /// was when it stopped [m]; stop_height_m: the hand's height then, as the tool's [m] (any
+  /// fixed origin). Returns whether the part is in.
+  bool in(double below_believed_rim_m, double stop_height_m) noexcept;
+  bool felt_rim() const noexcept { return felt_rim_; }
+  double rim_height_m() const noexcept { return rim_height_m_; }
+
+ private:
+  double half_depth_m_;
+  bool felt_rim_ = false;
+  double rim_height_m_ = 0;
+};
 
 struct HumanOperatorConfig {
   unsigned seed = 1;
@@ -42,11 +78,14 @@ struct HumanOperatorConfig {
   double gross_tolerance_m = 0.004;  ///< Fitts' target width W of a gross move (at the tool).
   double fine_tolerance_m = 0.0015;  ///< ...and of the moves before closing or lowering.
   double pads_below_top_m = 0.003;   ///< Where it aims the pads: this far below the head's top.
-  double lower_past_rim_m = 0.025;   ///< Lowering aims this far below the rim it believes in...
-  double in_depth_m = 0.006;         ///< ...and a stop this far below it means the bolt is in.
-  double blocked_force_N = 1.5;      ///< Extra push down (hand effort) at which lowering is blocked.
-  double video_delay_s = 0;          ///< Each way: the image's delay and the command's (known to it).
-  int max_corrections = 6;           ///< Fresh looks for a part that is not in view before it gives up.
+  double lower_past_rim_m = 0.025;   ///< Lowering aims this far below the rim it believes in.
+  double hole_depth_m = 0.02;        ///< The hole's depth, as the task describes the fixture.
+  /// Step of the search spiral around the believed hole after a stop on the rim: the k-th try is
+  /// shifted by step x sqrt(k) (a Vogel spiral: each try covers about pi step^2).
+  double search_step_m = 0.0025;
+  double blocked_force_N = 1.5;  ///< Extra push down (hand effort) at which lowering is blocked.
+  double video_delay_s = 0;      ///< Each way: the image's delay and the command's (known to it).
+  int max_corrections = 6;       ///< Fresh looks for a part that is not in view before it gives up.
   int max_grasp_attempts = 4;
   int max_place_attempts = 9;
 };
@@ -103,6 +142,8 @@ class HumanOperator final : public Operator {
   void submove(const Eigen::Vector3d& to, double t, double tolerance_m, sim::SimHapticMaster& master,
                bool with_noise = true, double min_duration_s = 0);
   void update_yield(double t, bool allowed, sim::SimHapticMaster& master);
+  /// The hand's height as the tool's [m]: what proprioception tells of a stop.
+  double tool_height_of(const Eigen::Vector3d& hand) const;
 
   const teleop::MasterSlaveMapping& mapping_;
   double scale_;
@@ -133,12 +174,14 @@ class HumanOperator final : public Operator {
   double stage_t0_ = 0, move_end_s_ = 0;
   int corrections_ = 0, target_ = -1, fixture_id_ = -1, grasp_attempts_ = 0, place_attempts_ = 0;
   bool gave_up_ = false;
-  Eigen::Vector3d aim_ = Eigen::Vector3d::Zero();         ///< Where the current submovement ends.
-  Eigen::Vector3d stage_goal_ = Eigen::Vector3d::Zero();  ///< Hand goal of the current stage.
+  Eigen::Vector3d aim_ = Eigen::Vector3d::Zero();             ///< Where the current submovement ends.
+  Eigen::Vector3d move_direction_ = Eigen::Vector3d::Zero();  ///< Of the current submovement (unit, hand frame).
+  Eigen::Vector3d stage_goal_ = Eigen::Vector3d::Zero();      ///< Hand goal of the current stage.
   Eigen::Vector3d search_offset_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d load_baseline_ = Eigen::Vector3d::Zero(), yield_ = Eigen::Vector3d::Zero();
-  double effort_baseline_ = 0, blocked_since_ = -1, stopped_below_rim_m_ = 0;
+  double effort_baseline_ = 0, blocked_since_ = -1, stopped_below_rim_m_ = 0, stop_height_m_ = 0;
   bool baseline_set_ = false;
+  InsertionJudgement insertion_;
 };
 
 }  // namespace vfix::sim
