@@ -49,7 +49,7 @@ Eigen::Vector3d yield_to_pull(const Eigen::Vector3d& pull_N, const Eigen::Vector
 /// any later, higher one).
 class InsertionJudgement {
  public:
-  /// hole_depth_m: the hole's depth as the task describes the fixture [m], > 0.
+  /// hole_depth_m: the hole's depth, which the person is told [m], > 0.
   explicit InsertionJudgement(double hole_depth_m);
   /// below_believed_rim_m: how far below the rim it believes in (from the image) the part's end
   /// was when it stopped [m]; stop_height_m: the hand's height then, as the tool's [m] (any
@@ -79,7 +79,7 @@ struct HumanOperatorConfig {
   double fine_tolerance_m = 0.0015;  ///< ...and of the moves before closing or lowering.
   double pads_below_top_m = 0.003;   ///< Where it aims the pads: this far below the head's top.
   double lower_past_rim_m = 0.025;   ///< Lowering aims this far below the rim it believes in.
-  double hole_depth_m = 0.02;        ///< The hole's depth, as the task describes the fixture.
+  double hole_depth_m = 0.02;        ///< The hole's depth, which the person is told.
   /// Step of the search spiral around the believed hole after a stop on the rim: the k-th try is
   /// shifted by step x sqrt(k) (a Vogel spiral: each try covers about pi step^2).
   double search_step_m = 0.0025;
