@@ -36,7 +36,7 @@ std::string batch_description(const TeleopOptions& o) {
     << "\nposition_scale: " << o.position_scale << "\ncamera_hz: " << o.camera_hz
     << "\nmax_duration_s: " << o.max_duration_s << "\nlockstep: " << o.lockstep << "\n";
   // Batches of the first revision predate the line: they carry none.
-  if (o.operator_trajectory.empty() && o.operator_model == "human" && sim::kHumanOperatorRevision > 1)
+  if (o.operator_trajectory.empty() && o.operator_model == "human")
     d << "human_model_revision: " << sim::kHumanOperatorRevision << "\n";
   // Left out where the trials are as they were before the option (untared), so those batches
   // still resume; a curve (delay -1) that takes auto says so, since auto tares its delayed points.

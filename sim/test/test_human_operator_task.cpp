@@ -152,8 +152,8 @@ TEST(HumanOperatorTask, PlacesTheBoltInTheHoleItSeesWithoutDelay) {
   EXPECT_EQ(out.place_attempts, 1);
 }
 
-// Under 100 ms each way the stop on the hole's floor is felt a round trip after it happened, the
-// hand still going down: it judges the depth where its hand was then.
+// Under 100 ms each way the stop on the hole's floor is felt a round trip after it happened; the
+// hand moves and waits, and still places the bolt.
 TEST(HumanOperatorTask, PlacesTheBoltUnderDelay) {
   ToyTask task;
   task.delay_s = 0.1;
@@ -162,9 +162,8 @@ TEST(HumanOperatorTask, PlacesTheBoltUnderDelay) {
   EXPECT_TRUE(out.in_hole) << "off the axis " << out.end_off_axis_m << " m, below the rim " << out.end_below_rim_m;
 }
 
-// Its eyes put the hole 9 mm off: the first lowering lands on the rim. Under delay the hand has
-// gone on down by the time it feels that stop; judged from where it is then, the rim would look
-// deep enough to be the floor. It must not let go on the rim: it searches, and places or gives up.
+// Its eyes put the hole 9 mm off: the first lowering lands on the rim, felt a round trip late. It
+// must not let go on the rim: it searches, and places or gives up.
 TEST(HumanOperatorTask, AStopOnTheRimUnderDelayIsNotTakenForTheFloor) {
   ToyTask task;
   task.delay_s = 0.1;
