@@ -552,6 +552,31 @@ TEST(CliTeleop, ABatchOfAnEarlierHumanModelIsReportedButNotResumed) {
   EXPECT_NE(r.status, 1) << r.out;
   EXPECT_NE(r.out.find("ran with the human operator model's revision 1"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("with fixtures: success 32/40; without: 13/40"), std::string::npos) << r.out;
+  // A second design's batch of that revision, reported with its trials without fixtures from the first.
+  const fs::path strong = out_dir("earlier_model_strong");
+  fs::remove_all(strong);
+  fs::create_directories(strong);
+  fs::copy_file(fs::path(VFIX_DATA_DIR) / "trials/held_out_strong/trials.csv", strong / "trials.csv");
+  {
+    // Its batch.txt names the first batch's folder where it was run: here, the copy above.
+    std::ifstream in(fs::path(VFIX_DATA_DIR) / "trials/held_out_strong/batch.txt");
+    std::stringstream recorded;
+    recorded << in.rdbuf();
+    std::string batch = recorded.str();
+    const std::string key = "without_from: ";
+    const auto at = batch.find(key);
+    ASSERT_NE(at, std::string::npos) << batch;
+    batch.replace(at + key.size(), batch.find('\n', at) - at - key.size(), out.string());
+    std::ofstream(strong / "batch.txt") << batch;
+  }
+  const std::string second = options + " --task " +
+                             (fs::path(VFIX_DATA_DIR) / "tasks" / "pick_and_place_strong.yaml").string() +
+                             " --without-from " + out.string();
+  r = run_vfix(second + " --report-only --out " + strong.string());
+  EXPECT_NE(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("with fixtures: success 35/40; without: 13/40"), std::string::npos) << r.out;
+  EXPECT_EQ(run_vfix(second + " --out " + strong.string()).status, 1) << "but not resumed";
+  fs::remove_all(strong);
   fs::remove_all(out);
 }
 

@@ -326,7 +326,7 @@ void take_trials_without_fixtures(const TeleopOptions& o, std::vector<TrialRow>&
   std::stringstream theirs;
   theirs << in.rdbuf();
   const std::string wanted = description_of_trials_without_fixtures(batch_description(o));
-  if (description_of_trials_without_fixtures(theirs.str()) != wanted) {
+  if (!batch_fits(description_of_trials_without_fixtures(theirs.str()), wanted, o.curve_report_only, o.without_from)) {
     throw std::runtime_error(their_batch +
                              ": that batch ran with other options than this one (only the task may differ):\n" +
                              theirs.str() + "this run has:\n" + wanted);
