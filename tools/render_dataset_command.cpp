@@ -1,4 +1,5 @@
 // vfix render-dataset: a recorded-dataset folder rendered from the simulated world, with ground truth.
+#include <unistd.h>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -250,8 +251,12 @@ std::function<int()> add_render_dataset_command(CLI::App& app) {
     o->rig.T_calibrated_right_true_right = imperfections.T_calibrated_right_true_right;
     sim::SimScene scene = sim::random_scene(randomization, rng);
     // The MJCF, meshes and textures go to a scratch folder unless asked for: a dataset stays small.
+    // The folder is this process's: two renderings of one seed at once (tests in parallel) must not
+    // write, read and remove each other's textures.
     const fs::path scene_dir =
-        o->keep_scene ? out / "scene" : fs::temp_directory_path() / ("vfix_scene_" + std::to_string(o->seed));
+        o->keep_scene
+            ? out / "scene"
+            : fs::temp_directory_path() / ("vfix_scene_" + std::to_string(o->seed) + "_" + std::to_string(::getpid()));
     const std::string xml =
         sim::write_scene_mjcf(scene, o->rig.width, o->rig.height, o->rig.fovy_deg, scene_dir.string());
     // MuJoCo renders by default; POV-Ray, the independent second renderer, for validation.
