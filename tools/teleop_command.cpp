@@ -5,6 +5,7 @@
 #include <csignal>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -32,7 +33,8 @@ std::string batch_description(const TeleopOptions& o) {
   d << "operator: " << (o.operator_trajectory.empty() ? o.operator_model : "trajectory " + o.operator_trajectory)
     << "\ntrust: " << o.trust << "\ndepth_bias_mm: " << o.depth_bias_mm << "\ndelay_ms: " << o.delay_ms
     << "\nloss: " << o.loss << "\nscheme: " << o.scheme << "\ntransfer: " << o.transfer
-    << "\nlow_tank_damping: " << o.low_tank_damping_Ns_m << "\nforce_scale: " << o.force_scale
+    << "\nlow_tank_damping: " << o.low_tank_damping_Ns_m << "\ndownhill_gap: " << o.downhill_gap_J
+    << "\ndisplay_reserve: " << o.display_reserve_J << "\nforce_scale: " << o.force_scale
     << "\nposition_scale: " << o.position_scale << "\ncamera_hz: " << o.camera_hz
     << "\nmax_duration_s: " << o.max_duration_s << "\nlockstep: " << o.lockstep << "\n";
   // Batches of the first revision predate the line: they carry none.
@@ -527,6 +529,24 @@ std::function<int()> add_teleop_command(CLI::App& app) {
                   "absorbs is not put back in the tank (0: off)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 200.0));
+  cmd->add_option("--downhill-gap", o->downhill_gap_J,
+                  "With --transfer request: a tank more than this [J] above its peer (the peer's reported level "
+                  "plus what is on its way to it) grants what the peer asked for, up to half the difference, even "
+                  "from below 1 J (inf: only from above 1 J)")
+      ->capture_default_str()
+      ->check(CLI::Validator(
+          [](std::string& word) {
+            char* end = nullptr;
+            const double v = std::strtod(word.c_str(), &end);
+            return end != word.c_str() && *end == '\0' && v > 0 ? std::string()
+                                                                : "a gap in J above 0, or inf, not '" + word + "'";
+          },
+          "J > 0 or inf"));
+  cmd->add_option("--display-reserve", o->display_reserve_J,
+                  "What the low-tank damper absorbs is kept while the master tank is below H_min + this [J], so "
+                  "that a tank at H_min can show a force again (0: all of it is discarded)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--wrist", o->wrist,
                   "The wrist force-torque sensor: untared (the operator feels the gripper's 8.8 N, as in the paper), "
                   "tared at the start with the gripper hanging still (contact forces and the held part's weight "

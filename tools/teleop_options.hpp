@@ -27,6 +27,8 @@ struct TeleopOptions {
   unsigned seed = 1;
   int trials = 0;
   double low_tank_damping_Ns_m = sim::ExperimentConfig{}.low_tank_damping_Ns_m;
+  double downhill_gap_J = sim::ExperimentConfig{}.downhill_gap_J;
+  double display_reserve_J = sim::ExperimentConfig{}.display_reserve_J;
   std::string wrist = "auto";  ///< --wrist: auto, tared or untared (sim::WristTare).
   double delay_ms = 0, loss = 0, camera_hz = 30, max_duration_s = 40, force_scale = 1.0, position_scale = 4.5;
   std::vector<double> curve_delays_ms;            ///< --delay-curve: one-way delays [ms].
@@ -49,6 +51,8 @@ inline sim::ExperimentConfig experiment(const TeleopOptions& o, unsigned seed, b
   c.transparency.force_scale = o.force_scale;
   c.transfer = teleop::parse_energy_transfer(o.transfer);
   c.low_tank_damping_Ns_m = o.low_tank_damping_Ns_m;
+  c.downhill_gap_J = o.downhill_gap_J;
+  c.display_reserve_J = o.display_reserve_J;
   c.wrist = sim::parse_wrist_tare(o.wrist);
   c.position_scale = o.position_scale;
   c.max_duration_s = o.max_duration_s;

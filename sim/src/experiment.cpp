@@ -195,6 +195,8 @@ void write_trial_summary(const ExperimentConfig& c, const TrialSummary& summary,
   j["loss"] = c.loss;
   j["transfer"] = teleop::to_string(c.transfer);
   j["low_tank_damping_Ns_m"] = c.low_tank_damping_Ns_m;
+  j["downhill_gap_J"] = std::isfinite(c.downhill_gap_J) ? nlohmann::ordered_json(c.downhill_gap_J) : "inf";
+  j["display_reserve_J"] = c.display_reserve_J;
   j["wrist"] = wrist_tared(c) ? "tared" : "untared";
   j["lockstep"] = c.lockstep;
   j["operator"] = summary.operator_model;
@@ -298,6 +300,7 @@ TrialSummary run_trial(const ExperimentConfig& c) {
       2 * world_config.damping_ratio *
       std::sqrt(world_config.stiffness_N_m * (world_config.arm_mass_kg + world_config.gripper_mass_kg));
   slave_config.tank.transfer = c.transfer;
+  slave_config.tank.downhill_gap_J = c.downhill_gap_J;
   teleop::SlaveSide slave(world.arm(), slave_config);
   teleop::InProcessChannel channel(slave, static_cast<int>(std::lround(c.delay_s / 0.001)), c.loss, c.seed);
 
@@ -349,6 +352,8 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   session_config.blend_time_s = task.blend_time_s;
   session_config.goal_attracts_held_end = task.goal_attracts_held_end;
   session_config.master_tank.transfer = c.transfer;
+  session_config.master_tank.downhill_gap_J = c.downhill_gap_J;
+  session_config.master_tank.display_reserve_J = c.display_reserve_J;
   session_config.low_tank_damping_Ns_m = c.low_tank_damping_Ns_m;
   teleop::Session session(master, channel, fixtures, session_config, &channel);
   teleop::TransparencyLayer transparency(c.transparency, mapping, world.T_base_tool().linear(), c.position_scale);

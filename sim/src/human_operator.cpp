@@ -228,6 +228,10 @@ void HumanOperator::enter(Stage s, double t, sim::SimHapticMaster& master) {
       ++place_attempts_;
       submove(stage_goal_, t, config_.fine_tolerance_m, master, false, 1.5);
       effort_baseline_ = -mapping_.to_base(master.hand_force()).z();
+      beliefs_before_lower_ = beliefs_;
+      judge_lowering_by_eye_ = true;
+      rim_before_lower_ = hand_goal(fixture, end_below_tool * kUp) + search_offset_;
+      unseen_stop_m_ = 0;
       break;
     }
     case Stage::kLiftBlocked: {
@@ -237,7 +241,8 @@ void HumanOperator::enter(Stage s, double t, sim::SimHapticMaster& master) {
       const double k = place_attempts_;
       const double radius = config_.search_step_m * std::sqrt(k), angle = 2.39996 * k;
       search_offset_ = hand_delta(radius * Vector3d(std::cos(angle), std::sin(angle), 0));
-      stage_goal_ = aim_ + yield_ + hand_delta(0.012 * kUp);
+      // Up from where the handle is: its aim lies past the rim, where the stop held it back.
+      stage_goal_ = hand_at(t) + hand_delta((0.012 + unseen_stop_m_) * kUp);
       submove(stage_goal_, t, config_.gross_tolerance_m, master, false);
       break;
     }
@@ -366,7 +371,37 @@ void HumanOperator::act(const OperatorView& view, sim::SimHapticMaster& master) 
       } else {
         blocked_since_ = -1;
       }
-      if (blocked_since_ >= 0 && t - blocked_since_ > 0.15) {
+      bool judged = blocked_since_ >= 0 && t - blocked_since_ > 0.15;
+      if (!judged && moved && judge_lowering_by_eye_) {
+        // Down to its aim and nothing felt: the look at the scene after the move says where the
+        // tool stopped. The camera rides on the tool (the hole itself is under it, out of view),
+        // so a tool that stopped short shows as a scene that came less close than the hand went
+        // down: every part in view seems to have sunk by the hand's overshoot. Each part's depth
+        // bias is the same in both looks and drops out of that difference; the glances' noise does
+        // not, and the median over the parts seen both times tames it.
+        if (!fresh_look) break;
+        std::array<double, kMaxSeenParts> sank{};
+        std::size_t n = 0;
+        for (const Belief& before : beliefs_before_lower_) {
+          const Belief* now = belief(before.part_id);
+          if (before.part_id == target_ || !now || !p->find(before.part_id)) continue;
+          sank[n++] = -mapping_.to_base(now->goal_hand - before.goal_hand).z() * scale_;
+        }
+        judge_lowering_by_eye_ = false;
+        beliefs_ = beliefs_before_lower_;  // the parts did not move: the tool stopped
+        if (n == 0) {
+          enter(Stage::kOpen, t, master);  // nothing in view to judge by: it takes the lowering as in
+          break;
+        }
+        std::sort(sank.begin(), sank.begin() + n);
+        const double median = n % 2 ? sank[n / 2] : 0.5 * (sank[n / 2 - 1] + sank[n / 2]);
+        unseen_stop_m_ = std::max(0.0, median);
+        const Vector3d hand = hand_at(t);
+        stopped_below_rim_m_ = -mapping_.to_base(hand - rim_before_lower_).z() * scale_ - unseen_stop_m_;
+        stop_height_m_ = tool_height_of(hand) + unseen_stop_m_;
+        judged = true;
+      }
+      if (judged) {
         if (insertion_.in(stopped_below_rim_m_, stop_height_m_)) {
           enter(Stage::kOpen, t, master);  // it went in and reached the floor
         } else if (place_attempts_ >= config_.max_place_attempts) {
@@ -376,7 +411,7 @@ void HumanOperator::act(const OperatorView& view, sim::SimHapticMaster& master) 
           enter(Stage::kLiftBlocked, t, master);
         }
       } else if (moved) {
-        enter(Stage::kOpen, t, master);  // it went all the way down without a stop: it is in
+        enter(Stage::kOpen, t, master);  // all the way down without a stop, and no look to judge by
       }
       break;
     }

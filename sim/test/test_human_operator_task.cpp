@@ -178,5 +178,29 @@ TEST(HumanOperatorTask, AStopOnTheRimUnderDelayIsNotTakenForTheFloor) {
   }
 }
 
+// Nothing is fed back (a master tank at H_min shows no force): the hand goes down to its aim
+// without feeling a stop either way. A look after the move tells the bolt on the floor from the
+// bolt on the rim: the hole came as much closer as the hand went down, or it did not.
+TEST(HumanOperatorTask, WithoutFeedbackTheLookAfterTheLoweringTellsTheFloorFromTheRim) {
+  ToyTask in_line;
+  in_line.delay_s = 0.1;
+  in_line.feedback_scale = 0;
+  const ToyTask::Outcome placed = in_line.run();
+  ASSERT_TRUE(placed.released);
+  EXPECT_TRUE(placed.in_hole) << "off the axis " << placed.end_off_axis_m << " m";
+  EXPECT_EQ(placed.place_attempts, 1) << "seen to go in at the first lowering";
+
+  ToyTask off = in_line;
+  off.seen_hole_offset_m = Vector3d(0.0, 0.009, 0.0);
+  const ToyTask::Outcome out = off.run(60);
+  EXPECT_GE(out.place_attempts, 2) << "the first lowering lands on the rim, and is seen to";
+  if (out.released) {
+    EXPECT_TRUE(out.in_hole) << "let go at " << out.end_off_axis_m << " m off the axis, " << out.end_below_rim_m
+                             << " m below the rim";
+  } else {
+    EXPECT_TRUE(out.gave_up);
+  }
+}
+
 }  // namespace
 }  // namespace vfix::sim

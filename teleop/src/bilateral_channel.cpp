@@ -93,7 +93,9 @@ SlaveStateMessage SlaveSide::cycle(const SlaveCommandMessage* arrived) noexcept 
     last_stamp_s_ = out.state.stamp_s;
   }
   has_last_ = valid;
-  out.energy = to_master_.send(tank_.send_to(from_master_.peer_requested_J()), tank_.requested_total_J());
+  const double grant =
+      tank_.send_to(from_master_.peer_requested_J(), from_master_.peer_level_J(), from_master_.peer_credited_J());
+  out.energy = to_master_.send(grant, tank_.requested_total_J(), tank_.level_J(), tank_.credited_total_J());
   return out;
 }
 
@@ -103,7 +105,7 @@ InProcessChannel::InProcessChannel(SlaveSide& slave, int delay_cycles, double lo
 void InProcessChannel::cycle() noexcept {
   // Every message repeats the latest command (as FRI's command packets do) and carries the
   // master tank's energy sent so far.
-  outgoing_.energy = master_sender_.send(pending_energy_J_, master_requested_J_);
+  outgoing_.energy = master_sender_.send(pending_energy_J_, master_requested_J_, master_level_J_, master_credited_J_);
   pending_energy_J_ = 0;
   const std::optional<SlaveCommandMessage> at_slave = to_slave_.cycle(outgoing_);
   const double credited_at_slave_before = slave_.credited_energy_J();

@@ -24,7 +24,7 @@ const char* to_string(EnergyTransfer transfer) noexcept {
 void TankConfig::validate() const {
   auto fail = [](const std::string& m) { throw std::invalid_argument("energy tank: " + m); };
   for (const double v : {initial_J, min_J, desired_J, max_J, beta, max_force_N, transfer_threshold_J, request_below_J,
-                         max_acceleration_m_s2, cycle_s}) {
+                         max_acceleration_m_s2, cycle_s, display_reserve_J}) {
     if (!std::isfinite(v)) fail("every parameter must be finite");
   }
   if (!(min_J >= 0 && min_J < desired_J && desired_J <= max_J)) fail("need 0 <= min_J < desired_J <= max_J");
@@ -36,6 +36,9 @@ void TankConfig::validate() const {
   if (!(max_force_N > 0)) fail("max_force_N must be > 0");
   if (!(max_acceleration_m_s2 > 0)) fail("max_acceleration_m_s2 must be > 0");
   if (!(cycle_s > 0)) fail("cycle_s must be > 0");
+  if (!(downhill_gap_J > 0)) fail("downhill_gap_J must be > 0 (inf: no downhill grants)");
+  if (!(display_reserve_J >= 0 && display_reserve_J <= desired_J - min_J))
+    fail("need 0 <= display_reserve_J <= desired_J - min_J");
 }
 
 EnergyTank::EnergyTank(const TankConfig& config) : config_(config), level_(config.initial_J) { config_.validate(); }
@@ -61,10 +64,12 @@ void EnergyTank::exchange(const Eigen::Vector3d& x) noexcept {
       delivered_ += to_operator;
     else
       absorbed_ -= to_operator;
-    const double discarded = std::max(0.0, -discarding_.dot(dx));  // what that damper absorbed
+    const double absorbed_by_damper = std::max(0.0, -discarding_.dot(dx));
+    const double keep_up_to = config_.min_J + config_.display_reserve_J;
+    const double discarded = std::min(absorbed_by_damper, std::max(0.0, level_ - keep_up_to));
     level_ -= discarded;
     damped_ += discarded;
-    if (to_operator + discarded > allowed_J_ + 1e-12) ++overdrawn_;
+    if (to_operator + absorbed_by_damper > allowed_J_ + 1e-12) ++overdrawn_;
     last_dx_ = dx;
     clamp_top();
   }
@@ -147,7 +152,7 @@ double EnergyTank::send() noexcept {
   return packet;
 }
 
-double EnergyTank::send_to(double peer_requested_total_J) noexcept {
+double EnergyTank::send_to(double peer_requested_total_J, double peer_level_J, double peer_credited_total_J) noexcept {
   double packet = 0;
   switch (config_.transfer) {
     case EnergyTransfer::kThreshold: return send();
@@ -158,7 +163,15 @@ double EnergyTank::send_to(double peer_requested_total_J) noexcept {
       const double owed = std::isfinite(peer_requested_total_J) ? peer_requested_total_J - sent_total_ : 0.0;
       // Granted only from above the level at which this side would ask itself: two tanks that
       // both lack energy keep what they hold, rather than trade it back and forth.
-      packet = std::min(owed, level_ - config_.request_below_J);
+      double can_give = level_ - config_.request_below_J;
+      if (std::isfinite(peer_level_J) && std::isfinite(peer_credited_total_J)) {
+        // The peer's level as it will be once what this side sent has arrived: what it reported
+        // does not count what was still on its way then.
+        const double peer_will_hold = peer_level_J + std::max(0.0, sent_total_ - peer_credited_total_J);
+        const double gap = level_ - peer_will_hold;
+        if (gap > config_.downhill_gap_J) can_give = std::max(can_give, 0.5 * gap);
+      }
+      packet = std::min(owed, can_give);
       break;
     }
   }

@@ -112,8 +112,9 @@ SessionStats Session::run(const Controller& controller, const World& world) {
     tank.exchange(s.master.p_master_handle_m);
     if (energy_) {
       tank.receive(energy_->receive_energy());
-      energy_->send_energy(tank.send_to(energy_->peer_requested_J()));
-      energy_->report_request(tank.requested_total_J());
+      energy_->send_energy(
+          tank.send_to(energy_->peer_requested_J(), energy_->peer_level_J(), energy_->peer_credited_J()));
+      energy_->report(tank.requested_total_J(), tank.level_J(), tank.credited_total_J());
     }
     tank.limit(F, F_damping, F_low_tank_damping);
     last_force_ = tank.applied_force();

@@ -292,8 +292,8 @@ void run_master_side(InProcessChannel& channel, EnergyTank& master, int cycles) 
   for (int k = 0; k < cycles; ++k) {
     channel.cycle();
     master.receive(channel.receive_energy());
-    channel.send_energy(master.send_to(channel.peer_requested_J()));
-    channel.report_request(master.requested_total_J());
+    channel.send_energy(master.send_to(channel.peer_requested_J(), channel.peer_level_J(), channel.peer_credited_J()));
+    channel.report(master.requested_total_J(), master.level_J(), master.credited_total_J());
   }
 }
 
@@ -369,6 +369,40 @@ TEST(InProcessChannel, RequestTransferRefillsTheEmptierTankUnderDelayAndLossWith
   }
 }
 
+// Two tanks below request_below, the master's at H_min where it can show no force: the slave,
+// 0.9 J above it, grants downhill until the two levels are within the gap, once, through delay
+// and loss, and the master grants nothing back. Without downhill grants both keep what they hold.
+TEST(InProcessChannel, DownhillGrantsShareTheBudgetBetweenTwoLowTanksWithoutTradingItBack) {
+  for (const bool downhill : {false, true}) {
+    for (const double loss : {0.0, 0.5}) {
+      RecordingArm arm;
+      SlaveSideConfig config;
+      config.tank.transfer = EnergyTransfer::kRequest;
+      config.tank.initial_J = 0.95;
+      if (!downhill) config.tank.downhill_gap_J = std::numeric_limits<double>::infinity();
+      SlaveSide slave(arm, config);
+      InProcessChannel channel(slave, 100, loss);
+      TankConfig master_config;
+      master_config.transfer = EnergyTransfer::kRequest;
+      master_config.initial_J = master_config.min_J;
+      master_config.downhill_gap_J = config.tank.downhill_gap_J;
+      EnergyTank master(master_config);
+      run_master_side(channel, master, 5000);
+      const std::string where = std::string(downhill ? "downhill" : "no downhill") + ", loss " + std::to_string(loss);
+      if (downhill) {
+        EXPECT_NEAR(master.level_J() + slave.tank().level_J(), 1.0, 1e-9) << where;
+        EXPECT_LE(std::abs(master.level_J() - slave.tank().level_J()), master_config.downhill_gap_J + 1e-9) << where;
+        EXPECT_GT(master.level_J(), 0.4) << where;
+        EXPECT_LT(channel.sent_energy_J(), 0.46) << "no more than half the gap moved: " << where;
+      } else {
+        EXPECT_EQ(master.level_J(), master_config.min_J) << where;
+        EXPECT_EQ(channel.sent_energy_J(), 0.0) << where;
+      }
+      EXPECT_NEAR(channel.received_energy_J(), channel.sent_energy_J(), 1e-9) << "none lost: " << where;
+    }
+  }
+}
+
 // Requests and grants through a channel that loses half the messages, in bursts, and delivers the
 // rest late, out of order and twice: the energy credited never exceeds the energy sent, nothing is
 // credited twice, and once the channel is kind again every request is met exactly.
@@ -402,8 +436,10 @@ TEST(EnergyTransfer, RequestsAndGrantsSurviveLossBurstsReorderingAndDuplication)
     const bool kind = k >= 5000;
     if (k % 200 == 0) burst = u(rng) < 0.3;
     // Each grants what the other's packets asked for (its own receiver knows the largest request).
-    const EnergyPacket pa = a_out.send(a.send_to(a_in.peer_requested_J()), a.requested_total_J());
-    const EnergyPacket pb = b_out.send(b.send_to(b_in.peer_requested_J()), b.requested_total_J());
+    const EnergyPacket pa = a_out.send(a.send_to(a_in.peer_requested_J(), a_in.peer_level_J(), a_in.peer_credited_J()),
+                                       a.requested_total_J(), a.level_J(), a.credited_total_J());
+    const EnergyPacket pb = b_out.send(b.send_to(b_in.peer_requested_J(), b_in.peer_level_J(), b_in.peer_credited_J()),
+                                       b.requested_total_J(), b.level_J(), b.credited_total_J());
     if (kind || (!burst && u(rng) >= 0.5)) to_b.push_back(pa);
     if (kind || (!burst && u(rng) >= 0.5)) to_a.push_back(pb);
     deliver(to_a, a_in, a, kind);

@@ -196,10 +196,11 @@ TEST(EnergyTank, TheDamperIsCutOnlyWhereAReversalCouldOverdrawTheBudget) {
 // filling the tank: on random motion next to H_min with an active force and a harvested damper
 // beside it, the level moves by exactly what the other two exchanged, less whatever the discarding
 // damper delivered on a reversal; what it absorbed is counted in damped_J(); and the level keeps
-// to H_min (the motion keeps to the acceleration bound).
+// to H_min (the motion keeps to the acceleration bound). Without a display reserve.
 TEST(EnergyTank, ADiscardingDamperNeverFillsTheTankAndKeepsHmin) {
   TankConfig c;
   c.initial_J = 0.06;
+  c.display_reserve_J = 0;
   EnergyTank tank(c);
   std::mt19937 rng(4);
   std::normal_distribution<double> n(0.0, 1.0);
@@ -228,6 +229,39 @@ TEST(EnergyTank, ADiscardingDamperNeverFillsTheTankAndKeepsHmin) {
   EXPECT_EQ(tank.overdrawn_cycles(), 0);
   EXPECT_GT(tank.damped_J(), 0.01);
   EXPECT_NEAR(tank.damped_J(), absorbed_by_discarding, 1e-3);
+}
+
+// A tank at H_min shows no force, even to a handle at rest; the discarding damper's take refills it
+// up to H_min + display_reserve_J and no further, and from there a stop's 10 N reaches a handle at
+// rest in full. Without the reserve the tank stays at H_min and shows nothing. (At H_min the
+// damper acts only on a motion faster than max_acceleration * cycle, 0.1 m/s, which no reversal
+// within a cycle can turn into a delivery.)
+TEST(EnergyTank, TheDisplayReserveLetsATankAtHminShowAForceAgain) {
+  for (const double reserve : {0.0, 0.02}) {
+    TankConfig c;
+    c.initial_J = c.min_J;
+    c.display_reserve_J = reserve;
+    EnergyTank tank(c);
+    const Vector3d v(0, 0, -0.15);  // the hand moves down at 15 cm/s
+    Vector3d x = Vector3d::Zero();
+    tank.exchange(x);
+    for (int k = 0; k < 2000; ++k) {  // 2 s: 20 Ns/m at 15 cm/s takes 0.45 J a second
+      tank.limit(Vector3d::Zero(), Vector3d::Zero(), -20.0 * v);
+      x += v * c.cycle_s;
+      tank.exchange(x);
+      ASSERT_LE(tank.level_J(), c.min_J + reserve + 1e-12) << "cycle " << k;
+    }
+    EXPECT_NEAR(tank.level_J(), c.min_J + reserve, 1e-9);
+    EXPECT_NEAR(tank.damped_J(), 20.0 * 0.15 * 0.15 * 2.0 - reserve, 1e-3) << "the rest is discarded";
+    // The hand stops against the stop: one cycle at rest, then the stop's force is asked for.
+    tank.limit(Vector3d::Zero());
+    tank.exchange(x);
+    const Vector3d shown = tank.limit(Vector3d(0, 0, 10.0));
+    if (reserve == 0)
+      EXPECT_EQ(shown.norm(), 0.0);
+    else
+      EXPECT_NEAR(shown.z(), 10.0, 1e-9) << "1 mJ of worst case fits in the reserve";
+  }
 }
 
 }  // namespace

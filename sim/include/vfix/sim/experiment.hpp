@@ -40,7 +40,9 @@ struct ExperimentConfig {
   bool fixtures = true;  ///< false: no guidance (perception is not run).
   teleop::TransparencyConfig transparency;
   teleop::EnergyTransfer transfer = teleop::EnergyTransfer::kRequest;  ///< The tanks' transfer rule.
-  double low_tank_damping_Ns_m = 20.0;  ///< teleop::SessionConfig::low_tank_damping_Ns_m.
+  double low_tank_damping_Ns_m = 20.0;                                ///< teleop::SessionConfig::low_tank_damping_Ns_m.
+  double downhill_gap_J = teleop::TankConfig{}.downhill_gap_J;        ///< Both tanks' (inf: off).
+  double display_reserve_J = teleop::TankConfig{}.display_reserve_J;  ///< The master tank's.
   /// The wrist sensor at the start: untared, the operator feels the gripper's 8.8 N as in the
   /// paper; tared (the gripper hanging still, open), contact forces and the held part's weight
   /// only. Auto: untared on an undelayed channel, tared on a delayed one, where that steady load,

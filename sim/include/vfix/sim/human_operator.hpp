@@ -31,7 +31,7 @@ namespace vfix::sim {
 
 /// Raised whenever the model's behaviour changes: trial batches record it, so rows of one
 /// revision are never resumed or compared as if they came from another.
-constexpr int kHumanOperatorRevision = 2;
+constexpr int kHumanOperatorRevision = 3;
 
 /// What a hand that means to move along `direction` (a unit vector, or zero when it holds still)
 /// lets a felt `pull_N` [N] do to its aim: it follows trust x pull / grip stiffness, except for the
@@ -180,6 +180,13 @@ class HumanOperator final : public Operator {
   Eigen::Vector3d search_offset_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d load_baseline_ = Eigen::Vector3d::Zero(), yield_ = Eigen::Vector3d::Zero();
   double effort_baseline_ = 0, blocked_since_ = -1, stopped_below_rim_m_ = 0, stop_height_m_ = 0;
+  /// The beliefs when the lowering began, and the rim then (hand frame): what a look after an
+  /// unfelt lowering is compared with.
+  SmallList<Belief, kMaxSeenParts> beliefs_before_lower_;
+  bool judge_lowering_by_eye_ = false;
+  Eigen::Vector3d rim_before_lower_ = Eigen::Vector3d::Zero();
+  /// How far the hand went on past where a look saw the tool stop [m, tool space]: 0 after a felt stop.
+  double unseen_stop_m_ = 0;
   bool baseline_set_ = false;
   InsertionJudgement insertion_;
 };

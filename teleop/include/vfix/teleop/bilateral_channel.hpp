@@ -25,6 +25,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <limits>
 
 #include "vfix/devices/slave_robot.hpp"
 #include "vfix/teleop/delayed_channel.hpp"
@@ -40,10 +41,14 @@ class EnergyLink {
   virtual void send_energy(double energy_J) noexcept = 0;
   /// Energy that arrived since the last call [J].
   virtual double receive_energy() noexcept = 0;
-  /// This side's requests so far (EnergyTransfer::kRequest), sent with the next message; the
-  /// peer's largest request total that arrived [J].
-  virtual void report_request(double requested_total_J) noexcept = 0;
+  /// This side's requests so far (EnergyTransfer::kRequest), its level and what it has credited
+  /// from the peer, sent with the next message [J].
+  virtual void report(double requested_total_J, double level_J, double credited_total_J) noexcept = 0;
+  /// What the peer's packets reported: its largest request total, its newest level (not finite:
+  /// none yet), the largest total it credited from this side [J].
   virtual double peer_requested_J() const noexcept = 0;
+  virtual double peer_level_J() const noexcept = 0;
+  virtual double peer_credited_J() const noexcept = 0;
 };
 
 struct SlaveCommandMessage {
@@ -136,8 +141,14 @@ class InProcessChannel final : public devices::SlaveRobot, public EnergyLink {
     arrived_energy_J_ = 0;
     return e;
   }
-  void report_request(double requested_total_J) noexcept override { master_requested_J_ = requested_total_J; }
+  void report(double requested_total_J, double level_J, double credited_total_J) noexcept override {
+    master_requested_J_ = requested_total_J;
+    master_level_J_ = level_J;
+    master_credited_J_ = credited_total_J;
+  }
   double peer_requested_J() const noexcept override { return from_slave_.peer_requested_J(); }
+  double peer_level_J() const noexcept override { return from_slave_.peer_level_J(); }
+  double peer_credited_J() const noexcept override { return from_slave_.peer_credited_J(); }
 
   /// Energy put into packets and energy credited, both ways [J]; the difference is in flight.
   double sent_energy_J() const noexcept { return master_sender_.sent_J() + slave_.sent_energy_J(); }
@@ -149,7 +160,8 @@ class InProcessChannel final : public devices::SlaveRobot, public EnergyLink {
   DelayedChannel<SlaveStateMessage> to_master_;
   SlaveCommandMessage outgoing_;
   devices::SlaveState latest_state_;
-  double arrived_energy_J_ = 0, pending_energy_J_ = 0, master_requested_J_ = 0;
+  double arrived_energy_J_ = 0, pending_energy_J_ = 0, master_requested_J_ = 0, master_credited_J_ = 0;
+  double master_level_J_ = std::numeric_limits<double>::quiet_NaN();
   EnergySender master_sender_;
   EnergyReceiver from_slave_;
   double received_J_ = 0;

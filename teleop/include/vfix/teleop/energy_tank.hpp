@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <limits>
 #include <string>
 
 namespace vfix::teleop {
@@ -34,6 +35,13 @@ struct TankConfig {
   /// H_desired. The gap keeps a grant from being asked back at once (which would keep energy
   /// circling between the tanks), so energy moves in a few large packets, not every cycle.
   double request_below_J = 1.0;
+  /// kRequest: a side also grants what the peer asked for downhill, at most half the difference
+  /// between its level and the peer's (the level the peer last reported, plus what is in flight to
+  /// it), once that difference exceeds this [J]; +infinity: only from above request_below. Without
+  /// it two tanks below request_below keep what they hold, and one at H_min, which cannot show a
+  /// force, stays there while the other holds most of the budget; with it the grant leaves the
+  /// granter no lower than the receiver, so the receiver has nothing to grant back.
+  double downhill_gap_J = 0.1;
   double max_force_N = 12.0;  ///< Absolute limit on the force to the device (Omega 7: 12 N).
   /// The bound that makes H_min hold exactly: the device's velocity changes by at most this much
   /// acceleration from one cycle to the next, so its next displacement lies within
@@ -43,9 +51,15 @@ struct TankConfig {
   /// |F| max_acceleration cycle^2 of H_min. overdrawn_cycles() counts the cycles that broke it.
   double max_acceleration_m_s2 = 100.0;
   double cycle_s = 0.001;  ///< The control period the tank is used at.
+  /// What the discarding damper (limit's third force) absorbs is kept while the level is below
+  /// H_min + this [J], and discarded above: a tank at H_min cannot show any force, not even to a
+  /// handle at rest (a force F needs |F| max_acceleration cycle^2 of budget, 1.2 mJ for 12 N), so
+  /// without a refill it would stay there. The refill is the operator's own work on the damper.
+  double display_reserve_J = 0.02;
   /// Throws std::invalid_argument naming the field unless 0 <= min < desired <= max, min <= initial
   /// <= max, min <= transfer_threshold <= max, min <= request_below <= desired, 0 <= beta <= 1, max_force > 0,
-  /// max_acceleration > 0 and cycle > 0, all finite.
+  /// max_acceleration > 0, cycle > 0 and 0 <= display_reserve <= desired - min, all finite, and downhill_gap > 0
+  /// (infinity allowed).
   void validate() const;
 };
 
@@ -82,7 +96,8 @@ class EnergyTank {
   /// As limit(F_active, F_dissipative), plus a damper whose dissipation leaves the system instead
   /// of filling the tank (`F_discarding_N`, -B v from the last cycle's velocity): the budget
   /// counts only what it could deliver (a reversal within a cycle), never what it will absorb,
-  /// and the next exchange() removes what it absorbed from the level (damped_J()). A damper
+  /// and the next exchange() removes what it absorbed from the level (damped_J()), except what
+  /// brings a level below H_min + display_reserve_J back up to it. A damper
   /// harvested into the tank that pays an active force that pumps the same motion settles where
   /// its harvest equals what that force delivers, so it cannot damp that motion out; this one can.
   Eigen::Vector3d limit(const Eigen::Vector3d& F_active_N, const Eigen::Vector3d& F_dissipative_N,
@@ -110,11 +125,17 @@ class EnergyTank {
   ///    the peer asked for and has not yet been sent, from what it holds above request_below (a
   ///    side that lacks energy itself grants nothing, so two low tanks do not trade it back and forth). Nothing moves
   ///    while both sides are at H_desired, and what is in flight is only what a side lacked.
-  double send_to(double peer_requested_total_J = 0) noexcept;
+  ///  - kRequest, downhill: also, from below request_below, what the peer asked for and a level
+  ///    `peer_level_J` (not finite: unknown) lets it give: see downhill_gap_J; `peer_credited_total_J`
+  ///    is what the peer reported it has credited from this side, so the rest of sent_total is in flight.
+  double send_to(double peer_requested_total_J = 0, double peer_level_J = std::numeric_limits<double>::quiet_NaN(),
+                 double peer_credited_total_J = 0) noexcept;
   /// Energy arriving in a packet (negative or non-finite quanta are ignored).
   void receive(double energy_J) noexcept;
   /// kRequest: everything this side asked its peer for so far [J].
   double requested_total_J() const noexcept { return requested_total_; }
+  /// Energy this side has credited from its peer's packets so far [J] (receive()).
+  double credited_total_J() const noexcept { return credited_total_; }
 
   double level_J() const noexcept { return level_; }
   /// Energy delivered to the device's operator so far (sum of positive F . dx) [J].
