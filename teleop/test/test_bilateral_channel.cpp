@@ -379,7 +379,7 @@ TEST(InProcessChannel, DownhillGrantsShareTheBudgetBetweenTwoLowTanksWithoutTrad
       SlaveSideConfig config;
       config.tank.transfer = EnergyTransfer::kRequest;
       config.tank.initial_J = 0.95;
-      if (!downhill) config.tank.downhill_gap_J = std::numeric_limits<double>::infinity();
+      config.tank.downhill_gap_J = downhill ? 0.1 : std::numeric_limits<double>::infinity();
       SlaveSide slave(arm, config);
       InProcessChannel channel(slave, 100, loss);
       TankConfig master_config;

@@ -41,7 +41,7 @@ struct TankConfig {
   /// it two tanks below request_below keep what they hold, and one at H_min, which cannot show a
   /// force, stays there while the other holds most of the budget; with it the grant leaves the
   /// granter no lower than the receiver, so the receiver has nothing to grant back.
-  double downhill_gap_J = 0.1;
+  double downhill_gap_J = std::numeric_limits<double>::infinity();
   double max_force_N = 12.0;  ///< Absolute limit on the force to the device (Omega 7: 12 N).
   /// The bound that makes H_min hold exactly: the device's velocity changes by at most this much
   /// acceleration from one cycle to the next, so its next displacement lies within
@@ -55,7 +55,7 @@ struct TankConfig {
   /// H_min + this [J], and discarded above: a tank at H_min cannot show any force, not even to a
   /// handle at rest (a force F needs |F| max_acceleration cycle^2 of budget, 1.2 mJ for 12 N), so
   /// without a refill it would stay there. The refill is the operator's own work on the damper.
-  double display_reserve_J = 0.02;
+  double display_reserve_J = 0;
   /// Throws std::invalid_argument naming the field unless 0 <= min < desired <= max, min <= initial
   /// <= max, min <= transfer_threshold <= max, min <= request_below <= desired, 0 <= beta <= 1, max_force > 0,
   /// max_acceleration > 0, cycle > 0 and 0 <= display_reserve <= desired - min, all finite, and downhill_gap > 0
