@@ -33,13 +33,15 @@ std::string batch_description(const TeleopOptions& o) {
   d << "operator: " << (o.operator_trajectory.empty() ? o.operator_model : "trajectory " + o.operator_trajectory)
     << "\ntrust: " << o.trust << "\ndepth_bias_mm: " << o.depth_bias_mm << "\ndelay_ms: " << o.delay_ms
     << "\nloss: " << o.loss << "\nscheme: " << o.scheme << "\ntransfer: " << o.transfer
-    << "\nlow_tank_damping: " << o.low_tank_damping_Ns_m << "\ndownhill_gap: " << o.downhill_gap_J
-    << "\ndisplay_reserve: " << o.display_reserve_J << "\nforce_scale: " << o.force_scale
+    << "\nlow_tank_damping: " << o.low_tank_damping_Ns_m << "\nforce_scale: " << o.force_scale
     << "\nposition_scale: " << o.position_scale << "\ncamera_hz: " << o.camera_hz
     << "\nmax_duration_s: " << o.max_duration_s << "\nlockstep: " << o.lockstep << "\n";
   // Batches of the first revision predate the line: they carry none.
   if (o.operator_trajectory.empty() && o.operator_model == "human")
     d << "human_model_revision: " << sim::kHumanOperatorRevision << "\n";
+  // Options that are off by default are named only when on, so batches from before them resume.
+  if (std::isfinite(o.downhill_gap_J)) d << "downhill_gap: " << o.downhill_gap_J << "\n";
+  if (o.display_reserve_J != 0) d << "display_reserve: " << o.display_reserve_J << "\n";
   // Left out where the trials are as they were before the option (untared), so those batches
   // still resume; a curve (delay -1) that takes auto says so, since auto tares its delayed points.
   if (!(o.wrist == "untared" || (o.wrist == "auto" && o.delay_ms == 0))) d << "wrist: " << o.wrist << "\n";

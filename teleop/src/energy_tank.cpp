@@ -161,8 +161,9 @@ double EnergyTank::send_to(double peer_requested_total_J, double peer_level_J, d
       const double lacking = config_.desired_J - level_ - std::max(0.0, outstanding);
       if (level_ < config_.request_below_J && lacking > 0) requested_total_ += lacking;
       const double owed = std::isfinite(peer_requested_total_J) ? peer_requested_total_J - sent_total_ : 0.0;
-      // Granted only from above the level at which this side would ask itself: two tanks that
-      // both lack energy keep what they hold, rather than trade it back and forth.
+      // Granted from above the level at which this side would ask itself: two tanks that both
+      // lack energy keep what they hold, rather than trade it back and forth. Downhill grants
+      // (off unless downhill_gap_J is finite) also give from below it, to a peer much lower.
       double can_give = level_ - config_.request_below_J;
       if (std::isfinite(peer_level_J) && std::isfinite(peer_credited_total_J)) {
         // The peer's level as it will be once what this side sent has arrived: what it reported
