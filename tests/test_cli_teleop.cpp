@@ -211,6 +211,10 @@ TEST(CliTeleop, TheHumanOperatorModelDoesTheTaskFromTheImageAlone) {
   EXPECT_TRUE(s["success"].get<bool>()) << r.out;
   EXPECT_GE(s["grasp_attempts"].get<int>(), 1);
   EXPECT_GE(s["place_attempts"].get<int>(), 1);
+  const nlohmann::json& judged = s["lowerings_judged"];
+  EXPECT_EQ(judged["by_feel"].get<int>() + judged["by_look"].get<int>() + judged["nothing_in_view"].get<int>(),
+            s["place_attempts"].get<int>())
+      << "each lowering judged once: " << judged.dump();
   // Its belief of the bolt's head when it closed the gripper: never the truth, within a person's
   // errors (centimetres at most).
   const double grasp_error = s["perception_error_grasp_m"].get<double>();

@@ -216,6 +216,10 @@ void write_trial_summary(const ExperimentConfig& c, const TrialSummary& summary,
   j["grasp_attempts"] = summary.grasp_attempts;
   j["place_attempts"] = summary.place_attempts;
   j["operator_gave_up"] = summary.operator_gave_up;
+  if (summary.operator_model == "human")
+    j["lowerings_judged"] = {{"by_feel", summary.lowerings_by_feel},
+                             {"by_look", summary.lowerings_by_look},
+                             {"nothing_in_view", summary.lowerings_nothing_in_view}};
   j["parts_disturbed"] = summary.parts_disturbed;
   j["contacts_other_parts"] = summary.contacts_other_parts;
   j["perception_error_grasp_m"] = summary.perception_error_grasp_m;
@@ -556,6 +560,9 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   if (human) {
     summary.place_attempts = human->place_attempts();
     summary.operator_gave_up = human->gave_up();
+    summary.lowerings_by_feel = human->lowerings_judged().by_feel;
+    summary.lowerings_by_look = human->lowerings_judged().by_look;
+    summary.lowerings_nothing_in_view = human->lowerings_judged().nothing_in_view;
   } else {
     summary.place_attempts = summary.place_time_s >= 0 ? 1 : 0;
   }

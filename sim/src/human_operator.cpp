@@ -372,6 +372,7 @@ void HumanOperator::act(const OperatorView& view, sim::SimHapticMaster& master) 
         blocked_since_ = -1;
       }
       bool judged = blocked_since_ >= 0 && t - blocked_since_ > 0.15;
+      if (judged) ++lowerings_judged_.by_feel;
       if (!judged && moved && judge_lowering_by_eye_) {
         // Down to its aim and nothing felt: the look at the scene after the move says where the
         // tool stopped. The camera rides on the tool (the hole itself is under it, out of view),
@@ -390,6 +391,7 @@ void HumanOperator::act(const OperatorView& view, sim::SimHapticMaster& master) 
         judge_lowering_by_eye_ = false;
         beliefs_ = beliefs_before_lower_;  // the parts did not move: the tool stopped
         if (n == 0) {
+          ++lowerings_judged_.nothing_in_view;
           enter(Stage::kOpen, t, master);  // nothing in view to judge by: it takes the lowering as in
           break;
         }
@@ -400,6 +402,7 @@ void HumanOperator::act(const OperatorView& view, sim::SimHapticMaster& master) 
         stopped_below_rim_m_ = -mapping_.to_base(hand - rim_before_lower_).z() * scale_ - unseen_stop_m_;
         stop_height_m_ = tool_height_of(hand) + unseen_stop_m_;
         judged = true;
+        ++lowerings_judged_.by_look;
       }
       if (judged) {
         if (insertion_.in(stopped_below_rim_m_, stop_height_m_)) {
@@ -411,6 +414,7 @@ void HumanOperator::act(const OperatorView& view, sim::SimHapticMaster& master) 
           enter(Stage::kLiftBlocked, t, master);
         }
       } else if (moved) {
+        ++lowerings_judged_.nothing_in_view;
         enter(Stage::kOpen, t, master);  // all the way down without a stop, and no look to judge by
       }
       break;

@@ -41,6 +41,7 @@ struct ToyTask {
     double end_off_axis_m = -1, end_below_rim_m = 0;
     int place_attempts = 0;
     bool gave_up = false;
+    HumanOperator::LoweringsJudged judged;
   };
 
   Outcome run(double max_s = 40) const {
@@ -139,6 +140,7 @@ struct ToyTask {
       master.step(0.001);
     }
     out.place_attempts = op.place_attempts();
+    out.judged = op.lowerings_judged();
     out.gave_up = op.gave_up();
     return out;
   }
@@ -150,6 +152,9 @@ TEST(HumanOperatorTask, PlacesTheBoltInTheHoleItSeesWithoutDelay) {
   ASSERT_TRUE(out.released);
   EXPECT_TRUE(out.in_hole) << "off the axis " << out.end_off_axis_m << " m, below the rim " << out.end_below_rim_m;
   EXPECT_EQ(out.place_attempts, 1);
+  EXPECT_EQ(out.judged.by_feel + out.judged.by_look + out.judged.nothing_in_view, 1)
+      << "each lowering judged once: felt " << out.judged.by_feel << ", seen " << out.judged.by_look;
+  EXPECT_EQ(out.judged.nothing_in_view, 0) << "the hole is in the toy's view";
 }
 
 // Under 100 ms each way the stop on the hole's floor is felt a round trip after it happened; the
@@ -189,6 +194,8 @@ TEST(HumanOperatorTask, WithoutFeedbackTheLookAfterTheLoweringTellsTheFloorFromT
   ASSERT_TRUE(placed.released);
   EXPECT_TRUE(placed.in_hole) << "off the axis " << placed.end_off_axis_m << " m";
   EXPECT_EQ(placed.place_attempts, 1) << "seen to go in at the first lowering";
+  EXPECT_EQ(placed.judged.by_look, 1);
+  EXPECT_EQ(placed.judged.by_feel + placed.judged.nothing_in_view, 0);
 
   ToyTask off = in_line;
   off.seen_hole_offset_m = Vector3d(0.0, 0.009, 0.0);

@@ -107,6 +107,12 @@ class HumanOperator final : public Operator {
   int target_bolt_id() const override { return target_; }
   int grasp_attempts() const { return grasp_attempts_; }
   int place_attempts() const { return place_attempts_; }
+  /// How its lowerings were judged: by a felt stop, by the look after an unfelt one, or taken as
+  /// in because that look showed no part to compare (for reading a trial; no behaviour).
+  struct LoweringsJudged {
+    int by_feel = 0, by_look = 0, nothing_in_view = 0;
+  };
+  const LoweringsJudged& lowerings_judged() const { return lowerings_judged_; }
   bool gave_up() const { return gave_up_; }
   /// Where it believes a part's reference point is, as a tool set-point in the base frame [m]
   /// (for evaluation), or nothing if it never saw it.
@@ -187,6 +193,7 @@ class HumanOperator final : public Operator {
   Eigen::Vector3d rim_before_lower_ = Eigen::Vector3d::Zero();
   /// How far the hand went on past where a look saw the tool stop [m, tool space]: 0 after a felt stop.
   double unseen_stop_m_ = 0;
+  LoweringsJudged lowerings_judged_;
   bool baseline_set_ = false;
   InsertionJudgement insertion_;
 };
