@@ -167,6 +167,16 @@ TEST(HumanOperatorTask, PlacesTheBoltUnderDelay) {
   EXPECT_TRUE(out.in_hole) << "off the axis " << out.end_off_axis_m << " m, below the rim " << out.end_below_rim_m;
 }
 
+// A search that ends either with the bolt in the hole or with the model giving up.
+void expect_never_let_go_on_the_rim(const ToyTask::Outcome& out) {
+  if (out.released) {
+    EXPECT_TRUE(out.in_hole) << "let go at " << out.end_off_axis_m << " m off the axis, " << out.end_below_rim_m
+                             << " m below the rim";
+  } else {
+    EXPECT_TRUE(out.gave_up);
+  }
+}
+
 // Its eyes put the hole 9 mm off: the first lowering lands on the rim, felt a round trip late. It
 // must not let go on the rim: it searches, and places or gives up.
 TEST(HumanOperatorTask, AStopOnTheRimUnderDelayIsNotTakenForTheFloor) {
@@ -175,12 +185,7 @@ TEST(HumanOperatorTask, AStopOnTheRimUnderDelayIsNotTakenForTheFloor) {
   task.seen_hole_offset_m = Vector3d(0.0, 0.009, 0.0);
   const ToyTask::Outcome out = task.run(60);
   EXPECT_GE(out.place_attempts, 2) << "the first stop is on the rim";
-  if (out.released) {
-    EXPECT_TRUE(out.in_hole) << "let go at " << out.end_off_axis_m << " m off the axis, " << out.end_below_rim_m
-                             << " m below the rim";
-  } else {
-    EXPECT_TRUE(out.gave_up);
-  }
+  expect_never_let_go_on_the_rim(out);
 }
 
 // Nothing is fed back (a master tank at H_min shows no force): the hand goes down to its aim
@@ -201,12 +206,7 @@ TEST(HumanOperatorTask, WithoutFeedbackTheLookAfterTheLoweringTellsTheFloorFromT
   off.seen_hole_offset_m = Vector3d(0.0, 0.009, 0.0);
   const ToyTask::Outcome out = off.run(60);
   EXPECT_GE(out.place_attempts, 2) << "the first lowering lands on the rim, and is seen to";
-  if (out.released) {
-    EXPECT_TRUE(out.in_hole) << "let go at " << out.end_off_axis_m << " m off the axis, " << out.end_below_rim_m
-                             << " m below the rim";
-  } else {
-    EXPECT_TRUE(out.gave_up);
-  }
+  expect_never_let_go_on_the_rim(out);
 }
 
 }  // namespace
