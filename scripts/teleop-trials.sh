@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # The paired comparison with and without fixtures on one seed split of data/trials/seeds.txt:
-#   scripts/teleop-trials.sh tuning|held_out|fresh [OUT_DIR] [more vfix teleop options...]
+#   scripts/teleop-trials.sh tuning|held_out|fresh|fresh2 [OUT_DIR] [more vfix teleop options...]
 # Resumable: run it again with the same OUT_DIR to go on where it stopped. Each trial costs
 # 20-90 s here (with fixtures the cameras are rendered and perception runs).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 split=${1:-}
-if [ "$split" != tuning ] && [ "$split" != held_out ] && [ "$split" != fresh ]; then
-  echo "usage: $0 tuning|held_out|fresh [OUT_DIR] [vfix teleop options]" >&2
+splits=$(awk '!/^#/ && NF == 3 { printf "%s%s", sep, $1; sep = "|" }' "$root/data/trials/seeds.txt")
+if [ -z "$split" ] || ! grep -qx "$split" <<< "${splits//|/$'\n'}"; then
+  echo "usage: $0 $splits [OUT_DIR] [vfix teleop options] (the splits of data/trials/seeds.txt)" >&2
   exit 1
 fi
 shift

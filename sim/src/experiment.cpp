@@ -95,6 +95,7 @@ std::unique_ptr<Operator> make_operator(const ExperimentConfig& c, const sim::Si
     hc.eyes.seed = c.seed;
     hc.video_delay_s = c.delay_s;
     hc.hole_depth_m = scene.fixture.hole_depth_m;  // the person is told the fixture's hole depth
+    hc.fixture_height_m = scene.fixture.size_z_m;  // ...and its height
     return std::make_unique<HumanOperator>(mapping, c.position_scale, world.T_base_camera().linear(),
                                            world.config().T_tool_camera.inverse().translation(), hc);
   }

@@ -52,7 +52,7 @@ HumanOperator::HumanOperator(const teleop::MasterSlaveMapping& mapping, double p
       p_camera_tool_(p_camera_tool_m),
       config_(config),
       eyes_(config.eyes),
-      rng_(config.seed * 2246822519u + 3),
+      rng_(seeded_engine(config.seed, 0x68616e64u)),  // 'hand'
       insertion_(config.hole_depth_m) {
   if (!(position_scale > 0)) throw std::invalid_argument("HumanOperator: position_scale must be > 0");
   if (!(config.trust >= 0 && config.trust <= 1)) throw std::invalid_argument("HumanOperator: trust must be in [0, 1]");
@@ -125,11 +125,36 @@ void HumanOperator::take_percept() {
   const double anchor = p->capture_s - config_.video_delay_s;
   const Vector3d hand = hand_at(anchor);
   if ((hand - hand_at(anchor - kStillWindowS)).norm() > kStillHandM) return;  // a moving view is not judged
+  marks_.clear();
+  marks_capture_s_ = p->capture_s;
+  std::array<double, kMaxTableMarks> mark_heights{};
+  std::size_t marks = 0;
   for (const ImageItem& seen : p->parts) {
+    if (!seen.table_mark) continue;
+    Belief b;
+    b.part_id = seen.part_id;
+    b.goal_hand = hand + hand_delta(R_base_camera_ * (seen.p_camera_m - p_camera_tool_));
+    marks_.push_back(b);
+    if (marks < mark_heights.size()) mark_heights[marks++] = tool_height_of(b.goal_hand);
+  }
+  if (marks >= 3) {
+    std::nth_element(mark_heights.begin(), mark_heights.begin() + marks / 2, mark_heights.begin() + marks);
+    table_tool_height_m_ = mark_heights[marks / 2];
+  }
+  for (const ImageItem& seen : p->parts) {
+    if (seen.table_mark) continue;
     Belief b;
     b.part_id = seen.part_id;
     b.goal_hand = hand + hand_delta(R_base_camera_ * (seen.p_camera_m - p_camera_tool_));
     b.height_m = seen.height_m;
+    // A part stands on the table: its top stands its height over the table it is seen on (a
+    // bolt's as the image shows it, the block's as the person is told), and its height comes from
+    // there rather than from the monitor's depth (by at most 3 cm: beyond, the marks mislead).
+    const double stands = seen.height_m > 0 ? seen.height_m : config_.fixture_height_m;
+    if (stands > 0 && std::isfinite(table_tool_height_m_)) {
+      const double off = table_tool_height_m_ + stands - tool_height_of(b.goal_hand);
+      b.goal_hand += hand_delta(std::clamp(off, -0.03, 0.03) * kUp);
+    }
     bool known = false;
     for (Belief& old : beliefs_) {
       if (old.part_id != b.part_id) continue;
@@ -229,6 +254,7 @@ void HumanOperator::enter(Stage s, double t, sim::SimHapticMaster& master) {
       submove(stage_goal_, t, config_.fine_tolerance_m, master, false, 1.5);
       effort_baseline_ = -mapping_.to_base(master.hand_force()).z();
       beliefs_before_lower_ = beliefs_;
+      marks_before_lower_ = marks_;
       judge_lowering_by_eye_ = true;
       rim_before_lower_ = hand_goal(fixture, end_below_tool * kUp) + search_offset_;
       unseen_stop_m_ = 0;
@@ -281,6 +307,7 @@ void HumanOperator::act(const OperatorView& view, sim::SimHapticMaster& master) 
       if (in_stage < config_.rest_s || !p) break;
       SmallList<int, kMaxSeenParts> bolts;
       for (const ImageItem& seen : p->parts) {
+        if (seen.table_mark) continue;
         if (seen.height_m > 0)
           bolts.push_back(seen.part_id);
         else
@@ -377,16 +404,22 @@ void HumanOperator::act(const OperatorView& view, sim::SimHapticMaster& master) 
         // Down to its aim and nothing felt: the look at the scene after the move says where the
         // tool stopped. The camera rides on the tool (the hole itself is under it, out of view),
         // so a tool that stopped short shows as a scene that came less close than the hand went
-        // down: every part in view seems to have sunk by the hand's overshoot. Each part's depth
-        // bias is the same in both looks and drops out of that difference; the glances' noise does
-        // not, and the median over the parts seen both times tames it.
+        // down: every part and every spot of the table in view seems to have sunk by the hand's
+        // overshoot. Each one's depth bias is the same in both looks and drops out of that
+        // difference; the glances' noise does not, and the median over all seen both times tames it.
         if (!fresh_look) break;
-        std::array<double, kMaxSeenParts> sank{};
+        std::array<double, kMaxSeenParts + kMaxTableMarks> sank{};
         std::size_t n = 0;
         for (const Belief& before : beliefs_before_lower_) {
           const Belief* now = belief(before.part_id);
           if (before.part_id == target_ || !now || !p->find(before.part_id)) continue;
           sank[n++] = -mapping_.to_base(now->goal_hand - before.goal_hand).z() * scale_;
+        }
+        if (marks_capture_s_ == p->capture_s) {  // the marks of this very look
+          for (const Belief& before : marks_before_lower_)
+            for (const Belief& now : marks_)
+              if (now.part_id == before.part_id)
+                sank[n++] = -mapping_.to_base(now.goal_hand - before.goal_hand).z() * scale_;
         }
         judge_lowering_by_eye_ = false;
         beliefs_ = beliefs_before_lower_;  // the parts did not move: the tool stopped

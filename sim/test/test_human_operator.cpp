@@ -7,6 +7,8 @@
 #endif
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include <unistd.h>
 #include <cmath>
 #include <cstdlib>
@@ -252,17 +254,46 @@ TEST_F(ImageOfTheWorld, ShowsThePartsInViewWhereTheyAreAndNoneBehindTheCamera) {
     EXPECT_EQ(g_allocations, 0) << "the image's content is built in place";
   }
   EXPECT_DOUBLE_EQ(image.display_s, 1.05);
-  ASSERT_GE(image.items.size(), 2u) << "the start pose frames the layout";
   const Eigen::Isometry3d T_camera_base = world->T_base_camera().inverse();
+  std::size_t parts = 0;
   for (const ImageItem& item : image.items) {
+    if (item.table_mark) continue;
+    ++parts;
     Vector3d truth = scene.fixture.top_centre_base();
     for (const SimBolt& b : scene.bolts)
       if (b.id == item.part_id) truth = b.top_centre_base();
     EXPECT_LT((item.p_camera_m - T_camera_base * truth).norm(), 1e-9) << "part " << item.part_id;
   }
-  // Tool far ahead of the layout: the camera looks beyond it, nothing is shown.
+  EXPECT_GE(parts, 2u) << "the start pose frames the layout";
+  // Tool far ahead of the layout: the camera looks beyond it, no part is shown.
   const auto ahead = world_from(-0.30, 0.15);
-  EXPECT_TRUE(what_the_left_image_shows(*ahead, rig, 1.0, 0.0).items.empty());
+  for (const ImageItem& item : what_the_left_image_shows(*ahead, rig, 1.0, 0.0).items)
+    EXPECT_TRUE(item.table_mark) << "part " << item.part_id << " shown from ahead of the layout";
+}
+
+TEST_F(ImageOfTheWorld, TableMarksLieOnTheTableInViewAndStayWhereTheyAreWhenTheCameraMoves) {
+  const auto near = world_from(0.16, 0.15), higher = world_from(0.14, 0.19);
+  const double f = 0.5 * rig.height / std::tan(0.5 * rig.fovy_deg * M_PI / 180.0);
+  std::map<int, Vector3d> seen_base;
+  for (const SimWorld* world : {near.get(), higher.get()}) {
+    const Eigen::Isometry3d T_base_camera = world->T_base_camera();
+    std::size_t marks = 0;
+    for (const ImageItem& item : what_the_left_image_shows(*world, rig, 0.0, 0.0).items) {
+      if (!item.table_mark) continue;
+      ++marks;
+      const Vector3d p = item.p_camera_m, p_base = T_base_camera * p;
+      EXPECT_NEAR(p_base.z(), scene.table_height_m, 1e-9) << "on the table top";
+      EXPECT_LT(std::abs(f * p.x() / p.z()), 0.5 * rig.width) << "in the image";
+      EXPECT_LT(std::abs(f * p.y() / p.z()), 0.5 * rig.height) << "in the image";
+      EXPECT_TRUE(world->line_of_sight(T_base_camera.translation(), p_base + Vector3d(0, 0, 0.001), -1));
+      const auto [it, first] = seen_base.emplace(item.part_id, p_base);
+      if (!first) {
+        EXPECT_LT((it->second - p_base).norm(), 1e-9) << "mark " << item.part_id << " moved with the camera";
+      }
+    }
+    EXPECT_EQ(marks, kMaxTableMarks) << "a view of the table shows as many marks as the eyes take";
+  }
+  EXPECT_LT(seen_base.size(), 2 * kMaxTableMarks) << "the two views share marks";
 }
 
 TEST_F(ImageOfTheWorld, APartHiddenBehindAnotherIsNotShown) {

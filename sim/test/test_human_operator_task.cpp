@@ -33,7 +33,11 @@ struct ToyTask {
   Vector3d rim_centre_base{0.50, -0.06, 0.03};  ///< The block's top, at the hole's axis.
   double hole_radius_m = 0.0075, hole_depth_m = 0.02, block_half_m = 0.025;
   Vector3d seen_hole_offset_m = Vector3d::Zero();  ///< What the eyes get wrong about the hole.
-  double delay_s = 0;                              ///< Each way: commands, feedback and video.
+  /// As the eye-in-hand camera does: the hole is not shown while it lies under the tool.
+  bool hole_hidden_under_tool = false;
+  bool table_marks = false;        ///< The image shows spots of the table's grain around the tool.
+  double told_block_height_m = 0;  ///< What the operator is told of the block's height (0: nothing).
+  double delay_s = 0;              ///< Each way: commands, feedback and video.
   double feedback_scale = 0.5, feedback_max_N = 4.0, feedback_damping_Ns_m = 30.0;
 
   struct Outcome {
@@ -57,6 +61,7 @@ struct ToyTask {
     hc.endpoint_spread = 0;
     hc.video_delay_s = delay_s;
     hc.hole_depth_m = hole_depth_m;
+    hc.fixture_height_m = told_block_height_m;
     HumanOperator op(mapping, scale, R_base_camera, p_camera_tool, hc);
     SimHapticMaster master(SimMasterConfig{});
 
@@ -130,7 +135,18 @@ struct ToyTask {
           image.items.push_back(
               {1, R_base_camera.transpose() * (bolt_base + bolt_height_m * up - camera), bolt_height_m});
         }
-        image.items.push_back({9, R_base_camera.transpose() * (rim_centre_base + seen_hole_offset_m - camera), 0.0});
+        const Vector3d to_hole = rim_centre_base - tool;
+        if (!hole_hidden_under_tool || Eigen::Vector2d(to_hole.x(), to_hole.y()).norm() > 0.04)
+          image.items.push_back({9, R_base_camera.transpose() * (rim_centre_base + seen_hole_offset_m - camera), 0.0});
+        for (int i = -2; table_marks && i <= 2; ++i)
+          for (int j = -2; j <= 2; ++j) {
+            // A grid fixed on the table (z = 0), the cells nearest the camera's axis.
+            const Vector3d mark(0.04 * (std::floor(camera.x() / 0.04) + i) + 0.013,
+                                0.04 * (std::floor(camera.y() / 0.04) + j) + 0.027, 0.0);
+            const int id = 1000 + 100 * static_cast<int>(std::lround(mark.x() / 0.04)) +
+                           static_cast<int>(std::lround(mark.y() / 0.04));
+            image.items.push_back({id, R_base_camera.transpose() * (mark - camera), 0.0, true});
+          }
         op.show(image);
       }
       OperatorView view;
@@ -188,13 +204,18 @@ TEST(HumanOperatorTask, AStopOnTheRimUnderDelayIsNotTakenForTheFloor) {
   expect_never_let_go_on_the_rim(out);
 }
 
-// Nothing is fed back (a master tank at H_min shows no force): the hand goes down to its aim
-// without feeling a stop either way. A look after the move tells the bolt on the floor from the
-// bolt on the rim: the hole came as much closer as the hand went down, or it did not.
-TEST(HumanOperatorTask, WithoutFeedbackTheLookAfterTheLoweringTellsTheFloorFromTheRim) {
-  ToyTask in_line;
-  in_line.delay_s = 0.1;
-  in_line.feedback_scale = 0;
+// 100 ms each way and nothing fed back (a master tank at H_min shows no force).
+ToyTask nothing_fed_back_at_100_ms() {
+  ToyTask task;
+  task.delay_s = 0.1;
+  task.feedback_scale = 0;
+  return task;
+}
+
+// With nothing fed back, the look after each lowering must tell the floor from the rim: with the
+// hole where the eyes see it, placed at the first lowering, judged by that look; with the eyes
+// 9 mm off, the first lowering lands on the rim and is seen to, and the search never lets go there.
+void expect_the_look_tells_the_floor_from_the_rim(const ToyTask& in_line) {
   const ToyTask::Outcome placed = in_line.run();
   ASSERT_TRUE(placed.released);
   EXPECT_TRUE(placed.in_hole) << "off the axis " << placed.end_off_axis_m << " m";
@@ -206,6 +227,48 @@ TEST(HumanOperatorTask, WithoutFeedbackTheLookAfterTheLoweringTellsTheFloorFromT
   off.seen_hole_offset_m = Vector3d(0.0, 0.009, 0.0);
   const ToyTask::Outcome out = off.run(60);
   EXPECT_GE(out.place_attempts, 2) << "the first lowering lands on the rim, and is seen to";
+  EXPECT_EQ(out.judged.nothing_in_view, 0);
+  expect_never_let_go_on_the_rim(out);
+}
+
+// Nothing is fed back: the hand goes down to its aim without feeling a stop either way. A look after the move tells the
+// bolt on the floor from the bolt on the rim: the hole came as much closer as the hand went down, or it did not.
+TEST(HumanOperatorTask, WithoutFeedbackTheLookAfterTheLoweringTellsTheFloorFromTheRim) {
+  expect_the_look_tells_the_floor_from_the_rim(nothing_fed_back_at_100_ms());
+}
+
+// The hole out of view under the tool, as the eye-in-hand camera has it, and nothing fed back:
+// the look after the lowering has only the table to judge by. Its grain moving in the image
+// tells a bolt that went down from one that stopped on the rim.
+TEST(HumanOperatorTask, WithTheHoleOutOfViewTheTableTellsTheFloorFromTheRim) {
+  ToyTask in_line = nothing_fed_back_at_100_ms();
+  in_line.hole_hidden_under_tool = true;
+  const ToyTask::Outcome blind = in_line.run();
+  ASSERT_GE(blind.place_attempts, 1);
+  EXPECT_EQ(blind.judged.nothing_in_view, blind.place_attempts) << "without the table, nothing to judge by";
+
+  in_line.table_marks = true;
+  expect_the_look_tells_the_floor_from_the_rim(in_line);
+}
+
+// The eyes put the hole 9 mm aside and 14 mm high (a depth bias of over two SDs). The lowering
+// aims 25 mm below that rim, 11 mm below the true one; the bolt stops on the rim, 14 mm below the
+// rim the eyes believe in, deep enough to look in. Told the block's height, the operator puts the
+// block's top that high over the table it sees, and the same stop is the rim.
+TEST(HumanOperatorTask, TheBlocksHeightOverTheTableCorrectsTheEyesDepthError) {
+  ToyTask fooled = nothing_fed_back_at_100_ms();
+  fooled.hole_hidden_under_tool = true;
+  fooled.table_marks = true;
+  fooled.seen_hole_offset_m = Vector3d(0.0, 0.009, 0.014);
+  const ToyTask::Outcome on_rim = fooled.run(60);
+  ASSERT_TRUE(on_rim.released);
+  EXPECT_FALSE(on_rim.in_hole) << "with the eyes' depth alone it lets go on the rim";
+  EXPECT_EQ(on_rim.place_attempts, 1);
+
+  ToyTask told = fooled;
+  told.told_block_height_m = told.rim_centre_base.z();
+  const ToyTask::Outcome out = told.run(60);
+  EXPECT_GE(out.place_attempts, 2) << "the first lowering is seen to stop on the rim";
   expect_never_let_go_on_the_rim(out);
 }
 

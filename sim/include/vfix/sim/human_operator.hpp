@@ -3,7 +3,8 @@
 // through the left eye-in-hand image on a monitor (sim::OperatorEyes) and through the handle:
 // - Seeing: estimates of the parts the image shows, with a person's errors, a few glances per
 //   second, after a reaction time; a part out of view is remembered where it was last seen, in
-//   the hand's own coordinates (proprioception carries it while the hand moves).
+//   the hand's own coordinates (proprioception carries it while the hand moves). The table's
+//   grain (table marks) shows how the view moved between two looks.
 // - Moving: minimum-jerk submovements whose duration follows Fitts' law, whose end point scatters
 //   in proportion to the distance (signal-dependent noise); each move aims at the newest estimate
 //   from a still view, and under delay it moves and waits: it judges only an image taken after the
@@ -21,6 +22,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cmath>
 #include <optional>
 #include <random>
 
@@ -31,7 +33,7 @@ namespace vfix::sim {
 
 /// Raised whenever the model's behaviour changes: trial batches record it, so rows of one
 /// revision are never resumed or compared as if they came from another.
-constexpr int kHumanOperatorRevision = 3;
+constexpr int kHumanOperatorRevision = 4;
 
 /// What a hand that means to move along `direction` (a unit vector, or zero when it holds still)
 /// lets a felt `pull_N` [N] do to its aim: it follows trust x pull / grip stiffness, except for the
@@ -80,6 +82,11 @@ struct HumanOperatorConfig {
   double pads_below_top_m = 0.003;   ///< Where it aims the pads: this far below the head's top.
   double lower_past_rim_m = 0.025;   ///< Lowering aims this far below the rim it believes in.
   double hole_depth_m = 0.02;        ///< The hole's depth, which the person is told.
+  /// The fixture's height, which the person is told [m]; 0: not told. Told, it places the
+  /// fixture along its line of sight where the block's top stands that high over the table the
+  /// table marks show (a block's foot on the table is a far better depth cue than the monitor's
+  /// depth alone).
+  double fixture_height_m = 0;
   /// Step of the search spiral around the believed hole after a stop on the rim: the k-th try is
   /// shifted by step x sqrt(k) (a Vogel spiral: each try covers about pi step^2).
   double search_step_m = 0.0025;
@@ -108,7 +115,7 @@ class HumanOperator final : public Operator {
   int grasp_attempts() const { return grasp_attempts_; }
   int place_attempts() const { return place_attempts_; }
   /// How its lowerings were judged: by a felt stop, by the look after an unfelt one, or taken as
-  /// in because that look showed no part to compare (for reading a trial; no behaviour).
+  /// in because that look showed no part or table mark to compare (for reading a trial; no behaviour).
   struct LoweringsJudged {
     int by_feel = 0, by_look = 0, nothing_in_view = 0;
   };
@@ -175,6 +182,12 @@ class HumanOperator final : public Operator {
   /// The believed distance from the tool to the held bolt's lower end.
   double end_below_tool_m() const noexcept;
   SmallList<Belief, kMaxSeenParts> beliefs_;
+  /// The table marks of the newest still look, where it took them (hand frame), and when that
+  /// image was taken: how the view moved, not where anything is to be reached.
+  SmallList<Belief, kMaxTableMarks> marks_;
+  double marks_capture_s_ = -1;
+  /// The table's height as the tool's [m] (median of the newest still look's marks), NaN before.
+  double table_tool_height_m_ = NAN;
 
   Stage stage_ = Stage::kRest;
   double stage_t0_ = 0, move_end_s_ = 0;
@@ -189,6 +202,7 @@ class HumanOperator final : public Operator {
   /// The beliefs when the lowering began, and the rim then (hand frame): what a look after an
   /// unfelt lowering is compared with.
   SmallList<Belief, kMaxSeenParts> beliefs_before_lower_;
+  SmallList<Belief, kMaxTableMarks> marks_before_lower_;
   bool judge_lowering_by_eye_ = false;
   Eigen::Vector3d rim_before_lower_ = Eigen::Vector3d::Zero();
   /// How far the hand went on past where a look saw the tool stop [m, tool space]: 0 after a felt stop.

@@ -9,6 +9,8 @@
 // - a glance every 1 / glance_hz seconds takes the newest image on the monitor, and what it saw
 //   is known reaction_s later;
 // - what the image does not show (out of view, occluded) is not estimated at all.
+// Besides the parts, the image shows the table: spots of its grain a person can fix on (table
+// marks), estimated with the same errors. They are no goal; they tell the eyes how the view moved.
 // Sources for the figures: docs/teleop.md, "The human operator model".
 // Storage is fixed (no allocation after construction): the simulated session may step this model
 // in the 1 kHz loop's thread.
@@ -51,7 +53,17 @@ class SmallList {
   std::size_t size_ = 0, dropped_ = 0;
 };
 
+/// An engine for one stream of a trial's draws: the trial's seed and the stream's tag mixed by
+/// std::seed_seq, so neighbouring seeds start far apart (a seed of an affine form does not).
+inline std::mt19937 seeded_engine(unsigned seed, unsigned stream) {
+  std::seed_seq mixed{seed, stream};
+  return std::mt19937(mixed);
+}
+
 constexpr std::size_t kMaxSeenParts = 24;
+/// Table marks one image shows at most (those nearest the image's centre).
+constexpr std::size_t kMaxTableMarks = 16;
+constexpr std::size_t kMaxImageItems = kMaxSeenParts + kMaxTableMarks;
 
 struct EyesConfig {
   double lateral_sd_rad = 0.0025;   ///< Across the image: 1 mm at 0.4 m.
@@ -63,25 +75,27 @@ struct EyesConfig {
   unsigned seed = 1;
 };
 
-/// A part's reference point as an image shows it (true geometry: the rendering's content).
+/// A part's reference point, or a table mark, as an image shows it (true geometry: the
+/// rendering's content).
 struct ImageItem {
-  int part_id = -1;  ///< A bolt id or the fixture's id.
+  int part_id = -1;  ///< A bolt id, the fixture's id, or a table mark's id (table_mark).
   Eigen::Vector3d p_camera_m = Eigen::Vector3d::Zero();
   double height_m = 0;  ///< A bolt: from its lower end to its top (the image shows its size); 0 otherwise.
+  bool table_mark = false;
 };
 
 /// One left image: when the camera took it, when the monitor shows it, and what it shows.
 struct ImageContent {
   double capture_s = 0;
   double display_s = 0;  ///< capture_s plus the video's delay.
-  SmallList<ImageItem, kMaxSeenParts> items;
+  SmallList<ImageItem, kMaxImageItems> items;
 };
 
 /// What one glance made of an image, usable from `known_s`: estimated reference points (and bolt
 /// heights, 0 for the fixture), by part id.
 struct Percept {
   double capture_s = 0, known_s = 0;
-  SmallList<ImageItem, kMaxSeenParts> parts;
+  SmallList<ImageItem, kMaxImageItems> parts;  ///< With the table marks it saw.
   /// The estimate of part `id`, or nullptr when this glance did not see it.
   const ImageItem* find(int id) const noexcept {
     for (const ImageItem& p : parts)
@@ -110,6 +124,8 @@ class OperatorEyes {
   };
   void glance(const ImageContent& image, Percept* out);
   PartErrors& errors_of(int part_id);
+  /// A table mark's errors: drawn from its id (too many marks pass through a trial to store).
+  PartErrors errors_of_mark(int mark_id) const noexcept;
 
   EyesConfig config_;
   std::mt19937 rng_;
@@ -129,7 +145,12 @@ class OperatorEyes {
 
 /// What the left image of the world shows now: the bolts' head-top centres and the fixture's top
 /// centre that project inside the image with a margin and that no other visible geometry hides
-/// (a ray from the camera). Display time = now + video_delay_s.
+/// (a ray from the camera), and the table marks nearest the image's centre that nothing hides.
+/// Display time = now + video_delay_s.
+/// Spacing of the table marks [m]: one spot of the table's grain per cell of this grid, at a
+/// place within the cell drawn from the table's texture seed.
+constexpr double kTableMarkSpacingM = 0.04;
+
 ImageContent what_the_left_image_shows(const SimWorld& world, const StereoRigSpec& rig, double t_s,
                                        double video_delay_s);
 
