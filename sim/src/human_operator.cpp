@@ -118,6 +118,10 @@ std::optional<Vector3d> HumanOperator::believed_base(int id) const {
   return mapping_.tool_position(b->goal_hand);
 }
 
+Vector3d HumanOperator::goal_hand_of(const ImageItem& seen, const Vector3d& hand) const {
+  return hand + hand_delta(R_base_camera_ * (seen.p_camera_m - p_camera_tool_));
+}
+
 void HumanOperator::take_percept() {
   const Percept* p = eyes_.latest();
   if (!p) return;
@@ -125,17 +129,15 @@ void HumanOperator::take_percept() {
   const double anchor = p->capture_s - config_.video_delay_s;
   const Vector3d hand = hand_at(anchor);
   if ((hand - hand_at(anchor - kStillWindowS)).norm() > kStillHandM) return;  // a moving view is not judged
-  marks_.clear();
-  marks_capture_s_ = p->capture_s;
-  std::array<double, kMaxTableMarks> mark_heights{};
+  still_view_.clear();
+  std::array<double, kMaxImageItems> mark_heights{};
   std::size_t marks = 0;
   for (const ImageItem& seen : p->parts) {
-    if (!seen.table_mark) continue;
     Belief b;
     b.part_id = seen.part_id;
-    b.goal_hand = hand + hand_delta(R_base_camera_ * (seen.p_camera_m - p_camera_tool_));
-    marks_.push_back(b);
-    if (marks < mark_heights.size()) mark_heights[marks++] = tool_height_of(b.goal_hand);
+    b.goal_hand = goal_hand_of(seen, hand);
+    still_view_.push_back(b);
+    if (seen.table_mark) mark_heights[marks++] = tool_height_of(b.goal_hand);
   }
   if (marks >= 3) {
     std::nth_element(mark_heights.begin(), mark_heights.begin() + marks / 2, mark_heights.begin() + marks);
@@ -145,7 +147,7 @@ void HumanOperator::take_percept() {
     if (seen.table_mark) continue;
     Belief b;
     b.part_id = seen.part_id;
-    b.goal_hand = hand + hand_delta(R_base_camera_ * (seen.p_camera_m - p_camera_tool_));
+    b.goal_hand = goal_hand_of(seen, hand);
     b.height_m = seen.height_m;
     // A part stands on the table: its top stands its height over the table it is seen on (a
     // bolt's as the image shows it, the block's as the person is told), and its height comes from
@@ -254,7 +256,7 @@ void HumanOperator::enter(Stage s, double t, sim::SimHapticMaster& master) {
       submove(stage_goal_, t, config_.fine_tolerance_m, master, false, 1.5);
       effort_baseline_ = -mapping_.to_base(master.hand_force()).z();
       beliefs_before_lower_ = beliefs_;
-      marks_before_lower_ = marks_;
+      view_before_lower_ = still_view_;
       judge_lowering_by_eye_ = true;
       rim_before_lower_ = hand_goal(fixture, end_below_tool * kUp) + search_offset_;
       unseen_stop_m_ = 0;
@@ -407,19 +409,16 @@ void HumanOperator::act(const OperatorView& view, sim::SimHapticMaster& master) 
         // down: every part and every spot of the table in view seems to have sunk by the hand's
         // overshoot. Each one's depth bias is the same in both looks and drops out of that
         // difference; the glances' noise does not, and the median over all seen both times tames it.
+        // This look is compared as it is, still or not: the hand pressing on a stop may creep.
         if (!fresh_look) break;
-        std::array<double, kMaxSeenParts + kMaxTableMarks> sank{};
+        std::array<double, kMaxImageItems> sank{};
         std::size_t n = 0;
-        for (const Belief& before : beliefs_before_lower_) {
-          const Belief* now = belief(before.part_id);
-          if (before.part_id == target_ || !now || !p->find(before.part_id)) continue;
-          sank[n++] = -mapping_.to_base(now->goal_hand - before.goal_hand).z() * scale_;
-        }
-        if (marks_capture_s_ == p->capture_s) {  // the marks of this very look
-          for (const Belief& before : marks_before_lower_)
-            for (const Belief& now : marks_)
-              if (now.part_id == before.part_id)
-                sank[n++] = -mapping_.to_base(now.goal_hand - before.goal_hand).z() * scale_;
+        const Vector3d hand_then = hand_at(p->capture_s - config_.video_delay_s);
+        for (const ImageItem& seen : p->parts) {
+          if (seen.part_id == target_) continue;
+          for (const Belief& before : view_before_lower_)
+            if (before.part_id == seen.part_id)
+              sank[n++] = -mapping_.to_base(goal_hand_of(seen, hand_then) - before.goal_hand).z() * scale_;
         }
         judge_lowering_by_eye_ = false;
         beliefs_ = beliefs_before_lower_;  // the parts did not move: the tool stopped

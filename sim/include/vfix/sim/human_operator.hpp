@@ -147,6 +147,8 @@ class HumanOperator final : public Operator {
   };
   void enter(Stage s, double t, sim::SimHapticMaster& master);
   void take_percept();
+  /// Where the eyes put an item of a look whose image was taken with the hand at `hand`.
+  Eigen::Vector3d goal_hand_of(const ImageItem& seen, const Eigen::Vector3d& hand) const;
   Eigen::Vector3d hand_at(double t) const;
   /// A hand displacement that moves the tool by `d_base` [m].
   Eigen::Vector3d hand_delta(const Eigen::Vector3d& d_base) const;
@@ -182,10 +184,9 @@ class HumanOperator final : public Operator {
   /// The believed distance from the tool to the held bolt's lower end.
   double end_below_tool_m() const noexcept;
   SmallList<Belief, kMaxSeenParts> beliefs_;
-  /// The table marks of the newest still look, where it took them (hand frame), and when that
-  /// image was taken: how the view moved, not where anything is to be reached.
-  SmallList<Belief, kMaxTableMarks> marks_;
-  double marks_capture_s_ = -1;
+  /// Everything the newest still look showed (parts and table marks) where the eyes put it, in the
+  /// hand's frame: what a later look is compared with to see how the view moved.
+  SmallList<Belief, kMaxImageItems> still_view_;
   /// The table's height as the tool's [m] (median of the newest still look's marks), NaN before.
   double table_tool_height_m_ = NAN;
 
@@ -202,7 +203,7 @@ class HumanOperator final : public Operator {
   /// The beliefs when the lowering began, and the rim then (hand frame): what a look after an
   /// unfelt lowering is compared with.
   SmallList<Belief, kMaxSeenParts> beliefs_before_lower_;
-  SmallList<Belief, kMaxTableMarks> marks_before_lower_;
+  SmallList<Belief, kMaxImageItems> view_before_lower_;
   bool judge_lowering_by_eye_ = false;
   Eigen::Vector3d rim_before_lower_ = Eigen::Vector3d::Zero();
   /// How far the hand went on past where a look saw the tool stop [m, tool space]: 0 after a felt stop.
