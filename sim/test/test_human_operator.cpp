@@ -275,6 +275,7 @@ TEST_F(ImageOfTheWorld, TableMarksLieOnTheTableInViewAndStayWhereTheyAreWhenTheC
   const auto near = world_from(0.16, 0.15), higher = world_from(0.14, 0.19);
   const double f = 0.5 * rig.height / std::tan(0.5 * rig.fovy_deg * M_PI / 180.0);
   std::map<int, Vector3d> seen_base;
+  std::size_t shown = 0, fewest = kMaxTableMarks;
   for (const SimWorld* world : {near.get(), higher.get()}) {
     const Eigen::Isometry3d T_base_camera = world->T_base_camera();
     std::size_t marks = 0;
@@ -291,9 +292,12 @@ TEST_F(ImageOfTheWorld, TableMarksLieOnTheTableInViewAndStayWhereTheyAreWhenTheC
         EXPECT_LT((it->second - p_base).norm(), 1e-9) << "mark " << item.part_id << " moved with the camera";
       }
     }
-    EXPECT_EQ(marks, kMaxTableMarks) << "a view of the table shows as many marks as the eyes take";
+    EXPECT_GE(marks, 16u) << "a view of the table shows its grain";
+    EXPECT_LE(marks, kMaxTableMarks);
+    shown += marks;
+    fewest = std::min(fewest, marks);
   }
-  EXPECT_LT(seen_base.size(), 2 * kMaxTableMarks) << "the two views share marks";
+  EXPECT_GE(shown - seen_base.size(), fewest / 2) << "the two views share most marks";
 }
 
 TEST_F(ImageOfTheWorld, APartHiddenBehindAnotherIsNotShown) {

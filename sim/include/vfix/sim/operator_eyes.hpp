@@ -61,8 +61,9 @@ inline std::mt19937 seeded_engine(unsigned seed, unsigned stream) {
 }
 
 constexpr std::size_t kMaxSeenParts = 24;
-/// Table marks one image shows at most (those nearest the image's centre).
-constexpr std::size_t kMaxTableMarks = 16;
+/// Table marks one image shows at most (those nearest the image's centre): enough that a view
+/// from the hole's framing distance and one from over the hole share many.
+constexpr std::size_t kMaxTableMarks = 64;
 constexpr std::size_t kMaxImageItems = kMaxSeenParts + kMaxTableMarks;
 
 struct EyesConfig {
