@@ -502,7 +502,8 @@ std::string write_scene_mjcf(const SimScene& s, int width, int height, double fo
     x << "    <light directional=\"true\" castshadow=\"false\" dir=\"" << vec(s.extra_light_dirs[i]) << "\" diffuse=\""
       << e << " " << e << " " << e << "\" specular=\"0.4 0.4 0.4\"/>\n";
   }
-  x << "    <geom name=\"table\" type=\"box\" size=\"0.5 0.5 0.02\" pos=\""
+  x << "    <geom name=\"table\" type=\"box\" size=\"" << SimScene::kTableHalfWidthM << " "
+    << SimScene::kTableHalfWidthM << " 0.02\" pos=\""
     << vec(Vector3d(s.table_centre_xy.x(), s.table_centre_xy.y(), s.table_height_m - 0.02))
     << "\" material=\"table\" contype=\"1\" conaffinity=\"3\"/>\n";
   for (const SimBolt& b : s.bolts) {

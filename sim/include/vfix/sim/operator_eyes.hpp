@@ -144,14 +144,14 @@ class OperatorEyes {
   double next_glance_s_ = 0;
 };
 
-/// What the left image of the world shows now: the bolts' head-top centres and the fixture's top
-/// centre that project inside the image with a margin and that no other visible geometry hides
-/// (a ray from the camera), and the table marks nearest the image's centre that nothing hides.
-/// Display time = now + video_delay_s.
 /// Spacing of the table marks [m]: one spot of the table's grain per cell of this grid, at a
 /// place within the cell drawn from the table's texture seed.
 constexpr double kTableMarkSpacingM = 0.04;
 
+/// What the left image of the world shows now: the bolts' head-top centres and the fixture's top
+/// centre that project inside the image with a margin and that no other visible geometry hides
+/// (a ray from the camera), and the table marks nearest the image's centre that nothing hides.
+/// Display time = now + video_delay_s.
 ImageContent what_the_left_image_shows(const SimWorld& world, const StereoRigSpec& rig, double t_s,
                                        double video_delay_s);
 

@@ -70,6 +70,7 @@ struct SimDistractor {
 struct SimScene {
   double table_height_m = 0.0;  ///< z of the table top in the base frame.
   Eigen::Vector2d table_centre_xy = Eigen::Vector2d(0.5, 0.0);
+  static constexpr double kTableHalfWidthM = 0.5;  ///< The table top: a square this far each way of its centre.
   std::vector<SimBolt> bolts;
   SimFixture fixture;
   std::vector<SimDistractor> distractors;
