@@ -107,7 +107,7 @@ struct TrialSummary {
   std::string operator_model;
   int grasp_attempts = 0, place_attempts = 0;  ///< Closings of the gripper; lowerings into the hole.
   /// The human model's lowerings judged by a felt stop, by the look after them, or taken as in
-  /// with no part in view to judge by (HumanOperator::lowerings_judged()).
+  /// with no part or table mark in view to judge by (HumanOperator::lowerings_judged()).
   int lowerings_by_feel = 0, lowerings_by_look = 0, lowerings_nothing_in_view = 0;
   bool operator_gave_up = false;
   int parts_disturbed = 0;
