@@ -150,12 +150,16 @@ void HumanOperator::take_percept() {
     b.goal_hand = goal_hand_of(seen, hand);
     b.height_m = seen.height_m;
     // A part stands on the table: its top stands its height over the table it is seen on (a
-    // bolt's as the image shows it, the block's as the person is told), and its height comes from
-    // there rather than from the monitor's depth (by at most 3 cm: beyond, the marks mislead).
+    // bolt's as the image shows it, the block's as the person is told), and its distance comes
+    // from there rather than from the monitor's depth (by at most 3 cm of height: beyond, the
+    // marks mislead). Where it is in the image is not in doubt, so the estimate slides along the
+    // line of sight to that height: a depth error seen slantwise is also an error across the table.
     const double stands = seen.height_m > 0 ? seen.height_m : config_.fixture_height_m;
     if (stands > 0 && std::isfinite(table_tool_height_m_)) {
-      const double off = table_tool_height_m_ + stands - tool_height_of(b.goal_hand);
-      b.goal_hand += hand_delta(std::clamp(off, -0.03, 0.03) * kUp);
+      const double off = std::clamp(table_tool_height_m_ + stands - tool_height_of(b.goal_hand), -0.03, 0.03);
+      const Vector3d sight_base = R_base_camera_ * seen.p_camera_m;
+      const bool slanting_down = sight_base.z() < -0.3 * sight_base.norm();
+      b.goal_hand += hand_delta(slanting_down ? Vector3d(sight_base * (off / sight_base.z())) : Vector3d(off * kUp));
     }
     bool known = false;
     for (Belief& old : beliefs_) {

@@ -33,6 +33,8 @@ struct ToyTask {
   Vector3d rim_centre_base{0.50, -0.06, 0.03};  ///< The block's top, at the hole's axis.
   double hole_radius_m = 0.0075, hole_depth_m = 0.02, block_half_m = 0.025;
   Vector3d seen_hole_offset_m = Vector3d::Zero();  ///< What the eyes get wrong about the hole.
+  double seen_hole_farther_m = 0;                  ///< ...and how much farther along the line of sight they put it.
+  double camera_tilt_rad = 0;                      ///< The camera's axis turned from straight down towards +x.
   /// As the eye-in-hand camera does: the hole is not shown while it lies under the tool.
   bool hole_hidden_under_tool = false;
   bool table_marks = false;        ///< The image shows spots of the table's grain around the tool.
@@ -50,7 +52,8 @@ struct ToyTask {
 
   Outcome run(double max_s = 40) const {
     const double scale = 4.5;
-    const Eigen::Matrix3d R_base_camera = camera_looking_down();
+    const Eigen::Matrix3d R_base_camera =
+        Eigen::AngleAxisd(-camera_tilt_rad, Vector3d::UnitY()).toRotationMatrix() * camera_looking_down();
     const Vector3d p_camera_tool(0, 0.04, 0.12);  // the tool 12 cm in front of the lens, a little low in the image
     teleop::MappingConfig mc;
     mc.position_scale = scale;
@@ -136,8 +139,11 @@ struct ToyTask {
               {1, R_base_camera.transpose() * (bolt_base + bolt_height_m * up - camera), bolt_height_m});
         }
         const Vector3d to_hole = rim_centre_base - tool;
-        if (!hole_hidden_under_tool || Eigen::Vector2d(to_hole.x(), to_hole.y()).norm() > 0.04)
-          image.items.push_back({9, R_base_camera.transpose() * (rim_centre_base + seen_hole_offset_m - camera), 0.0});
+        if (!hole_hidden_under_tool || Eigen::Vector2d(to_hole.x(), to_hole.y()).norm() > 0.04) {
+          const Vector3d sight = rim_centre_base - camera;
+          const Vector3d seen = rim_centre_base + seen_hole_offset_m + seen_hole_farther_m * sight.normalized();
+          image.items.push_back({9, R_base_camera.transpose() * (seen - camera), 0.0});
+        }
         for (int i = -2; table_marks && i <= 2; ++i)
           for (int j = -2; j <= 2; ++j) {
             // A grid fixed on the table (z = 0), the cells nearest the camera's axis.
@@ -270,6 +276,24 @@ TEST(HumanOperatorTask, TheBlocksHeightOverTheTableCorrectsTheEyesDepthError) {
   const ToyTask::Outcome out = told.run(60);
   EXPECT_GE(out.place_attempts, 2) << "the first lowering is seen to stop on the rim";
   expect_never_let_go_on_the_rim(out);
+}
+
+// The camera tilted 25 degrees and the eyes' depth 14 mm too far along the line of sight, as a
+// monitor's depth errs: seen slantwise, that error puts the hole 6 mm aside as well as 13 mm low,
+// more than the 3.5 mm the bolt has to spare. Told the block's height, the operator slides the hole
+// back along the line of sight to that height over the table, which mends both: it places at the
+// first lowering. (Lifting it straight up to that height would leave it 6 mm aside, on the rim.)
+TEST(HumanOperatorTask, TheTableMendsADepthErrorAlongTheLineOfSightNotOnlyItsHeight) {
+  ToyTask task = nothing_fed_back_at_100_ms();
+  task.hole_hidden_under_tool = true;
+  task.table_marks = true;
+  task.camera_tilt_rad = 25 * M_PI / 180;
+  task.seen_hole_farther_m = 0.014;
+  task.told_block_height_m = task.rim_centre_base.z();
+  const ToyTask::Outcome out = task.run(60);
+  ASSERT_TRUE(out.released);
+  EXPECT_TRUE(out.in_hole) << "off the axis " << out.end_off_axis_m << " m, below the rim " << out.end_below_rim_m;
+  EXPECT_EQ(out.place_attempts, 1);
 }
 
 }  // namespace

@@ -37,6 +37,17 @@ struct WorldFixture : ::testing::Test {
     }
   }
 
+  // Goes down to the bolt's head, closes the gripper on it and lifts it 8 cm.
+  void grasp_and_lift(const SimBolt& bolt) {
+    const Vector3d head = bolt.top_centre_base() - Vector3d(0, 0, 0.5 * bolt.head_height_m);
+    move_to(head + Vector3d(0, 0, 0.06), 1.0);
+    move_to(head, 0.8);
+    world->set_gripper(1.0);
+    move_to(head, 0.0, 0.5);
+    ASSERT_EQ(world->grasped_bolt(), bolt.id);
+    move_to(head + Vector3d(0, 0, 0.08), 1.0);
+  }
+
   SimScene scene;
   StereoRigSpec rig;
   std::filesystem::path dir;
@@ -77,13 +88,7 @@ TEST_F(WorldFixture, ATaredWristReadsZeroHangingTheBoltsWeightHoldingAndItsBiasT
   T.linear().setIdentity();
   move_to(p0, 0.0, 1.0);
   const SimBolt& bolt = scene.bolts.front();
-  const Vector3d head = bolt.top_centre_base() - Vector3d(0, 0, 0.5 * bolt.head_height_m);
-  move_to(head + Vector3d(0, 0, 0.06), 1.0);
-  move_to(head, 0.8);
-  world->set_gripper(1.0);
-  move_to(head, 0.0, 0.5);
-  ASSERT_EQ(world->grasped_bolt(), bolt.id);
-  move_to(head + Vector3d(0, 0, 0.08), 1.0);
+  ASSERT_NO_FATAL_FAILURE(grasp_and_lift(bolt));
   const double bolt_mass = 7850 * M_PI *
                            (std::pow(bolt.shank_radius_m, 2) * bolt.shank_length_m +
                             std::pow(0.5 * bolt.head_width_m, 2) * bolt.head_height_m);
@@ -138,6 +143,27 @@ TEST_F(WorldFixture, GraspsABoltCarriesItAndDropsItIntoTheHole) {
   const Vector3d bottom = world->T_base_bolt(bolt.id).translation();
   EXPECT_LT((bottom.head<2>() - f.top_centre_base().head<2>()).norm(), f.hole_radius_m);
   EXPECT_NEAR(bottom.z(), f.top_centre_base().z() - f.hole_depth_m, 0.002);
+}
+
+// Pressed onto the block beside the hole, the held bolt stays where the pads hold it. (At the
+// weld's default stiffness a light bolt gave way by about a centimetre under such a push, which
+// looked like a bolt going into the hole.) What the block's contact still gives way by is
+// docs/limitations.md's.
+TEST_F(WorldFixture, AHeldBoltPressedOntoTheBlockDoesNotSlipInTheGrip) {
+  const SimBolt& bolt = scene.bolts.front();
+  ASSERT_NO_FATAL_FAILURE(grasp_and_lift(bolt));
+  const auto end_below_tool = [&] {
+    return world->arm().read().T_base_tool.translation().z() - world->T_base_bolt(bolt.id).translation().z();
+  };
+  const double carried = end_below_tool();
+
+  const SimFixture& f = scene.fixture;
+  const Vector3d beside_hole = f.top_centre_base() + Vector3d(f.hole_radius_m + bolt.shank_radius_m + 0.006, 0, 0);
+  const Vector3d touching = beside_hole + Vector3d(0, 0, carried);
+  move_to(touching + Vector3d(0, 0, 0.03), 1.5);
+  move_to(touching - Vector3d(0, 0, 0.025), 1.0, 0.5);
+  EXPECT_GT(world->arm().read().F_ext_base_N.z(), 10.0) << "the arm presses the bolt onto the block";
+  EXPECT_NEAR(end_below_tool(), carried, 0.001) << "the bolt slipped in the grip";
 }
 
 TEST_F(WorldFixture, ASilentArmStopsUpdatingItsState) {

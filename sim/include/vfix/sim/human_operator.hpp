@@ -33,7 +33,7 @@ namespace vfix::sim {
 
 /// Raised whenever the model's behaviour changes: trial batches record it, so rows of one
 /// revision are never resumed or compared as if they came from another.
-constexpr int kHumanOperatorRevision = 4;
+constexpr int kHumanOperatorRevision = 5;
 
 /// What a hand that means to move along `direction` (a unit vector, or zero when it holds still)
 /// lets a felt `pull_N` [N] do to its aim: it follows trust x pull / grip stiffness, except for the
