@@ -73,8 +73,8 @@ std::string model_xml(const SimScene& scene, const SimWorldConfig& c) {
        "</sensor>\n"
     << "  <equality>\n";
   // A grasp is as stiff as the solver allows (a time constant of two steps): at MuJoCo's default
-  // (20 ms) a bolt of a few tens of grams gave way in the weld by about 1 cm under the 18 N of a
-  // bolt pushed onto the fixture's rim, so the tool went on down as if the bolt had gone in.
+  // (20 ms) a bolt of a few tens of grams, pushed onto the fixture's rim with 18-23 N, gave way in
+  // the weld by millimetres, so the tool went on down as if the bolt had gone in.
   for (const SimBolt& b : scene.bolts) {
     x << "    <weld name=\"grasp" << b.id << "\" body1=\"gripper\" body2=\"bolt" << b.id
       << "\" active=\"false\" solref=\"" << 2 * c.timestep_s << " 1\"/>\n";

@@ -146,8 +146,8 @@ TEST_F(WorldFixture, GraspsABoltCarriesItAndDropsItIntoTheHole) {
 }
 
 // Pressed onto the block beside the hole, the held bolt stays where the pads hold it. (At the
-// weld's default stiffness a light bolt gave way by about a centimetre under such a push, which
-// looked like a bolt going into the hole.) What the block's contact still gives way by is
+// weld's default stiffness a light bolt gave way by millimetres under such a push, which looked
+// like a bolt going into the hole.) What the block's contact still gives way by is
 // docs/limitations.md's.
 TEST_F(WorldFixture, AHeldBoltPressedOntoTheBlockDoesNotSlipInTheGrip) {
   const SimBolt& bolt = scene.bolts.front();
