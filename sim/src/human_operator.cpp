@@ -19,6 +19,9 @@ constexpr double kStillHandM = 0.0003;
 constexpr double kBlindSettleS = 0.25;
 // The grip's stiffness: a pull of F displaces a yielding hand by F / k (SimMasterConfig's).
 constexpr double kHandStiffness = 300.0;
+// A line of sight less steep than this (its sine below the horizontal; about 17 degrees) would
+// carry a height correction far across the table: such a part is mended straight up instead.
+constexpr double kShallowestSightToSlideAlong = 0.3;
 
 }  // namespace
 
@@ -158,7 +161,7 @@ void HumanOperator::take_percept() {
     if (stands > 0 && std::isfinite(table_tool_height_m_)) {
       const double off = std::clamp(table_tool_height_m_ + stands - tool_height_of(b.goal_hand), -0.03, 0.03);
       const Vector3d sight_base = R_base_camera_ * seen.p_camera_m;
-      const bool slanting_down = sight_base.z() < -0.3 * sight_base.norm();
+      const bool slanting_down = sight_base.z() < -kShallowestSightToSlideAlong * sight_base.norm();
       b.goal_hand += hand_delta(slanting_down ? Vector3d(sight_base * (off / sight_base.z())) : Vector3d(off * kUp));
     }
     bool known = false;
