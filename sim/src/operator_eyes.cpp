@@ -145,7 +145,7 @@ void add_table_marks(const SimWorld& world, const StereoRigSpec& rig, double f, 
   const Vector3d eye = T_base_camera.translation();
   // The table the image can show: where its corner rays meet the table top, none farther than
   // the eyes resolve the grain (0.8 m), within the table's edges.
-  constexpr double kFarthestM = 0.8, kTableHalfM = SimScene::kTableHalfWidthM, kMarginPx = 10;
+  constexpr double kFarthestM = 0.8, kMarginPx = 10;
   Eigen::Vector2d lo = Eigen::Vector2d::Constant(INFINITY), hi = Eigen::Vector2d::Constant(-INFINITY);
   for (const double u : {0.0, 1.0 * rig.width})
     for (const double v : {0.0, 1.0 * rig.height}) {
@@ -157,8 +157,8 @@ void add_table_marks(const SimWorld& world, const StereoRigSpec& rig, double f, 
       lo = lo.cwiseMin(xy);
       hi = hi.cwiseMax(xy);
     }
-  lo = lo.cwiseMax(scene.table_centre_xy - Eigen::Vector2d::Constant(kTableHalfM));
-  hi = hi.cwiseMin(scene.table_centre_xy + Eigen::Vector2d::Constant(kTableHalfM));
+  lo = lo.cwiseMax(scene.table_centre_xy - Eigen::Vector2d::Constant(SimScene::kTableHalfWidthM));
+  hi = hi.cwiseMin(scene.table_centre_xy + Eigen::Vector2d::Constant(SimScene::kTableHalfWidthM));
   if (!(eye.z() > scene.table_height_m) || lo.x() >= hi.x() || lo.y() >= hi.y()) return;
 
   struct Candidate {
