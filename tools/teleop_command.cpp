@@ -552,9 +552,10 @@ std::function<int()> add_teleop_command(CLI::App& app) {
   cmd->add_option("--wrist", o->wrist,
                   "The wrist force-torque sensor: untared (the operator feels the gripper's 8.8 N, as in the paper), "
                   "tared at the start with the gripper hanging still (contact forces and the held part's weight "
-                  "only), or auto: untared without delay, tared with --delay-ms above 0")
+                  "only), compensated (tared, and the gripper's inertia taken off the force the slave sends), or "
+                  "auto: untared without delay, tared with --delay-ms above 0")
       ->capture_default_str()
-      ->check(CLI::IsMember({"auto", "untared", "tared"}));
+      ->check(CLI::IsMember({"auto", "untared", "tared", "compensated"}));
   cmd->add_option("--force-scale", o->force_scale, "Position-force: master force per wrist force")
       ->capture_default_str();
   cmd->add_option("--position-scale", o->position_scale, "Tool motion per master motion")->capture_default_str();
@@ -631,7 +632,10 @@ std::function<int()> add_teleop_command(CLI::App& app) {
     sim::ExperimentConfig c = experiment(*o, o->seed, !o->no_fixtures, o->out);
     std::fprintf(stderr, "teleop: seed %u, %s%s, %s, delay %.0f ms, loss %.2f, wrist %s\n", o->seed,
                  o->lockstep ? "lock-stepped" : "real time", o->no_fixtures ? ", no fixtures" : "", o->scheme.c_str(),
-                 o->delay_ms, o->loss, sim::wrist_tared(c) ? "tared" : "untared");
+                 o->delay_ms, o->loss,
+                 sim::wrist_compensated(c) ? "compensated"
+                 : sim::wrist_tared(c)     ? "tared"
+                                           : "untared");
     c.progress = [](const std::string& m) { std::fprintf(stderr, "teleop: %s\n", m.c_str()); };
     std::unique_ptr<drivers::ForceDimensionMaster> device;  // outlives the session: zero force when it ends
     if (real_master) {

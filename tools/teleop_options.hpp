@@ -29,7 +29,7 @@ struct TeleopOptions {
   double low_tank_damping_Ns_m = sim::ExperimentConfig{}.low_tank_damping_Ns_m;
   double downhill_gap_J = sim::ExperimentConfig{}.downhill_gap_J;
   double display_reserve_J = sim::ExperimentConfig{}.display_reserve_J;
-  std::string wrist = "auto";  ///< --wrist: auto, tared or untared (sim::WristTare).
+  std::string wrist = "auto";  ///< --wrist: auto, tared, untared or compensated (sim::WristTare).
   double delay_ms = 0, loss = 0, camera_hz = 30, max_duration_s = 40, force_scale = 1.0, position_scale = 4.5;
   std::vector<double> curve_delays_ms;            ///< --delay-curve: one-way delays [ms].
   std::vector<double> curve_losses = {0.0, 0.1};  ///< --losses: packet loss each way.

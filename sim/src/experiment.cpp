@@ -198,7 +198,7 @@ void write_trial_summary(const ExperimentConfig& c, const TrialSummary& summary,
   j["low_tank_damping_Ns_m"] = c.low_tank_damping_Ns_m;
   j["downhill_gap_J"] = std::isfinite(c.downhill_gap_J) ? nlohmann::ordered_json(c.downhill_gap_J) : "inf";
   j["display_reserve_J"] = c.display_reserve_J;
-  j["wrist"] = wrist_tared(c) ? "tared" : "untared";
+  j["wrist"] = wrist_compensated(c) ? "compensated" : wrist_tared(c) ? "tared" : "untared";
   j["lockstep"] = c.lockstep;
   j["operator"] = summary.operator_model;
   j["master"] = c.master_name;
@@ -251,12 +251,16 @@ WristTare parse_wrist_tare(const std::string& word) {
   if (word == "auto") return WristTare::kAuto;
   if (word == "tared") return WristTare::kTared;
   if (word == "untared") return WristTare::kUntared;
-  throw std::invalid_argument("wrist: '" + word + "' is not one of: auto, tared, untared");
+  if (word == "compensated") return WristTare::kCompensated;
+  throw std::invalid_argument("wrist: '" + word + "' is not one of: auto, tared, untared, compensated");
 }
 
 bool wrist_tared(const ExperimentConfig& c) noexcept {
-  return c.wrist == WristTare::kTared || (c.wrist == WristTare::kAuto && c.delay_s > 0);
+  return c.wrist == WristTare::kTared || c.wrist == WristTare::kCompensated ||
+         (c.wrist == WristTare::kAuto && c.delay_s > 0);
 }
+
+bool wrist_compensated(const ExperimentConfig& c) noexcept { return c.wrist == WristTare::kCompensated; }
 
 TrialSummary run_trial(const ExperimentConfig& c) {
   check(c);
@@ -304,6 +308,10 @@ TrialSummary run_trial(const ExperimentConfig& c) {
   slave_config.credited_damping_Ns_m =  // the simulated controller's damper, exactly
       2 * world_config.damping_ratio *
       std::sqrt(world_config.stiffness_N_m * (world_config.arm_mass_kg + world_config.gripper_mass_kg));
+  if (wrist_compensated(c)) {
+    slave_config.wrist_load_mass_kg = world_config.gripper_mass_kg;
+    slave_config.wrist_filter_hz = world_config.ft_cutoff_hz;
+  }
   slave_config.tank.transfer = c.transfer;
   slave_config.tank.downhill_gap_J = c.downhill_gap_J;
   teleop::SlaveSide slave(world.arm(), slave_config);

@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "vfix/sim/world.hpp"
+#include "vfix/teleop/bilateral_channel.hpp"
 
 namespace vfix::sim {
 namespace {
@@ -93,6 +94,36 @@ TEST_F(WorldFixture, ATaredWristReadsZeroHangingTheBoltsWeightHoldingAndItsBiasT
                            (std::pow(bolt.shank_radius_m, 2) * bolt.shank_length_m +
                             std::pow(0.5 * bolt.head_width_m, 2) * bolt.head_height_m);
   EXPECT_NEAR(world->arm().read().F_ext_base_N.z(), -bolt_mass * 9.81, 0.05);
+}
+
+// A brisk move of the hanging gripper: the tared wrist reads its inertia as a force of several
+// newtons; the slave side, given the gripper's mass and the sensor's filter, takes most of it off
+// again, so what it sends stays near the zero of a gripper touching nothing.
+TEST_F(WorldFixture, ABriskMoveReadsAsNoContactOnceTheSlaveSideTakesTheGrippersInertiaOff) {
+  const Vector3d p0 = world->arm().read().T_base_tool.translation();
+  move_to(p0, 0.0, 0.5);
+  world->tare_wrist();
+  teleop::SlaveSideConfig config;
+  config.wrist_load_mass_kg = SimWorldConfig{}.gripper_mass_kg;
+  config.wrist_filter_hz = SimWorldConfig{}.ft_cutoff_hz;
+  teleop::SlaveSide slave(world->arm(), config);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = p0 + Vector3d(0.03, -0.02, 0.02);  // a step: the arm's full acceleration
+  double raw_peak = 0, sent_peak = 0, raw_sq = 0, sent_sq = 0;
+  for (int k = 0; k < 600; ++k) {
+    world->arm().command(T);
+    world->step();
+    const devices::SlaveState sent = slave.cycle(nullptr).state;
+    if (k < 2) continue;  // the estimate needs two velocities
+    raw_sq += world->arm().read().F_ext_base_N.squaredNorm();
+    sent_sq += sent.F_ext_base_N.squaredNorm();
+    raw_peak = std::max(raw_peak, world->arm().read().F_ext_base_N.norm());
+    sent_peak = std::max(sent_peak, sent.F_ext_base_N.norm());
+  }
+  // Not all of it: the fingers ride on their servos and lag the body (here 3.4 N RMS raw, 0.74 N sent).
+  EXPECT_GT(raw_peak, 5.0) << "the step accelerates the gripper hard";
+  EXPECT_LT(std::sqrt(sent_sq), 0.3 * std::sqrt(raw_sq));
+  EXPECT_LT(sent_peak, 0.4 * raw_peak);
 }
 
 TEST_F(WorldFixture, ImpedanceTracksTheSetPointAndHasTheConfiguredStiffness) {

@@ -12,6 +12,9 @@ void SlaveSideConfig::validate() const {
   if (!std::isfinite(credited_damping_Ns_m) || !(credited_damping_Ns_m >= 0))
     fail("credited_damping_Ns_m must be finite and >= 0");
   if (!std::isfinite(dt_s) || !(dt_s > 0)) fail("dt_s must be finite and > 0");
+  if (!std::isfinite(wrist_load_mass_kg) || !(wrist_load_mass_kg >= 0))
+    fail("wrist_load_mass_kg must be finite and >= 0 (0: no inertia taken off the wrist force)");
+  if (!std::isfinite(wrist_filter_hz) || !(wrist_filter_hz > 0)) fail("wrist_filter_hz must be finite and > 0");
   tank.validate();
 }
 
@@ -56,7 +59,15 @@ SlaveStateMessage SlaveSide::cycle(const SlaveCommandMessage* arrived) noexcept 
     const double to_arm = 0.5 * K * dx.squaredNorm() / cycles - (has_velocity_ ? D * v_last_.dot(dx) : 0.0);
     if (to_arm > reserved_J_ + 1e-12) ++overdrawn_cycles_;
     tank_.book(to_arm);
+    if (has_velocity_) {
+      const double span = cycles * T;
+      const double alpha = span / (span + 1.0 / (2 * M_PI * config_.wrist_filter_hz));
+      a_filtered_ += alpha * ((v - v_last_) / span - a_filtered_);
+    }
+  } else {
+    a_filtered_.setZero();
   }
+  if (config_.wrist_load_mass_kg > 0) out.state.F_ext_base_N += config_.wrist_load_mass_kg * a_filtered_;
   if (arrived) {
     tank_.receive(from_master_.receive(arrived->energy));
     if (arrived->has_command && arrived->T_base_tool_desired.matrix().allFinite()) {

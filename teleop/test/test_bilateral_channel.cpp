@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <stdexcept>
 #include <vector>
 
 #include "vfix/teleop/bilateral_channel.hpp"
@@ -139,6 +140,74 @@ TEST(SlaveSide, SteadyTrackingCostsNothing) {
   // the first cycle's motion (D v^2 T, not credited: the controller had no velocity yet).
   EXPECT_NEAR(spent - slave.spring_energy_J(), D * v * v * T, 1e-9);
   EXPECT_EQ(slave.limited_cycles(), 0);
+}
+
+// A wrist sensor reads the gripper's inertia as a force (-m a, low-passed as the sensor filters).
+// With the gripper's mass given, the slave side takes it off again from the measured poses, so an
+// 8 Hz shake of 5 mm (11 N of inertia) leaves the contact force alone; without it, the shake is sent.
+TEST(SlaveSide, TheGrippersInertiaIsTakenOffTheWristForce) {
+  const double m = 0.9, T = 0.001, cutoff_hz = 100, w = 2 * M_PI * 8, A = 0.005;
+  const Vector3d contact(0, 0, -3.0);
+  for (const bool compensated : {false, true}) {
+    RecordingArm arm;
+    SlaveSideConfig config;
+    if (compensated) {
+      config.wrist_load_mass_kg = m;
+      config.wrist_filter_hz = cutoff_hz;
+    }
+    SlaveSide slave(arm, config);
+    // Integrated as the simulator does (semi-implicit Euler): the position's second difference
+    // is the step's acceleration.
+    const double alpha = T / (T + 1.0 / (2 * M_PI * cutoff_hz));
+    Vector3d x = Vector3d::Zero(), v = Vector3d(A * w, 0, 0), sensed = contact;
+    double largest_error = 0, largest_sent = 0;
+    for (int k = 0; k <= 1000; ++k) {
+      const Vector3d a(-A * w * w * std::sin(w * k * T), 0, 0);
+      v += a * T;
+      x += v * T;
+      sensed += alpha * ((contact - m * a) - sensed);
+      arm.state.T_base_tool.translation() = x;
+      arm.state.F_ext_base_N = sensed;
+      arm.state.stamp_s = T * k;
+      const SlaveStateMessage out = slave.cycle(nullptr);
+      if (k < 50) continue;  // the filters settle
+      largest_error = std::max(largest_error, (out.state.F_ext_base_N - contact).norm());
+      largest_sent = std::max(largest_sent, out.state.F_ext_base_N.norm());
+    }
+    if (compensated) {
+      EXPECT_LT(largest_error, 0.05);
+    } else {
+      EXPECT_GT(largest_error, 0.5 * m * A * w * w);
+    }
+    EXPECT_TRUE(std::isfinite(largest_sent));
+  }
+  // A state that does not answer restarts the estimate: no inertia left over from before.
+  RecordingArm arm;
+  SlaveSideConfig config;
+  config.wrist_load_mass_kg = m;
+  SlaveSide slave(arm, config);
+  for (int k = 0; k < 10; ++k) {
+    arm.state.T_base_tool.translation().x() = 0.5 * 20.0 * (k * T) * (k * T);  // 20 m/s^2
+    arm.state.stamp_s = T * k;
+    slave.cycle(nullptr);
+  }
+  arm.state.valid = false;
+  slave.cycle(nullptr);
+  arm.state.valid = true;
+  arm.state.F_ext_base_N = contact;
+  arm.state.stamp_s += T;
+  EXPECT_NEAR((slave.cycle(nullptr).state.F_ext_base_N - contact).norm(), 0.0, 1e-12);
+}
+
+TEST(SlaveSideConfig, RefusesANegativeWristMassAndANonPositiveFilter) {
+  SlaveSideConfig c;
+  c.wrist_load_mass_kg = -0.1;
+  EXPECT_THROW(c.validate(), std::invalid_argument);
+  c.wrist_load_mass_kg = 0.9;
+  c.wrist_filter_hz = 0;
+  EXPECT_THROW(c.validate(), std::invalid_argument);
+  c.wrist_filter_hz = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(c.validate(), std::invalid_argument);
 }
 
 // The booking's claim, on arbitrary motion: with the arm driven by the sampled impedance

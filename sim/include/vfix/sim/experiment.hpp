@@ -28,8 +28,8 @@ struct RosConfig {
   double wait_s = 30.0;
 };
 
-enum class WristTare { kAuto, kTared, kUntared };
-/// "auto", "tared", "untared"; throws std::invalid_argument listing them otherwise.
+enum class WristTare { kAuto, kTared, kUntared, kCompensated };
+/// "auto", "tared", "untared", "compensated"; throws std::invalid_argument listing them otherwise.
 WristTare parse_wrist_tare(const std::string& word);
 
 struct ExperimentConfig {
@@ -46,7 +46,9 @@ struct ExperimentConfig {
   /// The wrist sensor at the start: untared, the operator feels the gripper's 8.8 N as in the
   /// paper; tared (the gripper hanging still, open), contact forces and the held part's weight
   /// only. Auto: untared on an undelayed channel, tared on a delayed one, where that steady load,
-  /// ramped into the delayed loop at the start, throws the handle (docs/teleop.md).
+  /// ramped into the delayed loop at the start, throws the handle (docs/teleop.md). Compensated:
+  /// tared, and the slave side takes the gripper's inertia off the force it sends
+  /// (teleop::SlaveSideConfig::wrist_load_mass_kg), so a brisk move does not read as a contact.
   WristTare wrist = WristTare::kAuto;
   double position_scale = 4.5;  ///< Tool motion per master motion (the layout within the Omega 7's reach).
   double max_duration_s = 40.0;
@@ -76,6 +78,8 @@ struct ExperimentConfig {
 
 /// Whether the trial tares the wrist: as `wrist` says, auto resolved by the channel's delay.
 bool wrist_tared(const ExperimentConfig& c) noexcept;
+/// Whether the slave side takes the gripper's inertia off the wrist force (`wrist` compensated).
+bool wrist_compensated(const ExperimentConfig& c) noexcept;
 
 /// The session on ROS, in summary.json's "ros".
 struct RosFigures {

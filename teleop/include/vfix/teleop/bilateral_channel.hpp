@@ -73,8 +73,16 @@ struct SlaveSideConfig {
   /// so the least it applies in the workspace; here 2 * 0.7 * sqrt(2500 N/m * 3.9 kg)).
   double credited_damping_Ns_m = 138.0;
   double dt_s = 0.001;
-  /// Throws std::invalid_argument naming the field unless stiffness > 0, credited damping >= 0
-  /// and dt > 0, all finite (and the tank's own validate()).
+  /// The mass below the wrist sensor (the gripper; Robotiq 2F-85: 0.9 kg) whose inertia is taken
+  /// off the wrist force before it is sent: F_ext + m a, with a the tool's acceleration from the
+  /// measured poses, low-passed as the sensor's force is (`wrist_filter_hz`), so that a tared wrist
+  /// reports contact forces in motion too. Without it a brisk move reads as a contact (0.9 kg at
+  /// 10 m/s^2: 9 N), which a delayed loop feeds back a round trip late. 0: off.
+  double wrist_load_mass_kg = 0;
+  /// The wrist force's low-pass, first order [Hz] (the sensor's or its driver's filter).
+  double wrist_filter_hz = 100.0;
+  /// Throws std::invalid_argument naming the field unless stiffness > 0, credited damping >= 0,
+  /// dt > 0, wrist load mass >= 0 and wrist filter > 0, all finite (and the tank's own validate()).
   void validate() const;
 };
 
@@ -84,7 +92,8 @@ class SlaveSide {
 
   /// One slave cycle: books what the controller did over the last cycle, takes the command and
   /// energy that arrived (if any), moves the set-point as far towards the command as its tank can
-  /// pay for, and returns the message for the master (state and an energy packet).
+  /// pay for, and returns the message for the master (state, its wrist force less the gripper's
+  /// inertia when wrist_load_mass_kg is set, and an energy packet).
   SlaveStateMessage cycle(const SlaveCommandMessage* arrived) noexcept;
 
   const EnergyTank& tank() const noexcept { return tank_; }
@@ -114,6 +123,7 @@ class SlaveSide {
   double last_stamp_s_ = 0;
   bool has_velocity_ = false;
   Eigen::Vector3d v_last_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d a_filtered_ = Eigen::Vector3d::Zero();  ///< The tool's acceleration, low-passed as the wrist force.
   double reserved_J_ = 0;
   long overdrawn_cycles_ = 0;
   EnergySender to_master_;
