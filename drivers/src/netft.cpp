@@ -70,9 +70,6 @@ bool decode(const unsigned char* b, std::size_t size, Record* out) noexcept {
 }
 }  // namespace rdt
 
-LowPass::LowPass(double cutoff_hz, double sample_period_s) noexcept
-    : alpha(sample_period_s / (sample_period_s + 1.0 / (2.0 * M_PI * cutoff_hz))) {}
-
 void NetFtConfig::validate() const {
   auto fail = [](const std::string& m) { throw std::invalid_argument("net f/t: " + m); };
   if (!(counts_per_force > 0 && counts_per_torque > 0)) fail("counts_per_force and counts_per_torque must be > 0");

@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <utility>
 
+#include "vfix/core/low_pass.hpp"
+
 namespace vfix::sim {
 
 using Eigen::Vector3d;
@@ -355,8 +357,7 @@ void SimWorld::step() noexcept {
   const Vector3d f_sensor(d->sensordata[s.ft_force_adr], d->sensordata[s.ft_force_adr + 1],
                           d->sensordata[s.ft_force_adr + 2]);
   const Vector3d F_raw = -(R_ft * f_sensor);
-  const double alpha = c.timestep_s / (c.timestep_s + 1.0 / (2 * M_PI * c.ft_cutoff_hz));
-  F_filtered_ += alpha * (F_raw - F_filtered_);
+  F_filtered_ += core::LowPass(c.ft_cutoff_hz, c.timestep_s).alpha * (F_raw - F_filtered_);
 
   if (s.answering) {
     s.state.stamp_s = d->time;

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "vfix/core/low_pass.hpp"
+
 namespace vfix::teleop {
 
 void SlaveSideConfig::validate() const {
@@ -61,8 +63,7 @@ SlaveStateMessage SlaveSide::cycle(const SlaveCommandMessage* arrived) noexcept 
     tank_.book(to_arm);
     if (has_velocity_) {
       const double span = cycles * T;
-      const double alpha = span / (span + 1.0 / (2 * M_PI * config_.wrist_filter_hz));
-      a_filtered_ += alpha * ((v - v_last_) / span - a_filtered_);
+      a_filtered_ += core::LowPass(config_.wrist_filter_hz, span).alpha * ((v - v_last_) / span - a_filtered_);
     }
   } else {
     a_filtered_.setZero();

@@ -15,6 +15,7 @@
 #include <memory>
 #include <string>
 
+#include "vfix/core/low_pass.hpp"
 #include "vfix/devices/slave_robot.hpp"
 
 namespace vfix::drivers {
@@ -40,11 +41,7 @@ void encode(const Record& r, unsigned char (&out)[kRecordSize]) noexcept;
 bool decode(const unsigned char* bytes, std::size_t size, Record* out) noexcept;  ///< False unless 36 bytes.
 }  // namespace rdt
 
-/// First-order low-pass, y += a (x - y) with a = T / (T + 1 / (2 pi f_c)).
-struct LowPass {
-  LowPass(double cutoff_hz, double sample_period_s) noexcept;
-  double alpha;
-};
+using core::LowPass;
 
 struct NetFtConfig {
   std::string host = "192.168.1.1";  ///< The sensor's IPv4 address.
