@@ -32,4 +32,22 @@ struct ColourBlob {
 std::optional<ColourBlob> find_colour_blob(const cv::Mat& bgr, const DetectorConfig& config,
                                            cv::Mat* colour_half = nullptr);
 
+/// A point of the blob's outline seen in both rectified images: the left image's pixel (u at the
+/// colour's edge, to a fraction of a pixel) and its disparity [px].
+struct OutlineMatch {
+  double u = 0;
+  int v = 0;
+  double disparity = 0;
+};
+
+/// The blob's outline matched row by row in the right image: on each row the blob's leftmost and
+/// rightmost edges against those of the task's colour in the right image, searched over
+/// disparities [disparity_lo, disparity_hi]. On an epipolar row the two cameras' outermost points
+/// of a convex prism are the same corner of its cross-section, so each match is a point on the
+/// part's silhouette: its top edges, vertical edges and foot. The colour's outline holds where
+/// stereo on a shiny, textureless face matches only what the face mirrors. Rows where the outline
+/// is the image's edge are left out.
+std::vector<OutlineMatch> match_outline(const ColourBlob& left_blob, const cv::Mat& left_bgr, const cv::Mat& right_bgr,
+                                        int disparity_lo, int disparity_hi, const DetectorConfig& config);
+
 }  // namespace vfix::perception

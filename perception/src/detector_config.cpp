@@ -37,6 +37,7 @@ void DetectorConfig::validate() const {
     fail("saturation_min, value_min: 0..255");
   if (saturation_min_touching < 0 || saturation_min_touching > saturation_min)
     fail("need 0 <= saturation_min_touching <= saturation_min");
+  if (hue_margin_touching < 0 || hue_margin_touching > 45) fail("hue_margin_touching must be in [0, 45]");
   if (fixture_height_m && !(*fixture_height_m > 0)) fail("fixture_height_m must be > 0");
   if (fixture_length_m.has_value() != fixture_width_m.has_value())
     fail("fixture_length_m and fixture_width_m: give both (the footprint's size) or neither");
@@ -118,6 +119,7 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
                                    "saturation_min",
                                    "value_min",
                                    "saturation_min_touching",
+                                   "hue_margin_touching",
                                    "fixture_height_m",
                                    "fixture_length_m",
                                    "fixture_width_m",
@@ -169,6 +171,7 @@ DetectorConfig parse_detector_config(const std::string& yaml_text, const std::st
   r.get(p, "saturation_min", &c.saturation_min);
   r.get(p, "value_min", &c.value_min);
   r.get(p, "saturation_min_touching", &c.saturation_min_touching);
+  r.get(p, "hue_margin_touching", &c.hue_margin_touching);
   r.get(p, "fixture_height_m", &c.fixture_height_m);
   r.get(p, "fixture_length_m", &c.fixture_length_m);
   r.get(p, "fixture_width_m", &c.fixture_width_m);

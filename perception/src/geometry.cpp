@@ -115,26 +115,16 @@ std::optional<TopFace> measure_top_face(const std::vector<Vector3d>& points, con
   return f;
 }
 
-std::optional<Slab> top_slab(std::vector<double> heights_m, double window_m, int min_points, double min_share) {
-  if (heights_m.empty()) return std::nullopt;
-  std::sort(heights_m.begin(), heights_m.end());
+namespace {
+
+// The window [start, start + window_m] of the sorted heights moved onto its own mean, if it then
+// holds enough of them.
+std::optional<Slab> settled_slab(const std::vector<double>& heights_m, double start, double window_m, int min_points,
+                                 double min_share) {
   const std::size_t n = heights_m.size();
-  const std::size_t needed =
-      std::max<std::size_t>(std::max(1, min_points), static_cast<std::size_t>(std::ceil(min_share * n)));
-  // The highest window [h_lo, h_lo + window] holding enough heights, scanning down from the top.
-  std::optional<double> start;
-  std::size_t hi = n;
-  for (std::size_t lo = n; lo-- > 0;) {
-    while (heights_m[hi - 1] - heights_m[lo] > window_m) --hi;
-    if (hi - lo >= needed) {
-      start = heights_m[lo];
-      break;
-    }
-  }
-  if (!start) return std::nullopt;
   // The window's mean is pulled towards whichever of its ends holds more of the noise's tail:
   // move the window onto its own mean until it stays (a mean shift with a flat kernel).
-  double centre = *start + 0.5 * window_m;
+  double centre = start + 0.5 * window_m;
   Slab s;
   for (int iteration = 0; iteration < 10; ++iteration) {
     const auto first = std::lower_bound(heights_m.begin(), heights_m.end(), centre - 0.5 * window_m);
@@ -152,6 +142,42 @@ std::optional<Slab> top_slab(std::vector<double> heights_m, double window_m, int
   s.share = static_cast<double>(s.points) / static_cast<double>(n);
   if (s.points < min_points || s.share < min_share) return std::nullopt;
   return s;
+}
+
+}  // namespace
+
+std::optional<Slab> top_slab(std::vector<double> heights_m, double window_m, int min_points, double min_share) {
+  if (heights_m.empty()) return std::nullopt;
+  std::sort(heights_m.begin(), heights_m.end());
+  const std::size_t n = heights_m.size();
+  const std::size_t needed =
+      std::max<std::size_t>(std::max(1, min_points), static_cast<std::size_t>(std::ceil(min_share * n)));
+  // The highest window [h_lo, h_lo + window] holding enough heights, scanning down from the top.
+  std::optional<double> start;
+  std::size_t hi = n;
+  for (std::size_t lo = n; lo-- > 0;) {
+    while (heights_m[hi - 1] - heights_m[lo] > window_m) --hi;
+    if (hi - lo >= needed) {
+      start = heights_m[lo];
+      break;
+    }
+  }
+  if (!start) return std::nullopt;
+  return settled_slab(heights_m, *start, window_m, min_points, min_share);
+}
+
+std::optional<Slab> densest_slab(std::vector<double> heights_m, double window_m, int min_points, double min_share) {
+  if (heights_m.empty()) return std::nullopt;
+  std::sort(heights_m.begin(), heights_m.end());
+  std::size_t best_lo = 0, best_count = 0, hi = 0;
+  for (std::size_t lo = 0; lo < heights_m.size(); ++lo) {
+    while (hi < heights_m.size() && heights_m[hi] - heights_m[lo] <= window_m) ++hi;
+    if (hi - lo >= best_count) {  // ties: the higher
+      best_count = hi - lo;
+      best_lo = lo;
+    }
+  }
+  return settled_slab(heights_m, heights_m[best_lo], window_m, min_points, min_share);
 }
 
 std::optional<Rectangle2d> fit_known_rectangle(const std::vector<FootprintEdge>& polygon, double length_m,

@@ -58,6 +58,9 @@ struct Slab {
   double share = 0;
 };
 std::optional<Slab> top_slab(std::vector<double> heights_m, double window_m, int min_points, double min_share);
+/// The same for the `window_m` thick slab that holds the most heights (of two as full, the
+/// higher): for heights whose errors go both ways.
+std::optional<Slab> densest_slab(std::vector<double> heights_m, double window_m, int min_points, double min_share);
 
 /// What the points of one standing part say about its top (heights along the table normal).
 struct TopFace {

@@ -100,6 +100,7 @@ struct PartDetector::Impl {
   };
   struct Images {
     const cv::Mat* left_rect;
+    const cv::Mat* right_rect;
     const cv::Mat* left_grey;
     const cv::Mat* right_grey;
     std::future<ColourSearch>* colour;
@@ -121,8 +122,13 @@ struct PartDetector::Impl {
   std::optional<Eigen::Vector4d> fit_table(const Eigen::Isometry3d& T, bool have_pose, int k) const;
   cv::Mat add_fixture(const ColourSearch& colour, const Eigen::Isometry3d& T, const TablePlane& table,
                       const Images* images, int k, FrameResult& out) const;
-  std::optional<double> fixture_top_height(const cv::Mat& blob_mask, const Eigen::Isometry3d& T,
-                                           const TablePlane& table, const Images* images, int k) const;
+  std::optional<double> fixture_top_height(const ColourBlob& blob, const Eigen::Isometry3d& T, const TablePlane& table,
+                                           const Images* images, int k, const cv::Vec2i& band) const;
+  std::optional<double> top_height_of_outline(const ColourBlob& blob, const Eigen::Isometry3d& T,
+                                              const TablePlane& table, const Images& images,
+                                              const cv::Vec2i& band) const;
+  std::optional<double> top_height_inside(const cv::Mat& blob_mask, const Eigen::Isometry3d& T, const TablePlane& table,
+                                          const Images* images, int k) const;
   pcl::PointCloud<pcl::PointXYZ>::Ptr height_cut(const TablePlane& table, int k, const cv::Mat& fixture_mask,
                                                  const cv::Mat& colour_half, FrameResult& out) const;
   std::vector<Candidate> bolt_candidates(const pcl::PointCloud<pcl::PointXYZ>::Ptr& voxels, const TablePlane& table,
@@ -499,7 +505,7 @@ FrameResult PartDetector::detect(const cv::Mat& left_raw, const cv::Mat& right_r
   }
   out.times.cloud_ms = clock.lap();
 
-  const Impl::Images images{&out.left_rect, &left_grey, &right_grey, &colour_search};
+  const Impl::Images images{&out.left_rect, &right_rect, &left_grey, &right_grey, &colour_search};
   s.analyse(T, pose.has_value(), k, &images, clock, out);
   out.times.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return out;
@@ -630,14 +636,56 @@ std::optional<Eigen::Vector4d> PartDetector::Impl::fit_table(const Eigen::Isomet
 // The colour-marked fixture from the colour search's blob: its footprint is where the blob's rays
 // meet both the plane of its top and the table (see colour_blob.hpp). Returns the blob's mask,
 // grown, whose pixels the clusters leave out (empty without a blob).
-// The height of the fixture's top: what stereo measures inside its blob (eroded, off its
-// outline), first on the coarse grid, then at full resolution in the blob's region with the band
-// the coarse top gives. The task's height where stereo sees too little of the top, agrees with
-// it within what stereo resolves, or measures something else (beyond the tolerance from it);
-// none when the task states none and stereo cannot tell.
-std::optional<double> PartDetector::Impl::fixture_top_height(const cv::Mat& blob_mask, const Eigen::Isometry3d& T,
-                                                             const TablePlane& table, const Images* images,
-                                                             int k) const {
+// The height of the fixture's top, measured twice: from its outline's top edges matched in both
+// images, and by stereo inside its blob (see top_height_inside). Each fails its own way and both
+// then read low: the outline's densest slab can be its vertical edges, and stereo on a shiny top
+// matches what the top mirrors, below the surface. So where the two differ the higher stands.
+// The task's height is the prior: it stands when either measurement confirms it (within what
+// stereo resolves), and against a measurement beyond the tolerance from it (stereo saw something
+// else); the measurements within the tolerance replace it otherwise. None when the task states
+// none and stereo cannot tell.
+std::optional<double> PartDetector::Impl::fixture_top_height(const ColourBlob& blob, const Eigen::Isometry3d& T,
+                                                             const TablePlane& table, const Images* images, int k,
+                                                             const cv::Vec2i& band) const {
+  std::optional<double> outline = images ? top_height_of_outline(blob, T, table, *images, band) : std::nullopt;
+  std::optional<double> inside = top_height_inside(blob.mask, T, table, images, k);
+  if (const std::optional<double> stated = cfg.fixture_height_m) {
+    const auto gap = [&](const std::optional<double>& h) { return h ? std::abs(*h - *stated) : HUGE_VAL; };
+    if (gap(outline) <= cfg.fixture_height_resolution_m || gap(inside) <= cfg.fixture_height_resolution_m)
+      return stated;
+    if (gap(outline) > cfg.fixture_height_tolerance_m) outline.reset();
+    if (gap(inside) > cfg.fixture_height_tolerance_m) inside.reset();
+    if (!outline && !inside) return stated;
+  }
+  constexpr double kAgreementM = 0.002;
+  if (outline && inside)  // agreeing, the outline's is the more precise
+    return std::abs(*outline - *inside) <= kAgreementM ? *outline : std::max(*outline, *inside);
+  return outline ? outline : inside;
+}
+
+// The height of the fixture's top edges: the densest slab of its outline's matches (see
+// match_outline). The top's edges gather at one height, the vertical edges spread from the foot
+// up, and a highlight that moves the colour's edge in one image errs either way.
+std::optional<double> PartDetector::Impl::top_height_of_outline(const ColourBlob& blob, const Eigen::Isometry3d& T,
+                                                                const TablePlane& table, const Images& images,
+                                                                const cv::Vec2i& band) const {
+  if (!images.right_rect) return std::nullopt;
+  std::vector<double> heights;
+  for (const OutlineMatch& m :
+       match_outline(blob, *images.left_rect, *images.right_rect, band[0], band[0] + band[1], cfg)) {
+    const double h = table.height(point(T, m.u, m.v, m.disparity));
+    if (h > cfg.cut_min_m && h <= cfg.cut_max_m) heights.push_back(h);
+  }
+  constexpr double kSlabM = 0.003, kMinShare = 0.15;
+  constexpr int kMinPoints = 20;
+  const auto top = densest_slab(std::move(heights), kSlabM, kMinPoints, kMinShare);
+  return top ? std::optional<double>(top->height_m) : std::nullopt;
+}
+
+// What stereo measures of the fixture's top inside its blob (see fixture_top_height).
+std::optional<double> PartDetector::Impl::top_height_inside(const cv::Mat& blob_mask, const Eigen::Isometry3d& T,
+                                                            const TablePlane& table, const Images* images,
+                                                            int k) const {
   cv::Mat inside;
   cv::erode(blob_mask, inside, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(9, 9)));
   const Eigen::Isometry3d T_camera_base = T.inverse();
@@ -686,10 +734,7 @@ std::optional<double> PartDetector::Impl::fixture_top_height(const cv::Mat& blob
     if (const auto top = top_slab(std::move(fine_heights), kFineSlabM, kMinFinePoints, kMinFineShare))
       measured = top->height_m;
   }
-  if (!cfg.fixture_height_m) return measured;
-  const double gap = measured ? std::abs(*measured - *cfg.fixture_height_m) : 0.0;
-  if (gap > cfg.fixture_height_resolution_m && gap <= cfg.fixture_height_tolerance_m) return measured;
-  return cfg.fixture_height_m;
+  return measured;
 }
 
 cv::Mat PartDetector::Impl::add_fixture(const ColourSearch& colour, const Eigen::Isometry3d& T, const TablePlane& table,
@@ -697,7 +742,7 @@ cv::Mat PartDetector::Impl::add_fixture(const ColourSearch& colour, const Eigen:
   cv::Mat fixture_mask;
   if (!colour.blob) return fixture_mask;
   cv::dilate(colour.blob->mask, fixture_mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(15, 15)));
-  const std::optional<double> height = fixture_top_height(colour.blob->mask, T, table, images, k);
+  const std::optional<double> height = fixture_top_height(*colour.blob, T, table, images, k, out.disparity_band_px);
   if (!height) return fixture_mask;
   if (auto det = fixture_from_blob(*colour.blob, fixture_mask, T, table, *height))
     out.detections.push_back(std::move(*det));

@@ -3,6 +3,7 @@
 // task stating its size, stating a wrong height, or stating nothing.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -137,6 +138,61 @@ TEST(ColourBlob, AWashedOutHighlightJoinsTheBlobItTouchesAndNothingElse) {
   const auto cut = find_colour_blob(image, strict);
   ASSERT_TRUE(cut);
   EXPECT_LT(cut->area_px, blob->area_px) << "without the hysteresis the highlight is cut out";
+}
+
+// A BGR colour from OpenCV's HSV (hue 0-180).
+cv::Scalar bgr_of_hsv(int hue, int saturation, int value) {
+  cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar(hue, saturation, value)), bgr;
+  cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
+  const cv::Vec3b p = bgr.at<cv::Vec3b>(0, 0);
+  return cv::Scalar(p[0], p[1], p[2]);
+}
+
+TEST(ColourBlob, ABrightFaceWhoseHueSlidOutOfTheBandJoinsTheBlobItTouchesAndNothingElse) {
+  // A block whose side shows the band's hue and whose top, clipped bright, has turned cyan; a cyan
+  // patch of the same hue elsewhere on its own. Then a red block across the hue circle's end.
+  for (const auto& [band_lo, band_hi, side_hue, top_hue] :
+       std::vector<std::array<int, 4>>{{100, 130, 112, 92}, {0, 10, 4, 174}}) {
+    cv::Mat image(240, 320, CV_8UC3, cv::Scalar(120, 122, 118));
+    cv::rectangle(image, cv::Rect(100, 60, 120, 60), bgr_of_hsv(top_hue, 200, 255), cv::FILLED);
+    cv::rectangle(image, cv::Rect(100, 120, 120, 30), bgr_of_hsv(side_hue, 220, 150), cv::FILLED);
+    cv::rectangle(image, cv::Rect(20, 180, 40, 30), bgr_of_hsv(top_hue, 200, 255), cv::FILLED);
+    DetectorConfig config;
+    config.hue_min = band_lo;
+    config.hue_max = band_hi;
+    const auto blob = find_colour_blob(image, config);
+    ASSERT_TRUE(blob) << "band " << band_lo << "-" << band_hi;
+    EXPECT_EQ(blob->box, cv::Rect(100, 60, 120, 90)) << "the top joins the side; band " << band_lo;
+    EXPECT_EQ(blob->mask.at<uchar>(195, 40), 0) << "a patch of the slid hue alone is no blob; band " << band_lo;
+    config.hue_margin_touching = 0;
+    const auto cut = find_colour_blob(image, config);
+    ASSERT_TRUE(cut);
+    EXPECT_EQ(cut->box, cv::Rect(100, 120, 120, 30)) << "without the hue's hysteresis only the side; band " << band_lo;
+  }
+}
+
+TEST(ColourBlob, ItsOutlineIsMatchedInTheRightImageToATenthOfAPixel) {
+  // A blue quadrilateral with slanted edges, drawn to a sixteenth of a pixel and smoothed at its
+  // edges; in the right image the same shape 37.3 px to the left.
+  constexpr double kDisparityPx = 37.3;
+  const auto draw = [](double shift_px) {
+    cv::Mat image(240, 320, CV_8UC3, cv::Scalar(120, 122, 118));
+    constexpr int kFraction = 16;
+    std::vector<cv::Point> corners;
+    for (const cv::Point2d& p :
+         {cv::Point2d(150.2, 40.7), cv::Point2d(250.6, 95.1), cv::Point2d(205.3, 190.4), cv::Point2d(110.9, 150.8)})
+      corners.emplace_back(cvRound((p.x - shift_px) * kFraction), cvRound(p.y * kFraction));
+    cv::fillPoly(image, std::vector<std::vector<cv::Point>>{corners}, cv::Scalar(200, 60, 20), cv::LINE_AA, 4);
+    return image;
+  };
+  const cv::Mat left = draw(0), right = draw(kDisparityPx);
+  const auto blob = find_colour_blob(left, DetectorConfig{});
+  ASSERT_TRUE(blob);
+  const std::vector<OutlineMatch> matches = match_outline(*blob, left, right, 20, 60, DetectorConfig{});
+  ASSERT_GT(matches.size(), 100u) << "both sides of most of its 150 rows";
+  for (const OutlineMatch& m : matches) EXPECT_NEAR(m.disparity, kDisparityPx, 0.15) << "row " << m.v << ", u " << m.u;
+  for (const OutlineMatch& m : match_outline(*blob, left, right, 40, 60, DetectorConfig{}))
+    ADD_FAILURE() << "matched outside the band: row " << m.v << ", u " << m.u << ", disparity " << m.disparity;
 }
 
 TEST(ColourPart, TheTaskStatesTheWholeFootprintOrNone) {

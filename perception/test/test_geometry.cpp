@@ -135,6 +135,26 @@ TEST(TopSlab, OfTwoEqualSlabsTheHigher) {
   EXPECT_NEAR(slab->height_m, 0.0301, 1e-9);
 }
 
+TEST(DensestSlab, TheTopEdgesAmongVerticalEdgesAndAStrayHighCluster) {
+  // An outline's heights: the top edges at 30 mm, vertical edges spread from the foot, and a
+  // smaller cluster 6 mm too high (a highlight moved the colour's edge in one image).
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.0004);
+  std::uniform_real_distribution<double> side(0.0, 0.03);
+  std::vector<double> h;
+  for (int i = 0; i < 120; ++i) h.push_back(0.030 + noise(rng));
+  for (int i = 0; i < 100; ++i) h.push_back(side(rng));
+  for (int i = 0; i < 40; ++i) h.push_back(0.036 + noise(rng));
+  const auto densest = densest_slab(h, 0.003, 20, 0.15);
+  ASSERT_TRUE(densest);
+  EXPECT_NEAR(densest->height_m, 0.030, 0.0003);
+  const auto highest = top_slab(h, 0.003, 20, 0.15);
+  ASSERT_TRUE(highest);
+  EXPECT_NEAR(highest->height_m, 0.036, 0.0005) << "the highest slab is the stray one";
+  EXPECT_FALSE(densest_slab({0.03, 0.0301}, 0.003, 20, 0.15)) << "too few";
+  EXPECT_FALSE(densest_slab({}, 0.003, 0, 0.0));
+}
+
 // A flat top 40 mm above the table, sampled on a 0.5 mm grid inside a shape, with 0.3 mm of
 // height noise: its rectangularity tells a box's top from a bolt's hexagon or round shank end.
 double rectangularity_of(const std::function<bool(double, double)>& inside, double half_m) {

@@ -57,6 +57,9 @@ struct DetectorConfig {
   /// Pixels of the hue at least this saturated join a region of it they touch: a highlight on
   /// the shiny block washes its colour out towards white.
   int saturation_min_touching = 40;
+  /// ... and so do pixels up to this far outside [hue_min, hue_max] (OpenCV hue units, 2 deg
+  /// each): where a bright face clips a channel the hue slides (a blue top turns cyan).
+  int hue_margin_touching = 10;
   /// The fixture's size as the task states it (what a user knows of their fixture) is the prior:
   /// the height of its top measured by stereo on the blob replaces the stated one when it has
   /// the support and differs from it by more than stereo resolves (fixture_height_resolution_m;
