@@ -5,13 +5,15 @@
 # milliseconds per frame (median, p95), with the split it ran on.
 # Usage: scripts/eval-random-scenes.sh [--split tuning|validation] [--work DIR] [--frames N]
 #                                      [--seeds "S1 S2 ..."] [--world default|wide]
-#                                      [-- more render-dataset options]
+#                                      [--stated-height-error-mm E] [-- more render-dataset options]
 # --world wide: M6-M16 bolts 20-80 mm long, a quarter with flange heads and a quarter with
 # socket-cap heads, half with modelled threads, half in a real finish (bright zinc, black oxide,
 # brass, stainless), the fixture's hole 5-10 mm in radius, its paint's hue 200-260 deg (stated in
 # the dataset's task.yaml) and its gloss 0.3-1, 2-4 distractors of which 60 % look like parts, up to
 # two extra lights, plain to glossy tables, blur, noise, JPEG, a 0.2 px stereo calibration error
 # and a 0.5 mm / 0.05 deg camera pose error (docs/perception.md, "Scenes it was not tuned on").
+# --stated-height-error-mm E: the task each scene is detected with states the fixture's height E mm
+# off the truth (a copy of the dataset's task.yaml, WORK/task_sS.yaml); E = none states none.
 # The second renderer: -- --renderer povray (about 15 s a stereo pair; installs Debian's povray
 # when missing).
 # The splits are data/splits/perception_seeds.txt; render options change the scenes (and so the
@@ -20,7 +22,7 @@ set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 vfix="${VFIX:-$here/build/tools/vfix}"
 [ -x "$vfix" ] || { echo "eval-random-scenes: $vfix not built (run scripts/build.sh)" >&2; exit 1; }
-split=tuning work="" frames=2 seeds="" world=default
+split=tuning work="" frames=2 seeds="" world=default height_error=""
 render_options=()
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -29,8 +31,9 @@ while [ $# -gt 0 ]; do
     --frames) frames="$2"; shift 2 ;;
     --seeds) seeds="$2"; split=custom; shift 2 ;;
     --world) world="$2"; shift 2 ;;
+    --stated-height-error-mm) height_error="$2"; shift 2 ;;
     --) shift; render_options=("$@"); break ;;
-    -h|--help) sed -n "2,18p" "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n "2,20p" "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "eval-random-scenes: unknown option $1 (--help lists them)" >&2; exit 2 ;;
   esac
 done
@@ -49,13 +52,28 @@ if [ -z "$seeds" ]; then
   seeds=$(sed -n "s/^$split: //p" "$split_file")
   [ -n "$seeds" ] || { echo "eval-random-scenes: no split '$split' in $split_file (tuning, validation)" >&2; exit 2; }
 fi
-work="${work:-/tmp/vfix-random-scenes-$split$([ "$world" = default ] || echo "-$world")}"
-if [[ " ${render_options[*]} " == *" povray "* ]] && ! command -v povray > /dev/null; then
+povray=$([[ " ${render_options[*]} " == *" povray "* ]] && echo 1 || true)
+work="${work:-/tmp/vfix-random-scenes-$split$([ "$world" = default ] || echo "-$world")${povray:+-povray}}"
+if [ -n "$povray" ] && ! command -v povray > /dev/null; then
   echo "eval-random-scenes: installing Debian's povray (the second renderer)" >&2
   sudo_=$([ "$(id -u)" = 0 ] || echo sudo)
   $sudo_ apt-get install -y povray > /dev/null
 fi
 mkdir -p "$work"
+# The scenes kept in WORK are reused: they must have been rendered with the same options.
+stamp="frames $frames; ${render_options[*]}"
+if [ -f "$work/render_options.txt" ]; then
+  [ "$(cat "$work/render_options.txt")" = "$stamp" ] || {
+    echo "eval-random-scenes: $work holds scenes rendered with other options ($(cat "$work/render_options.txt"));" \
+      "name another folder with --work" >&2
+    exit 2
+  }
+elif [ -n "$(ls -A "$work")" ]; then
+  echo "eval-random-scenes: $work is not empty and does not say how its scenes were rendered; name another folder with --work" >&2
+  exit 2
+else
+  echo "$stamp" > "$work/render_options.txt"
+fi
 n=$(wc -w <<< "$seeds")
 i=0
 for s in $seeds; do
@@ -65,7 +83,17 @@ for s in $seeds; do
     "$vfix" render-dataset --out "$d.partial" --seed "$s" --frames "$frames" "${render_options[@]}" > /dev/null 2>&1
     rm -rf "$d" && mv "$d.partial" "$d"
   fi
-  "$vfix" detect "$d" --out "$work/detect_s$s" --evaluate --no-images > "$work/detect_s$s.txt" 2>&1 ||
+  task=()
+  if [ -n "$height_error" ]; then
+    if [ "$height_error" = none ]; then
+      grep -v '^ *fixture_height_m:' "$d/task.yaml" > "$work/task_s$s.yaml"
+    else
+      awk -v e="$height_error" '/^ *fixture_height_m:/ { printf "  fixture_height_m: %.5f\n", $2 + e / 1000; next } { print }' \
+        "$d/task.yaml" > "$work/task_s$s.yaml"
+    fi
+    task=(--task "$work/task_s$s.yaml")
+  fi
+  "$vfix" detect "$d" "${task[@]}" --out "$work/detect_s$s" --evaluate --no-images > "$work/detect_s$s.txt" 2>&1 ||
     { echo "eval-random-scenes: detect failed on seed $s (see $work/detect_s$s.txt)" >&2; exit 1; }
   printf '\reval-random-scenes: %d/%d scenes' "$i" "$n" >&2
 done
@@ -74,7 +102,7 @@ renderer=MuJoCo
 for ((k = 0; k + 1 < ${#render_options[@]}; ++k)); do
   [ "${render_options[k]}" = --renderer ] && [ "${render_options[k + 1]}" = povray ] && renderer=POV-Ray
 done
-echo "world: $world; split: $split ($n scenes: $(head -c 60 <<< "$seeds")...), $frames frames each, renderer: $renderer${render_options:+, render options: ${render_options[*]}}"
+echo "world: $world;${height_error:+ stated fixture height off by $height_error mm;} split: $split ($n scenes: $(head -c 60 <<< "$seeds")...), $frames frames each, renderer: $renderer${render_options:+, render options: ${render_options[*]}}"
 for s in $seeds; do tail -n +2 "$work/detect_s$s/evaluation.csv"; done | sort -t, -k1,1 -k4,4g | awk -F, '
   { n[$1]++; if ($2 == "found") { e[$1, ++f[$1]] = $4; sum[$1] += $4 } else if ($2 == "missed") m[$1]++; else fp[$1]++ }
   END {
