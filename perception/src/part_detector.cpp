@@ -641,9 +641,9 @@ std::optional<Eigen::Vector4d> PartDetector::Impl::fit_table(const Eigen::Isomet
 // then read low: the outline's densest slab can be its vertical edges, and stereo on a shiny top
 // matches what the top mirrors, below the surface. So where the two differ the higher stands.
 // The task's height is the prior: it stands when either measurement confirms it (within what
-// stereo resolves), and against a measurement beyond the tolerance from it (stereo saw something
-// else); the measurements within the tolerance replace it otherwise. None when the task states
-// none and stereo cannot tell.
+// stereo resolves); otherwise a measurement beyond the tolerance from it (stereo saw something
+// else) is set aside and what is left replaces it. None when the task states none and stereo
+// cannot tell.
 std::optional<double> PartDetector::Impl::fixture_top_height(const ColourBlob& blob, const Eigen::Isometry3d& T,
                                                              const TablePlane& table, const Images* images, int k,
                                                              const cv::Vec2i& band) const {

@@ -61,11 +61,11 @@ struct DetectorConfig {
   /// each): where a bright face clips a channel the hue slides (a blue top turns cyan).
   int hue_margin_touching = 10;
   /// The fixture's size as the task states it (what a user knows of their fixture) is the prior:
-  /// the height of its top measured by stereo on the blob replaces the stated one when it has
-  /// the support and differs from it by more than stereo resolves (fixture_height_resolution_m;
-  /// the measurement read 0.1-1.4 mm low on the bundled datasets) but no more than
-  /// fixture_height_tolerance_m (beyond it, stereo saw something else); unstated, the measurement
-  /// alone counts. The footprint's length and width complete a fixture that the view (or the
+  /// its top's height is measured twice (the blob's outline matched in both images, and stereo
+  /// inside the blob); the stated height stands when either confirms it within what stereo
+  /// resolves (fixture_height_resolution_m), a measurement beyond fixture_height_tolerance_m
+  /// from it is set aside (stereo saw something else), and what is left replaces it; unstated,
+  /// the measurements alone count. The footprint's length and width complete a fixture that the view (or the
   /// self filter) cuts off; unstated, such a fixture is not reported.
   std::optional<double> fixture_height_m;
   std::optional<double> fixture_length_m, fixture_width_m;
