@@ -171,7 +171,7 @@ TEST(ColourBlob, ABrightFaceWhoseHueSlidOutOfTheBandJoinsTheBlobItTouchesAndNoth
   }
 }
 
-TEST(ColourBlob, ItsOutlineIsMatchedInTheRightImageToATenthOfAPixel) {
+TEST(ColourBlob, ItsOutlineIsMatchedInTheRightImageToAFractionOfAPixel) {
   // A blue quadrilateral with slanted edges, drawn to a sixteenth of a pixel and smoothed at its
   // edges; in the right image the same shape 37.3 px to the left.
   constexpr double kDisparityPx = 37.3;
