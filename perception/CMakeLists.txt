@@ -9,6 +9,8 @@ add_library(vfix_perception
   src/geometry.cpp
   src/disparity.cpp
   src/part_detector.cpp
+  src/part_detector_bolts.cpp
+  src/part_detector_fixture.cpp
   src/part_tracker.cpp
   src/stereo_calibration.cpp
   src/stereo_rectifier.cpp)
