@@ -5,7 +5,8 @@
 # milliseconds per frame (median, p95), with the split it ran on.
 # Usage: scripts/eval-random-scenes.sh [--split tuning|validation] [--work DIR] [--frames N]
 #                                      [--seeds "S1 S2 ..."] [--world default|wide]
-#                                      [--stated-height-error-mm E] [-- more render-dataset options]
+#                                      [--stated-height-error-mm E] [--stated-size-error-mm EL EW]
+#                                      [-- more render-dataset options]
 # --world wide: M6-M16 bolts 20-80 mm long, a quarter with flange heads and a quarter with
 # socket-cap heads, half with modelled threads, half in a real finish (bright zinc, black oxide,
 # brass, stainless), the fixture's hole 5-10 mm in radius, its paint's hue 200-260 deg (stated in
@@ -14,6 +15,7 @@
 # and a 0.5 mm / 0.05 deg camera pose error (docs/perception.md, "Scenes it was not tuned on").
 # --stated-height-error-mm E: the task each scene is detected with states the fixture's height E mm
 # off the truth (a copy of the dataset's task.yaml, WORK/task_sS.yaml); E = none states none.
+# --stated-size-error-mm EL EW: likewise its length EL and its width EW mm off.
 # The second renderer: -- --renderer povray (about 15 s a stereo pair; installs Debian's povray
 # when missing).
 # The splits are data/splits/perception_seeds.txt; render options change the scenes (and so the
@@ -22,7 +24,7 @@ set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 vfix="${VFIX:-$here/build/tools/vfix}"
 [ -x "$vfix" ] || { echo "eval-random-scenes: $vfix not built (run scripts/build.sh)" >&2; exit 1; }
-split=tuning work="" frames=2 seeds="" world=default height_error=""
+split=tuning work="" frames=2 seeds="" world=default height_error="" length_error="" width_error=""
 render_options=()
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -32,8 +34,12 @@ while [ $# -gt 0 ]; do
     --seeds) seeds="$2"; split=custom; shift 2 ;;
     --world) world="$2"; shift 2 ;;
     --stated-height-error-mm) height_error="$2"; shift 2 ;;
+    --stated-size-error-mm)
+      [[ "${2-}" =~ ^-?[0-9.]+$ && "${3-}" =~ ^-?[0-9.]+$ ]] ||
+        { echo "eval-random-scenes: --stated-size-error-mm needs two numbers (length and width error, mm)" >&2; exit 2; }
+      length_error="$2" width_error="$3"; shift 3 ;;
     --) shift; render_options=("$@"); break ;;
-    -h|--help) sed -n "2,20p" "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n "2,22p" "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "eval-random-scenes: unknown option $1 (--help lists them)" >&2; exit 2 ;;
   esac
 done
@@ -84,13 +90,12 @@ for s in $seeds; do
     rm -rf "$d" && mv "$d.partial" "$d"
   fi
   task=()
-  if [ -n "$height_error" ]; then
-    if [ "$height_error" = none ]; then
-      grep -v '^ *fixture_height_m:' "$d/task.yaml" > "$work/task_s$s.yaml"
-    else
-      awk -v e="$height_error" '/^ *fixture_height_m:/ { printf "  fixture_height_m: %.5f\n", $2 + e / 1000; next } { print }' \
-        "$d/task.yaml" > "$work/task_s$s.yaml"
-    fi
+  if [ -n "$height_error$length_error" ]; then
+    awk -v eh="${height_error:-0}" -v el="${length_error:-0}" -v ew="${width_error:-0}" '
+      /^ *fixture_height_m:/ { if (eh != "none") printf "  fixture_height_m: %.5f\n", $2 + eh / 1000; next }
+      /^ *fixture_length_m:/ { printf "  fixture_length_m: %.5f\n", $2 + el / 1000; next }
+      /^ *fixture_width_m:/ { printf "  fixture_width_m: %.5f\n", $2 + ew / 1000; next }
+      { print }' "$d/task.yaml" > "$work/task_s$s.yaml"
     task=(--task "$work/task_s$s.yaml")
   fi
   "$vfix" detect "$d" "${task[@]}" --out "$work/detect_s$s" --evaluate --no-images > "$work/detect_s$s.txt" 2>&1 ||
@@ -102,7 +107,8 @@ renderer=MuJoCo
 for ((k = 0; k + 1 < ${#render_options[@]}; ++k)); do
   [ "${render_options[k]}" = --renderer ] && [ "${render_options[k + 1]}" = povray ] && renderer=POV-Ray
 done
-echo "world: $world;${height_error:+ stated fixture height off by $height_error mm;} split: $split ($n scenes: $(head -c 60 <<< "$seeds")...), $frames frames each, renderer: $renderer${render_options:+, render options: ${render_options[*]}}"
+height_note=$([ "$height_error" = none ] && echo " no fixture height stated;" || echo "${height_error:+ stated fixture height off by $height_error mm;}")
+echo "world: $world;$height_note${length_error:+ stated fixture length and width off by $length_error and $width_error mm;} split: $split ($n scenes: $(head -c 60 <<< "$seeds")...), $frames frames each, renderer: $renderer${render_options:+, render options: ${render_options[*]}}"
 for s in $seeds; do tail -n +2 "$work/detect_s$s/evaluation.csv"; done | sort -t, -k1,1 -k4,4g | awk -F, '
   { n[$1]++; if ($2 == "found") { e[$1, ++f[$1]] = $4; sum[$1] += $4 } else if ($2 == "missed") m[$1]++; else fp[$1]++ }
   END {
