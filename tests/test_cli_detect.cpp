@@ -179,10 +179,6 @@ INSTANTIATE_TEST_SUITE_P(Data, BundledDataset, ::testing::Values("table_a", "clo
 
 namespace {
 
-// The occupancy octree of the scene above the table: occupied where the parts and the distractors
-// stand, and, once the known parts are cut out, a repulsive fixture from the distractors only.
-// A rendered scene of bolts standing on their heads, thread up, with bare steel ends, and a
-// fixture block of another size than the teleoperation world's (76 x 38 x 25 mm).
 // Long M14 and M16 bolts, beyond the default task's 64 mm: the dataset's task says how long its
 // bolts are, as their user would, and with it they are found; with the default task they are not.
 TEST(CliDetectWiderWorld, LongM14AndM16BoltsAreFoundWithTheLengthsTheDatasetsTaskStates) {
@@ -210,6 +206,8 @@ TEST(CliDetectWiderWorld, LongM14AndM16BoltsAreFoundWithTheLengthsTheDatasetsTas
                                                              << defaults.out;
 }
 
+// A rendered scene of bolts standing on their heads, thread up, with bare steel ends, and a
+// fixture block of another size than the teleoperation world's (76 x 38 x 25 mm).
 TEST(CliDetectWiderWorld, BoltsOnTheirHeadsAndAFixtureOfItsOwnSizeAreFound) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / ("vfix_detect_head_down_" + std::to_string(::getpid()));
@@ -276,6 +274,36 @@ TEST(CliDetectWiderWorld, BoltsOnTheirHeadsAndAFixtureOfItsOwnSizeAreFound) {
   fs::remove_all(dir);
 }
 
+// A bolt on its head whose shank's end the coarse grid found too sparse to centre the fine region
+// on (seed 45 of the tuning scenes, its second frame): the fine test turns that candidate down,
+// and the look above the head on the table under it finds the shank's end.
+TEST(CliDetectWiderWorld, ABoltOnItsHeadIsMeasuredAboveItsHeadWhenItsShanksCandidateFails) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("vfix_detect_above_head_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const auto render = run_vfix("render-dataset --out " + (dir / "data").string() + " --seed 45 --frames 2");
+  ASSERT_EQ(render.status, 0) << render.out;
+  const auto detect = run_vfix("detect " + (dir / "data").string() + " --out " + (dir / "out").string() +
+                               " --evaluate --no-images --explain");
+  ASSERT_EQ(detect.status, 0) << detect.out;
+  std::ifstream kinds(dir / "data" / "scene_parts.csv");
+  std::string row;
+  bool head_down = false;
+  while (std::getline(kinds, row)) head_down |= row.rfind("3,bolt,head_down", 0) == 0;
+  ASSERT_TRUE(head_down) << "bolt 3 of this scene stands on its head";
+  std::ifstream sightings(dir / "out" / "evaluation.csv");
+  int found = 0;
+  while (std::getline(sightings, row)) found += row.rfind("bolt,found,3,", 0) == 0;
+  EXPECT_EQ(found, 2) << "bolt 3 in both frames\n" << detect.out;
+  std::ifstream tests(dir / "out" / "bolt_tests.csv");
+  int looked_above = 0;
+  while (std::getline(tests, row)) looked_above += row.find("looked above if that one fails") != std::string::npos;
+  EXPECT_GE(looked_above, 1);
+  fs::remove_all(dir);
+}
+
+// The occupancy octree of the scene above the table: occupied where the parts and the distractors
+// stand, and, once the known parts are cut out, a repulsive fixture from the distractors only.
 TEST(CliDetectOctree, WritesTheSceneAboveTheTable) {
   const std::string dataset = std::string(VFIX_DATA_DIR) + "/datasets/tilted_c";
   const auto out = std::filesystem::temp_directory_path() / "vfix_detect_octree";

@@ -321,12 +321,18 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
   // The candidates' regions are matched independently: both cores take a share.
   std::vector<std::optional<Detection>> measured(bolts.size());
   std::vector<BoltTest> why(bolts.size());
+  std::vector<std::optional<BoltTest>> failed_over_head(bolts.size());
   std::vector<std::exception_ptr> failures(bolts.size());
   cv::parallel_for_(cv::Range(0, static_cast<int>(bolts.size())), [&](const cv::Range& range) {
     for (int i = range.start; i < range.end; ++i) {
       try {
         measured[i] = bolts[i].head_on_table ? measure_above_head(bolts[i], T, table, *images, &why[i])
                                              : measure_bolt(bolts[i], T, table, images, k, refines, &why[i]);
+        if (!measured[i] && bolts[i].head_below && refines) {
+          failed_over_head[i] = std::move(why[i]);
+          const Candidate head{*bolts[i].head_below, {}, true, std::nullopt};
+          measured[i] = measure_above_head(head, T, table, *images, &why[i]);
+        }
       } catch (...) {
         failures[i] = std::current_exception();
       }
@@ -334,6 +340,7 @@ void PartDetector::Impl::analyse(const Eigen::Isometry3d& T, bool have_pose, int
   });
   for (std::size_t i = 0; i < bolts.size(); ++i) {
     if (failures[i]) std::rethrow_exception(failures[i]);
+    if (failed_over_head[i]) out.bolt_tests.push_back(std::move(*failed_over_head[i]));
     if (measured[i]) {
       out.detections.push_back(std::move(*measured[i]));
       why[i].stage = "accepted";
@@ -436,10 +443,10 @@ std::vector<PartDetector::Impl::Candidate> PartDetector::Impl::bolt_candidates(
       all_clusters.push_back(points);
       const auto top = measure_top_face(points, table, cfg);
       if (top && (refines ? has_bolt_size(*top, cfg, kCoarseSlack) : looks_like_bolt(*top, cfg))) {
-        candidates.push_back({*top, std::move(points)});
+        candidates.push_back({*top, std::move(points), false, std::nullopt});
       } else if (top && refines && top->height <= kMaxHeadHeightM && top->extent >= cfg.bolt_min_head_m &&
                  top->extent <= cfg.bolt_max_head_m * kCoarseSlack) {
-        heads.push_back({*top, std::move(points), true});
+        heads.push_back({*top, std::move(points), true, std::nullopt});
       } else if (top) {
         std::string reason = bolt_size_failure(*top, cfg, refines ? kCoarseSlack : 1.0);
         if (reason.empty()) reason = "widens below its top (shoulder / top width > bolt_max_shoulder_ratio)";
@@ -481,15 +488,24 @@ std::vector<PartDetector::Impl::Candidate> PartDetector::Impl::bolt_candidates(
   };
   const std::size_t standing = bolts.size();
   for (Candidate& h : heads) {
-    bool under_another = false;
-    for (std::size_t i = 0; i < standing; ++i)
-      under_another |= (table.coords(h.top.centre) - table.coords(bolts[i].top.centre)).norm() < cfg.bolt_max_head_m;
-    if (under_another)
-      tests.push_back(rejection(h.top, "under_another", "a head on the table under a standing candidate"));
-    else if (under_something_wider(h))
+    std::optional<std::size_t> over;  // the nearest standing candidate within a head's width
+    double nearest = cfg.bolt_max_head_m;
+    for (std::size_t i = 0; i < standing; ++i) {
+      const double d = (table.coords(h.top.centre) - table.coords(bolts[i].top.centre)).norm();
+      if (d < nearest) {
+        nearest = d;
+        over = i;
+      }
+    }
+    if (under_something_wider(h)) {
       tests.push_back(rejection(h.top, "under_wider", "the foot of something wider above it"));
-    else
+    } else if (over) {
+      if (!bolts[*over].head_below) bolts[*over].head_below = h.top;
+      tests.push_back(rejection(h.top, "under_another",
+                                "a head on the table under a standing candidate (looked above if that one fails)"));
+    } else {
       bolts.push_back(std::move(h));
+    }
   }
   return bolts;
 }

@@ -102,6 +102,10 @@ struct PartDetector::Impl {
     // A head on the table with no candidate above it: a bolt standing on its head whose bare
     // shank the coarse grid matched too little of; the full resolution looks above it.
     bool head_on_table = false;
+    // A head on the table under this candidate: if this one fails the full-resolution test (the
+    // shank's end of a bolt on its head, measured from a coarse top too sparse to centre the
+    // region), the full resolution looks above the head instead.
+    std::optional<TopFace> head_below;
   };
   // The stages of analyse(), in order.
   std::optional<Eigen::Vector4d> fit_table(const Eigen::Isometry3d& T, bool have_pose, int k) const;
