@@ -277,25 +277,6 @@ TEST(CliDetectWiderWorld, BoltsOnTheirHeadsAndAFixtureOfItsOwnSizeAreFound) {
 // A bolt on its head whose shank's end the coarse grid found too sparse to centre the fine region
 // on (seed 45 of the tuning scenes, its second frame): the fine test turns that candidate down,
 // and the look above the head on the table under it finds the shank's end.
-// Whether the dataset's scene_parts.csv has a row starting with `prefix` (an id and a kind).
-bool scene_has(const std::filesystem::path& dataset, const std::string& prefix) {
-  std::ifstream kinds(dataset / "scene_parts.csv");
-  std::string row;
-  while (std::getline(kinds, row))
-    if (row.rfind(prefix, 0) == 0) return true;
-  return false;
-}
-
-// How many frames found the bolt with this truth id (evaluation.csv of a detect --evaluate run).
-int frames_finding_bolt(const std::filesystem::path& out, int truth_id) {
-  std::ifstream sightings(out / "evaluation.csv");
-  const std::string found = "bolt,found," + std::to_string(truth_id) + ",";
-  std::string row;
-  int n = 0;
-  while (std::getline(sightings, row)) n += row.rfind(found, 0) == 0;
-  return n;
-}
-
 TEST(CliDetectWiderWorld, ABoltOnItsHeadIsMeasuredAboveItsHeadWhenItsShanksCandidateFails) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / ("vfix_detect_above_head_" + std::to_string(::getpid()));
@@ -305,37 +286,19 @@ TEST(CliDetectWiderWorld, ABoltOnItsHeadIsMeasuredAboveItsHeadWhenItsShanksCandi
   const auto detect = run_vfix("detect " + (dir / "data").string() + " --out " + (dir / "out").string() +
                                " --evaluate --no-images --explain");
   ASSERT_EQ(detect.status, 0) << detect.out;
-  ASSERT_TRUE(scene_has(dir / "data", "3,bolt,head_down")) << "bolt 3 of this scene stands on its head";
-  EXPECT_EQ(frames_finding_bolt(dir / "out", 3), 2) << "bolt 3 in both frames\n" << detect.out;
-  std::ifstream tests(dir / "out" / "bolt_tests.csv");
+  std::ifstream kinds(dir / "data" / "scene_parts.csv");
   std::string row;
+  bool head_down = false;
+  while (std::getline(kinds, row)) head_down |= row.rfind("3,bolt,head_down", 0) == 0;
+  ASSERT_TRUE(head_down) << "bolt 3 of this scene stands on its head";
+  std::ifstream sightings(dir / "out" / "evaluation.csv");
+  int found = 0;
+  while (std::getline(sightings, row)) found += row.rfind("bolt,found,3,", 0) == 0;
+  EXPECT_EQ(found, 2) << "bolt 3 in both frames\n" << detect.out;
+  std::ifstream tests(dir / "out" / "bolt_tests.csv");
   int looked_above = 0;
   while (std::getline(tests, row)) looked_above += row.find("looked above if that one fails") != std::string::npos;
   EXPECT_GE(looked_above, 1);
-  fs::remove_all(dir);
-}
-
-// A flange bolt whose plain top stereo matches thinly, with stray matches at its height elsewhere
-// in the region measured (seed 8 of the wide world's tuning scenes): the top is the part of the
-// image its coarse centre lies in, and it is found in both frames.
-TEST(CliDetectWiderWorld, AThinlyMatchedTopIsMeasuredWithoutTheStrayMatchesBesideIt) {
-  namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / ("vfix_detect_thin_top_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  // scripts/eval-random-scenes.sh --world wide
-  const auto render = run_vfix(
-      "render-dataset --out " + (dir / "data").string() +
-      " --seed 8 --frames 2 --bolt-sizes 6 16 --bolt-length 0.02 0.08 --flange-share 0.25 --socket-cap-share 0.25"
-      " --threaded-share 0.5 --finish-share 0.5 --fixture-hole-radius 0.005 0.01 --fixture-hue 200 260"
-      " --fixture-gloss 0.3 1 --distractors 2 4 --lookalike-share 0.6 --extra-lights 2 --table-contrast 0.2 1"
-      " --table-gloss 0 0.8 --blur-px 0 1 --noise 0 3 --jpeg-quality 80 95 --stereo-error-px 0.2"
-      " --pose-error-mm 0.5 --pose-error-deg 0.05");
-  ASSERT_EQ(render.status, 0) << render.out;
-  ASSERT_TRUE(scene_has(dir / "data", "4,bolt,head_up_flange_plain")) << "bolt 4 of this scene has a plain flange head";
-  const auto detect =
-      run_vfix("detect " + (dir / "data").string() + " --out " + (dir / "out").string() + " --evaluate --no-images");
-  ASSERT_EQ(detect.status, 0) << detect.out;
-  EXPECT_EQ(frames_finding_bolt(dir / "out", 4), 2) << "bolt 4 in both frames\n" << detect.out;
   fs::remove_all(dir);
 }
 

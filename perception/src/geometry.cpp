@@ -250,30 +250,6 @@ std::optional<Rectangle2d> fit_known_rectangle(const std::vector<FootprintEdge>&
   return fits[0];
 }
 
-std::vector<std::size_t> connected_part(const std::vector<cv::Point>& pixels, cv::Size size, int bridge_px,
-                                        const std::vector<bool>& central) {
-  std::vector<std::size_t> all(pixels.size());
-  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
-  if (pixels.empty() || size.area() <= 0) return all;
-  cv::Mat seen = cv::Mat::zeros(size, CV_8U);
-  for (const cv::Point& p : pixels) seen.at<uchar>(p) = 255;
-  cv::Mat joined, labels;
-  cv::dilate(seen, joined,
-             cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * bridge_px + 1, 2 * bridge_px + 1)));
-  const int parts = cv::connectedComponents(joined, labels, 8, CV_32S);
-  if (parts <= 2) return all;  // the background and one part
-  std::vector<int> held(static_cast<std::size_t>(parts), 0);
-  for (std::size_t i = 0; i < pixels.size(); ++i)
-    if (central[i]) ++held[static_cast<std::size_t>(labels.at<int>(pixels[i]))];
-  const auto best = std::max_element(held.begin() + 1, held.end());
-  if (*best == 0) return all;
-  const int label = static_cast<int>(best - held.begin());
-  std::vector<std::size_t> kept;
-  for (std::size_t i = 0; i < pixels.size(); ++i)
-    if (labels.at<int>(pixels[i]) == label) kept.push_back(i);
-  return kept;
-}
-
 std::string bolt_size_failure(const TopFace& t, const DetectorConfig& c, double slack) {
   // Written as negations: a NaN measurement fails.
   char text[128];

@@ -83,13 +83,6 @@ struct TopFace {
 std::optional<TopFace> measure_top_face(const std::vector<Eigen::Vector3d>& points, const TablePlane& table,
                                         const DetectorConfig& config);
 
-/// Of the points seen at `pixels` (one each, inside a region of `size`), the indices of those in
-/// the one connected part of the image that holds the most of the points `central` marks: parts
-/// join across gaps of up to 2 x `bridge_px` (a plain face's sparse matches hold together; stray
-/// matches further off do not). All of them when no point is central or all make one part.
-std::vector<std::size_t> connected_part(const std::vector<cv::Point>& pixels, cv::Size size, int bridge_px,
-                                        const std::vector<bool>& central);
-
 /// The size test of a bolt: top height, head size, and no wider than a head just below it.
 /// `slack` widens the size limits, for the coarse grid whose edges are blurred by matching at
 /// reduced resolution.

@@ -84,25 +84,12 @@ std::optional<Detection> PartDetector::Impl::measure_bolt(const Candidate& candi
   if (images && k > 1 && roi.area() > 0) {
     const double z_top = pc.z(),
                  z_table = z_top + coarse_top.height / std::max(0.3, std::abs(T.linear().col(2).dot(-table.n)));
-    std::vector<cv::Point> pixels;
-    const std::vector<Vector3d> gathered =
+    const std::vector<Vector3d> near_top =
         region_points(left_grey, right_grey, T, roi, static_cast<int>(fb() / z_table) - kBandMarginPx,
-                      static_cast<int>(fb() / z_top) + kBandMarginPx, [&](const Vector3d& q, int u, int v) {
-                        const bool near = std::abs(table.height(q) - coarse_top.height) <= cfg.bolt_shoulder_depth_m &&
-                                          (table.coords(q) - table.coords(coarse_top.centre)).norm() <= gather_m;
-                        if (near) pixels.emplace_back(u - roi.x, v - roi.y);
-                        return near;
+                      static_cast<int>(fb() / z_top) + kBandMarginPx, [&](const Vector3d& q, int, int) {
+                        return std::abs(table.height(q) - coarse_top.height) <= cfg.bolt_shoulder_depth_m &&
+                               (table.coords(q) - table.coords(coarse_top.centre)).norm() <= gather_m;
                       });
-    // The region reaches far past a small top (it must see a box's whole): on a plain shank's
-    // end, whose few matches spread thin, stray matches at its height elsewhere in the region
-    // would make it look as wide as the region. The top is the part of the image the coarse
-    // top's centre lies in.
-    constexpr int kBridgePx = 6;
-    std::vector<bool> central(gathered.size());
-    for (std::size_t i = 0; i < gathered.size(); ++i)
-      central[i] = (table.coords(gathered[i]) - table.coords(coarse_top.centre)).norm() <= 0.5 * coarse_top.extent;
-    std::vector<Vector3d> near_top;
-    for (const std::size_t i : connected_part(pixels, roi.size(), kBridgePx, central)) near_top.push_back(gathered[i]);
     const auto fine_top = measure_top_face(near_top, table, cfg);
     if (fine_top && fine_top->support >= coarse_top.support) {
       double fill = -1;

@@ -155,35 +155,6 @@ TEST(DensestSlab, TheTopEdgesAmongVerticalEdgesAndAStrayHighCluster) {
   EXPECT_FALSE(densest_slab({}, 0.003, 0, 0.0));
 }
 
-// A plain face's sparse matches (every 4th pixel of a 10 px disk) hold together across their gaps;
-// a denser clump of stray matches 40 px off is another part, and is left out because the disk
-// holds the central points.
-TEST(ConnectedPart, TheSparseFaceAtTheCentreAndNotTheStrayMatchesBesideIt) {
-  std::vector<cv::Point> pixels;
-  std::vector<bool> central;
-  std::size_t on_face = 0;
-  for (int y = 20; y <= 40; y += 4)
-    for (int x = 20; x <= 40; x += 4)
-      if (std::hypot(x - 30, y - 30) <= 10) {
-        pixels.emplace_back(x, y);
-        central.push_back(std::hypot(x - 30, y - 30) <= 5);
-        ++on_face;
-      }
-  for (int y = 25; y <= 34; ++y)
-    for (int x = 70; x <= 79; ++x) {
-      pixels.emplace_back(x, y);
-      central.push_back(false);
-    }
-  const cv::Size size(100, 60);
-  const std::vector<std::size_t> kept = connected_part(pixels, size, 3, central);
-  ASSERT_EQ(kept.size(), on_face);
-  for (std::size_t i = 0; i < kept.size(); ++i) EXPECT_EQ(kept[i], i) << "the face's points, in order";
-  EXPECT_LT(connected_part(pixels, size, 1, central).size(), on_face) << "unbridged, the face falls apart";
-  EXPECT_EQ(connected_part(pixels, size, 3, std::vector<bool>(pixels.size(), false)).size(), pixels.size())
-      << "nothing central: all of them";
-  EXPECT_TRUE(connected_part({}, size, 3, {}).empty());
-}
-
 // A flat top 40 mm above the table, sampled on a 0.5 mm grid inside a shape, with 0.3 mm of
 // height noise: its rectangularity tells a box's top from a bolt's hexagon or round shank end.
 double rectangularity_of(const std::function<bool(double, double)>& inside, double half_m) {
