@@ -33,7 +33,10 @@ while [ $# -gt 0 ]; do
     --frames) frames="$2"; shift 2 ;;
     --seeds) seeds="$2"; split=custom; shift 2 ;;
     --world) world="$2"; shift 2 ;;
-    --stated-height-error-mm) height_error="$2"; shift 2 ;;
+    --stated-height-error-mm)
+      [[ "${2-}" =~ ^-?[0-9.]+$ || "${2-}" = none ]] ||
+        { echo "eval-random-scenes: --stated-height-error-mm needs a number (mm) or none" >&2; exit 2; }
+      height_error="$2"; shift 2 ;;
     --stated-size-error-mm)
       [[ "${2-}" =~ ^-?[0-9.]+$ && "${3-}" =~ ^-?[0-9.]+$ ]] ||
         { echo "eval-random-scenes: --stated-size-error-mm needs two numbers (length and width error, mm)" >&2; exit 2; }
@@ -91,6 +94,11 @@ for s in $seeds; do
   fi
   task=()
   if [ -n "$height_error$length_error" ]; then
+    # A key the dataset's task does not state would be left unchanged without a word.
+    for key in ${height_error:+fixture_height_m} ${length_error:+fixture_length_m fixture_width_m}; do
+      grep -q "^ *$key:" "$d/task.yaml" ||
+        { echo "eval-random-scenes: $d/task.yaml states no $key to put off" >&2; exit 2; }
+    done
     awk -v eh="${height_error:-0}" -v el="${length_error:-0}" -v ew="${width_error:-0}" '
       /^ *fixture_height_m:/ { if (eh != "none") printf "  fixture_height_m: %.5f\n", $2 + eh / 1000; next }
       /^ *fixture_length_m:/ { printf "  fixture_length_m: %.5f\n", $2 + el / 1000; next }
